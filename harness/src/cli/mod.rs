@@ -1,0 +1,55 @@
+//! The `harness` command line.
+
+mod list;
+mod render;
+
+use std::ffi::OsString;
+use std::io::Write;
+
+use clap::{Parser, Subcommand};
+
+/// Compares schedulers for out-of-core ray batching on heterogeneous devices.
+#[derive(Parser, Debug)]
+#[command(name = "harness", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// Renders a scene, in core or as SceneData block queues, and writes PNG, PFM and a summary.
+    Render(render::RenderArgs),
+    /// Lists what can be chosen: scenes and subdivisions.
+    List,
+}
+
+/// Runs the command line on `args` (the program name first) and returns the exit code: 0 on
+/// success, 2 for bad input, 1 when the harness itself failed.
+pub fn run<I, T>(args: I) -> u8
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            let _ = e.print();
+            return e.exit_code() as u8;
+        }
+    };
+    let result = match cli.command {
+        Command::Render(args) => render::run(&args),
+        Command::List => {
+            list::print(&mut std::io::stdout().lock());
+            Ok(())
+        }
+    };
+    match result {
+        Ok(()) => 0,
+        Err(e) => {
+            let _ = writeln!(std::io::stderr(), "error: {e}");
+            e.exit_code()
+        }
+    }
+}

@@ -1,0 +1,11 @@
+//! The out-of-core ray batching harness: the path tracer as jobs on SceneData blocks, its
+//! outputs, and the command line.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod error;
+pub mod output;
+pub mod render;
+pub mod tracer;
+
+pub use error::HarnessError;

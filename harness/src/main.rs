@@ -1,0 +1,5 @@
+//! The `harness` binary.
+
+fn main() -> std::process::ExitCode {
+    std::process::ExitCode::from(harness::cli::run(std::env::args_os()))
+}

@@ -1,0 +1,136 @@
+//! A render of one scene: in core (one BVH over the whole scene, path by path) or blocked
+//! (SceneData blocks processed as job queues), with its checks and its summary.
+
+use std::time::Instant;
+
+use kernels::{CpuKernel, IntersectKernel};
+use scenes::blocks::SceneBlock;
+use scenes::{BlockId, BlockSet, LightSet, Scene, Subdivision};
+
+use crate::error::HarnessError;
+use crate::output::summary::RenderSummary;
+use crate::tracer::blocked::render_blocked;
+use crate::tracer::film::Film;
+use crate::tracer::jobs::JobContext;
+use crate::tracer::reference::render_in_core;
+use crate::tracer::shading::{RenderSettings, ShadingContext};
+use crate::tracer::stats::RayStats;
+
+/// How to render.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RenderRequest {
+    /// Image size, samples, depth and seed.
+    pub settings: RenderSettings,
+    /// SceneData blocks for the blocked execution; `None` renders in core.
+    pub blocks: Option<usize>,
+    /// How the scene is cut into blocks.
+    pub subdivision: Subdivision,
+    /// Worker threads (all cores when `None`).
+    pub threads: Option<usize>,
+}
+
+/// A finished render.
+#[derive(Debug)]
+pub struct RenderResult {
+    /// The accumulated image.
+    pub film: Film,
+    /// Ray counters.
+    pub stats: RayStats,
+    /// The summary written with `--summary`.
+    pub summary: RenderSummary,
+}
+
+/// Renders `scene`, checks that no ray was lost, and summarises the run. `scene_s` is the time
+/// it took to get the scene, for the summary.
+pub fn render_scene(
+    scene: &Scene,
+    request: &RenderRequest,
+    scene_s: f64,
+) -> Result<RenderResult, HarnessError> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(threads) = request.threads {
+        pool = pool.num_threads(threads);
+    }
+    let pool = pool.build().map_err(|e| HarnessError::Argument {
+        name: "threads".into(),
+        message: e.to_string(),
+    })?;
+    pool.install(|| render_in_pool(scene, request, scene_s))
+}
+
+fn render_in_pool(
+    scene: &Scene,
+    request: &RenderRequest,
+    scene_s: f64,
+) -> Result<RenderResult, HarnessError> {
+    let settings = request.settings;
+    let lights = LightSet::new(scene);
+    let shading = ShadingContext {
+        materials: &scene.materials,
+        lights: &lights,
+        environment: scene.environment,
+        camera: scene.camera,
+        settings,
+    };
+    let kernel = CpuKernel;
+    let build_start = Instant::now();
+    let (film, stats, blocks, subdivision, scene_bytes, build_s, wall_s);
+    if let Some(count) = request.blocks {
+        let set = BlockSet::build(scene, count, request.subdivision)?;
+        build_s = build_start.elapsed().as_secs_f64();
+        let ctx = JobContext {
+            blocks: &set,
+            shading,
+            kernel: &kernel,
+        };
+        let start = Instant::now();
+        (film, stats) = render_blocked(&ctx)?;
+        wall_s = start.elapsed().as_secs_f64();
+        (blocks, subdivision, scene_bytes) = (
+            set.blocks.len(),
+            format!("{:?}", request.subdivision).to_lowercase(),
+            set.total_bytes(),
+        );
+    } else {
+        let all: Vec<u32> = (0..scene.triangles.len() as u32).collect();
+        let whole = SceneBlock::build(BlockId(0), scene, &all);
+        build_s = build_start.elapsed().as_secs_f64();
+        let start = Instant::now();
+        (film, stats) = render_in_core(&shading, &whole);
+        wall_s = start.elapsed().as_secs_f64();
+        (blocks, subdivision, scene_bytes) = (1, "none".to_owned(), whole.byte_size());
+    }
+    stats.check_conservation()?;
+    let summary = RenderSummary {
+        scene: scene.name.clone(),
+        triangles: scene.triangles.len(),
+        blocks,
+        subdivision,
+        scene_bytes,
+        kernel: kernel.name().to_owned(),
+        width: settings.width,
+        height: settings.height,
+        spp: settings.spp,
+        depth: settings.max_depth,
+        seed: settings.seed,
+        radiance_rays: stats.radiance_created,
+        shadow_rays: stats.shadow_created,
+        rays: stats.rays(),
+        ray_block_intersections: stats.ray_block_intersections,
+        bvh_nodes_visited: stats.work.nodes,
+        triangles_tested: stats.work.triangles,
+        rays_created: stats.radiance_created + stats.shadow_created,
+        rays_finished: stats.radiance_finished + stats.shadow_finished,
+        scene_s,
+        build_s,
+        wall_s,
+        throughput_rays_per_s: stats.rays() as f64 / wall_s.max(1e-9),
+        image_hash: film.hash(),
+        per_depth: stats.per_depth.clone(),
+    };
+    Ok(RenderResult {
+        film,
+        stats,
+        summary,
+    })
+}

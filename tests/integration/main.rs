@@ -1,0 +1,6 @@
+//! Cross-crate integration tests: one binary, a module per behaviour.
+
+mod blocked_matches_in_core;
+mod common;
+mod determinism;
+mod white_furnace;
