@@ -29,6 +29,18 @@ pub enum HarnessError {
         /// What failed.
         message: String,
     },
+    /// The platform cannot work, or its file cannot be read.
+    #[error(transparent)]
+    Platform(#[from] schedulers::platform::PlatformError),
+    /// A scheduler name is not known.
+    #[error("{0}")]
+    UnknownScheduler(String),
+    /// A scheduler answered with an assignment that breaks the trait's contract.
+    #[error("scheduler broke its contract: {0}")]
+    Scheduler(String),
+    /// The engine could not finish the frame.
+    #[error("{0}")]
+    Engine(String),
     /// A kernel failed.
     #[error(transparent)]
     Kernel(#[from] KernelError),
@@ -42,8 +54,12 @@ impl HarnessError {
     /// failures of the harness itself.
     pub fn exit_code(&self) -> u8 {
         match self {
-            Self::Scene(_) | Self::Argument { .. } | Self::Output { .. } => 2,
-            Self::Kernel(_) | Self::LostRays(_) => 1,
+            Self::Scene(_)
+            | Self::Argument { .. }
+            | Self::Output { .. }
+            | Self::Platform(_)
+            | Self::UnknownScheduler(_) => 2,
+            Self::Kernel(_) | Self::LostRays(_) | Self::Scheduler(_) | Self::Engine(_) => 1,
         }
     }
 }

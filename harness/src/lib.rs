@@ -3,9 +3,11 @@
 #![warn(missing_docs)]
 
 pub mod cli;
+pub mod engine;
 pub mod error;
 pub mod output;
 pub mod render;
+pub mod run;
 pub mod tracer;
 
 pub use error::HarnessError;

@@ -1,17 +1,17 @@
 //! A render of one scene: in core (one BVH over the whole scene, path by path) or blocked
-//! (SceneData blocks processed as job queues), with its checks and its summary.
+//! (SceneData blocks processed as job queues by the engine on the `serial` platform: one CPU
+//! device, memory for the whole scene, `work-queue`), with its checks and its summary.
 
 use std::time::Instant;
 
-use kernels::{CpuKernel, IntersectKernel};
 use scenes::blocks::SceneBlock;
-use scenes::{BlockId, BlockSet, LightSet, Scene, Subdivision};
+use scenes::{BlockId, LightSet, Scene, Subdivision};
+use schedulers::platform::Overrides;
 
 use crate::error::HarnessError;
 use crate::output::summary::RenderSummary;
-use crate::tracer::blocked::render_blocked;
+use crate::run::{RunRequest, in_pool, run_scene};
 use crate::tracer::film::Film;
-use crate::tracer::jobs::JobContext;
 use crate::tracer::reference::render_in_core;
 use crate::tracer::shading::{RenderSettings, ShadingContext};
 use crate::tracer::stats::RayStats;
@@ -47,59 +47,62 @@ pub fn render_scene(
     request: &RenderRequest,
     scene_s: f64,
 ) -> Result<RenderResult, HarnessError> {
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(threads) = request.threads {
-        pool = pool.num_threads(threads);
-    }
-    let pool = pool.build().map_err(|e| HarnessError::Argument {
-        name: "threads".into(),
-        message: e.to_string(),
-    })?;
-    pool.install(|| render_in_pool(scene, request, scene_s))
-}
-
-fn render_in_pool(
-    scene: &Scene,
-    request: &RenderRequest,
-    scene_s: f64,
-) -> Result<RenderResult, HarnessError> {
     let settings = request.settings;
-    let lights = LightSet::new(scene);
-    let shading = ShadingContext {
-        materials: &scene.materials,
-        lights: &lights,
-        environment: scene.environment,
-        camera: scene.camera,
-        settings,
+    let (film, stats, blocks, subdivision, scene_bytes, build_s, wall_s) = match request.blocks {
+        Some(count) => {
+            let run = run_scene(
+                scene,
+                &RunRequest {
+                    settings,
+                    blocks: count,
+                    subdivision: request.subdivision,
+                    platform: "serial".into(),
+                    composition: None,
+                    scheduler: "work-queue".into(),
+                    overrides: Overrides::default(),
+                    noise: 0.0,
+                    threads: request.threads,
+                    record_spans: false,
+                },
+            )?;
+            let s = &run.summary;
+            let subdivision = format!("{:?}", request.subdivision).to_lowercase();
+            (
+                run.run.film,
+                run.run.stats,
+                s.blocks,
+                subdivision,
+                s.scene_bytes,
+                s.build_wall_s,
+                s.wall_s,
+            )
+        }
+        None => in_pool(request.threads, || {
+            let build_start = Instant::now();
+            let all: Vec<u32> = (0..scene.triangles.len() as u32).collect();
+            let whole = SceneBlock::build(BlockId(0), scene, &all);
+            let build_s = build_start.elapsed().as_secs_f64();
+            let lights = LightSet::new(scene);
+            let shading = ShadingContext {
+                materials: &scene.materials,
+                lights: &lights,
+                environment: scene.environment,
+                camera: scene.camera,
+                settings,
+            };
+            let start = Instant::now();
+            let (film, stats) = render_in_core(&shading, &whole);
+            (
+                film,
+                stats,
+                1,
+                "none".to_owned(),
+                whole.byte_size(),
+                build_s,
+                start.elapsed().as_secs_f64(),
+            )
+        })?,
     };
-    let kernel = CpuKernel;
-    let build_start = Instant::now();
-    let (film, stats, blocks, subdivision, scene_bytes, build_s, wall_s);
-    if let Some(count) = request.blocks {
-        let set = BlockSet::build(scene, count, request.subdivision)?;
-        build_s = build_start.elapsed().as_secs_f64();
-        let ctx = JobContext {
-            blocks: &set,
-            shading,
-            kernel: &kernel,
-        };
-        let start = Instant::now();
-        (film, stats) = render_blocked(&ctx)?;
-        wall_s = start.elapsed().as_secs_f64();
-        (blocks, subdivision, scene_bytes) = (
-            set.blocks.len(),
-            format!("{:?}", request.subdivision).to_lowercase(),
-            set.total_bytes(),
-        );
-    } else {
-        let all: Vec<u32> = (0..scene.triangles.len() as u32).collect();
-        let whole = SceneBlock::build(BlockId(0), scene, &all);
-        build_s = build_start.elapsed().as_secs_f64();
-        let start = Instant::now();
-        (film, stats) = render_in_core(&shading, &whole);
-        wall_s = start.elapsed().as_secs_f64();
-        (blocks, subdivision, scene_bytes) = (1, "none".to_owned(), whole.byte_size());
-    }
     stats.check_conservation()?;
     let summary = RenderSummary {
         scene: scene.name.clone(),
@@ -107,7 +110,7 @@ fn render_in_pool(
         blocks,
         subdivision,
         scene_bytes,
-        kernel: kernel.name().to_owned(),
+        kernel: "cpu".to_owned(),
         width: settings.width,
         height: settings.height,
         spp: settings.spp,

@@ -241,3 +241,146 @@ fn a_failed_run_leaves_earlier_outputs_intact() {
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(std::fs::read(&out).unwrap(), b"earlier");
 }
+
+fn run_on(platform: &str, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "run",
+        "--scene",
+        "cornell",
+        "--width",
+        "8",
+        "--height",
+        "8",
+        "--spp",
+        "1",
+        "--blocks",
+        "4",
+        "--platform",
+        platform,
+    ];
+    args.extend_from_slice(extra);
+    harness(&args)
+}
+
+#[test]
+fn run_writes_summary_trace_and_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let (summary, trace, image) = (
+        dir.path().join("s.json"),
+        dir.path().join("t.json"),
+        dir.path().join("i.png"),
+    );
+    let o = run_on(
+        "workstation",
+        &[
+            "--composition",
+            "2cpu+2gpu",
+            "--summary",
+            summary.to_str().unwrap(),
+            "--trace",
+            trace.to_str().unwrap(),
+            "--image-out",
+            image.to_str().unwrap(),
+        ],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&summary).unwrap()).unwrap();
+    for key in [
+        "scene",
+        "platform",
+        "composition",
+        "scheduler",
+        "seed",
+        "spp",
+        "depth",
+        "blocks",
+        "frame_time_s",
+        "wall_s",
+        "radiance_rays",
+        "shadow_rays",
+        "rays",
+        "ray_block_intersections",
+        "throughput_rays_per_s",
+        "rays_created",
+        "rays_finished",
+        "image_hash",
+        "bytes_moved",
+        "bytes_moved_by_kind",
+        "fetch_stall_s",
+        "utilisation",
+        "scheduler_wall_s",
+        "kernel_wall_s",
+    ] {
+        assert!(json.get(key).is_some(), "summary lacks {key}");
+    }
+    assert_eq!(json["utilisation"].as_object().unwrap().len(), 4);
+    let trace: serde_json::Value = serde_json::from_slice(&std::fs::read(&trace).unwrap()).unwrap();
+    let events = trace["traceEvents"].as_array().unwrap();
+    assert!(
+        events
+            .iter()
+            .any(|e| e["ph"] == "X" && e["cat"] == "RayIntersect")
+    );
+    assert!(
+        events
+            .iter()
+            .any(|e| e["ph"] == "M" && e["args"]["name"] == "ws/gtx285")
+    );
+    assert_eq!(image_size(&image), (8, 8));
+}
+
+fn platform_file(dir: &Path, body: &str) -> String {
+    let path = dir.join("p.toml");
+    std::fs::write(&path, body).unwrap();
+    path.to_str().unwrap().to_owned()
+}
+
+const NODE: &str = "description = \"t\"\n[[node]]\nname = \"n\"\nmain_memory = { gb = 1.0 }\n";
+
+#[test]
+fn platforms_that_cannot_work_are_refused_before_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            format!("{NODE}disk = {{ bandwidth_mb_s = 0.0 }}\n"),
+            "node[0].disk.bandwidth_mb_s",
+        ),
+        (
+            format!(
+                "{NODE}disk = {{ bandwidth_mb_s = 100.0 }}\n[[node.cpu]]\nname = \"c\"\nmodel = \"z80\"\n"
+            ),
+            "unknown device model `z80`",
+        ),
+        (
+            format!(
+                "{NODE}disk = {{ bandwidth_mb_s = 100.0 }}\n[[node.cpu]]\nname = \"c\"\nmodel = \"i7-4770k\"\n[[node.gpu]]\nname = \"g\"\nmodel = \"gtx-580\"\nmemory = {{ gb = 1e-9 }}\n"
+            ),
+            "node[0].gpu[0].memory",
+        ),
+        (
+            format!("{NODE}[[node.cpu]]\nname = \"c\"\nmodel = \"i7-4770k\"\n"),
+            "no path to any disk",
+        ),
+        ("description = \"t\"\n[[node]\n".to_owned(), "p.toml:2"),
+    ];
+    for (body, needle) in cases {
+        assert_refused(&run_on(&platform_file(dir.path(), &body), &[]), &[needle]);
+    }
+}
+
+#[test]
+fn unknown_names_list_the_known_ones() {
+    assert_refused(
+        &run_on("workstation", &["--scheduler", "magic"]),
+        &["magic", "work-queue"],
+    );
+    assert_refused(
+        &run_on("workstation", &["--composition", "9gpu"]),
+        &["9gpu", "2cpu+4gpu"],
+    );
+    assert_refused(
+        &run_on("mainframe", &[]),
+        &["mainframe", "workstation", "cluster8h"],
+    );
+}

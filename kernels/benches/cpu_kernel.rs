@@ -1,6 +1,8 @@
 //! Rays per second of the CPU kernel on the kitchen: camera rays and diffuse-bounce rays,
 //! against the whole scene and as block-local batches (each ray against the first block on
-//! its list) for a few block counts, on one thread and on every core.
+//! its list) for a few block counts, on one thread and on every core. Beside it, obvhs's own
+//! CWBVH traversal (`CwBvh::ray_traverse`, uncounted) on the same rays and BVH, one thread,
+//! so that the ratio of the two is measured in one run.
 //!
 //! `cargo bench -p kernels --bench cpu_kernel`; criterion prints each case's throughput in
 //! elements (rays) per second.
@@ -10,6 +12,7 @@ use std::f32::consts::PI;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::{Vec3, Vec3A};
 use kernels::{CpuKernel, IntersectKernel, KernelHit, KernelRay};
+use obvhs::ray::{Ray, RayHit};
 use scenes::kitchen::kitchen;
 use scenes::{BlockSet, Subdivision};
 
@@ -89,6 +92,30 @@ fn bench(c: &mut Criterion) {
     for (kind, rays) in [("camera", &camera), ("diffuse", &diffuse)] {
         let mut group = c.benchmark_group(format!("cpu_kernel/{kind}"));
         group.sample_size(10);
+        group.throughput(Throughput::Elements(rays.len() as u64));
+        let block = &whole.blocks[0];
+        group.bench_function(
+            BenchmarkId::new("obvhs_ray_traverse/threads=1", "blocks=1"),
+            |b| {
+                b.iter(|| {
+                    let mut found = 0u32;
+                    for ray in rays.iter() {
+                        let ray = Ray::new(
+                            Vec3A::from(ray.origin),
+                            Vec3A::from(ray.direction),
+                            ray.tmin,
+                            ray.tmax,
+                        );
+                        let mut hit = RayHit::none();
+                        found +=
+                            u32::from(block.bvh.ray_traverse(ray, &mut hit, |r, id| {
+                                block.triangles[id].intersect(r)
+                            }));
+                    }
+                    found
+                })
+            },
+        );
         for &threads in &thread_counts {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)

@@ -1,15 +1,30 @@
-//! Scheduling for out-of-core ray batching: what a scheduler sees of the path tracer's work.
+//! Scheduling for out-of-core ray batching.
 //!
 //! A scheduler knows nothing of geometry: it sees jobs by kind, block ids, byte sizes and ray
-//! counts. This crate grows the device graph, the timing model and the policies; for now it
-//! names the kinds of job the path tracer creates.
+//! counts, and the device connectivity graph ([`dcg`]) of a [`platform`]: compute devices,
+//! memories and the channels between them. It answers with [`Assignment`]s: a job for a device
+//! and the transfers, as paths through the graph, that bring its data there. The
+//! [`TimingModel`] is what schedulers believe about durations; the engine knows the truth.
+//!
+//! Every policy is one file under [`policies`] and one line in [`registry`].
 #![warn(missing_docs)]
 
-/// The kinds of E-job (execution job) the path tracer creates.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum JobKind {
-    /// RayIntersect: closest-hit intersection of a block's radiance ray queue.
-    RayIntersect,
-    /// ShadowRayIntersect: any-hit test of a block's shadow ray queue.
-    ShadowRayIntersect,
-}
+pub mod dcg;
+pub mod job;
+pub mod platform;
+pub mod policies;
+pub mod registry;
+pub mod residency;
+pub mod scheduler;
+pub mod time;
+pub mod timing;
+
+pub use dcg::{ChannelId, Dcg, DeviceId, MemoryId};
+pub use job::{BlockId, ChunkId, Datum, JobId, JobKind};
+pub use residency::Residency;
+pub use scheduler::{
+    Assignment, DevicePlan, DeviceState, PendingJob, RayChunk, Scheduler, SchedulerView,
+    TransferPlan,
+};
+pub use time::SimTime;
+pub use timing::TimingModel;

@@ -3,4 +3,5 @@
 mod blocked_matches_in_core;
 mod common;
 mod determinism;
+mod engine;
 mod white_furnace;

@@ -3,6 +3,8 @@
 use std::io::Write;
 
 use scenes::catalog::SCENES;
+use schedulers::platform::{Platform, SHIPPED};
+use schedulers::registry::POLICIES;
 
 /// Prints the known names with a line each.
 pub fn print(out: &mut impl Write) {
@@ -11,17 +13,35 @@ pub fn print(out: &mut impl Write) {
         "scenes (or a path to a .obj, .obj.zst or .toml scene file):"
     );
     for (name, description) in SCENES {
-        let _ = writeln!(out, "  {name:<10} {description}");
+        let _ = writeln!(out, "  {name:<12} {description}");
+    }
+    let _ = writeln!(out, "schedulers:");
+    for p in POLICIES {
+        let _ = writeln!(out, "  {:<12} {}", p.name, p.description);
+    }
+    let _ = writeln!(
+        out,
+        "platforms (or a path to a platform .toml file), with their compositions:"
+    );
+    for (name, _) in SHIPPED {
+        let platform = Platform::load(name).expect("shipped platforms parse");
+        let _ = writeln!(out, "  {name:<12} {}", platform.description);
+        let _ = writeln!(
+            out,
+            "  {:<12} compositions: {}",
+            "",
+            platform.compositions().join(", ")
+        );
     }
     let _ = writeln!(out, "subdivisions:");
     let _ = writeln!(
         out,
-        "  {:<10} kd-tree over triangle centroids, median splits of the largest block",
+        "  {:<12} kd-tree over triangle centroids, median splits of the largest block",
         "kdtree"
     );
     let _ = writeln!(
         out,
-        "  {:<10} uniform grid over the scene bounds; empty cells dropped",
+        "  {:<12} uniform grid over the scene bounds; empty cells dropped",
         "grid"
     );
 }

@@ -1,7 +1,9 @@
 //! The `harness` command line.
 
+mod args;
 mod list;
 mod render;
+mod run;
 
 use std::ffi::OsString;
 use std::io::Write;
@@ -20,7 +22,9 @@ struct Cli {
 enum Command {
     /// Renders a scene, in core or as SceneData block queues, and writes PNG, PFM and a summary.
     Render(render::RenderArgs),
-    /// Lists what can be chosen: scenes and subdivisions.
+    /// Runs one scheduler on one platform composition in the simulated engine.
+    Run(run::RunArgs),
+    /// Lists what can be chosen: scenes, schedulers, platforms and subdivisions.
     List,
 }
 
@@ -40,6 +44,7 @@ where
     };
     let result = match cli.command {
         Command::Render(args) => render::run(&args),
+        Command::Run(args) => run::run(&args),
         Command::List => {
             list::print(&mut std::io::stdout().lock());
             Ok(())

@@ -3,10 +3,9 @@
 //! random numbers and fixed-point accumulation, so every order of work renders the same bits.
 //!
 //! It runs two ways: [`reference::render_in_core`], path by path against one BVH over the
-//! whole scene, and as jobs on SceneData blocks ([`jobs`]), of which [`blocked`] is the plain
-//! sequential execution.
+//! whole scene, and as jobs on SceneData blocks ([`jobs`]), which the engine schedules on
+//! devices; `harness render --blocks` is the engine on one CPU device.
 
-pub mod blocked;
 pub mod film;
 pub mod jobs;
 pub mod reference;

@@ -1,5 +1,7 @@
 //! The rays of the path tracer as work items, and the per-block queues that hold them.
 
+use std::sync::Arc;
+
 use glam::{Vec3, Vec3A};
 use scenes::BlockId;
 use scenes::blocks::BlockPlace;
@@ -54,24 +56,56 @@ pub struct SurfaceHit {
     pub material: u32,
 }
 
+/// A ray's blocks in the order it meets them (computed once, when the ray is created, from
+/// the replicated top level), and its place among them: the block it waits for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlockList {
+    places: Arc<[BlockPlace]>,
+    position: usize,
+}
+
+impl BlockList {
+    /// Returns the list placed at its first block, or `None` when it is empty.
+    pub fn new(places: &[BlockPlace]) -> Option<Self> {
+        (!places.is_empty()).then(|| Self {
+            places: places.into(),
+            position: 0,
+        })
+    }
+
+    /// Returns the block the ray waits for.
+    pub fn block(&self) -> BlockId {
+        self.places[self.position].block
+    }
+
+    /// Returns the list placed at the next block, if the ray enters it within `tmax`.
+    pub fn next(&self, tmax: f32) -> Option<Self> {
+        let next = self.places.get(self.position + 1)?;
+        (next.entry <= tmax).then(|| Self {
+            places: Arc::clone(&self.places),
+            position: self.position + 1,
+        })
+    }
+}
+
 /// A radiance ray waiting in the queue of the block at its place.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct RayWorkItem {
     /// The path segment.
     pub ray: PathRay,
     /// The closest hit so far.
     pub hit: Option<SurfaceHit>,
-    /// Its place in its block list: the block it waits for.
-    pub place: BlockPlace,
+    /// Its block list and place.
+    pub blocks: BlockList,
 }
 
 /// A shadow ray waiting in the queue of the block at its place.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ShadowWorkItem {
     /// The shadow ray.
     pub ray: ShadowRay,
-    /// Its place in its block list: the block it waits for.
-    pub place: BlockPlace,
+    /// Its block list and place.
+    pub blocks: BlockList,
 }
 
 /// Work items waiting for one block.

@@ -1,0 +1,98 @@
+//! Arguments shared by the commands that render: the scene and the image.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use scenes::catalog::{SceneOptions, load_scene};
+use scenes::{Scene, Subdivision};
+
+use crate::error::HarnessError;
+use crate::tracer::shading::RenderSettings;
+
+/// Which scene, and its parameters.
+#[derive(Args, Debug, Clone)]
+pub struct SceneArgs {
+    /// Scene: a name from `harness list`, or a .obj, .obj.zst or .toml file.
+    #[arg(long, default_value = "cornell")]
+    pub scene: String,
+    /// Triangle count of a procedural scene.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub triangles: Option<u64>,
+    /// Layout seed of a procedural scene.
+    #[arg(long, default_value_t = 1)]
+    pub scene_seed: u64,
+    /// Path of kitchen.obj.zst, instead of $HARNESS_KITCHEN or a search of the cargo registry.
+    #[arg(long)]
+    pub kitchen: Option<PathBuf>,
+    /// How blocks are cut: kdtree or grid.
+    #[arg(long, default_value = "kdtree")]
+    pub subdivision: Subdivision,
+    /// Worker threads for the kernels (all cores by default).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+}
+
+impl SceneArgs {
+    /// Loads the scene.
+    pub fn load(&self) -> Result<Scene, HarnessError> {
+        let options = SceneOptions {
+            triangles: self.triangles.map(|t| t as usize),
+            scene_seed: self.scene_seed,
+            kitchen: self.kitchen.clone(),
+        };
+        Ok(load_scene(&self.scene, &options)?)
+    }
+}
+
+/// The image: size, samples, depth and seed.
+#[derive(Args, Debug, Clone)]
+pub struct ImageArgs {
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    pub height: u32,
+    /// Samples per pixel.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    pub spp: u32,
+    /// Maximum radiance rays per path, the camera ray included.
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=64))]
+    pub depth: u32,
+    /// Seed of the random numbers.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Exposure applied before tone mapping the PNG.
+    #[arg(long, default_value_t = 1.0)]
+    pub exposure: f32,
+}
+
+impl ImageArgs {
+    /// Returns the render settings.
+    pub fn settings(&self) -> Result<RenderSettings, HarnessError> {
+        if !(self.exposure.is_finite() && self.exposure > 0.0) {
+            return Err(HarnessError::Argument {
+                name: "exposure".into(),
+                message: "must be a positive number".into(),
+            });
+        }
+        Ok(RenderSettings {
+            width: self.width,
+            height: self.height,
+            spp: self.spp,
+            max_depth: self.depth,
+            seed: self.seed,
+        })
+    }
+}
+
+/// Checks that an image path ends in `.png`.
+pub fn check_png(name: &str, path: &std::path::Path) -> Result<(), HarnessError> {
+    if path.extension().is_none_or(|e| e != "png") {
+        return Err(HarnessError::Argument {
+            name: name.into(),
+            message: format!("{} does not end in .png", path.display()),
+        });
+    }
+    Ok(())
+}

@@ -1,0 +1,134 @@
+//! `harness run`: one scheduler on one platform composition, simulated.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use schedulers::platform::{Capacity, Overrides};
+
+use super::args::{ImageArgs, SceneArgs, check_png};
+use crate::engine::trace::chrome_trace;
+use crate::error::HarnessError;
+use crate::output::image::write_images;
+use crate::output::write_atomically;
+use crate::run::{RunRequest, run_scene};
+
+/// Arguments of `harness run`.
+#[derive(Args, Debug)]
+pub struct RunArgs {
+    #[command(flatten)]
+    scene: SceneArgs,
+    #[command(flatten)]
+    image: ImageArgs,
+    /// Platform: a name from `harness list`, or a platform .toml file.
+    #[arg(long, default_value = "workstation")]
+    platform: String,
+    /// Composition of the platform (its largest when omitted).
+    #[arg(long)]
+    composition: Option<String>,
+    /// Scheduler: a name from `harness list`.
+    #[arg(long, default_value = "work-queue")]
+    scheduler: String,
+    /// SceneData blocks.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    blocks: u32,
+    /// Every GPU memory holds this many (largest) blocks, overriding the platform.
+    #[arg(long)]
+    gpu_memory_blocks: Option<f64>,
+    /// Every main memory holds this many (largest) blocks, overriding the platform.
+    #[arg(long)]
+    main_memory_blocks: Option<f64>,
+    /// LAN bandwidth in MB/s, overriding the platform.
+    #[arg(long)]
+    lan_mb_s: Option<f64>,
+    /// Relative standard deviation of seeded noise on job durations (0: exact).
+    #[arg(long, default_value_t = 0.0)]
+    noise: f64,
+    /// A JSON summary to write.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+    /// A PNG of the image to write (a PFM beside it).
+    #[arg(long)]
+    image_out: Option<PathBuf>,
+    /// A Chrome trace-event JSON of every job and transfer (opens in Perfetto).
+    #[arg(long)]
+    trace: Option<PathBuf>,
+}
+
+/// Runs the engine and writes the outputs.
+pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
+    if let Some(path) = &args.image_out {
+        check_png("image-out", path)?;
+    }
+    if !(args.noise.is_finite() && (0.0..=10.0).contains(&args.noise)) {
+        return Err(HarnessError::Argument {
+            name: "noise".into(),
+            message: "must be in [0, 10]".into(),
+        });
+    }
+    for (name, value) in [
+        ("gpu-memory-blocks", args.gpu_memory_blocks),
+        ("main-memory-blocks", args.main_memory_blocks),
+        ("lan-mb-s", args.lan_mb_s),
+    ] {
+        if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
+            return Err(HarnessError::Argument {
+                name: name.into(),
+                message: "must be positive".into(),
+            });
+        }
+    }
+    schedulers::registry::build(&args.scheduler).map_err(HarnessError::UnknownScheduler)?;
+    let settings = args.image.settings()?;
+    let scene = args.scene.load()?;
+    let request = RunRequest {
+        settings,
+        blocks: args.blocks as usize,
+        subdivision: args.scene.subdivision,
+        platform: args.platform.clone(),
+        composition: args.composition.clone(),
+        scheduler: args.scheduler.clone(),
+        overrides: Overrides {
+            gpu_memory: args.gpu_memory_blocks.map(Capacity::blocks),
+            main_memory: args.main_memory_blocks.map(Capacity::blocks),
+            lan_bandwidth_mb_s: args.lan_mb_s,
+        },
+        noise: args.noise,
+        threads: args.scene.threads.map(|t| t as usize),
+        record_spans: args.trace.is_some(),
+    };
+    let result = run_scene(&scene, &request)?;
+    let s = &result.summary;
+    eprintln!(
+        "{} on {}/{} with {}: frame {:.4} s simulated, {:.2} M rays/s; {} jobs, {:.1} MB moved, stall {:.4} s; wall {:.2} s; image {}",
+        s.scene,
+        s.platform,
+        s.composition,
+        s.scheduler,
+        s.frame_time_s,
+        s.throughput_rays_per_s / 1e6,
+        s.jobs,
+        s.bytes_moved as f64 / 1e6,
+        s.fetch_stall_s,
+        s.wall_s,
+        &s.image_hash[..16]
+    );
+    if let Some(path) = &args.image_out {
+        write_images(
+            path,
+            &result.run.film.radiance(settings.spp),
+            settings.width,
+            settings.height,
+            args.image.exposure,
+        )?;
+    }
+    if let Some(path) = &args.trace {
+        write_atomically(path, &chrome_trace(&result.run.tracks, &result.run.spans))?;
+    }
+    if let Some(path) = &args.summary {
+        write_atomically(
+            path,
+            &serde_json::to_vec_pretty(s).expect("summaries serialise"),
+        )?;
+    }
+    Ok(())
+}

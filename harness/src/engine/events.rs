@@ -1,0 +1,61 @@
+//! The event queue of the simulation. Same-time events are handled in the order they were
+//! scheduled (a sequence number breaks ties), so a run is deterministic.
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use schedulers::{DeviceId, JobId, SimTime};
+
+/// Something that happens at an instant.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Event {
+    /// The job running on the device ends.
+    JobDone(DeviceId),
+    /// A hop of a job's transfer lands.
+    TransferDone {
+        /// The device the job is planned on.
+        device: DeviceId,
+        /// The job.
+        job: JobId,
+        /// Index of the transfer in the job's list.
+        transfer: usize,
+    },
+    /// A device's framebuffer hop lands (AdditiveCompose).
+    FilmDone(DeviceId),
+}
+
+/// Events ordered by (time, scheduling order).
+#[derive(Default)]
+pub struct EventQueue {
+    heap: BinaryHeap<Reverse<(SimTime, u64, Event)>>,
+    sequence: u64,
+    handled: u64,
+}
+
+impl EventQueue {
+    /// Schedules an event.
+    pub fn push(&mut self, time: SimTime, event: Event) {
+        self.heap.push(Reverse((time, self.sequence, event)));
+        self.sequence += 1;
+    }
+
+    /// Returns the time of the next event.
+    pub fn next_time(&self) -> Option<SimTime> {
+        self.heap.peek().map(|Reverse((t, _, _))| *t)
+    }
+
+    /// Removes and returns the next event if it happens at `time`.
+    pub fn pop_at(&mut self, time: SimTime) -> Option<Event> {
+        if self.next_time() == Some(time) {
+            self.handled += 1;
+            self.heap.pop().map(|Reverse((_, _, e))| e)
+        } else {
+            None
+        }
+    }
+
+    /// Returns the number of events handled so far.
+    pub fn handled(&self) -> u64 {
+        self.handled
+    }
+}

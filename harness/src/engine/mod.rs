@@ -1,0 +1,915 @@
+//! The engine, simulate mode: virtual time, discrete events, deterministic.
+//!
+//! The kernels really run, on this machine, to produce the real rays; time comes from the
+//! device models applied to the kernels' work counters. Each compute device runs one job at a
+//! time, each medium moves one transfer at a time, memories hold blocks within their capacity
+//! (LRU eviction of unpinned blocks), and a GPU that cannot overlap copies with kernels is busy
+//! during its transfers. When no ray is left, every device's framebuffer travels to the client
+//! and is summed (AdditiveCompose); the frame ends when the last one lands.
+//!
+//! Same-time events are handled in the order they were scheduled; within an instant the
+//! engine starts transfers and jobs device by device in id order, each device's planned jobs
+//! in plan order. The scheduler is called after the events of an instant, when a device has
+//! nothing to do while jobs wait or when new jobs have arrived.
+
+mod events;
+pub mod state;
+pub mod trace;
+
+use std::collections::{BTreeMap, VecDeque};
+use std::time::Instant;
+
+use schedulers::dcg::{ChannelKind, MemoryKind};
+use schedulers::platform::PlatformInstance;
+use schedulers::{
+    BlockId, ChunkId, Datum, DeviceId, DevicePlan, DeviceState, JobId, JobKind, MemoryId,
+    PendingJob, Residency, Scheduler, SchedulerView, SimTime, TimingModel,
+};
+
+use crate::error::HarnessError;
+use crate::tracer::film::Film;
+use crate::tracer::jobs::{
+    JobContext, JobOutput, camera_rays, ray_intersect, shadow_ray_intersect,
+};
+use crate::tracer::stats::RayStats;
+use events::{Event, EventQueue};
+use state::{Chunk, DeviceRuntime, FilmTransfer, Items, Job, Planned, Running, Transfer};
+use trace::Span;
+
+/// Events after which a run is declared stuck.
+const MAX_EVENTS: u64 = 200_000_000;
+
+/// What a simulated run needs.
+pub struct EngineSetup<'a> {
+    /// Blocks, shading and kernel.
+    pub ctx: JobContext<'a>,
+    /// The platform composition, sized for the scene.
+    pub platform: &'a PlatformInstance,
+    /// The policy.
+    pub scheduler: Box<dyn Scheduler>,
+    /// Relative standard deviation of the seeded noise on job durations (0: exact).
+    pub noise: f64,
+    /// Seed of that noise.
+    pub noise_seed: u64,
+    /// Whether to record every job and transfer as a span.
+    pub record_spans: bool,
+}
+
+/// What a simulated run measured.
+#[derive(Debug)]
+pub struct EngineRun {
+    /// The composed image.
+    pub film: Film,
+    /// Ray counters.
+    pub stats: RayStats,
+    /// Simulated frame time, AdditiveCompose included.
+    pub frame_time: SimTime,
+    /// Simulated seconds of AdditiveCompose (from the last job's end to the last framebuffer's arrival).
+    pub compose_s: f64,
+    /// Bytes moved per channel kind.
+    pub bytes_moved: BTreeMap<ChannelKind, u64>,
+    /// Seconds devices' next jobs waited for their data, summed over devices.
+    pub fetch_stall_s: f64,
+    /// Per device: name and share of the frame time it spent running jobs.
+    pub utilisation: Vec<(String, f64)>,
+    /// Per memory: name and the most bytes of blocks it held.
+    pub peak_resident: Vec<(String, u64)>,
+    /// Blocks evicted.
+    pub evictions: u64,
+    /// E-jobs run.
+    pub jobs: u64,
+    /// Events handled.
+    pub events: u64,
+    /// Wall seconds inside the scheduler.
+    pub scheduler_wall_s: f64,
+    /// Wall seconds inside the intersection kernels.
+    pub kernel_wall_s: f64,
+    /// Wall seconds inside the jobs (kernels plus the shading and routing they feed).
+    pub job_wall_s: f64,
+    /// Track names (devices, then media), for traces.
+    pub tracks: Vec<String>,
+    /// Spans, if recorded.
+    pub spans: Vec<Span>,
+}
+
+/// Runs one frame.
+pub fn simulate(setup: EngineSetup) -> Result<EngineRun, HarnessError> {
+    let mut engine = Engine::new(setup);
+    engine.run()?;
+    engine.finish()
+}
+
+struct Engine<'a> {
+    ctx: JobContext<'a>,
+    platform: &'a PlatformInstance,
+    scheduler: Box<dyn Scheduler>,
+    noise: f64,
+    noise_seed: u64,
+    record_spans: bool,
+    now: SimTime,
+    events: EventQueue,
+    timing: TimingModel,
+    residency: Residency,
+    pending: BTreeMap<JobId, Job>,
+    /// The pending job that new rays join, per kind and block.
+    open: [Vec<Option<JobId>>; 2],
+    next_job: u64,
+    next_chunk: u64,
+    devices: Vec<DeviceRuntime>,
+    media_busy_until: Vec<SimTime>,
+    client_film: Film,
+    films: Vec<(DeviceId, FilmTransfer)>,
+    compose_started: Option<SimTime>,
+    new_jobs: bool,
+    stats: RayStats,
+    bytes_moved: BTreeMap<ChannelKind, u64>,
+    evictions: u64,
+    jobs_run: u64,
+    scheduler_wall_s: f64,
+    kernel_wall_s: f64,
+    job_wall_s: f64,
+    tracks: Vec<String>,
+    spans: Vec<Span>,
+}
+
+impl<'a> Engine<'a> {
+    fn new(setup: EngineSetup<'a>) -> Self {
+        let dcg = &setup.platform.dcg;
+        let blocks = setup.ctx.blocks.blocks.len();
+        let settings = setup.ctx.shading.settings;
+        let block_bytes: Vec<u64> = setup
+            .ctx
+            .blocks
+            .blocks
+            .iter()
+            .map(|b| b.byte_size())
+            .collect();
+        let mut tracks: Vec<String> = dcg.devices.iter().map(|d| d.name.clone()).collect();
+        tracks.extend((0..dcg.media).map(|m| medium_name(setup.platform, m)));
+        Self {
+            ctx: setup.ctx,
+            platform: setup.platform,
+            scheduler: setup.scheduler,
+            noise: setup.noise,
+            noise_seed: setup.noise_seed,
+            record_spans: setup.record_spans,
+            now: SimTime::ZERO,
+            events: EventQueue::default(),
+            timing: TimingModel::new(&setup.platform.costs, blocks),
+            residency: Residency::new(dcg, block_bytes),
+            pending: BTreeMap::new(),
+            open: [vec![None; blocks], vec![None; blocks]],
+            next_job: 0,
+            next_chunk: 0,
+            devices: dcg
+                .devices
+                .iter()
+                .map(|_| DeviceRuntime {
+                    plan: VecDeque::new(),
+                    running: None,
+                    estimated_end: SimTime::ZERO,
+                    copy_busy_until: SimTime::ZERO,
+                    film: Film::new(settings.width, settings.height),
+                    busy_s: 0.0,
+                    waiting_since: None,
+                    stall_s: 0.0,
+                })
+                .collect(),
+            media_busy_until: vec![SimTime::ZERO; dcg.media as usize],
+            client_film: Film::new(settings.width, settings.height),
+            films: Vec::new(),
+            compose_started: None,
+            new_jobs: false,
+            stats: RayStats::default(),
+            bytes_moved: BTreeMap::new(),
+            evictions: 0,
+            jobs_run: 0,
+            scheduler_wall_s: 0.0,
+            kernel_wall_s: 0.0,
+            job_wall_s: 0.0,
+            tracks,
+            spans: Vec::new(),
+        }
+    }
+
+    /// The client creates every sample's camera rays at time zero, on its memory.
+    fn create_camera_rays(&mut self) {
+        let client = self.platform.dcg.client;
+        for sample in 0..self.ctx.shading.settings.spp {
+            let output = camera_rays(&self.ctx, sample);
+            self.deliver(output, client, None);
+        }
+    }
+
+    /// Adds a job's output: deposits to the framebuffer of `device` (the client's when
+    /// `None`), counters, and its rays as chunks on `memory`.
+    fn deliver(
+        &mut self,
+        output: JobOutput,
+        memory: MemoryId,
+        device: Option<usize>,
+    ) -> Vec<(JobKind, BlockId, u64)> {
+        let film = match device {
+            Some(d) => &mut self.devices[d].film,
+            None => &mut self.client_film,
+        };
+        output.deposits.iter().for_each(|d| film.add(d));
+        self.stats.add(&output.stats);
+        let mut summary = Vec::new();
+        for (block, items) in output
+            .rays
+            .into_iter()
+            .enumerate()
+            .filter(|(_, r)| !r.is_empty())
+        {
+            summary.push((
+                JobKind::RayIntersect,
+                BlockId(block as u32),
+                items.len() as u64,
+            ));
+            self.add_chunk(
+                JobKind::RayIntersect,
+                BlockId(block as u32),
+                memory,
+                Items::Rays(items),
+            );
+        }
+        for (block, items) in output
+            .shadows
+            .into_iter()
+            .enumerate()
+            .filter(|(_, s)| !s.is_empty())
+        {
+            summary.push((
+                JobKind::ShadowRayIntersect,
+                BlockId(block as u32),
+                items.len() as u64,
+            ));
+            self.add_chunk(
+                JobKind::ShadowRayIntersect,
+                BlockId(block as u32),
+                memory,
+                Items::Shadows(items),
+            );
+        }
+        summary
+    }
+
+    /// Queues a chunk at its block: it joins the block's open pending job, or opens one.
+    fn add_chunk(&mut self, kind: JobKind, block: BlockId, memory: MemoryId, items: Items) {
+        let chunk = Chunk {
+            id: ChunkId(self.next_chunk),
+            memory,
+            items,
+        };
+        self.next_chunk += 1;
+        self.new_jobs = true;
+        let open = &mut self.open[kind.index()][block.0 as usize];
+        if let Some(job) = open.and_then(|id| self.pending.get_mut(&id)) {
+            job.chunks.push(chunk);
+            return;
+        }
+        let id = JobId(self.next_job);
+        self.next_job += 1;
+        *open = Some(id);
+        self.pending.insert(
+            id,
+            Job {
+                id,
+                kind,
+                block,
+                chunks: vec![chunk],
+                created: self.now,
+            },
+        );
+    }
+
+    fn run(&mut self) -> Result<(), HarnessError> {
+        self.create_camera_rays();
+        loop {
+            self.advance()?;
+            if self.new_jobs
+                || (!self.pending.is_empty()
+                    && self
+                        .devices
+                        .iter()
+                        .any(|d| d.running.is_none() && d.plan.is_empty()))
+            {
+                self.new_jobs = false;
+                self.call_scheduler()?;
+                self.advance()?;
+            }
+            if self.compose_started.is_none() && self.drained() {
+                self.start_compose();
+                self.advance()?;
+            }
+            let Some(time) = self.events.next_time() else {
+                break;
+            };
+            self.now = time;
+            while let Some(event) = self.events.pop_at(time) {
+                self.handle(event)?;
+            }
+            if self.events.handled() > MAX_EVENTS {
+                return Err(self.stuck("the event bound was reached"));
+            }
+        }
+        if !self.drained() || self.films.iter().any(|(_, f)| f.hop < f.path.len()) {
+            return Err(self.stuck("no event is pending"));
+        }
+        Ok(())
+    }
+
+    /// Returns true when no job waits, is planned or runs.
+    fn drained(&self) -> bool {
+        self.pending.is_empty()
+            && self
+                .devices
+                .iter()
+                .all(|d| d.running.is_none() && d.plan.is_empty())
+    }
+
+    fn stuck(&self, why: &str) -> HarnessError {
+        let planned: usize = self.devices.iter().map(|d| d.plan.len()).sum();
+        HarnessError::Engine(format!(
+            "run stalled at {}: {why}, but {} jobs wait and {planned} are planned (scheduler left devices idle forever)",
+            self.now,
+            self.pending.len()
+        ))
+    }
+
+    fn view_and_schedule(&mut self) -> Vec<DevicePlan> {
+        let pending: Vec<PendingJob> = self.pending.values().map(Job::view).collect();
+        let planned_jobs: Vec<PendingJob> = self
+            .devices
+            .iter()
+            .flat_map(|d| d.plan.iter().filter(|p| !p.started()).map(|p| p.job.view()))
+            .collect();
+        let devices: Vec<DeviceState> = self
+            .devices
+            .iter()
+            .map(|d| DeviceState {
+                running: d.running.as_ref().map(|r| r.view.id),
+                busy_until: if d.running.is_some() {
+                    d.estimated_end.max(self.now)
+                } else {
+                    self.now
+                },
+                planned: d.plan.iter().map(|p| p.job.id).collect(),
+            })
+            .collect();
+        let view = SchedulerView {
+            now: self.now,
+            dcg: &self.platform.dcg,
+            timing: &self.timing,
+            residency: &self.residency,
+            devices: &devices,
+            media_busy_until: &self.media_busy_until,
+            pending: &pending,
+            planned_jobs: &planned_jobs,
+        };
+        self.scheduler.schedule(&view)
+    }
+
+    fn call_scheduler(&mut self) -> Result<(), HarnessError> {
+        let start = Instant::now();
+        let plans = self.view_and_schedule();
+        self.scheduler_wall_s += start.elapsed().as_secs_f64();
+        self.apply(plans)
+    }
+
+    /// Replaces the unstarted plans of the devices named, after checking every assignment.
+    fn apply(&mut self, plans: Vec<DevicePlan>) -> Result<(), HarnessError> {
+        let bad = |m: String| HarnessError::Scheduler(m);
+        for plan in &plans {
+            let d = plan.device.0 as usize;
+            if d >= self.devices.len() {
+                return Err(bad(format!("plan for unknown device {d}")));
+            }
+            let old = std::mem::take(&mut self.devices[d].plan);
+            for planned in old {
+                if planned.started() {
+                    self.devices[d].plan.push_back(planned);
+                } else {
+                    for &(m, b) in &planned.pins {
+                        self.residency.unpin(m, b);
+                    }
+                    self.pending.insert(planned.job.id, planned.job);
+                }
+            }
+        }
+        for plan in plans {
+            let device = self.platform.dcg.device(plan.device).clone();
+            for assignment in plan.jobs {
+                let mut job = self.pending.remove(&assignment.job).ok_or_else(|| {
+                    bad(format!("job {} assigned to {} is not waiting (unknown, running, or assigned twice)", assignment.job.0, device.name))
+                })?;
+                for open in &mut self.open[job.kind.index()] {
+                    if *open == Some(job.id) {
+                        *open = None;
+                    }
+                }
+                let target = device.memory;
+                let mut pins = Vec::new();
+                let block_transfer = assignment
+                    .transfers
+                    .iter()
+                    .find(|t| t.datum == Datum::Block(job.block));
+                let block_there = self.residency.holds(target, job.block)
+                    || self.residency.arriving(target, job.block).is_some();
+                match (block_there, block_transfer) {
+                    (true, _) => {
+                        self.residency.pin(target, job.block);
+                        pins.push((target, job.block));
+                    }
+                    (false, Some(t)) => {
+                        let source = t
+                            .path
+                            .first()
+                            .map(|&c| self.platform.dcg.channel(c).from)
+                            .unwrap_or(target);
+                        let source_ok = self.residency.holds(source, job.block)
+                            || self.residency.arriving(source, job.block).is_some();
+                        if !source_ok || !self.platform.dcg.is_path(&t.path, source, target) {
+                            return Err(bad(format!(
+                                "job {}: the block's path does not lead from a holder to {}",
+                                job.id.0, device.name
+                            )));
+                        }
+                        if self.platform.dcg.memory(source).kind != MemoryKind::Disk {
+                            self.residency.pin(source, job.block);
+                            pins.push((source, job.block));
+                        }
+                    }
+                    (false, None) => {
+                        return Err(bad(format!(
+                            "job {}: block {} is not on {} and no transfer brings it",
+                            job.id.0, job.block.0, device.name
+                        )));
+                    }
+                }
+                for chunk in &job.chunks {
+                    let transfer = assignment
+                        .transfers
+                        .iter()
+                        .find(|t| t.datum == Datum::RayChunk(chunk.id));
+                    let ok = match transfer {
+                        Some(t) => self.platform.dcg.is_path(&t.path, chunk.memory, target),
+                        None => chunk.memory == target,
+                    };
+                    if !ok {
+                        return Err(bad(format!(
+                            "job {}: ray chunk {} has no path from its memory to {}",
+                            job.id.0, chunk.id.0, device.name
+                        )));
+                    }
+                }
+                job.chunks.sort_by_key(|c| c.id);
+                let transfers = assignment
+                    .transfers
+                    .into_iter()
+                    .map(|plan| Transfer {
+                        plan,
+                        hop: 0,
+                        in_flight: false,
+                    })
+                    .collect();
+                self.devices[device.id.0 as usize].plan.push_back(Planned {
+                    job,
+                    transfers,
+                    pins,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Starts every transfer hop and job that can start now, until nothing more can.
+    fn advance(&mut self) -> Result<(), HarnessError> {
+        loop {
+            let mut progressed = false;
+            for d in 0..self.devices.len() {
+                for p in 0..self.devices[d].plan.len() {
+                    for t in 0..self.devices[d].plan[p].transfers.len() {
+                        progressed |= self.try_hop(d, p, t);
+                    }
+                }
+                progressed |= self.try_start_job(d)?;
+            }
+            for f in 0..self.films.len() {
+                progressed |= self.try_film_hop(f);
+            }
+            if !progressed {
+                break;
+            }
+        }
+        for d in &mut self.devices {
+            if d.running.is_none() && !d.plan.is_empty() && d.waiting_since.is_none() {
+                d.waiting_since = Some(self.now);
+            }
+        }
+        Ok(())
+    }
+
+    /// Returns true when the channel's medium is free and, for a GPU that cannot overlap
+    /// copies, the GPU runs no job.
+    fn channel_ready(&self, channel: schedulers::ChannelId) -> bool {
+        let dcg = &self.platform.dcg;
+        let medium = dcg.channel(channel).medium.0 as usize;
+        if self.media_busy_until[medium] > self.now {
+            return false;
+        }
+        match dcg.blocking_device(channel) {
+            Some(gpu) => {
+                let g = &self.devices[gpu.0 as usize];
+                g.running.is_none() && g.copy_busy_until <= self.now
+            }
+            None => true,
+        }
+    }
+
+    /// Occupies a channel for `bytes` from now; returns the end.
+    fn occupy(
+        &mut self,
+        channel: schedulers::ChannelId,
+        bytes: u64,
+        name: String,
+        category: &str,
+    ) -> SimTime {
+        let dcg = &self.platform.dcg;
+        let c = dcg.channel(channel);
+        let end = self.now.after(c.transfer_time(bytes));
+        self.media_busy_until[c.medium.0 as usize] = end;
+        *self.bytes_moved.entry(c.kind).or_default() += bytes;
+        if let Some(gpu) = dcg.blocking_device(channel) {
+            self.devices[gpu.0 as usize].copy_busy_until = end;
+            self.span(dcg.device(gpu).name.clone(), "dummy".into(), "dummy", end);
+        }
+        let track = self.tracks[dcg.devices.len() + c.medium.0 as usize].clone();
+        self.span(track, name, category, end);
+        end
+    }
+
+    fn span(&mut self, track: String, name: String, category: &str, end: SimTime) {
+        if self.record_spans {
+            self.spans.push(Span {
+                track,
+                name,
+                category: category.into(),
+                start_s: self.now.secs(),
+                end_s: end.secs(),
+            });
+        }
+    }
+
+    /// Starts the next hop of transfer `t` of planned job `p` on device `d` if it can.
+    fn try_hop(&mut self, d: usize, p: usize, t: usize) -> bool {
+        let transfer = &self.devices[d].plan[p].transfers[t];
+        if transfer.in_flight || transfer.hop == transfer.plan.path.len() {
+            return false;
+        }
+        let channel = transfer.plan.path[transfer.hop];
+        let datum = transfer.plan.datum;
+        let last_hop = transfer.hop + 1 == transfer.plan.path.len();
+        let (from, to) = {
+            let c = self.platform.dcg.channel(channel);
+            (c.from, c.to)
+        };
+        let job_id = self.devices[d].plan[p].job.id;
+        let bytes = match datum {
+            Datum::Block(b) => {
+                if !self.residency.holds(from, b) {
+                    return false;
+                }
+                if self.residency.holds(to, b) {
+                    // Another transfer brought it meanwhile: this hop is done without moving.
+                    self.finish_block_hop(d, p, t, from, to, b, last_hop);
+                    return true;
+                }
+                if self.residency.arriving(to, b).is_some() || !self.channel_ready(channel) {
+                    return false;
+                }
+                let arrival = self.now.after(
+                    self.platform
+                        .dcg
+                        .channel(channel)
+                        .transfer_time(self.residency.block_bytes(b)),
+                );
+                match self.residency.reserve(to, b, arrival) {
+                    Ok(evicted) => self.evictions += evicted.len() as u64,
+                    Err(_) => return false,
+                }
+                self.residency.block_bytes(b)
+            }
+            Datum::RayChunk(id) => {
+                let chunk = self.devices[d].plan[p]
+                    .job
+                    .chunks
+                    .iter()
+                    .find(|c| c.id == id)
+                    .expect("validated");
+                if chunk.memory != from || !self.channel_ready(channel) {
+                    return false;
+                }
+                chunk.bytes()
+            }
+        };
+        let (name, category) = match datum {
+            Datum::Block(b) => (format!("block b{}", b.0), "block"),
+            Datum::RayChunk(_) => (format!("rays of job {}", job_id.0), "rays"),
+        };
+        let end = self.occupy(channel, bytes, name, category);
+        let transfer = &mut self.devices[d].plan[p].transfers[t];
+        transfer.in_flight = true;
+        self.events.push(
+            end,
+            Event::TransferDone {
+                device: DeviceId(d as u32),
+                job: job_id,
+                transfer: t,
+            },
+        );
+        true
+    }
+
+    /// Completes a block hop: the block is on `to`, pinned for the next hop or for the job;
+    /// the pin on `from` this plan held is released.
+    #[allow(clippy::too_many_arguments)]
+    fn finish_block_hop(
+        &mut self,
+        d: usize,
+        p: usize,
+        t: usize,
+        from: MemoryId,
+        to: MemoryId,
+        block: BlockId,
+        last_hop: bool,
+    ) {
+        self.residency.pin(to, block);
+        let planned = &mut self.devices[d].plan[p];
+        planned.pins.push((to, block));
+        if let Some(i) = planned.pins.iter().position(|&pin| pin == (from, block)) {
+            planned.pins.remove(i);
+            self.residency.unpin(from, block);
+        }
+        let transfer = &mut planned.transfers[t];
+        transfer.hop += 1;
+        debug_assert!(!last_hop || transfer.arrived());
+    }
+
+    fn handle(&mut self, event: Event) -> Result<(), HarnessError> {
+        match event {
+            Event::TransferDone {
+                device,
+                job,
+                transfer,
+            } => {
+                let d = device.0 as usize;
+                let p = self.devices[d]
+                    .plan
+                    .iter()
+                    .position(|pl| pl.job.id == job)
+                    .expect("started plans stay");
+                let tr = &mut self.devices[d].plan[p].transfers[transfer];
+                tr.in_flight = false;
+                let channel = tr.plan.path[tr.hop];
+                let last_hop = tr.hop + 1 == tr.plan.path.len();
+                let (from, to) = {
+                    let c = self.platform.dcg.channel(channel);
+                    (c.from, c.to)
+                };
+                match tr.plan.datum {
+                    Datum::Block(b) => {
+                        self.residency.land(to, b);
+                        self.finish_block_hop(d, p, transfer, from, to, b, last_hop);
+                    }
+                    Datum::RayChunk(id) => {
+                        tr.hop += 1;
+                        let chunk = self.devices[d].plan[p]
+                            .job
+                            .chunks
+                            .iter_mut()
+                            .find(|c| c.id == id)
+                            .expect("validated");
+                        chunk.memory = to;
+                    }
+                }
+            }
+            Event::JobDone(device) => self.finish_job(device.0 as usize),
+            Event::FilmDone(device) => {
+                let f = self
+                    .films
+                    .iter()
+                    .position(|(d, _)| *d == device)
+                    .expect("film in flight");
+                let film = &mut self.films[f].1;
+                film.in_flight = false;
+                film.hop += 1;
+                if film.hop == film.path.len() {
+                    self.client_film
+                        .add_film(&self.devices[device.0 as usize].film);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Starts the device's next planned job if it is idle and the job's data are there.
+    fn try_start_job(&mut self, d: usize) -> Result<bool, HarnessError> {
+        let device = self.platform.dcg.devices[d].clone();
+        let rt = &self.devices[d];
+        if rt.running.is_some() || rt.copy_busy_until > self.now {
+            return Ok(false);
+        }
+        let Some(head) = rt.plan.front() else {
+            return Ok(false);
+        };
+        let ready = head.transfers.iter().all(Transfer::arrived)
+            && self.residency.holds(device.memory, head.job.block)
+            && head.job.chunks.iter().all(|c| c.memory == device.memory);
+        if !ready {
+            return Ok(false);
+        }
+        let mut planned = self.devices[d].plan.pop_front().expect("head exists");
+        let view = planned.job.view();
+        let block = scenes::BlockId(planned.job.block.0);
+        let (rays, shadows) = planned.job.take_items();
+        let start = Instant::now();
+        let output = match view.kind {
+            JobKind::RayIntersect => ray_intersect(&self.ctx, block, &rays)?,
+            JobKind::ShadowRayIntersect => shadow_ray_intersect(&self.ctx, block, &shadows)?,
+        };
+        self.job_wall_s += start.elapsed().as_secs_f64();
+        self.kernel_wall_s += output.kernel_s;
+        let work = &output.stats.work;
+        let truth = self.platform.costs[d].duration(view.rays, work.nodes, work.triangles)
+            * self.noise_factor(view.id);
+        let end = self.now.after(truth);
+        self.residency.touch(device.memory, view.block);
+        let rt = &mut self.devices[d];
+        if let Some(since) = rt.waiting_since.take() {
+            rt.stall_s += (self.now - since).secs();
+        }
+        rt.estimated_end = self.now.after(
+            self.timing
+                .exec(device.id, view.kind, view.block, view.rays),
+        );
+        self.span(
+            device.name.clone(),
+            format!("{} b{}", view.kind.label(), view.block.0),
+            view.kind.label(),
+            end,
+        );
+        self.devices[d].running = Some(Running {
+            view,
+            output,
+            start: self.now,
+            pins: std::mem::take(&mut planned.pins),
+        });
+        self.events.push(end, Event::JobDone(device.id));
+        self.jobs_run += 1;
+        Ok(true)
+    }
+
+    /// Delivers a finished job's rays and deposits, refines the timing model, tells the policy.
+    fn finish_job(&mut self, d: usize) {
+        let running = self.devices[d].running.take().expect("a job runs");
+        let device = self.platform.dcg.devices[d].clone();
+        let seconds = (self.now - running.start).secs();
+        self.devices[d].busy_s += seconds;
+        self.timing.observe(
+            device.id,
+            running.view.kind,
+            running.view.block,
+            running.view.rays,
+            seconds,
+        );
+        for &(m, b) in &running.pins {
+            self.residency.unpin(m, b);
+        }
+        let outputs = self.deliver(running.output, device.memory, Some(d));
+        self.scheduler
+            .job_finished(&running.view, device.id, &outputs);
+    }
+
+    /// Returns the seeded noise factor of a job's duration: 1 + noise * N(0, 1), at least 0.05.
+    fn noise_factor(&self, job: JobId) -> f64 {
+        if self.noise == 0.0 {
+            return 1.0;
+        }
+        let key = crate::tracer::rng::PathKey {
+            seed: self.noise_seed,
+            pixel: job.0 as u32,
+            sample: (job.0 >> 32) as u32,
+        };
+        let (u, v) = (
+            f64::from(key.uniform(0, 0)).max(1e-9),
+            f64::from(key.uniform(0, 1)),
+        );
+        let gaussian = (-2.0 * u.ln()).sqrt() * (2.0 * std::f64::consts::PI * v).cos();
+        (1.0 + self.noise * gaussian).max(0.05)
+    }
+
+    /// AdditiveCompose: every device's framebuffer sets off for the client.
+    fn start_compose(&mut self) {
+        self.compose_started = Some(self.now);
+        let dcg = &self.platform.dcg;
+        let bytes = film_bytes(&self.client_film);
+        for device in &dcg.devices {
+            if device.memory == dcg.client {
+                self.client_film
+                    .add_film(&self.devices[device.id.0 as usize].film);
+            } else {
+                let (path, _) = dcg
+                    .fastest_path(&[device.memory], dcg.client, bytes)
+                    .expect("memories are connected");
+                self.films.push((
+                    device.id,
+                    FilmTransfer {
+                        path,
+                        hop: 0,
+                        in_flight: false,
+                    },
+                ));
+            }
+        }
+    }
+
+    fn try_film_hop(&mut self, f: usize) -> bool {
+        let (device, film) = &self.films[f];
+        if film.in_flight || film.hop == film.path.len() || !self.channel_ready(film.path[film.hop])
+        {
+            return false;
+        }
+        let (device, channel) = (*device, film.path[film.hop]);
+        let bytes = film_bytes(&self.client_film);
+        let end = self.occupy(
+            channel,
+            bytes,
+            format!("framebuffer of {}", self.platform.dcg.device(device).name),
+            "framebuffer",
+        );
+        self.films[f].1.in_flight = true;
+        self.events.push(end, Event::FilmDone(device));
+        true
+    }
+
+    fn finish(self) -> Result<EngineRun, HarnessError> {
+        self.stats.check_conservation()?;
+        let frame = self.now.secs().max(1e-12);
+        let dcg = &self.platform.dcg;
+        Ok(EngineRun {
+            frame_time: self.now,
+            compose_s: self.compose_started.map_or(0.0, |t| (self.now - t).secs()),
+            bytes_moved: self.bytes_moved,
+            fetch_stall_s: self.devices.iter().map(|d| d.stall_s).sum(),
+            utilisation: dcg
+                .devices
+                .iter()
+                .zip(&self.devices)
+                .map(|(d, rt)| (d.name.clone(), rt.busy_s / frame))
+                .collect(),
+            peak_resident: dcg
+                .memories
+                .iter()
+                .filter(|m| m.kind != MemoryKind::Disk)
+                .map(|m| (m.name.clone(), self.residency.peak(m.id)))
+                .collect(),
+            evictions: self.evictions,
+            jobs: self.jobs_run,
+            events: self.events.handled(),
+            scheduler_wall_s: self.scheduler_wall_s,
+            kernel_wall_s: self.kernel_wall_s,
+            job_wall_s: self.job_wall_s,
+            film: self.client_film,
+            stats: self.stats,
+            tracks: self.tracks,
+            spans: self.spans,
+        })
+    }
+}
+
+/// Bytes of a framebuffer on the wire: three 64-bit fixed-point sums per pixel.
+fn film_bytes(film: &Film) -> u64 {
+    u64::from(film.width) * u64::from(film.height) * 3 * 8
+}
+
+/// Returns a medium's track name: its channels' endpoints.
+fn medium_name(platform: &PlatformInstance, medium: u32) -> String {
+    let dcg = &platform.dcg;
+    let channels: Vec<String> = dcg
+        .channels
+        .iter()
+        .filter(|c| c.medium.0 == medium)
+        .map(|c| format!("{}->{}", dcg.memory(c.from).name, dcg.memory(c.to).name))
+        .collect();
+    if channels.len() == 1 {
+        channels[0].clone()
+    } else {
+        format!(
+            "{} (shared: {})",
+            channels[0].split("->").next().unwrap_or("medium"),
+            channels.len()
+        )
+    }
+}

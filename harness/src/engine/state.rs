@@ -1,0 +1,203 @@
+//! The engine's bookkeeping: jobs with their ray chunks, planned jobs with their transfers,
+//! and each device's runtime state.
+
+use std::collections::VecDeque;
+
+use schedulers::{
+    BlockId, ChunkId, JobId, JobKind, MemoryId, PendingJob, RayChunk, SimTime, TransferPlan,
+};
+
+use crate::tracer::film::Film;
+use crate::tracer::jobs::JobOutput;
+use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
+
+/// Bytes of one radiance ray on the wire (a compact encoding of its work item).
+pub const RAY_BYTES: u64 = 64;
+/// Bytes of one shadow ray on the wire.
+pub const SHADOW_RAY_BYTES: u64 = 48;
+
+/// The rays of a chunk.
+#[derive(Debug)]
+pub enum Items {
+    /// Radiance rays.
+    Rays(Vec<RayWorkItem>),
+    /// Shadow rays.
+    Shadows(Vec<ShadowWorkItem>),
+}
+
+impl Items {
+    fn len(&self) -> usize {
+        match self {
+            Items::Rays(r) => r.len(),
+            Items::Shadows(s) => s.len(),
+        }
+    }
+}
+
+/// Rays produced together on one memory, waiting for one block.
+#[derive(Debug)]
+pub struct Chunk {
+    /// Its id.
+    pub id: ChunkId,
+    /// Where it lies now.
+    pub memory: MemoryId,
+    /// The rays.
+    pub items: Items,
+}
+
+impl Chunk {
+    /// Returns the number of rays.
+    pub fn rays(&self) -> u64 {
+        self.items.len() as u64
+    }
+
+    /// Returns the bytes a transfer of it moves.
+    pub fn bytes(&self) -> u64 {
+        match &self.items {
+            Items::Rays(r) => r.len() as u64 * RAY_BYTES,
+            Items::Shadows(s) => s.len() as u64 * SHADOW_RAY_BYTES,
+        }
+    }
+}
+
+/// An E-job: a kind, a block and its rays.
+#[derive(Debug)]
+pub struct Job {
+    /// Its id.
+    pub id: JobId,
+    /// RayIntersect or ShadowRayIntersect.
+    pub kind: JobKind,
+    /// The block.
+    pub block: BlockId,
+    /// Its rays, by where they lie.
+    pub chunks: Vec<Chunk>,
+    /// When it was created.
+    pub created: SimTime,
+}
+
+impl Job {
+    /// Returns the number of rays.
+    pub fn rays(&self) -> u64 {
+        self.chunks.iter().map(Chunk::rays).sum()
+    }
+
+    /// Returns the job as schedulers see it.
+    pub fn view(&self) -> PendingJob {
+        PendingJob {
+            id: self.id,
+            kind: self.kind,
+            block: self.block,
+            rays: self.rays(),
+            chunks: self
+                .chunks
+                .iter()
+                .map(|c| RayChunk {
+                    id: c.id,
+                    memory: c.memory,
+                    rays: c.rays(),
+                    bytes: c.bytes(),
+                })
+                .collect(),
+            created: self.created,
+        }
+    }
+
+    /// Takes the chunks' rays, chunk by chunk, split by kind.
+    pub fn take_items(&mut self) -> (Vec<Vec<RayWorkItem>>, Vec<Vec<ShadowWorkItem>>) {
+        let mut rays = Vec::new();
+        let mut shadows = Vec::new();
+        for chunk in self.chunks.drain(..) {
+            match chunk.items {
+                Items::Rays(r) => rays.push(r),
+                Items::Shadows(s) => shadows.push(s),
+            }
+        }
+        (rays, shadows)
+    }
+}
+
+/// A transfer of a planned job: the plan and how far along its path it is.
+#[derive(Debug)]
+pub struct Transfer {
+    /// The datum and its path.
+    pub plan: TransferPlan,
+    /// Index of the next hop to start (the path's length once it has arrived).
+    pub hop: usize,
+    /// True while a hop is on its channel.
+    pub in_flight: bool,
+}
+
+impl Transfer {
+    /// Returns true once the datum is on the device's memory.
+    pub fn arrived(&self) -> bool {
+        !self.in_flight && self.hop == self.plan.path.len()
+    }
+
+    /// Returns true once any hop has left.
+    pub fn started(&self) -> bool {
+        self.in_flight || self.hop > 0
+    }
+}
+
+/// A job assigned to a device and not yet running.
+#[derive(Debug)]
+pub struct Planned {
+    /// The job.
+    pub job: Job,
+    /// Its transfers.
+    pub transfers: Vec<Transfer>,
+    /// Pins this plan holds, released when it ends or is replaced: (memory, block).
+    pub pins: Vec<(MemoryId, BlockId)>,
+}
+
+impl Planned {
+    /// Returns true once any of its transfers has left: it can no longer be replaced.
+    pub fn started(&self) -> bool {
+        self.transfers.iter().any(Transfer::started)
+    }
+}
+
+/// A job running on a device, with what it produced (delivered when it ends).
+#[derive(Debug)]
+pub struct Running {
+    /// The job's id, kind, block and ray count.
+    pub view: PendingJob,
+    /// What it produced.
+    pub output: JobOutput,
+    /// When it started.
+    pub start: SimTime,
+    /// The pins it holds.
+    pub pins: Vec<(MemoryId, BlockId)>,
+}
+
+/// A compute device at run time.
+#[derive(Debug)]
+pub struct DeviceRuntime {
+    /// Planned jobs in order.
+    pub plan: VecDeque<Planned>,
+    /// The running job.
+    pub running: Option<Running>,
+    /// The timing model's estimate of the running job's end.
+    pub estimated_end: SimTime,
+    /// Until when a copy occupies it (GPUs that cannot overlap copies with kernels).
+    pub copy_busy_until: SimTime,
+    /// Its partial framebuffer.
+    pub film: Film,
+    /// Seconds spent running jobs.
+    pub busy_s: f64,
+    /// Since when its next job has waited for data, if it does.
+    pub waiting_since: Option<SimTime>,
+    /// Seconds its next job waited for data.
+    pub stall_s: f64,
+}
+
+/// A framebuffer on its way to the client (AdditiveCompose).
+#[derive(Debug)]
+pub struct FilmTransfer {
+    /// The path.
+    pub path: Vec<schedulers::ChannelId>,
+    /// Index of the next hop.
+    pub hop: usize,
+    /// True while a hop is on its channel.
+    pub in_flight: bool,
+}

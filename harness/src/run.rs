@@ -1,0 +1,237 @@
+//! A run of the engine: one scene, one platform composition, one scheduler, simulated.
+
+use std::collections::BTreeMap;
+use std::time::Instant;
+
+use kernels::CpuKernel;
+use scenes::{BlockSet, LightSet, Scene, Subdivision};
+use schedulers::platform::{Overrides, Platform, SceneSize};
+use serde::Serialize;
+
+use crate::engine::{EngineRun, EngineSetup, simulate};
+use crate::error::HarnessError;
+use crate::tracer::jobs::JobContext;
+use crate::tracer::shading::{RenderSettings, ShadingContext};
+
+/// What to run.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunRequest {
+    /// Image size, samples, depth and seed.
+    pub settings: RenderSettings,
+    /// SceneData blocks.
+    pub blocks: usize,
+    /// How the scene is cut into blocks.
+    pub subdivision: Subdivision,
+    /// A shipped platform's name or a platform file.
+    pub platform: String,
+    /// The composition (the whole platform when `None`).
+    pub composition: Option<String>,
+    /// The policy's registry name.
+    pub scheduler: String,
+    /// Changes to the platform's figures.
+    pub overrides: Overrides,
+    /// Relative standard deviation of the noise on job durations.
+    pub noise: f64,
+    /// Worker threads for the kernels (all cores when `None`).
+    pub threads: Option<usize>,
+    /// Whether to record spans for a trace.
+    pub record_spans: bool,
+}
+
+/// A finished run.
+#[derive(Debug)]
+pub struct RunResult {
+    /// What the engine measured, the image included.
+    pub run: EngineRun,
+    /// The summary written with `--summary`.
+    pub summary: RunSummary,
+}
+
+/// What `harness run --summary` writes. Wall-clock fields end in `wall_s`; everything else is
+/// the same for the same inputs.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunSummary {
+    /// Scene name.
+    pub scene: String,
+    /// Triangles in the scene.
+    pub triangles: usize,
+    /// Platform.
+    pub platform: String,
+    /// Composition.
+    pub composition: String,
+    /// Scheduler.
+    pub scheduler: String,
+    /// Seed.
+    pub seed: u64,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// Maximum radiance rays per path.
+    pub depth: u32,
+    /// SceneData blocks.
+    pub blocks: usize,
+    /// Sum of the blocks' bytes.
+    pub scene_bytes: u64,
+    /// Image width.
+    pub width: u32,
+    /// Image height.
+    pub height: u32,
+    /// Noise on job durations.
+    pub noise: f64,
+    /// Simulated frame time in seconds, AdditiveCompose included.
+    pub frame_time_s: f64,
+    /// Simulated seconds of AdditiveCompose.
+    pub compose_s: f64,
+    /// Radiance rays shot.
+    pub radiance_rays: u64,
+    /// Shadow rays shot.
+    pub shadow_rays: u64,
+    /// All rays shot, each counted once however many blocks it visited.
+    pub rays: u64,
+    /// Ray-block intersection tests.
+    pub ray_block_intersections: u64,
+    /// Rays per simulated second.
+    pub throughput_rays_per_s: f64,
+    /// Rays created.
+    pub rays_created: u64,
+    /// Rays finished: equal to `rays_created`, or the run fails.
+    pub rays_finished: u64,
+    /// SHA-256 of the accumulated fixed-point image.
+    pub image_hash: String,
+    /// Bytes moved over every channel.
+    pub bytes_moved: u64,
+    /// Bytes moved per channel kind.
+    pub bytes_moved_by_kind: BTreeMap<String, u64>,
+    /// Simulated seconds devices' next jobs waited for their data, summed over devices.
+    pub fetch_stall_s: f64,
+    /// Share of the frame each device spent running jobs.
+    pub utilisation: BTreeMap<String, f64>,
+    /// Most bytes of blocks each memory held.
+    pub peak_resident_bytes: BTreeMap<String, u64>,
+    /// Blocks evicted.
+    pub evictions: u64,
+    /// E-jobs run.
+    pub jobs: u64,
+    /// Events handled.
+    pub events: u64,
+    /// Wall seconds of the run (engine, kernels and scheduler).
+    pub wall_s: f64,
+    /// Wall seconds inside the intersection kernels.
+    pub kernel_wall_s: f64,
+    /// Wall seconds inside jobs: kernels plus the shading and routing they feed.
+    pub job_wall_s: f64,
+    /// Wall seconds inside the scheduler.
+    pub scheduler_wall_s: f64,
+    /// Wall seconds to subdivide the scene and build its BVHs.
+    pub build_wall_s: f64,
+}
+
+/// Runs `scene` on the request's platform and scheduler in a pool of the requested threads.
+pub fn run_scene(scene: &Scene, request: &RunRequest) -> Result<RunResult, HarnessError> {
+    in_pool(request.threads, || run_in_pool(scene, request))?
+}
+
+/// Runs `f` on a rayon pool of `threads` threads (all cores when `None`).
+pub fn in_pool<T: Send>(
+    threads: Option<usize>,
+    f: impl FnOnce() -> T + Send,
+) -> Result<T, HarnessError> {
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(threads) = threads {
+        pool = pool.num_threads(threads);
+    }
+    let pool = pool.build().map_err(|e| HarnessError::Argument {
+        name: "threads".into(),
+        message: e.to_string(),
+    })?;
+    Ok(pool.install(f))
+}
+
+fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, HarnessError> {
+    let platform = Platform::load(&request.platform)?;
+    let scheduler =
+        schedulers::registry::build(&request.scheduler).map_err(HarnessError::UnknownScheduler)?;
+    let build_start = Instant::now();
+    let blocks = BlockSet::build(scene, request.blocks, request.subdivision)?;
+    let build_wall_s = build_start.elapsed().as_secs_f64();
+    let size = SceneSize {
+        total_bytes: blocks.total_bytes(),
+        largest_block: blocks
+            .blocks
+            .iter()
+            .map(|b| b.byte_size())
+            .max()
+            .unwrap_or(0),
+    };
+    let instance =
+        platform.instantiate(request.composition.as_deref(), size, &request.overrides)?;
+    let lights = LightSet::new(scene);
+    let shading = ShadingContext {
+        materials: &scene.materials,
+        lights: &lights,
+        environment: scene.environment,
+        camera: scene.camera,
+        settings: request.settings,
+    };
+    let kernel = CpuKernel;
+    let ctx = JobContext {
+        blocks: &blocks,
+        shading,
+        kernel: &kernel,
+    };
+    let start = Instant::now();
+    let run = simulate(EngineSetup {
+        ctx,
+        platform: &instance,
+        scheduler,
+        noise: request.noise,
+        noise_seed: request.settings.seed,
+        record_spans: request.record_spans,
+    })?;
+    let wall_s = start.elapsed().as_secs_f64();
+    let stats = &run.stats;
+    let frame_time_s = run.frame_time.secs();
+    let settings = request.settings;
+    let summary = RunSummary {
+        scene: scene.name.clone(),
+        triangles: scene.triangles.len(),
+        platform: instance.platform.clone(),
+        composition: instance.composition.clone(),
+        scheduler: request.scheduler.clone(),
+        seed: settings.seed,
+        spp: settings.spp,
+        depth: settings.max_depth,
+        blocks: blocks.blocks.len(),
+        scene_bytes: size.total_bytes,
+        width: settings.width,
+        height: settings.height,
+        noise: request.noise,
+        frame_time_s,
+        compose_s: run.compose_s,
+        radiance_rays: stats.radiance_created,
+        shadow_rays: stats.shadow_created,
+        rays: stats.rays(),
+        ray_block_intersections: stats.ray_block_intersections,
+        throughput_rays_per_s: stats.rays() as f64 / frame_time_s.max(1e-12),
+        rays_created: stats.radiance_created + stats.shadow_created,
+        rays_finished: stats.radiance_finished + stats.shadow_finished,
+        image_hash: run.film.hash(),
+        bytes_moved: run.bytes_moved.values().sum(),
+        bytes_moved_by_kind: run
+            .bytes_moved
+            .iter()
+            .map(|(k, v)| (k.label().to_owned(), *v))
+            .collect(),
+        fetch_stall_s: run.fetch_stall_s,
+        utilisation: run.utilisation.iter().cloned().collect(),
+        peak_resident_bytes: run.peak_resident.iter().cloned().collect(),
+        evictions: run.evictions,
+        jobs: run.jobs,
+        events: run.events,
+        wall_s,
+        kernel_wall_s: run.kernel_wall_s,
+        job_wall_s: run.job_wall_s,
+        scheduler_wall_s: run.scheduler_wall_s,
+        build_wall_s,
+    };
+    Ok(RunResult { run, summary })
+}

@@ -1,0 +1,213 @@
+//! The device connectivity graph: compute devices, the memories they compute on, and the
+//! directed channels between memories. Channels on one shared medium (a NIC, a PCIe switch)
+//! move one transfer at a time between them.
+
+mod path;
+
+pub use path::Path;
+
+/// A compute device, by index in [`Dcg::devices`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct DeviceId(pub u32);
+/// A memory, by index in [`Dcg::memories`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct MemoryId(pub u32);
+/// A channel, by index in [`Dcg::channels`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct ChannelId(pub u32);
+/// A transfer medium, shared by one or more channels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub struct MediumId(pub u32);
+
+/// What a compute device is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum DeviceKind {
+    /// A CPU (or a share of its cores), computing on its node's main memory.
+    Cpu,
+    /// A GPU, computing on its own memory.
+    Gpu,
+}
+
+/// What a memory is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum MemoryKind {
+    /// A node's disk: every block's home; holds everything.
+    Disk,
+    /// A node's main memory.
+    Main,
+    /// A GPU's memory.
+    Gpu,
+}
+
+/// What a channel connects, for per-kind byte counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum ChannelKind {
+    /// Disk to main memory.
+    Disk,
+    /// Main memory to GPU memory.
+    HostToDevice,
+    /// GPU memory to main memory.
+    DeviceToHost,
+    /// Main memory of one node to another's, over the LAN.
+    Lan,
+}
+
+impl ChannelKind {
+    /// Every kind, in a fixed order.
+    pub const ALL: [ChannelKind; 4] = [
+        ChannelKind::Disk,
+        ChannelKind::HostToDevice,
+        ChannelKind::DeviceToHost,
+        ChannelKind::Lan,
+    ];
+
+    /// Returns the name used in summaries.
+    pub fn label(self) -> &'static str {
+        match self {
+            ChannelKind::Disk => "disk",
+            ChannelKind::HostToDevice => "host_to_device",
+            ChannelKind::DeviceToHost => "device_to_host",
+            ChannelKind::Lan => "lan",
+        }
+    }
+}
+
+/// A compute device.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ComputeDevice {
+    /// Its id.
+    pub id: DeviceId,
+    /// Its name in the platform file.
+    pub name: String,
+    /// CPU or GPU.
+    pub kind: DeviceKind,
+    /// Its model in the catalog.
+    pub model: String,
+    /// The memory it computes on.
+    pub memory: MemoryId,
+    /// Its node.
+    pub node: u32,
+    /// False for a GPU that cannot overlap copies with kernels: a transfer to or from its
+    /// memory also occupies its compute timeline (the paper's dummy job).
+    pub overlaps_copies: bool,
+}
+
+/// A memory.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Memory {
+    /// Its id.
+    pub id: MemoryId,
+    /// Its name (`node0/main`, `node0/gtx480`).
+    pub name: String,
+    /// Disk, main or GPU memory.
+    pub kind: MemoryKind,
+    /// Bytes of blocks it can hold (`u64::MAX` for disks).
+    pub capacity: u64,
+    /// Its node.
+    pub node: u32,
+}
+
+/// A directed channel between two memories.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Channel {
+    /// Its id.
+    pub id: ChannelId,
+    /// Source memory.
+    pub from: MemoryId,
+    /// Destination memory.
+    pub to: MemoryId,
+    /// Payload bandwidth in bytes per second.
+    pub bandwidth: f64,
+    /// Latency in seconds, paid once per transfer.
+    pub latency: f64,
+    /// The medium it shares (its own unless the platform says otherwise).
+    pub medium: MediumId,
+    /// What it connects.
+    pub kind: ChannelKind,
+}
+
+impl Channel {
+    /// Returns the seconds a transfer of `bytes` occupies the channel: latency + bytes / bandwidth.
+    pub fn transfer_time(&self, bytes: u64) -> f64 {
+        self.latency + bytes as f64 / self.bandwidth
+    }
+}
+
+/// The device connectivity graph of one platform composition.
+#[derive(Clone, Debug)]
+pub struct Dcg {
+    /// Compute devices.
+    pub devices: Vec<ComputeDevice>,
+    /// Memories.
+    pub memories: Vec<Memory>,
+    /// Channels.
+    pub channels: Vec<Channel>,
+    /// Number of media (channels' `medium` ids are below it).
+    pub media: u32,
+    /// The memory where the client composes the image (node 0's main memory).
+    pub client: MemoryId,
+    /// Channels leaving each memory.
+    outgoing: Vec<Vec<ChannelId>>,
+}
+
+impl Dcg {
+    /// Builds the graph; `client` is where frames are composed.
+    pub fn new(
+        devices: Vec<ComputeDevice>,
+        memories: Vec<Memory>,
+        channels: Vec<Channel>,
+        client: MemoryId,
+    ) -> Self {
+        let mut outgoing = vec![Vec::new(); memories.len()];
+        for c in &channels {
+            outgoing[c.from.0 as usize].push(c.id);
+        }
+        let media = channels.iter().map(|c| c.medium.0 + 1).max().unwrap_or(0);
+        Self {
+            devices,
+            memories,
+            channels,
+            media,
+            client,
+            outgoing,
+        }
+    }
+
+    /// Returns a device.
+    pub fn device(&self, id: DeviceId) -> &ComputeDevice {
+        &self.devices[id.0 as usize]
+    }
+
+    /// Returns a memory.
+    pub fn memory(&self, id: MemoryId) -> &Memory {
+        &self.memories[id.0 as usize]
+    }
+
+    /// Returns a channel.
+    pub fn channel(&self, id: ChannelId) -> &Channel {
+        &self.channels[id.0 as usize]
+    }
+
+    /// Returns the channels leaving a memory.
+    pub fn outgoing(&self, memory: MemoryId) -> &[ChannelId] {
+        &self.outgoing[memory.0 as usize]
+    }
+
+    /// Returns the disks, every block's home.
+    pub fn disks(&self) -> impl Iterator<Item = MemoryId> + '_ {
+        self.memories
+            .iter()
+            .filter(|m| m.kind == MemoryKind::Disk)
+            .map(|m| m.id)
+    }
+
+    /// Returns the device whose compute timeline a transfer on `channel` also occupies: the GPU
+    /// at either end that cannot overlap copies with kernels.
+    pub fn blocking_device(&self, channel: ChannelId) -> Option<DeviceId> {
+        let c = self.channel(channel);
+        self.devices
+            .iter()
+            .find(|d| !d.overlaps_copies && (d.memory == c.from || d.memory == c.to))
+            .map(|d| d.id)
+    }
+}

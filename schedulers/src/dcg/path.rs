@@ -1,0 +1,96 @@
+//! Paths through the graph, and the statically fastest one (Dijkstra on latency + bytes /
+//! bandwidth, ignoring what else is on the channels).
+
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+
+use super::{ChannelId, Dcg, MemoryId};
+
+/// A path: the channels a datum takes, in order (empty when it is already there).
+pub type Path = Vec<ChannelId>;
+
+impl Dcg {
+    /// Returns the path of least static transfer time for `bytes` from any of `sources` to
+    /// `target`, with its time in seconds; `None` when no source reaches the target. Ties go to
+    /// the lower channel id, so the answer is deterministic.
+    pub fn fastest_path(
+        &self,
+        sources: &[MemoryId],
+        target: MemoryId,
+        bytes: u64,
+    ) -> Option<(Path, f64)> {
+        self.shortest_path(sources, target, |c| self.channel(c).transfer_time(bytes))
+    }
+
+    /// Dijkstra from every source (each at cost 0) with the given channel cost.
+    pub fn shortest_path(
+        &self,
+        sources: &[MemoryId],
+        target: MemoryId,
+        cost: impl Fn(ChannelId) -> f64,
+    ) -> Option<(Path, f64)> {
+        let n = self.memories.len();
+        let mut best = vec![f64::INFINITY; n];
+        let mut previous: Vec<Option<ChannelId>> = vec![None; n];
+        let mut heap = BinaryHeap::new();
+        for &s in sources {
+            best[s.0 as usize] = 0.0;
+            heap.push(Reverse((Ordered(0.0), s.0)));
+        }
+        while let Some(Reverse((Ordered(t), m))) = heap.pop() {
+            if t > best[m as usize] {
+                continue;
+            }
+            if m == target.0 {
+                let mut path = Vec::new();
+                let mut at = target;
+                while let Some(c) = previous[at.0 as usize] {
+                    path.push(c);
+                    at = self.channel(c).from;
+                }
+                path.reverse();
+                return Some((path, t));
+            }
+            for &c in self.outgoing(MemoryId(m)) {
+                let next = self.channel(c).to.0 as usize;
+                let arrival = t + cost(c);
+                if arrival < best[next] {
+                    best[next] = arrival;
+                    previous[next] = Some(c);
+                    heap.push(Reverse((Ordered(arrival), next as u32)));
+                }
+            }
+        }
+        None
+    }
+
+    /// Returns true when `path` is a chain of channels from `from` to `to`.
+    pub fn is_path(&self, path: &[ChannelId], from: MemoryId, to: MemoryId) -> bool {
+        let mut at = from;
+        for &c in path {
+            if c.0 as usize >= self.channels.len() || self.channel(c).from != at {
+                return false;
+            }
+            at = self.channel(c).to;
+        }
+        at == to
+    }
+}
+
+/// A total order on non-NaN floats, for the heap.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Ordered(f64);
+
+impl Eq for Ordered {}
+
+impl PartialOrd for Ordered {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ordered {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
+}

@@ -1,0 +1,756 @@
+//! Platforms: TOML files of nodes, their CPUs and GPUs by device model, memory capacities and
+//! channels; compositions name subsets of the devices. A platform and a composition, sized
+//! for a scene's blocks, become a [`Dcg`] and the true kernel cost of every device.
+
+pub mod catalog;
+
+use serde::Deserialize;
+
+use crate::dcg::{
+    Channel, ChannelId, ChannelKind, ComputeDevice, Dcg, DeviceId, DeviceKind, MediumId, Memory,
+    MemoryId, MemoryKind,
+};
+use catalog::{Catalog, KernelCost};
+
+/// The platforms shipped with the harness, with their files.
+pub const SHIPPED: [(&str, &str); 5] = [
+    (
+        "workstation",
+        include_str!("../../platforms/workstation.toml"),
+    ),
+    ("cluster4a", include_str!("../../platforms/cluster4a.toml")),
+    ("cluster8h", include_str!("../../platforms/cluster8h.toml")),
+    ("local", include_str!("../../platforms/local.toml")),
+    ("serial", include_str!("../../platforms/serial.toml")),
+];
+
+/// A platform that cannot work, or a file that cannot be read; names the file and field or line.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{platform}{}: {message}", location(.field, .line))]
+pub struct PlatformError {
+    /// The platform's name or file.
+    pub platform: String,
+    /// The field at fault, dotted (`node[0].gpu[1].memory`).
+    pub field: Option<String>,
+    /// The line at fault, for syntax errors.
+    pub line: Option<usize>,
+    /// What is wrong.
+    pub message: String,
+}
+
+fn location(field: &Option<String>, line: &Option<usize>) -> String {
+    match (field, line) {
+        (Some(f), _) => format!(": field `{f}`"),
+        (None, Some(l)) => format!(":{l}"),
+        (None, None) => String::new(),
+    }
+}
+
+impl PlatformError {
+    /// An error in a field.
+    pub fn field(source: &str, field: &str, message: &str) -> Self {
+        Self {
+            platform: source.into(),
+            field: Some(field.into()),
+            line: None,
+            message: message.into(),
+        }
+    }
+
+    /// An error of the whole platform.
+    pub fn whole(source: &str, message: &str) -> Self {
+        Self {
+            platform: source.into(),
+            field: None,
+            line: None,
+            message: message.into(),
+        }
+    }
+
+    /// A TOML syntax or schema error, with its line.
+    pub fn toml(source: &str, text: &str, error: &toml::de::Error) -> Self {
+        let line = error
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        Self {
+            platform: source.into(),
+            field: None,
+            line,
+            message: error.message().to_owned(),
+        }
+    }
+}
+
+/// A memory's capacity: exactly one of an absolute size, a share of the scene's bytes, or a
+/// number of (largest) blocks; optionally never below a number of blocks.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Capacity {
+    /// Gigabytes (1e9 bytes).
+    pub gb: Option<f64>,
+    /// Share of the scene's total block bytes.
+    pub scene_fraction: Option<f64>,
+    /// A number of the largest block.
+    pub blocks: Option<f64>,
+    /// A floor, in largest blocks.
+    pub at_least_blocks: Option<f64>,
+}
+
+impl Capacity {
+    /// Returns a capacity of `blocks` largest blocks.
+    pub fn blocks(blocks: f64) -> Self {
+        Self {
+            blocks: Some(blocks),
+            ..Self::default()
+        }
+    }
+
+    fn resolve(&self, size: &SceneSize, source: &str, field: &str) -> Result<u64, PlatformError> {
+        let given = [
+            self.gb.is_some(),
+            self.scene_fraction.is_some(),
+            self.blocks.is_some(),
+        ]
+        .iter()
+        .filter(|g| **g)
+        .count();
+        if given != 1 {
+            return Err(PlatformError::field(
+                source,
+                field,
+                "give exactly one of gb, scene_fraction, blocks",
+            ));
+        }
+        let value = self
+            .gb
+            .map(|g| g * 1e9)
+            .or(self.scene_fraction.map(|f| f * size.total_bytes as f64))
+            .or(self.blocks.map(|b| b * size.largest_block as f64))
+            .unwrap_or_default();
+        let floor = self.at_least_blocks.unwrap_or(0.0) * size.largest_block as f64;
+        let bytes = value.max(floor);
+        if !(bytes.is_finite() && bytes > 0.0) {
+            return Err(PlatformError::field(source, field, "must be positive"));
+        }
+        if (bytes as u64) < size.largest_block {
+            return Err(PlatformError::field(
+                source,
+                field,
+                &format!(
+                    "{} bytes cannot hold the largest block ({} bytes)",
+                    bytes as u64, size.largest_block
+                ),
+            ));
+        }
+        Ok(bytes as u64)
+    }
+}
+
+/// What sizes a platform's memories: the scene's bytes and its largest block.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SceneSize {
+    /// Sum of every block's bytes.
+    pub total_bytes: u64,
+    /// Bytes of the largest block.
+    pub largest_block: u64,
+}
+
+/// Changes to a platform's figures, for experiments that sweep them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Overrides {
+    /// Every GPU memory's capacity.
+    pub gpu_memory: Option<Capacity>,
+    /// Every main memory's capacity.
+    pub main_memory: Option<Capacity>,
+    /// The LAN's bandwidth in MB/s.
+    pub lan_bandwidth_mb_s: Option<f64>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlatformFile {
+    description: String,
+    lan: Option<LinkSpec>,
+    #[serde(rename = "node")]
+    nodes: Vec<NodeSpec>,
+    #[serde(default, rename = "composition")]
+    compositions: Vec<CompositionSpec>,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinkSpec {
+    bandwidth_mb_s: f64,
+    latency_us: Option<f64>,
+    latency_ms: Option<f64>,
+}
+
+impl LinkSpec {
+    fn latency_s(&self) -> f64 {
+        self.latency_us
+            .map(|u| u * 1e-6)
+            .or(self.latency_ms.map(|m| m * 1e-3))
+            .unwrap_or(0.0)
+    }
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct NodeSpec {
+    name: String,
+    count: Option<u32>,
+    main_memory: Capacity,
+    disk: Option<LinkSpec>,
+    #[serde(default, rename = "cpu")]
+    cpus: Vec<DeviceSpec>,
+    #[serde(default, rename = "gpu")]
+    gpus: Vec<DeviceSpec>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DeviceSpec {
+    name: String,
+    model: String,
+    memory: Option<Capacity>,
+    overlap_copies: Option<bool>,
+}
+
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CompositionSpec {
+    name: String,
+    #[serde(default)]
+    devices: Vec<String>,
+    #[serde(default)]
+    nodes: Vec<String>,
+}
+
+/// A platform file, checked against the catalog.
+#[derive(Clone, Debug)]
+pub struct Platform {
+    /// Its name (the shipped name, or the file's path).
+    pub name: String,
+    /// One line saying what it is.
+    pub description: String,
+    file: PlatformFile,
+    catalog: Catalog,
+}
+
+/// A platform composition sized for a scene: the graph and each device's true kernel cost.
+#[derive(Clone, Debug)]
+pub struct PlatformInstance {
+    /// The platform's name.
+    pub platform: String,
+    /// The composition's name.
+    pub composition: String,
+    /// The device connectivity graph.
+    pub dcg: Dcg,
+    /// True kernel cost of each device, by device index.
+    pub costs: Vec<KernelCost>,
+}
+
+impl Platform {
+    /// Loads a shipped platform by name, or a platform file by path (ending in `.toml`).
+    pub fn load(name: &str) -> Result<Self, PlatformError> {
+        if let Some((_, text)) = SHIPPED.iter().find(|(n, _)| *n == name) {
+            return Self::parse(name, text);
+        }
+        if name.ends_with(".toml") {
+            let text = std::fs::read_to_string(name)
+                .map_err(|e| PlatformError::whole(name, &e.to_string()))?;
+            return Self::parse(name, &text);
+        }
+        let known: Vec<&str> = SHIPPED.iter().map(|(n, _)| *n).collect();
+        Err(PlatformError::whole(
+            name,
+            &format!(
+                "unknown platform; known platforms: {}, or a path to a .toml file",
+                known.join(", ")
+            ),
+        ))
+    }
+
+    /// Parses and checks a platform file.
+    pub fn parse(source: &str, text: &str) -> Result<Self, PlatformError> {
+        let file: PlatformFile =
+            toml::from_str(text).map_err(|e| PlatformError::toml(source, text, &e))?;
+        let catalog = Catalog::shipped();
+        let positive = |v: f64| v.is_finite() && v > 0.0;
+        if file.nodes.is_empty() {
+            return Err(PlatformError::field(
+                source,
+                "node",
+                "a platform needs at least one node",
+            ));
+        }
+        if let Some(lan) = &file.lan {
+            if !positive(lan.bandwidth_mb_s) {
+                return Err(PlatformError::field(
+                    source,
+                    "lan.bandwidth_mb_s",
+                    "must be positive",
+                ));
+            }
+        }
+        for (i, node) in file.nodes.iter().enumerate() {
+            if node.count == Some(0) {
+                return Err(PlatformError::field(
+                    source,
+                    &format!("node[{i}].count"),
+                    "must be at least 1",
+                ));
+            }
+            if let Some(disk) = &node.disk {
+                if !positive(disk.bandwidth_mb_s) {
+                    return Err(PlatformError::field(
+                        source,
+                        &format!("node[{i}].disk.bandwidth_mb_s"),
+                        "must be positive",
+                    ));
+                }
+            }
+            for (list, kind, devices) in [
+                ("cpu", DeviceKind::Cpu, &node.cpus),
+                ("gpu", DeviceKind::Gpu, &node.gpus),
+            ] {
+                for (j, d) in devices.iter().enumerate() {
+                    let field = format!("node[{i}].{list}[{j}].model");
+                    let model = catalog.get(&d.model).ok_or_else(|| {
+                        PlatformError::field(
+                            source,
+                            &field,
+                            &format!(
+                                "unknown device model `{}`; known models: {}",
+                                d.model,
+                                catalog.names().join(", ")
+                            ),
+                        )
+                    })?;
+                    if model.device_kind() != kind {
+                        return Err(PlatformError::field(
+                            source,
+                            &field,
+                            &format!("`{}` is a {} model", d.model, model.kind),
+                        ));
+                    }
+                }
+            }
+        }
+        let platform = Self {
+            name: source.to_owned(),
+            description: file.description.clone(),
+            file,
+            catalog,
+        };
+        for c in &platform.file.compositions {
+            platform.select(&c.name)?;
+        }
+        Ok(platform)
+    }
+
+    /// Returns the composition names; the last is the whole platform.
+    pub fn compositions(&self) -> Vec<String> {
+        let mut names: Vec<String> = self
+            .file
+            .compositions
+            .iter()
+            .map(|c| c.name.clone())
+            .collect();
+        if names.is_empty() {
+            names.push("all".into());
+        }
+        names
+    }
+
+    /// Returns the nodes, expanded by count, as (name, spec index).
+    fn nodes(&self) -> Vec<(String, usize)> {
+        let mut nodes = Vec::new();
+        for (i, spec) in self.file.nodes.iter().enumerate() {
+            match spec.count {
+                None | Some(1) => nodes.push((spec.name.clone(), i)),
+                Some(n) => nodes.extend((0..n).map(|k| (format!("{}{k}", spec.name), i))),
+            }
+        }
+        nodes
+    }
+
+    /// Returns the selected devices of a composition as (node index, is GPU, device index in its list).
+    fn select(&self, composition: &str) -> Result<Vec<(usize, bool, usize)>, PlatformError> {
+        let nodes = self.nodes();
+        let all: Vec<(usize, bool, usize, String, String)> =
+            nodes
+                .iter()
+                .enumerate()
+                .flat_map(|(n, (node, spec))| {
+                    let spec = &self.file.nodes[*spec];
+                    let cpus = spec.cpus.iter().enumerate().map(move |(j, d)| {
+                        (n, false, j, format!("{node}/{}", d.name), d.name.clone())
+                    });
+                    let gpus = spec.gpus.iter().enumerate().map(move |(j, d)| {
+                        (n, true, j, format!("{node}/{}", d.name), d.name.clone())
+                    });
+                    cpus.chain(gpus)
+                })
+                .collect();
+        let pick = |v: &(usize, bool, usize, String, String)| (v.0, v.1, v.2);
+        if self.file.compositions.is_empty() && composition == "all" {
+            return Ok(all.iter().map(pick).collect());
+        }
+        let spec = self
+            .file
+            .compositions
+            .iter()
+            .find(|c| c.name == composition)
+            .ok_or_else(|| {
+                PlatformError::whole(
+                    &self.name,
+                    &format!(
+                        "unknown composition `{composition}`; known compositions: {}",
+                        self.compositions().join(", ")
+                    ),
+                )
+            })?;
+        let field = format!("composition `{}`", spec.name);
+        let mut selected = Vec::new();
+        for node in &spec.nodes {
+            let n = nodes
+                .iter()
+                .position(|(name, _)| name == node)
+                .ok_or_else(|| {
+                    PlatformError::field(
+                        &self.name,
+                        &field,
+                        &format!(
+                            "unknown node `{node}`; known nodes: {}",
+                            nodes
+                                .iter()
+                                .map(|(n, _)| n.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    )
+                })?;
+            selected.extend(all.iter().filter(|d| d.0 == n).map(pick));
+        }
+        for device in &spec.devices {
+            let matches: Vec<_> = all
+                .iter()
+                .filter(|d| &d.3 == device || &d.4 == device)
+                .collect();
+            match matches.as_slice() {
+                [one] => selected.push(pick(one)),
+                [] => {
+                    return Err(PlatformError::field(
+                        &self.name,
+                        &field,
+                        &format!("unknown device `{device}`"),
+                    ));
+                }
+                _ => {
+                    return Err(PlatformError::field(
+                        &self.name,
+                        &field,
+                        &format!("device `{device}` is ambiguous: name it node/device"),
+                    ));
+                }
+            }
+        }
+        if selected.is_empty() {
+            return Err(PlatformError::field(
+                &self.name,
+                &field,
+                "selects no device",
+            ));
+        }
+        selected.sort_unstable();
+        selected.dedup();
+        Ok(selected)
+    }
+
+    /// Builds the graph of a composition (the whole platform when `None`) sized for a scene.
+    pub fn instantiate(
+        &self,
+        composition: Option<&str>,
+        size: SceneSize,
+        overrides: &Overrides,
+    ) -> Result<PlatformInstance, PlatformError> {
+        let compositions = self.compositions();
+        let composition =
+            composition.unwrap_or_else(|| compositions.last().expect("at least one composition"));
+        let selected = self.select(composition)?;
+        let nodes = self.nodes();
+        let source = self.name.as_str();
+        // Node 0 is the client; nodes without a selected device take no part.
+        let used: Vec<usize> = (0..nodes.len())
+            .filter(|&n| n == 0 || selected.iter().any(|d| d.0 == n))
+            .collect();
+        let mut builder = Builder::default();
+        let mut mains = Vec::new();
+        let mut disks = Vec::new();
+        for &n in &used {
+            let (node_name, spec_index) = &nodes[n];
+            let spec = &self.file.nodes[*spec_index];
+            let field = format!("node[{spec_index}].main_memory");
+            let main_capacity = overrides
+                .main_memory
+                .unwrap_or(spec.main_memory)
+                .resolve(&size, source, &field)?;
+            let main = builder.memory(
+                format!("{node_name}/main"),
+                MemoryKind::Main,
+                main_capacity,
+                n as u32,
+            );
+            mains.push(main);
+            if let Some(disk) = &spec.disk {
+                let d = builder.memory(
+                    format!("{node_name}/disk"),
+                    MemoryKind::Disk,
+                    u64::MAX,
+                    n as u32,
+                );
+                builder.channel(
+                    d,
+                    main,
+                    disk.bandwidth_mb_s * 1e6,
+                    disk.latency_s(),
+                    ChannelKind::Disk,
+                    None,
+                );
+                disks.push(d);
+            }
+            for &(_, is_gpu, j) in selected.iter().filter(|d| d.0 == n) {
+                let list = if is_gpu { &spec.gpus } else { &spec.cpus };
+                let d = &list[j];
+                let model = self.catalog.get(&d.model).expect("checked at parse");
+                let memory = if is_gpu {
+                    let field = format!("node[{spec_index}].gpu[{j}].memory");
+                    let capacity = overrides.gpu_memory.or(d.memory).unwrap_or(Capacity {
+                        gb: model.memory_gb,
+                        ..Capacity::default()
+                    });
+                    let bytes = capacity.resolve(&size, source, &field)?;
+                    let gpu = builder.memory(
+                        format!("{node_name}/{}", d.name),
+                        MemoryKind::Gpu,
+                        bytes,
+                        n as u32,
+                    );
+                    let rate = model.pcie_gb_s.expect("checked at parse") * 1e9;
+                    builder.channel(main, gpu, rate, 10e-6, ChannelKind::HostToDevice, None);
+                    builder.channel(gpu, main, rate, 10e-6, ChannelKind::DeviceToHost, None);
+                    gpu
+                } else {
+                    main
+                };
+                builder.device(
+                    ComputeDevice {
+                        id: DeviceId(0),
+                        name: format!("{node_name}/{}", d.name),
+                        kind: model.device_kind(),
+                        model: d.model.clone(),
+                        memory,
+                        node: n as u32,
+                        overlaps_copies: d.overlap_copies.unwrap_or(true),
+                    },
+                    model.cost(),
+                );
+            }
+        }
+        if used.len() > 1 {
+            let lan = self.file.lan.ok_or_else(|| {
+                PlatformError::field(source, "lan", "a platform of several nodes needs a LAN")
+            })?;
+            let bandwidth = overrides.lan_bandwidth_mb_s.unwrap_or(lan.bandwidth_mb_s);
+            if !(bandwidth.is_finite() && bandwidth > 0.0) {
+                return Err(PlatformError::field(
+                    source,
+                    "lan.bandwidth_mb_s",
+                    "must be positive",
+                ));
+            }
+            for (i, &from) in mains.iter().enumerate() {
+                let nic = builder.medium();
+                for (j, &to) in mains.iter().enumerate() {
+                    if i != j {
+                        builder.channel(
+                            from,
+                            to,
+                            bandwidth * 1e6,
+                            lan.latency_s(),
+                            ChannelKind::Lan,
+                            Some(nic),
+                        );
+                    }
+                }
+            }
+        }
+        let dcg = Dcg::new(
+            builder.devices,
+            builder.memories,
+            builder.channels,
+            mains[0],
+        );
+        for device in &dcg.devices {
+            if dcg.disks().next().is_none()
+                || dcg
+                    .shortest_path(&dcg.disks().collect::<Vec<_>>(), device.memory, |_| 1.0)
+                    .is_none()
+            {
+                return Err(PlatformError::whole(
+                    source,
+                    &format!("device `{}` has no path to any disk", device.name),
+                ));
+            }
+        }
+        Ok(PlatformInstance {
+            platform: self.name.clone(),
+            composition: composition.to_owned(),
+            dcg,
+            costs: builder.costs,
+        })
+    }
+}
+
+/// Accumulates the parts of a graph with consecutive ids.
+#[derive(Default)]
+struct Builder {
+    devices: Vec<ComputeDevice>,
+    costs: Vec<KernelCost>,
+    memories: Vec<Memory>,
+    channels: Vec<Channel>,
+    media: u32,
+}
+
+impl Builder {
+    fn memory(&mut self, name: String, kind: MemoryKind, capacity: u64, node: u32) -> MemoryId {
+        let id = MemoryId(self.memories.len() as u32);
+        self.memories.push(Memory {
+            id,
+            name,
+            kind,
+            capacity,
+            node,
+        });
+        id
+    }
+
+    fn medium(&mut self) -> MediumId {
+        self.media += 1;
+        MediumId(self.media - 1)
+    }
+
+    fn channel(
+        &mut self,
+        from: MemoryId,
+        to: MemoryId,
+        bandwidth: f64,
+        latency: f64,
+        kind: ChannelKind,
+        medium: Option<MediumId>,
+    ) {
+        let medium = medium.unwrap_or_else(|| self.medium());
+        let id = ChannelId(self.channels.len() as u32);
+        self.channels.push(Channel {
+            id,
+            from,
+            to,
+            bandwidth,
+            latency,
+            medium,
+            kind,
+        });
+    }
+
+    fn device(&mut self, mut device: ComputeDevice, cost: KernelCost) {
+        device.id = DeviceId(self.devices.len() as u32);
+        self.devices.push(device);
+        self.costs.push(cost);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SIZE: SceneSize = SceneSize {
+        total_bytes: 64_000_000,
+        largest_block: 1_000_000,
+    };
+
+    #[test]
+    fn every_shipped_platform_and_composition_instantiates() {
+        for (name, _) in SHIPPED {
+            let platform = Platform::load(name).unwrap();
+            for composition in platform.compositions() {
+                let instance = platform
+                    .instantiate(Some(&composition), SIZE, &Overrides::default())
+                    .unwrap();
+                assert!(!instance.dcg.devices.is_empty(), "{name}/{composition}");
+                assert_eq!(instance.costs.len(), instance.dcg.devices.len());
+            }
+        }
+    }
+
+    #[test]
+    fn workstation_adds_gpus_in_the_papers_order() {
+        let platform = Platform::load("workstation").unwrap();
+        let names: Vec<String> = platform
+            .instantiate(Some("2cpu+4gpu"), SIZE, &Overrides::default())
+            .unwrap()
+            .dcg
+            .devices
+            .iter()
+            .map(|d| d.name.clone())
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "ws/cpu0",
+                "ws/cpu1",
+                "ws/gtx285",
+                "ws/c2075",
+                "ws/gtx480",
+                "ws/gtx580"
+            ]
+        );
+    }
+
+    fn refused(text: &str, needle: &str) {
+        let error = Platform::parse("p.toml", text)
+            .and_then(|p| p.instantiate(None, SIZE, &Overrides::default()))
+            .unwrap_err();
+        assert!(
+            error.to_string().contains(needle),
+            "`{needle}` not in `{error}`"
+        );
+    }
+
+    const NODE: &str = "description = \"t\"\n[[node]]\nname = \"n\"\nmain_memory = { gb = 1.0 }\n";
+
+    #[test]
+    fn bad_platforms_are_refused_naming_the_field() {
+        refused(
+            &format!("{NODE}disk = {{ bandwidth_mb_s = 0.0 }}\n"),
+            "node[0].disk.bandwidth_mb_s",
+        );
+        refused(
+            &format!(
+                "{NODE}disk = {{ bandwidth_mb_s = 1.0 }}\n[[node.cpu]]\nname = \"c\"\nmodel = \"z80\"\n"
+            ),
+            "unknown device model `z80`",
+        );
+        refused(
+            &format!(
+                "{NODE}disk = {{ bandwidth_mb_s = 1.0 }}\n[[node.gpu]]\nname = \"g\"\nmodel = \"gtx-580\"\nmemory = {{ gb = 0.0001 }}\n"
+            ),
+            "node[0].gpu[0].memory",
+        );
+        refused(
+            &format!("{NODE}[[node.cpu]]\nname = \"c\"\nmodel = \"i7-4770k\"\n"),
+            "no path to any disk",
+        );
+        refused("description = \"t\"\n[[node]\n", "p.toml:2");
+    }
+}

@@ -1,0 +1,3 @@
+//! The scheduling policies, one file each.
+
+pub mod work_queue;

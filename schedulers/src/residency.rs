@@ -1,0 +1,175 @@
+//! Which blocks each memory holds, and which are on their way: capacity, least-recently-used
+//! eviction and pinning. The engine changes it; schedulers read it.
+
+use crate::dcg::{Dcg, MemoryId, MemoryKind};
+use crate::job::BlockId;
+use crate::time::SimTime;
+
+/// One block's state in one memory.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Slot {
+    /// Not there.
+    Absent,
+    /// On its way, expected at the given time; its bytes are already reserved.
+    Arriving(SimTime),
+    /// There.
+    Resident,
+}
+
+/// Residency of every block in every memory.
+#[derive(Clone, Debug)]
+pub struct Residency {
+    block_bytes: Vec<u64>,
+    capacity: Vec<u64>,
+    used: Vec<u64>,
+    peak: Vec<u64>,
+    slots: Vec<Vec<Slot>>,
+    pins: Vec<Vec<u32>>,
+    last_use: Vec<Vec<u64>>,
+    clock: u64,
+}
+
+/// A load that cannot start: every block in the memory is pinned and it has no room.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NoRoom;
+
+impl Residency {
+    /// Returns the residency at the start of a frame: every block on every disk, nothing else.
+    pub fn new(dcg: &Dcg, block_bytes: Vec<u64>) -> Self {
+        let blocks = block_bytes.len();
+        let memories = dcg.memories.len();
+        let mut slots = vec![vec![Slot::Absent; blocks]; memories];
+        for m in &dcg.memories {
+            if m.kind == MemoryKind::Disk {
+                slots[m.id.0 as usize] = vec![Slot::Resident; blocks];
+            }
+        }
+        Self {
+            capacity: dcg.memories.iter().map(|m| m.capacity).collect(),
+            used: vec![0; memories],
+            peak: vec![0; memories],
+            slots,
+            pins: vec![vec![0; blocks]; memories],
+            last_use: vec![vec![0; blocks]; memories],
+            clock: 0,
+            block_bytes,
+        }
+    }
+
+    /// Returns a block's bytes.
+    pub fn block_bytes(&self, block: BlockId) -> u64 {
+        self.block_bytes[block.0 as usize]
+    }
+
+    /// Returns the number of blocks.
+    pub fn blocks(&self) -> usize {
+        self.block_bytes.len()
+    }
+
+    /// Returns true when the memory holds the block now.
+    pub fn holds(&self, memory: MemoryId, block: BlockId) -> bool {
+        self.slots[memory.0 as usize][block.0 as usize] == Slot::Resident
+    }
+
+    /// Returns when the block is expected in the memory if a load is on its way.
+    pub fn arriving(&self, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+        match self.slots[memory.0 as usize][block.0 as usize] {
+            Slot::Arriving(t) => Some(t),
+            _ => None,
+        }
+    }
+
+    /// Returns the memories that hold the block now.
+    pub fn holders(&self, block: BlockId) -> Vec<MemoryId> {
+        (0..self.slots.len())
+            .map(|m| MemoryId(m as u32))
+            .filter(|&m| self.holds(m, block))
+            .collect()
+    }
+
+    /// Returns the bytes of blocks held or on their way in a memory.
+    pub fn used(&self, memory: MemoryId) -> u64 {
+        self.used[memory.0 as usize]
+    }
+
+    /// Returns the most bytes a memory ever held or reserved.
+    pub fn peak(&self, memory: MemoryId) -> u64 {
+        self.peak[memory.0 as usize]
+    }
+
+    /// Returns true when the block is pinned in the memory.
+    pub fn is_pinned(&self, memory: MemoryId, block: BlockId) -> bool {
+        self.pins[memory.0 as usize][block.0 as usize] > 0
+    }
+
+    /// Pins a block in a memory (held or arriving): it will not be evicted until unpinned.
+    pub fn pin(&mut self, memory: MemoryId, block: BlockId) {
+        self.pins[memory.0 as usize][block.0 as usize] += 1;
+    }
+
+    /// Releases one pin.
+    pub fn unpin(&mut self, memory: MemoryId, block: BlockId) {
+        let pins = &mut self.pins[memory.0 as usize][block.0 as usize];
+        assert!(*pins > 0, "unpin of an unpinned block");
+        *pins -= 1;
+    }
+
+    /// Marks a use of the block in the memory, for LRU.
+    pub fn touch(&mut self, memory: MemoryId, block: BlockId) {
+        self.clock += 1;
+        self.last_use[memory.0 as usize][block.0 as usize] = self.clock;
+    }
+
+    /// Reserves room for a block about to arrive at `arrival`, evicting least recently used
+    /// unpinned blocks as needed; returns the evicted blocks, or [`NoRoom`] (and changes nothing).
+    pub fn reserve(
+        &mut self,
+        memory: MemoryId,
+        block: BlockId,
+        arrival: SimTime,
+    ) -> Result<Vec<BlockId>, NoRoom> {
+        let m = memory.0 as usize;
+        let bytes = self.block_bytes(block);
+        debug_assert_eq!(
+            self.slots[m][block.0 as usize],
+            Slot::Absent,
+            "reserve of a block already there"
+        );
+        let mut evictable: Vec<(u64, u32)> = (0..self.block_bytes.len())
+            .filter(|&b| self.slots[m][b] == Slot::Resident && self.pins[m][b] == 0)
+            .map(|b| (self.last_use[m][b], b as u32))
+            .collect();
+        evictable.sort_unstable();
+        let mut free = self.capacity[m].saturating_sub(self.used[m]);
+        let mut evicted = Vec::new();
+        for &(_, b) in &evictable {
+            if free >= bytes {
+                break;
+            }
+            free += self.block_bytes[b as usize];
+            evicted.push(BlockId(b));
+        }
+        if free < bytes {
+            return Err(NoRoom);
+        }
+        for &b in &evicted {
+            self.slots[m][b.0 as usize] = Slot::Absent;
+            self.used[m] -= self.block_bytes(b);
+        }
+        self.slots[m][block.0 as usize] = Slot::Arriving(arrival);
+        self.used[m] += bytes;
+        self.peak[m] = self.peak[m].max(self.used[m]);
+        Ok(evicted)
+    }
+
+    /// Turns an arriving block into a resident one.
+    pub fn land(&mut self, memory: MemoryId, block: BlockId) {
+        let slot = &mut self.slots[memory.0 as usize][block.0 as usize];
+        assert!(
+            matches!(slot, Slot::Arriving(_)),
+            "land of a block not on its way"
+        );
+        *slot = Slot::Resident;
+        self.touch(memory, block);
+    }
+}

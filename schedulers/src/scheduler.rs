@@ -1,0 +1,196 @@
+//! The Scheduler trait: what a policy sees and what it answers.
+//!
+//! The engine calls [`Scheduler::schedule`] whenever, at some instant, a device has nothing
+//! left to do or new jobs have arrived. The policy reads a [`SchedulerView`] and answers with
+//! [`DevicePlan`]s: for each device it names, the ordered list of jobs that replaces whatever
+//! that device had planned but not started. For every job, the assignment carries the
+//! transfers (a path through the graph for each datum not yet on the device's memory) that
+//! bring its data there. The engine starts a transfer as soon as its channel and its source
+//! allow, and a job when all its data are there.
+
+use crate::dcg::{ChannelId, Dcg, DeviceId, MemoryId};
+use crate::job::{BlockId, ChunkId, Datum, JobId, JobKind};
+use crate::residency::Residency;
+use crate::time::SimTime;
+use crate::timing::TimingModel;
+
+/// A chunk of a job's rays, where it lies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RayChunk {
+    /// The chunk.
+    pub id: ChunkId,
+    /// The memory holding it (where the job that produced it ran).
+    pub memory: MemoryId,
+    /// Rays in it.
+    pub rays: u64,
+    /// Bytes a transfer of it moves.
+    pub bytes: u64,
+}
+
+/// A job waiting for a device: its kind, block and rays.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PendingJob {
+    /// The job.
+    pub id: JobId,
+    /// RayIntersect or ShadowRayIntersect.
+    pub kind: JobKind,
+    /// The block it needs.
+    pub block: BlockId,
+    /// Rays in it.
+    pub rays: u64,
+    /// Its rays, by where they lie.
+    pub chunks: Vec<RayChunk>,
+    /// When it was created.
+    pub created: SimTime,
+}
+
+impl PendingJob {
+    /// Returns the data the job needs on its device's memory: its block, then its chunks.
+    pub fn data(&self) -> impl Iterator<Item = Datum> + '_ {
+        std::iter::once(Datum::Block(self.block))
+            .chain(self.chunks.iter().map(|c| Datum::RayChunk(c.id)))
+    }
+}
+
+/// A device as schedulers see it.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct DeviceState {
+    /// The job running, if any.
+    pub running: Option<JobId>,
+    /// When the running job is believed to end (the timing model's estimate; now when idle).
+    pub busy_until: SimTime,
+    /// Jobs assigned and not yet started, in order; a plan for this device replaces them.
+    pub planned: Vec<JobId>,
+}
+
+impl DeviceState {
+    /// Returns true when the device runs nothing and has nothing planned.
+    pub fn is_idle(&self) -> bool {
+        self.running.is_none() && self.planned.is_empty()
+    }
+}
+
+/// What a scheduler may read. Everything is as of `now`.
+pub struct SchedulerView<'a> {
+    /// Current simulated (or wall-clock) time.
+    pub now: SimTime,
+    /// The device connectivity graph.
+    pub dcg: &'a Dcg,
+    /// The timing model.
+    pub timing: &'a TimingModel,
+    /// Which memory holds or awaits which block.
+    pub residency: &'a Residency,
+    /// Each device, by id.
+    pub devices: &'a [DeviceState],
+    /// When each medium's queued transfers are believed to end, by medium id.
+    pub media_busy_until: &'a [SimTime],
+    /// Jobs not assigned to any device (assigned, unstarted jobs are in `planned_jobs`).
+    pub pending: &'a [PendingJob],
+    /// Jobs assigned but not started, which a plan may reassign.
+    pub planned_jobs: &'a [PendingJob],
+}
+
+impl SchedulerView<'_> {
+    /// Returns a pending or planned job by id.
+    pub fn job(&self, id: JobId) -> Option<&PendingJob> {
+        self.pending
+            .iter()
+            .chain(self.planned_jobs)
+            .find(|j| j.id == id)
+    }
+
+    /// Returns when a channel can start a new transfer, by its medium.
+    pub fn channel_free_at(&self, channel: ChannelId) -> SimTime {
+        self.media_busy_until[self.dcg.channel(channel).medium.0 as usize].max(self.now)
+    }
+}
+
+/// One transfer a job needs: a datum and the channels it takes to the device's memory.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct TransferPlan {
+    /// The block or ray chunk.
+    pub datum: Datum,
+    /// The path, from a memory that holds (or will hold) the datum to the device's memory.
+    pub path: Vec<ChannelId>,
+}
+
+/// A job for a device, with the transfers that bring its data.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Assignment {
+    /// The job.
+    pub job: JobId,
+    /// Its transfers; data already on the device's memory need none.
+    pub transfers: Vec<TransferPlan>,
+}
+
+/// The new list of not-yet-started jobs of one device.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct DevicePlan {
+    /// The device.
+    pub device: DeviceId,
+    /// Its jobs, in the order it runs them.
+    pub jobs: Vec<Assignment>,
+}
+
+/// A scheduling policy.
+pub trait Scheduler: Send {
+    /// Returns plans for the devices whose unstarted work should change.
+    ///
+    /// Called at an instant when a device has nothing left to do or new jobs have arrived.
+    /// Must leave true: each job named is pending or planned (not started); no job appears
+    /// twice; each path leads from a memory that holds the datum, or awaits it, to the
+    /// device's memory. A device named gets exactly the list given; one not named keeps its
+    /// plan. Returning no plan while devices are idle and jobs wait is allowed, but the engine
+    /// fails a run in which jobs wait forever.
+    fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan>;
+
+    /// Told when a job has finished, with the jobs its rays went to (kind, block, rays).
+    /// Optional: prediction and online learning hook in here; the default does nothing.
+    fn job_finished(
+        &mut self,
+        _job: &PendingJob,
+        _device: DeviceId,
+        _outputs: &[(JobKind, BlockId, u64)],
+    ) {
+    }
+}
+
+/// Returns the transfers that fetch a job's data on demand over the statically fastest paths
+/// (latency + bytes / bandwidth, ignoring queues), from the memories that hold each datum now
+/// (a block already on its way to the device needs no transfer).
+pub fn fetch_on_demand(
+    view: &SchedulerView,
+    device: DeviceId,
+    job: &PendingJob,
+) -> Vec<TransferPlan> {
+    let target = view.dcg.device(device).memory;
+    let mut transfers = Vec::new();
+    let block = job.block;
+    if !view.residency.holds(target, block) && view.residency.arriving(target, block).is_none() {
+        let (path, _) = view
+            .dcg
+            .fastest_path(
+                &view.residency.holders(block),
+                target,
+                view.residency.block_bytes(block),
+            )
+            .expect("every device reaches a disk, and disks hold every block");
+        transfers.push(TransferPlan {
+            datum: Datum::Block(block),
+            path,
+        });
+    }
+    for chunk in &job.chunks {
+        if chunk.memory != target {
+            let (path, _) = view
+                .dcg
+                .fastest_path(&[chunk.memory], target, chunk.bytes)
+                .expect("memories are connected");
+            transfers.push(TransferPlan {
+                datum: Datum::RayChunk(chunk.id),
+                path,
+            });
+        }
+    }
+    transfers
+}

@@ -1,0 +1,128 @@
+//! The simulated engine: it renders the image of `harness render --blocks B` on every shipped
+//! platform and composition, loses no ray, repeats itself byte for byte, and survives memory
+//! pressure by evicting and reloading.
+
+use harness::render::RenderRequest;
+use harness::run::{RunRequest, RunResult, run_scene};
+use harness::tracer::shading::RenderSettings;
+use scenes::Subdivision;
+use schedulers::platform::{Capacity, Overrides, Platform, SHIPPED};
+
+use crate::common::scene;
+
+const SETTINGS: RenderSettings = RenderSettings {
+    width: 16,
+    height: 16,
+    spp: 2,
+    max_depth: 4,
+    seed: 9,
+};
+const BLOCKS: usize = 12;
+
+fn request(platform: &str, composition: Option<String>, overrides: Overrides) -> RunRequest {
+    RunRequest {
+        settings: SETTINGS,
+        blocks: BLOCKS,
+        subdivision: Subdivision::KdTree,
+        platform: platform.into(),
+        composition,
+        scheduler: "work-queue".into(),
+        overrides,
+        noise: 0.0,
+        threads: Some(2),
+        record_spans: false,
+    }
+}
+
+fn blocked_render_hash(name: &str, triangles: usize) -> String {
+    let request = RenderRequest {
+        settings: SETTINGS,
+        blocks: Some(BLOCKS),
+        subdivision: Subdivision::KdTree,
+        threads: Some(2),
+    };
+    harness::render::render_scene(&scene(name, triangles), &request, 0.0)
+        .unwrap()
+        .summary
+        .image_hash
+}
+
+fn check_run(result: &RunResult, expected_hash: &str, what: &str) {
+    let s = &result.summary;
+    assert_eq!(s.rays_created, s.rays_finished, "{what}: rays lost");
+    assert_eq!(
+        s.image_hash, expected_hash,
+        "{what}: not the image of harness render --blocks"
+    );
+    assert!(s.frame_time_s > 0.0 && s.jobs > 0, "{what}");
+}
+
+#[test]
+fn every_platform_and_composition_renders_the_blocked_image() {
+    let cornell = scene("cornell", 0);
+    let expected = blocked_render_hash("cornell", 0);
+    for (name, _) in SHIPPED {
+        for composition in Platform::load(name).unwrap().compositions() {
+            let result = run_scene(
+                &cornell,
+                &request(name, Some(composition.clone()), Overrides::default()),
+            )
+            .unwrap();
+            check_run(&result, &expected, &format!("{name}/{composition}"));
+        }
+    }
+}
+
+#[test]
+fn the_same_inputs_give_the_same_summary_wall_clock_aside() {
+    let atrium = scene("atrium", 10_000);
+    let runs: Vec<serde_json::Value> = (0..2)
+        .map(|_| {
+            let mut r = request("cluster4a", None, Overrides::default());
+            r.noise = 0.2;
+            let mut json = serde_json::to_value(&run_scene(&atrium, &r).unwrap().summary).unwrap();
+            json.as_object_mut()
+                .unwrap()
+                .retain(|k, _| !k.ends_with("wall_s"));
+            json
+        })
+        .collect();
+    assert_eq!(runs[0], runs[1]);
+}
+
+#[test]
+fn memory_pressure_evicts_reloads_and_renders_the_same_image() {
+    let atrium = scene("atrium", 10_000);
+    let expected = blocked_render_hash("atrium", 10_000);
+    for gpu_blocks in [1.0, 2.0] {
+        let overrides = Overrides {
+            gpu_memory: Some(Capacity::blocks(gpu_blocks)),
+            main_memory: Some(Capacity::blocks(3.0)),
+            ..Overrides::default()
+        };
+        let result = run_scene(
+            &atrium,
+            &request("workstation", Some("2cpu+4gpu".into()), overrides),
+        )
+        .unwrap();
+        check_run(
+            &result,
+            &expected,
+            &format!("{gpu_blocks} blocks of GPU memory"),
+        );
+        let s = &result.summary;
+        assert!(
+            s.evictions > 0,
+            "memories of {gpu_blocks} blocks must evict"
+        );
+        let blocks = scenes::BlockSet::build(&atrium, BLOCKS, Subdivision::KdTree).unwrap();
+        let largest = blocks.blocks.iter().map(|b| b.byte_size()).max().unwrap();
+        for (memory, &peak) in &s.peak_resident_bytes {
+            let capacity = if memory == "ws/main" { 3.0 } else { gpu_blocks } * largest as f64;
+            assert!(
+                peak > 0 && peak as f64 <= capacity,
+                "{memory}: peak {peak} bytes, capacity {capacity}"
+            );
+        }
+    }
+}
