@@ -5,6 +5,7 @@
 pub mod cli;
 pub mod engine;
 pub mod error;
+pub mod kernel_choice;
 pub mod output;
 pub mod render;
 pub mod run;

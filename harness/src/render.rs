@@ -9,6 +9,7 @@ use scenes::{BlockId, LightSet, Scene, Subdivision};
 use schedulers::platform::Overrides;
 
 use crate::error::HarnessError;
+use crate::kernel_choice::KernelChoice;
 use crate::output::summary::RenderSummary;
 use crate::run::{RunRequest, in_pool, run_scene};
 use crate::tracer::film::Film;
@@ -27,6 +28,9 @@ pub struct RenderRequest {
     pub subdivision: Subdivision,
     /// Worker threads (all cores when `None`).
     pub threads: Option<usize>,
+    /// The intersection kernel. The in-core reference traces path by path on the CPU, so a
+    /// render with another kernel and no blocks runs the blocked execution on one block.
+    pub kernel: KernelChoice,
 }
 
 /// A finished render.
@@ -48,7 +52,12 @@ pub fn render_scene(
     scene_s: f64,
 ) -> Result<RenderResult, HarnessError> {
     let settings = request.settings;
-    let (film, stats, blocks, subdivision, scene_bytes, build_s, wall_s) = match request.blocks {
+    let blocks = match (request.blocks, request.kernel) {
+        (None, KernelChoice::Cpu) => None,
+        (None, _) => Some(1),
+        (blocks, _) => blocks,
+    };
+    let (film, stats, blocks, subdivision, scene_bytes, build_s, wall_s) = match blocks {
         Some(count) => {
             let run = run_scene(
                 scene,
@@ -62,6 +71,7 @@ pub fn render_scene(
                     overrides: Overrides::default(),
                     noise: 0.0,
                     threads: request.threads,
+                    kernel: request.kernel,
                     record_spans: false,
                 },
             )?;
@@ -110,7 +120,7 @@ pub fn render_scene(
         blocks,
         subdivision,
         scene_bytes,
-        kernel: "cpu".to_owned(),
+        kernel: format!("{:?}", request.kernel).to_lowercase(),
         width: settings.width,
         height: settings.height,
         spp: settings.spp,

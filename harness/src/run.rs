@@ -3,13 +3,13 @@
 use std::collections::BTreeMap;
 use std::time::Instant;
 
-use kernels::CpuKernel;
 use scenes::{BlockSet, LightSet, Scene, Subdivision};
 use schedulers::platform::{Overrides, Platform, SceneSize};
 use serde::Serialize;
 
 use crate::engine::{EngineRun, EngineSetup, simulate};
 use crate::error::HarnessError;
+use crate::kernel_choice::KernelChoice;
 use crate::tracer::jobs::JobContext;
 use crate::tracer::shading::{RenderSettings, ShadingContext};
 
@@ -34,6 +34,8 @@ pub struct RunRequest {
     pub noise: f64,
     /// Worker threads for the kernels (all cores when `None`).
     pub threads: Option<usize>,
+    /// The intersection kernel.
+    pub kernel: KernelChoice,
     /// Whether to record spans for a trace.
     pub record_spans: bool,
 }
@@ -77,6 +79,8 @@ pub struct RunSummary {
     pub height: u32,
     /// Noise on job durations.
     pub noise: f64,
+    /// The intersection kernel (`cpu`, `wgpu`).
+    pub kernel: String,
     /// Simulated frame time in seconds, AdditiveCompose included.
     pub frame_time_s: f64,
     /// Simulated seconds of AdditiveCompose.
@@ -172,11 +176,11 @@ fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, Harness
         camera: scene.camera,
         settings: request.settings,
     };
-    let kernel = CpuKernel;
+    let kernel = request.kernel.open()?;
     let ctx = JobContext {
         blocks: &blocks,
         shading,
-        kernel: &kernel,
+        kernel: kernel.as_ref(),
     };
     let start = Instant::now();
     let run = simulate(EngineSetup {
@@ -205,6 +209,7 @@ fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, Harness
         width: settings.width,
         height: settings.height,
         noise: request.noise,
+        kernel: kernel.name().to_owned(),
         frame_time_s,
         compose_s: run.compose_s,
         radiance_rays: stats.radiance_created,

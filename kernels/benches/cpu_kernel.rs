@@ -7,11 +7,10 @@
 //! `cargo bench -p kernels --bench cpu_kernel`; criterion prints each case's throughput in
 //! elements (rays) per second.
 
-use std::f32::consts::PI;
-
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use glam::{Vec3, Vec3A};
-use kernels::{CpuKernel, IntersectKernel, KernelHit, KernelRay};
+use glam::Vec3A;
+use kernels::sample_rays::{block_local, camera_and_bounce_rays};
+use kernels::{CpuKernel, IntersectKernel, KernelHit};
 use obvhs::ray::{Ray, RayHit};
 use scenes::kitchen::kitchen;
 use scenes::{BlockSet, Subdivision};
@@ -19,71 +18,11 @@ use scenes::{BlockSet, Subdivision};
 const WIDTH: u32 = 256;
 const HEIGHT: u32 = 256;
 
-/// A tiny deterministic hash for the bench's random directions.
-fn hash(i: u32, k: u32) -> f32 {
-    let mut x = i.wrapping_mul(0x9e37_79b9) ^ k.wrapping_mul(0x85eb_ca6b);
-    x ^= x >> 16;
-    x = x.wrapping_mul(0x7feb_352d);
-    x ^= x >> 15;
-    (x >> 8) as f32 / (1 << 24) as f32
-}
-
-/// Returns the kitchen's camera rays and, from their hits, one cosine-distributed bounce ray each.
-fn kitchen_rays(whole: &BlockSet) -> (Vec<KernelRay>, Vec<KernelRay>) {
-    let scene_camera = kitchen(None)
-        .expect("the kitchen is in the cargo registry")
-        .camera;
-    let frame = scene_camera.frame(WIDTH, HEIGHT);
-    let camera: Vec<KernelRay> = (0..WIDTH * HEIGHT)
-        .map(|p| {
-            let (o, d) = frame.ray((p % WIDTH) as f32 + 0.5, (p / WIDTH) as f32 + 0.5);
-            KernelRay::new(Vec3A::from(o), Vec3A::from(d), f32::INFINITY)
-        })
-        .collect();
-    let block = &whole.blocks[0];
-    let mut hits = vec![KernelHit::MISS; camera.len()];
-    CpuKernel.closest_hit(block, &camera, &mut hits).unwrap();
-    let diffuse = camera
-        .iter()
-        .zip(&hits)
-        .enumerate()
-        .filter(|(_, (_, h))| h.is_hit())
-        .map(|(i, (ray, h))| {
-            let d = Vec3::from(ray.direction);
-            let mut n = Vec3::from(block.normal(h.triangle));
-            if n.dot(d) > 0.0 {
-                n = -n;
-            }
-            let p = Vec3::from(ray.origin) + d * h.t + n * 1e-3;
-            let (u, v) = (hash(i as u32, 1), hash(i as u32, 2));
-            let (t, b) = n.any_orthonormal_pair();
-            let (r, phi) = (u.sqrt(), 2.0 * PI * v);
-            let dir = t * r * phi.cos() + b * r * phi.sin() + n * (1.0 - u).sqrt();
-            KernelRay::new(Vec3A::from(p), Vec3A::from(dir.normalize()), f32::INFINITY)
-        })
-        .collect();
-    (camera, diffuse)
-}
-
-/// Groups rays by the first block on their list.
-fn block_local(blocks: &BlockSet, rays: &[KernelRay]) -> Vec<Vec<KernelRay>> {
-    let mut groups = vec![Vec::new(); blocks.blocks.len()];
-    for ray in rays {
-        if let Some(place) = blocks.top_level.first(
-            Vec3A::from(ray.origin),
-            Vec3A::from(ray.direction),
-            ray.tmax,
-        ) {
-            groups[place.block.index()].push(*ray);
-        }
-    }
-    groups
-}
-
 fn bench(c: &mut Criterion) {
     let scene = kitchen(None).expect("the kitchen is in the cargo registry");
     let whole = BlockSet::build(&scene, 1, Subdivision::KdTree).unwrap();
-    let (camera, diffuse) = kitchen_rays(&whole);
+    let (camera, diffuse) =
+        camera_and_bounce_rays(&scene.camera, &whole.blocks[0], WIDTH, HEIGHT).unwrap();
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let mut thread_counts = vec![1];
     if cores > 1 {

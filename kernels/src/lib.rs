@@ -8,9 +8,12 @@
 
 pub mod cpu;
 mod ray;
+pub mod sample_rays;
+pub mod wgpu;
 
 pub use cpu::CpuKernel;
 pub use ray::{KernelHit, KernelRay, NO_HIT, WorkCounters};
+pub use wgpu::WgpuKernel;
 
 use scenes::SceneBlock;
 

@@ -31,6 +31,7 @@ pub fn render(
         blocks,
         subdivision: Subdivision::KdTree,
         threads: Some(threads),
+        kernel: Default::default(),
     };
     render_scene(scene, &request, 0.0).expect("render succeeds")
 }

@@ -30,6 +30,7 @@ fn request(platform: &str, composition: Option<String>, overrides: Overrides) ->
         overrides,
         noise: 0.0,
         threads: Some(2),
+        kernel: Default::default(),
         record_spans: false,
     }
 }
@@ -40,6 +41,7 @@ fn blocked_render_hash(name: &str, triangles: usize) -> String {
         blocks: Some(BLOCKS),
         subdivision: Subdivision::KdTree,
         threads: Some(2),
+        kernel: Default::default(),
     };
     harness::render::render_scene(&scene(name, triangles), &request, 0.0)
         .unwrap()

@@ -4,4 +4,5 @@ mod blocked_matches_in_core;
 mod common;
 mod determinism;
 mod engine;
+mod wgpu_image;
 mod white_furnace;

@@ -7,6 +7,7 @@ use scenes::catalog::{SceneOptions, load_scene};
 use scenes::{Scene, Subdivision};
 
 use crate::error::HarnessError;
+use crate::kernel_choice::KernelChoice;
 use crate::tracer::shading::RenderSettings;
 
 /// Which scene, and its parameters.
@@ -30,6 +31,9 @@ pub struct SceneArgs {
     /// Worker threads for the kernels (all cores by default).
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
+    /// The intersection kernel: cpu, or wgpu (the GPU, or lavapipe where there is none).
+    #[arg(long, value_enum, default_value_t = KernelChoice::Cpu)]
+    pub kernel: KernelChoice,
 }
 
 impl SceneArgs {

@@ -42,6 +42,7 @@ pub fn run(args: &RenderArgs) -> Result<(), HarnessError> {
         blocks: args.blocks.map(|b| b as usize),
         subdivision: args.scene.subdivision,
         threads: args.scene.threads.map(|t| t as usize),
+        kernel: args.scene.kernel,
     };
     let result = render_scene(&scene, &request, scene_s)?;
     write_images(

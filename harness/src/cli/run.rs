@@ -94,6 +94,7 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         },
         noise: args.noise,
         threads: args.scene.threads.map(|t| t as usize),
+        kernel: args.scene.kernel,
         record_spans: args.trace.is_some(),
     };
     let result = run_scene(&scene, &request)?;

@@ -1,0 +1,61 @@
+//! The engine's own speed: simulated rays per wall second and events per wall second, for
+//! work-queue on the workstation's largest composition with the kitchen (small image, so a
+//! sample takes well under a second).
+//!
+//! `cargo bench -p harness --bench engine`.
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use harness::run::{RunRequest, run_scene};
+use harness::tracer::shading::RenderSettings;
+use scenes::Subdivision;
+use scenes::catalog::{SceneOptions, load_scene};
+use schedulers::platform::Overrides;
+
+fn bench(c: &mut Criterion) {
+    let scene = load_scene("kitchen", &SceneOptions::default())
+        .expect("the kitchen is in the cargo registry");
+    let request = RunRequest {
+        settings: RenderSettings {
+            width: 96,
+            height: 96,
+            spp: 1,
+            max_depth: 5,
+            seed: 1,
+        },
+        blocks: 64,
+        subdivision: Subdivision::KdTree,
+        platform: "workstation".into(),
+        composition: Some("2cpu+4gpu".into()),
+        scheduler: "work-queue".into(),
+        overrides: Overrides::default(),
+        noise: 0.0,
+        threads: None,
+        kernel: Default::default(),
+        record_spans: false,
+    };
+    let first = run_scene(&scene, &request).unwrap().summary;
+    println!(
+        "engine: {} rays, {} events, {} jobs per run; wall {:.3} s, kernels {:.3} s, jobs {:.3} s, scheduler {:.3} s",
+        first.rays,
+        first.events,
+        first.jobs,
+        first.wall_s,
+        first.kernel_wall_s,
+        first.job_wall_s,
+        first.scheduler_wall_s
+    );
+    let mut group = c.benchmark_group("engine/kitchen/workstation/work-queue");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(first.rays));
+    group.bench_function("simulated rays", |b| {
+        b.iter(|| run_scene(&scene, &request).unwrap())
+    });
+    group.throughput(Throughput::Elements(first.events));
+    group.bench_function("events", |b| {
+        b.iter(|| run_scene(&scene, &request).unwrap())
+    });
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
