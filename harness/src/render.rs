@@ -93,13 +93,7 @@ pub fn render_scene(
             let whole = SceneBlock::build(BlockId(0), scene, &all);
             let build_s = build_start.elapsed().as_secs_f64();
             let lights = LightSet::new(scene);
-            let shading = ShadingContext {
-                materials: &scene.materials,
-                lights: &lights,
-                environment: scene.environment,
-                camera: scene.camera,
-                settings,
-            };
+            let shading = ShadingContext::new(scene, &lights, settings);
             let start = Instant::now();
             let (film, stats) = render_in_core(&shading, &whole);
             (

@@ -169,13 +169,7 @@ fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, Harness
     let instance =
         platform.instantiate(request.composition.as_deref(), size, &request.overrides)?;
     let lights = LightSet::new(scene);
-    let shading = ShadingContext {
-        materials: &scene.materials,
-        lights: &lights,
-        environment: scene.environment,
-        camera: scene.camera,
-        settings: request.settings,
-    };
+    let shading = ShadingContext::new(scene, &lights, request.settings);
     let kernel = request.kernel.open()?;
     let ctx = JobContext {
         blocks: &blocks,

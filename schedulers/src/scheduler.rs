@@ -59,7 +59,9 @@ pub struct DeviceState {
     pub running: Option<JobId>,
     /// When the running job is believed to end (the timing model's estimate; now when idle).
     pub busy_until: SimTime,
-    /// Jobs assigned and not yet started, in order; a plan for this device replaces them.
+    /// Jobs assigned and not yet running, in order. Those none of whose transfers has left
+    /// are also in [`SchedulerView::planned_jobs`], and a plan for this device replaces them;
+    /// the others stay at the front of its list.
     pub planned: Vec<JobId>,
 }
 
@@ -136,7 +138,8 @@ pub struct DevicePlan {
 pub trait Scheduler: Send {
     /// Returns plans for the devices whose unstarted work should change.
     ///
-    /// Called at an instant when a device has nothing left to do or new jobs have arrived.
+    /// Called at an instant when a device has run out of work, new jobs have arrived, or a
+    /// device is idle while jobs wait.
     /// Must leave true: each job named is pending or planned (not started); no job appears
     /// twice; each path leads from a memory that holds the datum, or awaits it, to the
     /// device's memory. A device named gets exactly the list given; one not named keeps its

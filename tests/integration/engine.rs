@@ -128,3 +128,67 @@ fn memory_pressure_evicts_reloads_and_renders_the_same_image() {
         }
     }
 }
+
+/// A policy that breaks the contract in a chosen way.
+struct Broken(fn(&schedulers::SchedulerView) -> Vec<schedulers::DevicePlan>);
+
+impl schedulers::Scheduler for Broken {
+    fn schedule(&mut self, view: &schedulers::SchedulerView) -> Vec<schedulers::DevicePlan> {
+        (self.0)(view)
+    }
+}
+
+fn simulate_with(policy: Broken) -> Result<harness::engine::EngineRun, harness::HarnessError> {
+    let cornell = scene("cornell", 0);
+    let blocks = scenes::BlockSet::build(&cornell, 4, Subdivision::KdTree).unwrap();
+    let size = schedulers::platform::SceneSize {
+        total_bytes: blocks.total_bytes(),
+        largest_block: blocks.blocks.iter().map(|b| b.byte_size()).max().unwrap(),
+    };
+    let instance = Platform::load("workstation")
+        .unwrap()
+        .instantiate(Some("2cpu+1gpu"), size, &Overrides::default())
+        .unwrap();
+    let lights = scenes::LightSet::new(&cornell);
+    let shading = harness::tracer::shading::ShadingContext::new(&cornell, &lights, SETTINGS);
+    let ctx = harness::tracer::jobs::JobContext {
+        blocks: &blocks,
+        shading,
+        kernel: &kernels::CpuKernel,
+    };
+    harness::engine::simulate(harness::engine::EngineSetup {
+        ctx,
+        platform: &instance,
+        scheduler: Box::new(policy),
+        noise: 0.0,
+        noise_seed: 0,
+        record_spans: false,
+    })
+}
+
+#[test]
+fn a_policy_that_never_assigns_fails_the_run_loudly() {
+    let error = simulate_with(Broken(|_| Vec::new())).unwrap_err();
+    assert!(matches!(error, harness::HarnessError::Engine(_)), "{error}");
+    assert!(error.to_string().contains("stalled"), "{error}");
+}
+
+#[test]
+fn a_policy_that_breaks_the_contract_is_refused() {
+    // Assigns the GPU a job with no transfers, although its block is only on disk.
+    let error = simulate_with(Broken(|view| {
+        let job = view.pending[0].id;
+        vec![schedulers::DevicePlan {
+            device: schedulers::DeviceId(2),
+            jobs: vec![schedulers::Assignment {
+                job,
+                transfers: vec![],
+            }],
+        }]
+    }))
+    .unwrap_err();
+    assert!(
+        matches!(error, harness::HarnessError::Scheduler(_)),
+        "{error}"
+    );
+}

@@ -10,12 +10,12 @@
 use glam::Vec3;
 use harness::tracer::shading::RenderSettings;
 use scenes::mesh::MeshBuilder;
-use scenes::{Camera, Environment, Material, Scene};
+use scenes::{Camera, Environment, Material, Scene, Sun};
 
 use crate::common::render;
 
-/// Relative tolerance on the image mean. Tessellation (flat facets, 1/32 of a turn each) and
-/// Russian roulette leave a residual error well under 0.5% at these sample counts.
+/// Relative tolerance on the image mean: about four standard errors at depth 6 (flat facets
+/// and Russian roulette add noise, not bias).
 const TOLERANCE: f64 = 0.01;
 
 /// Returns the inside of a latitude-longitude sphere of radius 1 whose every facet emits

@@ -120,7 +120,10 @@ struct Engine<'a> {
     client_film: Film,
     films: Vec<(DeviceId, FilmTransfer)>,
     compose_started: Option<SimTime>,
+    /// New jobs arrived since the scheduler's last call.
     new_jobs: bool,
+    /// A device ran out of work since the scheduler's last call.
+    fell_idle: bool,
     stats: RayStats,
     bytes_moved: BTreeMap<ChannelKind, u64>,
     evictions: u64,
@@ -180,6 +183,7 @@ impl<'a> Engine<'a> {
             films: Vec::new(),
             compose_started: None,
             new_jobs: false,
+            fell_idle: false,
             stats: RayStats::default(),
             bytes_moved: BTreeMap::new(),
             evictions: 0,
@@ -288,14 +292,13 @@ impl<'a> Engine<'a> {
         self.create_camera_rays();
         loop {
             self.advance()?;
-            if self.new_jobs
-                || (!self.pending.is_empty()
-                    && self
-                        .devices
-                        .iter()
-                        .any(|d| d.running.is_none() && d.plan.is_empty()))
-            {
+            let idle = self
+                .devices
+                .iter()
+                .any(|d| d.running.is_none() && d.plan.is_empty());
+            if self.new_jobs || self.fell_idle || (idle && !self.pending.is_empty()) {
                 self.new_jobs = false;
+                self.fell_idle = false;
                 self.call_scheduler()?;
                 self.advance()?;
             }
@@ -410,60 +413,8 @@ impl<'a> Engine<'a> {
                     }
                 }
                 let target = device.memory;
-                let mut pins = Vec::new();
-                let block_transfer = assignment
-                    .transfers
-                    .iter()
-                    .find(|t| t.datum == Datum::Block(job.block));
-                let block_there = self.residency.holds(target, job.block)
-                    || self.residency.arriving(target, job.block).is_some();
-                match (block_there, block_transfer) {
-                    (true, _) => {
-                        self.residency.pin(target, job.block);
-                        pins.push((target, job.block));
-                    }
-                    (false, Some(t)) => {
-                        let source = t
-                            .path
-                            .first()
-                            .map(|&c| self.platform.dcg.channel(c).from)
-                            .unwrap_or(target);
-                        let source_ok = self.residency.holds(source, job.block)
-                            || self.residency.arriving(source, job.block).is_some();
-                        if !source_ok || !self.platform.dcg.is_path(&t.path, source, target) {
-                            return Err(bad(format!(
-                                "job {}: the block's path does not lead from a holder to {}",
-                                job.id.0, device.name
-                            )));
-                        }
-                        if self.platform.dcg.memory(source).kind != MemoryKind::Disk {
-                            self.residency.pin(source, job.block);
-                            pins.push((source, job.block));
-                        }
-                    }
-                    (false, None) => {
-                        return Err(bad(format!(
-                            "job {}: block {} is not on {} and no transfer brings it",
-                            job.id.0, job.block.0, device.name
-                        )));
-                    }
-                }
-                for chunk in &job.chunks {
-                    let transfer = assignment
-                        .transfers
-                        .iter()
-                        .find(|t| t.datum == Datum::RayChunk(chunk.id));
-                    let ok = match transfer {
-                        Some(t) => self.platform.dcg.is_path(&t.path, chunk.memory, target),
-                        None => chunk.memory == target,
-                    };
-                    if !ok {
-                        return Err(bad(format!(
-                            "job {}: ray chunk {} has no path from its memory to {}",
-                            job.id.0, chunk.id.0, device.name
-                        )));
-                    }
-                }
+                let pins =
+                    self.check_assignment(&job, &assignment.transfers, target, &device.name)?;
                 job.chunks.sort_by_key(|c| c.id);
                 let transfers = assignment
                     .transfers
@@ -484,17 +435,103 @@ impl<'a> Engine<'a> {
         Ok(())
     }
 
+    /// Checks one assignment against the trait's contract and takes the pins it needs: the
+    /// block on the device's memory if it is there, else the first hop's source (unless a
+    /// disk). Every transfer must carry one of the job's data, once, along a chain of channels
+    /// from where that datum is (or is on its way to) to the device's memory.
+    fn check_assignment(
+        &mut self,
+        job: &Job,
+        transfers: &[schedulers::TransferPlan],
+        target: MemoryId,
+        device: &str,
+    ) -> Result<Vec<(MemoryId, BlockId)>, HarnessError> {
+        let bad = |m: String| HarnessError::Scheduler(format!("job {} on {device}: {m}", job.id.0));
+        let dcg = &self.platform.dcg;
+        let mut seen = Vec::new();
+        for t in transfers {
+            if seen.contains(&t.datum) {
+                return Err(bad(format!("{:?} has two transfers", t.datum)));
+            }
+            seen.push(t.datum);
+            if t.path.iter().any(|c| c.0 as usize >= dcg.channels.len()) {
+                return Err(bad(format!(
+                    "{:?} takes a channel that does not exist",
+                    t.datum
+                )));
+            }
+            let Some(&first) = t.path.first() else {
+                return Err(bad(format!("{:?} has an empty path", t.datum)));
+            };
+            let source = dcg.channel(first).from;
+            let at_source = match t.datum {
+                Datum::Block(b) => {
+                    b == job.block
+                        && (self.residency.holds(source, b)
+                            || self.residency.arriving(source, b).is_some())
+                }
+                Datum::RayChunk(id) => job.chunks.iter().any(|c| c.id == id && c.memory == source),
+            };
+            if !at_source {
+                return Err(bad(format!(
+                    "{:?} is not one of the job's data, or is not where its path starts",
+                    t.datum
+                )));
+            }
+            if !dcg.is_path(&t.path, source, target) {
+                return Err(bad(format!(
+                    "the path of {:?} does not lead to the device's memory",
+                    t.datum
+                )));
+            }
+        }
+        let block_there = self.residency.holds(target, job.block)
+            || self.residency.arriving(target, job.block).is_some();
+        let block_transfer = transfers
+            .iter()
+            .find(|t| t.datum == Datum::Block(job.block));
+        let pin = match (block_there, block_transfer) {
+            (true, _) => Some((target, job.block)),
+            (false, Some(t)) => {
+                let source = dcg.channel(t.path[0]).from;
+                (dcg.memory(source).kind != MemoryKind::Disk).then_some((source, job.block))
+            }
+            (false, None) => {
+                return Err(bad(format!(
+                    "block {} is not there and no transfer brings it",
+                    job.block.0
+                )));
+            }
+        };
+        if let Some(c) = job
+            .chunks
+            .iter()
+            .find(|c| c.memory != target && !seen.contains(&Datum::RayChunk(c.id)))
+        {
+            return Err(bad(format!(
+                "ray chunk {} is elsewhere and no transfer brings it",
+                c.id.0
+            )));
+        }
+        if let Some((m, b)) = pin {
+            self.residency.pin(m, b);
+        }
+        Ok(pin.into_iter().collect())
+    }
+
     /// Starts every transfer hop and job that can start now, until nothing more can.
     fn advance(&mut self) -> Result<(), HarnessError> {
         loop {
             let mut progressed = false;
             for d in 0..self.devices.len() {
+                // A ready job starts before later plans' copies, which on a GPU that cannot
+                // overlap copies would otherwise hold it back.
+                progressed |= self.try_start_job(d)?;
                 for p in 0..self.devices[d].plan.len() {
                     for t in 0..self.devices[d].plan[p].transfers.len() {
                         progressed |= self.try_hop(d, p, t);
                     }
                 }
-                progressed |= self.try_start_job(d)?;
             }
             for f in 0..self.films.len() {
                 progressed |= self.try_film_hop(f);
@@ -788,6 +825,7 @@ impl<'a> Engine<'a> {
             self.residency.unpin(m, b);
         }
         let outputs = self.deliver(running.output, device.memory, Some(d));
+        self.fell_idle |= self.devices[d].plan.is_empty();
         self.scheduler
             .job_finished(&running.view, device.id, &outputs);
     }

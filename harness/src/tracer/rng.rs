@@ -9,7 +9,7 @@ pub mod dim {
     pub const PIXEL_Y: u32 = 1;
     /// Choice between the sun and the emissive triangles.
     pub const LIGHT_PICK: u32 = 2;
-    /// Choice of emitter and the first barycentric coordinate.
+    /// Choice of emitter.
     pub const LIGHT_SELECT: u32 = 3;
     /// First barycentric coordinate on the emitter.
     pub const LIGHT_U: u32 = 4;

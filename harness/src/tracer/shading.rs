@@ -3,7 +3,7 @@
 
 use glam::{Vec3, Vec3A};
 use scenes::camera::CameraFrame;
-use scenes::{Camera, Environment, LightSet, Material};
+use scenes::{Camera, Environment, LightSet, Material, Scene};
 
 use super::rng::{PathKey, dim};
 use super::sampling::cosine_hemisphere;
@@ -57,7 +57,18 @@ pub struct Shaded {
     pub bounce: Option<PathRay>,
 }
 
-impl ShadingContext<'_> {
+impl<'a> ShadingContext<'a> {
+    /// Returns the shading context of a scene whose emitters are `lights`.
+    pub fn new(scene: &'a Scene, lights: &'a LightSet, settings: RenderSettings) -> Self {
+        Self {
+            materials: &scene.materials,
+            lights,
+            environment: scene.environment,
+            camera: scene.camera,
+            settings,
+        }
+    }
+
     /// Returns the radiance a ray that left the scene carries to its pixel.
     pub fn escape(&self, ray: &PathRay) -> Vec3 {
         ray.throughput * self.environment.sky

@@ -64,7 +64,11 @@ impl SceneBlock {
         for t in &source {
             bounds = bounds.union(&t.aabb());
         }
-        let pad = Vec3A::splat(BOUNDS_PADDING * bounds.diagonal().max_element().max(1e-3));
+        // Relative to the block's size, and never below a few float steps at its coordinates.
+        let magnitude = bounds.min.abs().max(bounds.max.abs()).max_element();
+        let pad = Vec3A::splat(
+            (BOUNDS_PADDING * bounds.diagonal().max_element()).max(8.0 * f32::EPSILON * magnitude),
+        );
         bounds = Aabb::new(bounds.min - pad, bounds.max + pad);
         let uid = NEXT_UID.fetch_add(1, Ordering::Relaxed);
         Self {

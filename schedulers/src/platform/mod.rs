@@ -186,6 +186,21 @@ struct LinkSpec {
 }
 
 impl LinkSpec {
+    /// Checks that at most one latency is given, finite and non-negative.
+    fn check_latency(&self, source: &str, field: &str) -> Result<(), PlatformError> {
+        match (self.latency_us, self.latency_ms) {
+            (Some(_), Some(_)) => Err(PlatformError::field(
+                source,
+                field,
+                "give latency_us or latency_ms, not both",
+            )),
+            (Some(v), None) | (None, Some(v)) if !(v.is_finite() && v >= 0.0) => Err(
+                PlatformError::field(source, field, "latency must be a non-negative number"),
+            ),
+            _ => Ok(()),
+        }
+    }
+
     fn latency_s(&self) -> f64 {
         self.latency_us
             .map(|u| u * 1e-6)
@@ -302,6 +317,7 @@ impl Platform {
                 ));
             }
             if let Some(disk) = &node.disk {
+                disk.check_latency(source, &format!("node[{i}].disk"))?;
                 if !positive(disk.bandwidth_mb_s) {
                     return Err(PlatformError::field(
                         source,
@@ -343,6 +359,34 @@ impl Platform {
             file,
             catalog,
         };
+        let mut names: Vec<String> = platform.nodes().into_iter().map(|(n, _)| n).collect();
+        names.sort();
+        if let Some(w) = names.windows(2).find(|w| w[0] == w[1]) {
+            return Err(PlatformError::field(
+                source,
+                "node",
+                &format!(
+                    "two nodes are named `{}` (a node with count gets an index)",
+                    w[0]
+                ),
+            ));
+        }
+        for (i, node) in platform.file.nodes.iter().enumerate() {
+            let mut devices: Vec<&str> = node
+                .cpus
+                .iter()
+                .chain(&node.gpus)
+                .map(|d| d.name.as_str())
+                .collect();
+            devices.sort_unstable();
+            if let Some(w) = devices.windows(2).find(|w| w[0] == w[1]) {
+                return Err(PlatformError::field(
+                    source,
+                    &format!("node[{i}]"),
+                    &format!("two devices are named `{}`", w[0]),
+                ));
+            }
+        }
         for c in &platform.file.compositions {
             platform.select(&c.name)?;
         }
@@ -491,7 +535,11 @@ impl Platform {
         for &n in &used {
             let (node_name, spec_index) = &nodes[n];
             let spec = &self.file.nodes[*spec_index];
-            let field = format!("node[{spec_index}].main_memory");
+            let field = if overrides.main_memory.is_some() {
+                "the main memory override".to_owned()
+            } else {
+                format!("node[{spec_index}].main_memory")
+            };
             let main_capacity = overrides
                 .main_memory
                 .unwrap_or(spec.main_memory)
@@ -525,7 +573,11 @@ impl Platform {
                 let d = &list[j];
                 let model = self.catalog.get(&d.model).expect("checked at parse");
                 let memory = if is_gpu {
-                    let field = format!("node[{spec_index}].gpu[{j}].memory");
+                    let field = if overrides.gpu_memory.is_some() {
+                        "the GPU memory override".to_owned()
+                    } else {
+                        format!("node[{spec_index}].gpu[{j}].memory")
+                    };
                     let capacity = overrides.gpu_memory.or(d.memory).unwrap_or(Capacity {
                         gb: model.memory_gb,
                         ..Capacity::default()
@@ -598,8 +650,10 @@ impl Platform {
                     .shortest_path(&dcg.disks().collect::<Vec<_>>(), device.memory, |_| 1.0)
                     .is_none()
             {
-                return Err(PlatformError::whole(
+                let spec = nodes[device.node as usize].1;
+                return Err(PlatformError::field(
                     source,
+                    &format!("node[{spec}].disk"),
                     &format!("device `{}` has no path to any disk", device.name),
                 ));
             }
@@ -750,6 +804,16 @@ mod tests {
         refused(
             &format!("{NODE}[[node.cpu]]\nname = \"c\"\nmodel = \"i7-4770k\"\n"),
             "no path to any disk",
+        );
+        refused(
+            &format!("{NODE}disk = {{ bandwidth_mb_s = 1.0, latency_ms = -1.0 }}\n"),
+            "node[0].disk",
+        );
+        refused(
+            &format!(
+                "{NODE}disk = {{ bandwidth_mb_s = 1.0 }}\n[[node]]\nname = \"n\"\nmain_memory = {{ gb = 1.0 }}\n"
+            ),
+            "two nodes are named `n`",
         );
         refused("description = \"t\"\n[[node]\n", "p.toml:2");
     }
