@@ -61,13 +61,18 @@ pub struct SurfaceHit {
 #[derive(Clone, Debug, PartialEq)]
 pub struct BlockList {
     places: Arc<[BlockPlace]>,
-    position: usize,
+    position: u32,
+    /// The block at `position`, kept inline: queues read it for every ray, and the shared
+    /// list is elsewhere in memory.
+    block: BlockId,
 }
 
 impl BlockList {
     /// Returns the list placed at its first block, or `None` when it is empty.
     pub fn new(places: &[BlockPlace]) -> Option<Self> {
-        (!places.is_empty()).then(|| Self {
+        let first = places.first()?;
+        Some(Self {
+            block: first.block,
             places: places.into(),
             position: 0,
         })
@@ -75,15 +80,17 @@ impl BlockList {
 
     /// Returns the block the ray waits for.
     pub fn block(&self) -> BlockId {
-        self.places[self.position].block
+        self.block
     }
 
     /// Returns the list placed at the next block, if the ray enters it within `tmax`.
     pub fn next(&self, tmax: f32) -> Option<Self> {
-        let next = self.places.get(self.position + 1)?;
+        let position = self.position + 1;
+        let next = self.places.get(position as usize)?;
         (next.entry <= tmax).then(|| Self {
             places: Arc::clone(&self.places),
-            position: self.position + 1,
+            position,
+            block: next.block,
         })
     }
 }
