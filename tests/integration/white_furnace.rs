@@ -55,7 +55,20 @@ fn furnace(emission: f32, albedo: f32) -> Scene {
         up: Vec3::Y,
         vfov_deg: 100.0,
     };
-    m.build("furnace", Environment::black(), camera)
+    // A sun the closed sphere always hides: half the shadow rays go to it and must all be
+    // occluded (across blocks too), and the other half must carry the 1/2 choice weight.
+    let sun = Some(Sun {
+        direction: Vec3::new(0.3, 0.9, 0.2).normalize(),
+        irradiance: Vec3::splat(50.0),
+    });
+    m.build(
+        "furnace",
+        Environment {
+            sky: Vec3::ZERO,
+            sun,
+        },
+        camera,
+    )
 }
 
 #[test]

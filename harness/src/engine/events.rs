@@ -10,9 +10,9 @@ use schedulers::{DeviceId, JobId, SimTime};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Event {
     /// The job running on the device ends.
-    JobDone(DeviceId),
+    JobEnd(DeviceId),
     /// A hop of a job's transfer lands.
-    TransferDone {
+    TransferHop {
         /// The device the job is planned on.
         device: DeviceId,
         /// The job.
@@ -21,7 +21,7 @@ pub enum Event {
         transfer: usize,
     },
     /// A device's framebuffer hop lands (AdditiveCompose).
-    FilmDone(DeviceId),
+    FilmHop(DeviceId),
 }
 
 /// Events ordered by (time, scheduling order).

@@ -660,7 +660,7 @@ impl<'a> Engine<'a> {
         transfer.in_flight = true;
         self.events.push(
             end,
-            Event::TransferDone {
+            Event::TransferHop {
                 device: DeviceId(d as u32),
                 job: job_id,
                 transfer: t,
@@ -696,7 +696,7 @@ impl<'a> Engine<'a> {
 
     fn handle(&mut self, event: Event) -> Result<(), HarnessError> {
         match event {
-            Event::TransferDone {
+            Event::TransferHop {
                 device,
                 job,
                 transfer,
@@ -732,8 +732,8 @@ impl<'a> Engine<'a> {
                     }
                 }
             }
-            Event::JobDone(device) => self.finish_job(device.0 as usize),
-            Event::FilmDone(device) => {
+            Event::JobEnd(device) => self.finish_job(device.0 as usize),
+            Event::FilmHop(device) => {
                 let f = self
                     .films
                     .iter()
@@ -803,7 +803,7 @@ impl<'a> Engine<'a> {
             start: self.now,
             pins: std::mem::take(&mut planned.pins),
         });
-        self.events.push(end, Event::JobDone(device.id));
+        self.events.push(end, Event::JobEnd(device.id));
         self.jobs_run += 1;
         Ok(true)
     }
@@ -888,7 +888,7 @@ impl<'a> Engine<'a> {
             "framebuffer",
         );
         self.films[f].1.in_flight = true;
-        self.events.push(end, Event::FilmDone(device));
+        self.events.push(end, Event::FilmHop(device));
         true
     }
 

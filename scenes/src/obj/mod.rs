@@ -32,7 +32,6 @@ pub fn load_obj(path: &Path) -> Result<Scene, SceneError> {
         single_index: false,
         ignore_points: true,
         ignore_lines: true,
-        ..Default::default()
     };
     let mtl_error = std::cell::RefCell::new(None::<SceneError>);
     let loaded = tobj::load_obj_buf(&mut Cursor::new(&text), &options, |mtl| {

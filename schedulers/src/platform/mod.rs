@@ -300,6 +300,7 @@ impl Platform {
             ));
         }
         if let Some(lan) = &file.lan {
+            lan.check_latency(source, "lan")?;
             if !positive(lan.bandwidth_mb_s) {
                 return Err(PlatformError::field(
                     source,
