@@ -219,42 +219,24 @@ impl<'a> Engine<'a> {
         };
         output.deposits.iter().for_each(|d| film.add(d));
         self.stats.add(&output.stats);
-        let mut summary = Vec::new();
-        for (block, items) in output
+        let rays = output
             .rays
             .into_iter()
             .enumerate()
-            .filter(|(_, r)| !r.is_empty())
-        {
-            summary.push((
-                JobKind::RayIntersect,
-                BlockId(block as u32),
-                items.len() as u64,
-            ));
-            self.add_chunk(
-                JobKind::RayIntersect,
-                BlockId(block as u32),
-                memory,
-                Items::Rays(items),
-            );
-        }
-        for (block, items) in output
+            .map(|(b, r)| (JobKind::RayIntersect, b, Items::Rays(r)));
+        let shadows = output
             .shadows
             .into_iter()
             .enumerate()
-            .filter(|(_, s)| !s.is_empty())
+            .map(|(b, s)| (JobKind::ShadowRayIntersect, b, Items::Shadows(s)));
+        let mut summary = Vec::new();
+        for (kind, block, items) in rays
+            .chain(shadows)
+            .filter(|(_, _, items)| !items.is_empty())
         {
-            summary.push((
-                JobKind::ShadowRayIntersect,
-                BlockId(block as u32),
-                items.len() as u64,
-            ));
-            self.add_chunk(
-                JobKind::ShadowRayIntersect,
-                BlockId(block as u32),
-                memory,
-                Items::Shadows(items),
-            );
+            let block = BlockId(block as u32);
+            summary.push((kind, block, items.len() as u64));
+            self.add_chunk(kind, block, memory, items);
         }
         summary
     }

@@ -26,7 +26,13 @@ pub enum Items {
 }
 
 impl Items {
-    fn len(&self) -> usize {
+    /// Returns true when it holds no ray.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Returns the number of rays.
+    pub fn len(&self) -> usize {
         match self {
             Items::Rays(r) => r.len(),
             Items::Shadows(s) => s.len(),
