@@ -1,14 +1,15 @@
 //! The engine's own speed: simulated rays per wall second and events per wall second, for
 //! work-queue on the workstation's largest composition with the kitchen (small image, so a
-//! sample takes well under a second).
+//! sample takes well under a second). The blocks and their BVHs are built once, outside the
+//! measurement.
 //!
 //! `cargo bench -p harness --bench engine`.
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use harness::run::{RunRequest, run_scene};
+use harness::run::{RunRequest, run_with_blocks};
 use harness::tracer::shading::RenderSettings;
-use scenes::Subdivision;
 use scenes::catalog::{SceneOptions, load_scene};
+use scenes::{BlockSet, Subdivision};
 use schedulers::platform::Overrides;
 
 fn bench(c: &mut Criterion) {
@@ -33,7 +34,9 @@ fn bench(c: &mut Criterion) {
         kernel: Default::default(),
         record_spans: false,
     };
-    let first = run_scene(&scene, &request).unwrap().summary;
+    let blocks = BlockSet::build(&scene, request.blocks, request.subdivision).unwrap();
+    let run = || run_with_blocks(&scene, &blocks, &request, 0.0).unwrap();
+    let first = run().summary;
     println!(
         "engine: {} rays, {} events, {} jobs per run; wall {:.3} s, kernels {:.3} s, jobs {:.3} s, scheduler {:.3} s",
         first.rays,
@@ -47,13 +50,9 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("engine/kitchen/workstation/work-queue");
     group.sample_size(10);
     group.throughput(Throughput::Elements(first.rays));
-    group.bench_function("simulated rays", |b| {
-        b.iter(|| run_scene(&scene, &request).unwrap())
-    });
+    group.bench_function("simulated rays", |b| b.iter(run));
     group.throughput(Throughput::Elements(first.events));
-    group.bench_function("events", |b| {
-        b.iter(|| run_scene(&scene, &request).unwrap())
-    });
+    group.bench_function("events", |b| b.iter(run));
     group.finish();
 }
 

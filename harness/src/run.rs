@@ -151,12 +151,23 @@ pub fn in_pool<T: Send>(
 }
 
 fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, HarnessError> {
+    let build_start = Instant::now();
+    let blocks = BlockSet::build(scene, request.blocks, request.subdivision)?;
+    run_with_blocks(scene, &blocks, request, build_start.elapsed().as_secs_f64())
+}
+
+/// Runs `scene` already cut into `blocks` (built from the request's block count and
+/// subdivision, `build_wall_s` ago) on the current rayon pool. Sweeps and benches that run
+/// many configurations on one block set build it once.
+pub fn run_with_blocks(
+    scene: &Scene,
+    blocks: &BlockSet,
+    request: &RunRequest,
+    build_wall_s: f64,
+) -> Result<RunResult, HarnessError> {
     let platform = Platform::load(&request.platform)?;
     let scheduler =
         schedulers::registry::build(&request.scheduler).map_err(HarnessError::UnknownScheduler)?;
-    let build_start = Instant::now();
-    let blocks = BlockSet::build(scene, request.blocks, request.subdivision)?;
-    let build_wall_s = build_start.elapsed().as_secs_f64();
     let size = SceneSize {
         total_bytes: blocks.total_bytes(),
         largest_block: blocks
@@ -172,7 +183,7 @@ fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, Harness
     let shading = ShadingContext::new(scene, &lights, request.settings);
     let kernel = request.kernel.open()?;
     let ctx = JobContext {
-        blocks: &blocks,
+        blocks,
         shading,
         kernel: kernel.as_ref(),
     };
