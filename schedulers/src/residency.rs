@@ -92,6 +92,11 @@ impl Residency {
         self.used[memory.0 as usize]
     }
 
+    /// Returns the bytes a memory can still take without evicting anything.
+    pub fn free(&self, memory: MemoryId) -> u64 {
+        self.capacity[memory.0 as usize].saturating_sub(self.used[memory.0 as usize])
+    }
+
     /// Returns the most bytes a memory ever held or reserved.
     pub fn peak(&self, memory: MemoryId) -> u64 {
         self.peak[memory.0 as usize]

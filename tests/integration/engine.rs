@@ -192,3 +192,68 @@ fn a_policy_that_breaks_the_contract_is_refused() {
         "{error}"
     );
 }
+
+/// A policy that plans every waiting job at once, round-robin over the devices, several per
+/// device: the later ones prefetch while the first runs.
+struct PlanEverything;
+
+impl schedulers::Scheduler for PlanEverything {
+    fn schedule(&mut self, view: &schedulers::SchedulerView) -> Vec<schedulers::DevicePlan> {
+        let devices = view.dcg.devices.len();
+        let mut plans: Vec<schedulers::DevicePlan> = (0..devices)
+            .map(|d| schedulers::DevicePlan {
+                device: schedulers::DeviceId(d as u32),
+                jobs: Vec::new(),
+            })
+            .collect();
+        for (i, job) in view.pending.iter().chain(view.planned_jobs).enumerate() {
+            let device = schedulers::DeviceId((i % devices) as u32);
+            let transfers = schedulers::scheduler::fetch_on_demand(view, device, job);
+            plans[i % devices].jobs.push(schedulers::Assignment {
+                job: job.id,
+                transfers,
+            });
+        }
+        plans
+    }
+}
+
+#[test]
+fn plans_of_several_jobs_per_device_survive_memories_of_one_block() {
+    let atrium = scene("atrium", 10_000);
+    let expected = blocked_render_hash("atrium", 10_000);
+    let blocks = scenes::BlockSet::build(&atrium, BLOCKS, Subdivision::KdTree).unwrap();
+    let size = schedulers::platform::SceneSize {
+        total_bytes: blocks.total_bytes(),
+        largest_block: blocks.blocks.iter().map(|b| b.byte_size()).max().unwrap(),
+    };
+    for gpu_blocks in [1.0, 2.0] {
+        let overrides = Overrides {
+            gpu_memory: Some(Capacity::blocks(gpu_blocks)),
+            main_memory: Some(Capacity::blocks(2.0)),
+            ..Overrides::default()
+        };
+        let instance = Platform::load("workstation")
+            .unwrap()
+            .instantiate(Some("2cpu+4gpu"), size, &overrides)
+            .unwrap();
+        let lights = scenes::LightSet::new(&atrium);
+        let shading = harness::tracer::shading::ShadingContext::new(&atrium, &lights, SETTINGS);
+        let ctx = harness::tracer::jobs::JobContext {
+            blocks: &blocks,
+            shading,
+            kernel: &kernels::CpuKernel,
+        };
+        let run = harness::engine::simulate(harness::engine::EngineSetup {
+            ctx,
+            platform: &instance,
+            scheduler: Box::new(PlanEverything),
+            noise: 0.0,
+            noise_seed: 0,
+            record_spans: false,
+        })
+        .unwrap();
+        assert_eq!(run.film.hash(), expected, "{gpu_blocks} GPU blocks");
+        assert!(run.evictions > 0);
+    }
+}

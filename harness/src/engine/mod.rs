@@ -314,12 +314,68 @@ impl<'a> Engine<'a> {
                 .all(|d| d.running.is_none() && d.plan.is_empty())
     }
 
+    /// Returns the error of a run that cannot go on, naming what each device's next job
+    /// waits for.
     fn stuck(&self, why: &str) -> HarnessError {
+        let dcg = &self.platform.dcg;
         let planned: usize = self.devices.iter().map(|d| d.plan.len()).sum();
+        let mut waits = Vec::new();
+        for (device, rt) in dcg.devices.iter().zip(&self.devices) {
+            let Some(head) = rt.plan.front() else {
+                continue;
+            };
+            let b = head.job.block;
+            let transfers: Vec<String> = head
+                .transfers
+                .iter()
+                .filter(|t| !t.arrived())
+                .map(|t| {
+                    let at = t
+                        .plan
+                        .path
+                        .get(t.hop)
+                        .map(|&c| dcg.memory(dcg.channel(c).from).name.as_str())
+                        .unwrap_or("?");
+                    format!(
+                        "{:?} at {at} (hop {}/{})",
+                        t.plan.datum,
+                        t.hop,
+                        t.plan.path.len()
+                    )
+                })
+                .collect();
+            waits.push(format!(
+                "{}: job {} on block {} (held: {}), waiting transfers [{}]",
+                device.name,
+                head.job.id.0,
+                b.0,
+                self.residency.holds(device.memory, b),
+                transfers.join(", ")
+            ));
+        }
+        let memories: Vec<String> = dcg
+            .memories
+            .iter()
+            .filter(|m| m.kind != MemoryKind::Disk)
+            .map(|m| {
+                format!(
+                    "{} {}/{} bytes",
+                    m.name,
+                    self.residency.used(m.id),
+                    m.capacity
+                )
+            })
+            .collect();
         HarnessError::Engine(format!(
-            "run stalled at {}: {why}, but {} jobs wait and {planned} are planned (scheduler left devices idle forever)",
+            "run stalled at {}: {why}, but {} jobs wait and {planned} are planned; {}; memories: {}",
             self.now,
-            self.pending.len()
+            self.pending.len(),
+            if waits.is_empty() {
+                "no device has a job planned (the scheduler left them idle)".to_owned()
+            } else {
+                waits.join("; ")
+            },
+            memories.join(", ")
         ))
     }
 
@@ -395,8 +451,7 @@ impl<'a> Engine<'a> {
                     }
                 }
                 let target = device.memory;
-                let pins =
-                    self.check_assignment(&job, &assignment.transfers, target, &device.name)?;
+                self.check_assignment(&job, &assignment.transfers, target, &device.name)?;
                 job.chunks.sort_by_key(|c| c.id);
                 let transfers = assignment
                     .transfers
@@ -410,24 +465,102 @@ impl<'a> Engine<'a> {
                 self.devices[device.id.0 as usize].plan.push_back(Planned {
                     job,
                     transfers,
-                    pins,
+                    pins: Vec::new(),
+                    promoted: false,
                 });
             }
+            self.promote(plan.device.0 as usize);
         }
         Ok(())
     }
 
-    /// Checks one assignment against the trait's contract and takes the pins it needs: the
-    /// block on the device's memory if it is there, else the first hop's source (unless a
-    /// disk). Every transfer must carry one of the job's data, once, along a chain of channels
-    /// from where that datum is (or is on its way to) to the device's memory.
+    /// Makes the device's first planned job its head: it pins its block on the device's memory
+    /// if it is there or on its way, or the copy its block transfer brought part way. A
+    /// transfer that cannot go on (what it brought was evicted while the job was not the
+    /// head) is replaced by a fetch over the statically fastest path.
+    fn promote(&mut self, d: usize) {
+        let target = self.platform.dcg.devices[d].memory;
+        let Some(head) = self.devices[d].plan.front() else {
+            return;
+        };
+        if head.promoted {
+            return;
+        }
+        let block = head.job.block;
+        let mut pins = Vec::new();
+        let mut transfers: Vec<Transfer> = Vec::new();
+        let mut refetch = false;
+        let there =
+            self.residency.holds(target, block) || self.residency.arriving(target, block).is_some();
+        for transfer in &self.devices[d].plan[0].transfers {
+            if transfer.plan.datum != Datum::Block(block) {
+                continue;
+            }
+            if there || transfer.in_flight {
+                continue;
+            }
+            let next = transfer
+                .plan
+                .path
+                .get(transfer.hop)
+                .map(|&c| self.platform.dcg.channel(c).from);
+            match next {
+                // A copy this transfer brought part way is pinned for the next hop; the copy
+                // it starts from is not (a hop from it re-routes if it is evicted), so that no
+                // device's plan holds room in another device's memory.
+                Some(from) if self.residency.holds(from, block) => {
+                    if transfer.hop > 0 {
+                        pins.push((from, block));
+                    }
+                }
+                _ => refetch = true,
+            }
+        }
+        let has_block_transfer = self.devices[d].plan[0]
+            .transfers
+            .iter()
+            .any(|t| t.plan.datum == Datum::Block(block));
+        if there {
+            pins.push((target, block));
+        } else if refetch || !has_block_transfer {
+            let holders = self.residency.holders(block);
+            let (path, _) = self
+                .platform
+                .dcg
+                .fastest_path(&holders, target, self.residency.block_bytes(block))
+                .expect("every device reaches a disk, and disks hold every block");
+            transfers.push(Transfer {
+                plan: schedulers::TransferPlan {
+                    datum: Datum::Block(block),
+                    path,
+                },
+                hop: 0,
+                in_flight: false,
+            });
+        }
+        for &(m, b) in &pins {
+            self.residency.pin(m, b);
+        }
+        let head = &mut self.devices[d].plan[0];
+        if !transfers.is_empty() {
+            head.transfers
+                .retain(|t| t.plan.datum != Datum::Block(block) || t.in_flight);
+            head.transfers.extend(transfers);
+        }
+        head.pins.extend(pins);
+        head.promoted = true;
+    }
+
+    /// Checks one assignment against the trait's contract: every transfer carries one of the
+    /// job's data, once, along a chain of channels from where that datum is (or is on its way
+    /// to) to the device's memory, and every datum not there has a transfer.
     fn check_assignment(
-        &mut self,
+        &self,
         job: &Job,
         transfers: &[schedulers::TransferPlan],
         target: MemoryId,
         device: &str,
-    ) -> Result<Vec<(MemoryId, BlockId)>, HarnessError> {
+    ) -> Result<(), HarnessError> {
         let bad = |m: String| HarnessError::Scheduler(format!("job {} on {device}: {m}", job.id.0));
         let dcg = &self.platform.dcg;
         let mut seen = Vec::new();
@@ -472,19 +605,12 @@ impl<'a> Engine<'a> {
         let block_transfer = transfers
             .iter()
             .find(|t| t.datum == Datum::Block(job.block));
-        let pin = match (block_there, block_transfer) {
-            (true, _) => Some((target, job.block)),
-            (false, Some(t)) => {
-                let source = dcg.channel(t.path[0]).from;
-                (dcg.memory(source).kind != MemoryKind::Disk).then_some((source, job.block))
-            }
-            (false, None) => {
-                return Err(bad(format!(
-                    "block {} is not there and no transfer brings it",
-                    job.block.0
-                )));
-            }
-        };
+        if !block_there && block_transfer.is_none() {
+            return Err(bad(format!(
+                "block {} is not there and no transfer brings it",
+                job.block.0
+            )));
+        }
         if let Some(c) = job
             .chunks
             .iter()
@@ -495,10 +621,7 @@ impl<'a> Engine<'a> {
                 c.id.0
             )));
         }
-        if let Some((m, b)) = pin {
-            self.residency.pin(m, b);
-        }
-        Ok(pin.into_iter().collect())
+        Ok(())
     }
 
     /// Starts every transfer hop and job that can start now, until nothing more can.
@@ -598,6 +721,12 @@ impl<'a> Engine<'a> {
         let bytes = match datum {
             Datum::Block(b) => {
                 if !self.residency.holds(from, b) {
+                    // The copy a head's transfer would start from was evicted: fetch it again
+                    // from where the block is now.
+                    if self.devices[d].plan[p].promoted && transfer.hop == 0 {
+                        self.reroute(d, p, t, b);
+                        return true;
+                    }
                     return false;
                 }
                 if self.residency.holds(to, b) {
@@ -606,6 +735,13 @@ impl<'a> Engine<'a> {
                     return true;
                 }
                 if self.residency.arriving(to, b).is_some() || !self.channel_ready(channel) {
+                    return false;
+                }
+                // A later plan prefetches into free room only: it never evicts what the head
+                // or another device may need.
+                if !self.devices[d].plan[p].promoted
+                    && self.residency.free(to) < self.residency.block_bytes(b)
+                {
                     return false;
                 }
                 let arrival = self.now.after(
@@ -651,8 +787,26 @@ impl<'a> Engine<'a> {
         true
     }
 
-    /// Completes a block hop: the block is on `to`, pinned for the next hop or for the job;
-    /// the pin on `from` this plan held is released.
+    /// Replaces transfer `t` of plan `p` on device `d` by the statically fastest path from the
+    /// block's holders now.
+    fn reroute(&mut self, d: usize, p: usize, t: usize, block: BlockId) {
+        let target = self.platform.dcg.devices[d].memory;
+        let (path, _) = self
+            .platform
+            .dcg
+            .fastest_path(
+                &self.residency.holders(block),
+                target,
+                self.residency.block_bytes(block),
+            )
+            .expect("every device reaches a disk, and disks hold every block");
+        let transfer = &mut self.devices[d].plan[p].transfers[t];
+        transfer.plan.path = path;
+        transfer.hop = 0;
+    }
+
+    /// Completes a block hop: the block is on `to`, pinned for the next hop or for the job if
+    /// the plan is its device's head; the pin on `from` this plan held is released.
     #[allow(clippy::too_many_arguments)]
     fn finish_block_hop(
         &mut self,
@@ -664,9 +818,11 @@ impl<'a> Engine<'a> {
         block: BlockId,
         last_hop: bool,
     ) {
-        self.residency.pin(to, block);
         let planned = &mut self.devices[d].plan[p];
-        planned.pins.push((to, block));
+        if planned.promoted {
+            self.residency.pin(to, block);
+            planned.pins.push((to, block));
+        }
         if let Some(i) = planned.pins.iter().position(|&pin| pin == (from, block)) {
             planned.pins.remove(i);
             self.residency.unpin(from, block);
@@ -750,6 +906,7 @@ impl<'a> Engine<'a> {
             return Ok(false);
         }
         let mut planned = self.devices[d].plan.pop_front().expect("head exists");
+        self.promote(d);
         let view = planned.job.view();
         let block = scenes::BlockId(planned.job.block.0);
         let (rays, shadows) = planned.job.take_items();

@@ -152,8 +152,12 @@ pub struct Planned {
     pub job: Job,
     /// Its transfers.
     pub transfers: Vec<Transfer>,
-    /// Pins this plan holds, released when it ends or is replaced: (memory, block).
+    /// Pins this plan holds, released when it ends or is replaced: (memory, block). Only the
+    /// head of a device's plan holds pins; later plans prefetch into free room only, and
+    /// what they bring may be evicted (the head fetches it again).
     pub pins: Vec<(MemoryId, BlockId)>,
+    /// True once it has been its device's head and taken its pins.
+    pub promoted: bool,
 }
 
 impl Planned {
