@@ -15,11 +15,17 @@ pub enum KernelChoice {
 }
 
 impl KernelChoice {
-    /// Opens the kernel; the wgpu one fails when no adapter is found.
+    /// Opens the kernel. The wgpu one fails when no adapter is found: an argument this
+    /// machine cannot honour, so an error of input (exit code 2).
     pub fn open(self) -> Result<Box<dyn IntersectKernel>, HarnessError> {
         Ok(match self {
             KernelChoice::Cpu => Box::new(CpuKernel),
-            KernelChoice::Wgpu => Box::new(WgpuKernel::new()?),
+            KernelChoice::Wgpu => {
+                Box::new(WgpuKernel::new().map_err(|e| HarnessError::Argument {
+                    name: "kernel".into(),
+                    message: e.to_string(),
+                })?)
+            }
         })
     }
 }

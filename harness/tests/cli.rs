@@ -384,3 +384,26 @@ fn unknown_names_list_the_known_ones() {
         &["mainframe", "workstation", "cluster8h"],
     );
 }
+
+#[test]
+fn wgpu_without_an_adapter_is_refused_naming_the_option() {
+    // Pointing the Vulkan loader at no driver hides every adapter (wgpu here has no other backend on Linux).
+    let out = tempfile::tempdir().unwrap();
+    let png = out.path().join("x.png");
+    let o = Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args([
+            "render",
+            "--kernel",
+            "wgpu",
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--out",
+            png.to_str().unwrap(),
+        ])
+        .env("VK_ICD_FILENAMES", "/nonexistent.json")
+        .output()
+        .unwrap();
+    assert_refused(&o, &["--kernel", "no wgpu adapter"]);
+}
