@@ -712,7 +712,6 @@ impl<'a> Engine<'a> {
         }
         let channel = transfer.plan.path[transfer.hop];
         let datum = transfer.plan.datum;
-        let last_hop = transfer.hop + 1 == transfer.plan.path.len();
         let (from, to) = {
             let c = self.platform.dcg.channel(channel);
             (c.from, c.to)
@@ -731,7 +730,7 @@ impl<'a> Engine<'a> {
                 }
                 if self.residency.holds(to, b) {
                     // Another transfer brought it meanwhile: this hop is done without moving.
-                    self.finish_block_hop(d, p, t, from, to, b, last_hop);
+                    self.finish_block_hop(d, p, t, from, to, b);
                     return true;
                 }
                 if self.residency.arriving(to, b).is_some() || !self.channel_ready(channel) {
@@ -807,7 +806,6 @@ impl<'a> Engine<'a> {
 
     /// Completes a block hop: the block is on `to`, pinned for the next hop or for the job if
     /// the plan is its device's head; the pin on `from` this plan held is released.
-    #[allow(clippy::too_many_arguments)]
     fn finish_block_hop(
         &mut self,
         d: usize,
@@ -816,7 +814,6 @@ impl<'a> Engine<'a> {
         from: MemoryId,
         to: MemoryId,
         block: BlockId,
-        last_hop: bool,
     ) {
         let planned = &mut self.devices[d].plan[p];
         if planned.promoted {
@@ -829,7 +826,6 @@ impl<'a> Engine<'a> {
         }
         let transfer = &mut planned.transfers[t];
         transfer.hop += 1;
-        debug_assert!(!last_hop || transfer.arrived());
     }
 
     fn handle(&mut self, event: Event) -> Result<(), HarnessError> {
@@ -848,7 +844,6 @@ impl<'a> Engine<'a> {
                 let tr = &mut self.devices[d].plan[p].transfers[transfer];
                 tr.in_flight = false;
                 let channel = tr.plan.path[tr.hop];
-                let last_hop = tr.hop + 1 == tr.plan.path.len();
                 let (from, to) = {
                     let c = self.platform.dcg.channel(channel);
                     (c.from, c.to)
@@ -856,7 +851,7 @@ impl<'a> Engine<'a> {
                 match tr.plan.datum {
                     Datum::Block(b) => {
                         self.residency.land(to, b);
-                        self.finish_block_hop(d, p, transfer, from, to, b, last_hop);
+                        self.finish_block_hop(d, p, transfer, from, to, b);
                     }
                     Datum::RayChunk(id) => {
                         tr.hop += 1;

@@ -69,11 +69,6 @@ impl TopLevel {
         places
     }
 
-    /// Returns the first block of the ray's list within `[0, tmax]`.
-    pub fn first(&self, origin: Vec3A, direction: Vec3A, tmax: f32) -> Option<BlockPlace> {
-        self.blocks_along(origin, direction, tmax).first().copied()
-    }
-
     /// Writes the ray's block list into `places` (cleared first), so that a caller can reuse
     /// one buffer for many rays.
     pub fn blocks_along_into(
@@ -250,9 +245,7 @@ mod tests {
     #[test]
     fn a_ray_starting_inside_enters_at_zero() {
         let top = TopLevel::new(vec![unit_box(0.0)]);
-        let place = top
-            .first(Vec3A::splat(0.5), Vec3A::Y, f32::INFINITY)
-            .unwrap();
-        assert_eq!(place.entry, 0.0);
+        let places = top.blocks_along(Vec3A::splat(0.5), Vec3A::Y, f32::INFINITY);
+        assert_eq!(places[0].entry, 0.0);
     }
 }
