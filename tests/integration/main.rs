@@ -2,6 +2,7 @@
 
 mod blocked_matches_in_core;
 mod common;
+mod conformance;
 mod determinism;
 mod engine;
 mod wgpu_image;

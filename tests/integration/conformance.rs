@@ -1,0 +1,138 @@
+//! The conformance suite: every policy in the registry, on cornell and a procedural scene, on
+//! every composition of `workstation`, on `cluster4a` and `cluster8h`, and under memory
+//! pressure (GPU memories of one or two blocks), terminates, loses no ray, renders the image
+//! of `harness render --blocks B`, and stays within a bound on events. A policy is tested here
+//! the moment it is registered; nothing in this file names one.
+
+use harness::render::{RenderRequest, render_scene};
+use harness::run::{RunRequest, run_with_blocks};
+use harness::tracer::shading::RenderSettings;
+use scenes::{BlockSet, Scene, Subdivision};
+use schedulers::platform::{Capacity, Overrides, Platform};
+use schedulers::registry::POLICIES;
+
+use crate::common::scene;
+
+const SETTINGS: RenderSettings = RenderSettings {
+    width: 16,
+    height: 16,
+    spp: 2,
+    max_depth: 4,
+    seed: 21,
+};
+const BLOCKS: usize = 10;
+/// Far more events than any of these frames needs (a few thousand): a policy that keeps the
+/// engine busy without finishing fails here rather than running on.
+const MAX_EVENTS: u64 = 1_000_000;
+
+/// Every platform configuration the suite runs: (platform, composition, overrides, label).
+fn configurations() -> Vec<(&'static str, String, Overrides, String)> {
+    let mut list: Vec<_> = Platform::load("workstation")
+        .unwrap()
+        .compositions()
+        .into_iter()
+        .map(|c| {
+            (
+                "workstation",
+                c.clone(),
+                Overrides::default(),
+                format!("workstation/{c}"),
+            )
+        })
+        .collect();
+    list.push((
+        "cluster4a",
+        "4node".into(),
+        Overrides::default(),
+        "cluster4a/4node".into(),
+    ));
+    list.push((
+        "cluster8h",
+        "8node".into(),
+        Overrides::default(),
+        "cluster8h/8node".into(),
+    ));
+    for gpu_blocks in [1.0, 2.0] {
+        let overrides = Overrides {
+            gpu_memory: Some(Capacity::blocks(gpu_blocks)),
+            main_memory: Some(Capacity::blocks(3.0)),
+            ..Overrides::default()
+        };
+        list.push((
+            "workstation",
+            "2cpu+4gpu".into(),
+            overrides,
+            format!("workstation/2cpu+4gpu, GPU memory of {gpu_blocks} blocks"),
+        ));
+    }
+    list
+}
+
+fn check_policies_on(scene: &Scene) {
+    let blocked = RenderRequest {
+        settings: SETTINGS,
+        blocks: Some(BLOCKS),
+        subdivision: Subdivision::KdTree,
+        threads: Some(2),
+        kernel: Default::default(),
+    };
+    let expected = render_scene(scene, &blocked, 0.0)
+        .unwrap()
+        .summary
+        .image_hash;
+    let blocks = BlockSet::build(scene, BLOCKS, Subdivision::KdTree).unwrap();
+    let mut failures = Vec::new();
+    for policy in POLICIES {
+        for (platform, composition, overrides, label) in configurations() {
+            let request = RunRequest {
+                settings: SETTINGS,
+                blocks: BLOCKS,
+                subdivision: Subdivision::KdTree,
+                platform: platform.into(),
+                composition: Some(composition),
+                scheduler: policy.name.into(),
+                overrides,
+                noise: 0.0,
+                threads: Some(2),
+                kernel: Default::default(),
+                record_spans: false,
+            };
+            let what = format!("{} on {} with {label}", policy.name, scene.name);
+            match harness::run::in_pool(Some(2), || run_with_blocks(scene, &blocks, &request, 0.0))
+                .unwrap()
+            {
+                Err(e) => failures.push(format!("{what}: {e}")),
+                Ok(run) => {
+                    let s = &run.summary;
+                    if s.rays_created != s.rays_finished {
+                        failures.push(format!("{what}: rays lost"));
+                    }
+                    if s.image_hash != expected {
+                        failures.push(format!(
+                            "{what}: not the image of harness render --blocks {BLOCKS}"
+                        ));
+                    }
+                    if s.events > MAX_EVENTS {
+                        failures.push(format!("{what}: {} events", s.events));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn every_policy_conforms_on_cornell() {
+    check_policies_on(&scene("cornell", 0));
+}
+
+#[test]
+fn every_policy_conforms_on_a_procedural_scene() {
+    check_policies_on(&scene("aircraft", 10_000));
+}
