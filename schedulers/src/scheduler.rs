@@ -158,6 +158,24 @@ pub trait Scheduler: Send {
     }
 }
 
+/// Returns the statically fastest path that brings `block` to `target` from the memories that
+/// hold it now (empty when `target` holds it).
+pub fn block_fetch_path(
+    dcg: &Dcg,
+    residency: &Residency,
+    block: BlockId,
+    target: MemoryId,
+) -> Vec<ChannelId> {
+    let (path, _) = dcg
+        .fastest_path(
+            &residency.holders(block),
+            target,
+            residency.block_bytes(block),
+        )
+        .expect("every device reaches a disk, and disks hold every block");
+    path
+}
+
 /// Returns the transfers that fetch a job's data on demand over the statically fastest paths
 /// (latency + bytes / bandwidth, ignoring queues), from the memories that hold each datum now
 /// (a block already on its way to the device needs no transfer).
@@ -170,14 +188,7 @@ pub fn fetch_on_demand(
     let mut transfers = Vec::new();
     let block = job.block;
     if !view.residency.holds(target, block) && view.residency.arriving(target, block).is_none() {
-        let (path, _) = view
-            .dcg
-            .fastest_path(
-                &view.residency.holders(block),
-                target,
-                view.residency.block_bytes(block),
-            )
-            .expect("every device reaches a disk, and disks hold every block");
+        let path = block_fetch_path(view.dcg, view.residency, block, target);
         transfers.push(TransferPlan {
             datum: Datum::Block(block),
             path,

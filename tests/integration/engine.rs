@@ -5,7 +5,7 @@
 use harness::render::RenderRequest;
 use harness::run::{RunRequest, RunResult, run_scene};
 use harness::tracer::shading::RenderSettings;
-use scenes::Subdivision;
+use scenes::{Scene, Subdivision};
 use schedulers::platform::{Capacity, Overrides, Platform, SHIPPED};
 
 use crate::common::scene;
@@ -138,19 +138,25 @@ impl schedulers::Scheduler for Broken {
     }
 }
 
-fn simulate_with(policy: Broken) -> Result<harness::engine::EngineRun, harness::HarnessError> {
-    let cornell = scene("cornell", 0);
-    let blocks = scenes::BlockSet::build(&cornell, 4, Subdivision::KdTree).unwrap();
+/// Simulates `scene` cut into `blocks` blocks on a workstation composition with `policy`.
+fn simulate_policy(
+    scene: &Scene,
+    blocks: usize,
+    composition: &str,
+    overrides: &Overrides,
+    policy: Box<dyn schedulers::Scheduler>,
+) -> Result<harness::engine::EngineRun, harness::HarnessError> {
+    let blocks = scenes::BlockSet::build(scene, blocks, Subdivision::KdTree).unwrap();
     let size = schedulers::platform::SceneSize {
         total_bytes: blocks.total_bytes(),
         largest_block: blocks.blocks.iter().map(|b| b.byte_size()).max().unwrap(),
     };
     let instance = Platform::load("workstation")
         .unwrap()
-        .instantiate(Some("2cpu+1gpu"), size, &Overrides::default())
+        .instantiate(Some(composition), size, overrides)
         .unwrap();
-    let lights = scenes::LightSet::new(&cornell);
-    let shading = harness::tracer::shading::ShadingContext::new(&cornell, &lights, SETTINGS);
+    let lights = scenes::LightSet::new(scene);
+    let shading = harness::tracer::shading::ShadingContext::new(scene, &lights, SETTINGS);
     let ctx = harness::tracer::jobs::JobContext {
         blocks: &blocks,
         shading,
@@ -159,11 +165,21 @@ fn simulate_with(policy: Broken) -> Result<harness::engine::EngineRun, harness::
     harness::engine::simulate(harness::engine::EngineSetup {
         ctx,
         platform: &instance,
-        scheduler: Box::new(policy),
+        scheduler: policy,
         noise: 0.0,
         noise_seed: 0,
         record_spans: false,
     })
+}
+
+fn simulate_with(policy: Broken) -> Result<harness::engine::EngineRun, harness::HarnessError> {
+    simulate_policy(
+        &scene("cornell", 0),
+        4,
+        "2cpu+1gpu",
+        &Overrides::default(),
+        Box::new(policy),
+    )
 }
 
 #[test]
@@ -222,36 +238,19 @@ impl schedulers::Scheduler for PlanEverything {
 fn plans_of_several_jobs_per_device_survive_memories_of_one_block() {
     let atrium = scene("atrium", 10_000);
     let expected = blocked_render_hash("atrium", 10_000);
-    let blocks = scenes::BlockSet::build(&atrium, BLOCKS, Subdivision::KdTree).unwrap();
-    let size = schedulers::platform::SceneSize {
-        total_bytes: blocks.total_bytes(),
-        largest_block: blocks.blocks.iter().map(|b| b.byte_size()).max().unwrap(),
-    };
     for gpu_blocks in [1.0, 2.0] {
         let overrides = Overrides {
             gpu_memory: Some(Capacity::blocks(gpu_blocks)),
             main_memory: Some(Capacity::blocks(2.0)),
             ..Overrides::default()
         };
-        let instance = Platform::load("workstation")
-            .unwrap()
-            .instantiate(Some("2cpu+4gpu"), size, &overrides)
-            .unwrap();
-        let lights = scenes::LightSet::new(&atrium);
-        let shading = harness::tracer::shading::ShadingContext::new(&atrium, &lights, SETTINGS);
-        let ctx = harness::tracer::jobs::JobContext {
-            blocks: &blocks,
-            shading,
-            kernel: &kernels::CpuKernel,
-        };
-        let run = harness::engine::simulate(harness::engine::EngineSetup {
-            ctx,
-            platform: &instance,
-            scheduler: Box::new(PlanEverything),
-            noise: 0.0,
-            noise_seed: 0,
-            record_spans: false,
-        })
+        let run = simulate_policy(
+            &atrium,
+            BLOCKS,
+            "2cpu+4gpu",
+            &overrides,
+            Box::new(PlanEverything),
+        )
         .unwrap();
         assert_eq!(run.film.hash(), expected, "{gpu_blocks} GPU blocks");
         assert!(run.evictions > 0);

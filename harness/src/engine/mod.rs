@@ -21,6 +21,7 @@ use std::time::Instant;
 
 use schedulers::dcg::{ChannelKind, MemoryKind};
 use schedulers::platform::PlatformInstance;
+use schedulers::scheduler::block_fetch_path;
 use schedulers::{
     BlockId, ChunkId, Datum, DeviceId, DevicePlan, DeviceState, JobId, JobKind, MemoryId,
     PendingJob, Residency, Scheduler, SchedulerView, SimTime, TimingModel,
@@ -523,12 +524,7 @@ impl<'a> Engine<'a> {
         if there {
             pins.push((target, block));
         } else if refetch || !has_block_transfer {
-            let holders = self.residency.holders(block);
-            let (path, _) = self
-                .platform
-                .dcg
-                .fastest_path(&holders, target, self.residency.block_bytes(block))
-                .expect("every device reaches a disk, and disks hold every block");
+            let path = block_fetch_path(&self.platform.dcg, &self.residency, block, target);
             transfers.push(Transfer {
                 plan: schedulers::TransferPlan {
                     datum: Datum::Block(block),
@@ -790,15 +786,7 @@ impl<'a> Engine<'a> {
     /// block's holders now.
     fn reroute(&mut self, d: usize, p: usize, t: usize, block: BlockId) {
         let target = self.platform.dcg.devices[d].memory;
-        let (path, _) = self
-            .platform
-            .dcg
-            .fastest_path(
-                &self.residency.holders(block),
-                target,
-                self.residency.block_bytes(block),
-            )
-            .expect("every device reaches a disk, and disks hold every block");
+        let path = block_fetch_path(&self.platform.dcg, &self.residency, block, target);
         let transfer = &mut self.devices[d].plan[p].transfers[t];
         transfer.plan.path = path;
         transfer.hop = 0;
