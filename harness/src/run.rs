@@ -113,6 +113,11 @@ pub struct RunSummary {
     pub peak_resident_bytes: BTreeMap<String, u64>,
     /// Blocks evicted.
     pub evictions: u64,
+    /// Bytes moved by the policy's prefetches whose block no job used where it landed.
+    pub wasted_prefetch_bytes: u64,
+    /// The policy's own figures (for `gmb-predict`: its prediction misses), by name.
+    #[serde(flatten)]
+    pub scheduler_figures: BTreeMap<String, f64>,
     /// E-jobs run.
     pub jobs: u64,
     /// Events handled.
@@ -235,6 +240,12 @@ pub fn run_with_blocks(
         utilisation: run.utilisation.iter().cloned().collect(),
         peak_resident_bytes: run.peak_resident.iter().cloned().collect(),
         evictions: run.evictions,
+        wasted_prefetch_bytes: run.wasted_prefetch_bytes,
+        scheduler_figures: run
+            .scheduler_figures
+            .iter()
+            .map(|&(name, value)| (name.to_owned(), value))
+            .collect(),
         jobs: run.jobs,
         events: run.events,
         wall_s,

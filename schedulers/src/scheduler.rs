@@ -55,9 +55,11 @@ impl PendingJob {
 /// A device as schedulers see it.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct DeviceState {
-    /// The job running, if any.
-    pub running: Option<JobId>,
-    /// When the running job is believed to end (the timing model's estimate; now when idle).
+    /// The job running, if any (its chunks as they were when it started).
+    pub running: Option<PendingJob>,
+    /// When the device is believed to be free for work a plan gives it: the timing model's
+    /// end of the running job, then of the planned jobs a plan can no longer replace (now
+    /// when it has neither).
     pub busy_until: SimTime,
     /// Jobs assigned and not yet running, in order. Those none of whose transfers has left
     /// are also in [`SchedulerView::planned_jobs`], and a plan for this device replaces them;
@@ -101,6 +103,41 @@ impl SchedulerView<'_> {
             .find(|j| j.id == id)
     }
 
+    /// Returns true when the memory holds the block or a transfer of it to there is on its way.
+    pub fn holds_or_awaits(&self, memory: MemoryId, block: BlockId) -> bool {
+        self.residency.holds(memory, block) || self.residency.arriving(memory, block).is_some()
+    }
+
+    /// Returns the device's planned jobs that a plan for it would replace, in order.
+    pub fn replaceable(&self, device: DeviceId) -> impl Iterator<Item = &PendingJob> + '_ {
+        self.devices[device.0 as usize]
+            .planned
+            .iter()
+            .filter_map(|&id| self.planned_jobs.iter().find(|j| j.id == id))
+    }
+
+    /// Returns the statically estimated seconds of a job's transfers (each hop's latency and
+    /// bytes over bandwidth, ignoring what else is on the channels).
+    pub fn transfer_estimate(&self, job: &PendingJob, transfers: &[TransferPlan]) -> f64 {
+        transfers
+            .iter()
+            .map(|t| {
+                let bytes = match t.datum {
+                    Datum::Block(b) => self.residency.block_bytes(b),
+                    Datum::RayChunk(id) => job
+                        .chunks
+                        .iter()
+                        .find(|c| c.id == id)
+                        .map_or(0, |c| c.bytes),
+                };
+                t.path
+                    .iter()
+                    .map(|&c| self.dcg.channel(c).transfer_time(bytes))
+                    .sum::<f64>()
+            })
+            .sum()
+    }
+
     /// Returns when a channel can start a new transfer, by its medium.
     pub fn channel_free_at(&self, channel: ChannelId) -> SimTime {
         self.media_busy_until[self.dcg.channel(channel).medium.0 as usize].max(self.now)
@@ -125,13 +162,30 @@ pub struct Assignment {
     pub transfers: Vec<TransferPlan>,
 }
 
-/// The new list of not-yet-started jobs of one device.
+/// The new list of not-yet-started jobs of one device, and the blocks to bring to its memory
+/// ahead of jobs that do not exist yet.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct DevicePlan {
     /// The device.
     pub device: DeviceId,
     /// Its jobs, in the order it runs them.
     pub jobs: Vec<Assignment>,
+    /// Block transfers to the device's memory for jobs a policy expects (prediction). The
+    /// engine runs them after every planned job's transfers, into free room only (a prefetch
+    /// never evicts), and drops one whose source copy is evicted before it leaves. A plan
+    /// replaces the device's prefetches that have not left.
+    pub prefetch: Vec<TransferPlan>,
+}
+
+impl DevicePlan {
+    /// Returns a plan of these jobs and no prefetch.
+    pub fn new(device: DeviceId, jobs: Vec<Assignment>) -> Self {
+        Self {
+            device,
+            jobs,
+            prefetch: Vec::new(),
+        }
+    }
 }
 
 /// A scheduling policy.
@@ -155,6 +209,12 @@ pub trait Scheduler: Send {
         _device: DeviceId,
         _outputs: &[(JobKind, BlockId, u64)],
     ) {
+    }
+
+    /// Returns the policy's own figures for the run summary (name, value), read once when
+    /// the frame ends; the default has none.
+    fn figures(&self) -> Vec<(&'static str, f64)> {
+        Vec::new()
     }
 }
 
@@ -187,7 +247,7 @@ pub fn fetch_on_demand(
     let target = view.dcg.device(device).memory;
     let mut transfers = Vec::new();
     let block = job.block;
-    if !view.residency.holds(target, block) && view.residency.arriving(target, block).is_none() {
+    if !view.holds_or_awaits(target, block) {
         let path = block_fetch_path(view.dcg, view.residency, block, target);
         transfers.push(TransferPlan {
             datum: Datum::Block(block),

@@ -194,13 +194,13 @@ fn a_policy_that_breaks_the_contract_is_refused() {
     // Assigns the GPU a job with no transfers, although its block is only on disk.
     let error = simulate_with(Broken(|view| {
         let job = view.pending[0].id;
-        vec![schedulers::DevicePlan {
-            device: schedulers::DeviceId(2),
-            jobs: vec![schedulers::Assignment {
+        vec![schedulers::DevicePlan::new(
+            schedulers::DeviceId(2),
+            vec![schedulers::Assignment {
                 job,
                 transfers: vec![],
             }],
-        }]
+        )]
     }))
     .unwrap_err();
     assert!(
@@ -217,10 +217,7 @@ impl schedulers::Scheduler for PlanEverything {
     fn schedule(&mut self, view: &schedulers::SchedulerView) -> Vec<schedulers::DevicePlan> {
         let devices = view.dcg.devices.len();
         let mut plans: Vec<schedulers::DevicePlan> = (0..devices)
-            .map(|d| schedulers::DevicePlan {
-                device: schedulers::DeviceId(d as u32),
-                jobs: Vec::new(),
-            })
+            .map(|d| schedulers::DevicePlan::new(schedulers::DeviceId(d as u32), Vec::new()))
             .collect();
         for (i, job) in view.pending.iter().chain(view.planned_jobs).enumerate() {
             let device = schedulers::DeviceId((i % devices) as u32);

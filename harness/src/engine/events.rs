@@ -20,6 +20,13 @@ pub enum Event {
         /// Index of the transfer in the job's list.
         transfer: usize,
     },
+    /// A hop of a device's prefetch lands.
+    PrefetchHop {
+        /// The device whose memory the prefetch brings a block to.
+        device: DeviceId,
+        /// The prefetch's id.
+        id: u64,
+    },
     /// A device's framebuffer hop lands (AdditiveCompose).
     FilmHop(DeviceId),
 }

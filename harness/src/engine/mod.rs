@@ -13,6 +13,7 @@
 //! nothing to do while jobs wait or when new jobs have arrived.
 
 mod events;
+mod prefetch;
 pub mod state;
 pub mod trace;
 
@@ -77,6 +78,11 @@ pub struct EngineRun {
     pub peak_resident: Vec<(String, u64)>,
     /// Blocks evicted.
     pub evictions: u64,
+    /// Bytes moved by prefetches (a policy's transfers for jobs it expects) whose block no
+    /// job used where it landed before it was evicted or the frame ended.
+    pub wasted_prefetch_bytes: u64,
+    /// The policy's own figures (name, value).
+    pub scheduler_figures: Vec<(&'static str, f64)>,
     /// E-jobs run.
     pub jobs: u64,
     /// Events handled.
@@ -128,6 +134,7 @@ struct Engine<'a> {
     stats: RayStats,
     bytes_moved: BTreeMap<ChannelKind, u64>,
     evictions: u64,
+    prefetches: prefetch::PrefetchLedger,
     jobs_run: u64,
     scheduler_wall_s: f64,
     kernel_wall_s: f64,
@@ -170,6 +177,7 @@ impl<'a> Engine<'a> {
                 .iter()
                 .map(|_| DeviceRuntime {
                     plan: VecDeque::new(),
+                    prefetch: Vec::new(),
                     running: None,
                     estimated_end: SimTime::ZERO,
                     copy_busy_until: SimTime::ZERO,
@@ -188,6 +196,7 @@ impl<'a> Engine<'a> {
             stats: RayStats::default(),
             bytes_moved: BTreeMap::new(),
             evictions: 0,
+            prefetches: prefetch::PrefetchLedger::default(),
             jobs_run: 0,
             scheduler_wall_s: 0.0,
             kernel_wall_s: 0.0,
@@ -242,7 +251,10 @@ impl<'a> Engine<'a> {
         summary
     }
 
-    /// Queues a chunk at its block: it joins the block's open pending job, or opens one.
+    /// Queues a chunk at its block: it joins the open job of its kind and block, or opens one.
+    /// A job is open while it is pending or planned behind its device's head; the head's rays
+    /// are fixed (it is about to run). A chunk that joins a planned job away from the job's
+    /// device gets a transfer over the statically fastest path.
     fn add_chunk(&mut self, kind: JobKind, block: BlockId, memory: MemoryId, items: Items) {
         let chunk = Chunk {
             id: ChunkId(self.next_chunk),
@@ -251,14 +263,18 @@ impl<'a> Engine<'a> {
         };
         self.next_chunk += 1;
         self.new_jobs = true;
-        let open = &mut self.open[kind.index()][block.0 as usize];
+        let open = self.open[kind.index()][block.0 as usize];
         if let Some(job) = open.and_then(|id| self.pending.get_mut(&id)) {
             job.chunks.push(chunk);
             return;
         }
+        if let Some(id) = open {
+            self.join_planned(id, chunk);
+            return;
+        }
         let id = JobId(self.next_job);
         self.next_job += 1;
-        *open = Some(id);
+        self.open[kind.index()][block.0 as usize] = Some(id);
         self.pending.insert(
             id,
             Job {
@@ -269,6 +285,33 @@ impl<'a> Engine<'a> {
                 created: self.now,
             },
         );
+    }
+
+    /// Adds a chunk to the planned job `id` (not a head), with a transfer to its device's
+    /// memory if the chunk lies elsewhere.
+    fn join_planned(&mut self, id: JobId, chunk: Chunk) {
+        let dcg = &self.platform.dcg;
+        let (d, planned) = self
+            .devices
+            .iter_mut()
+            .enumerate()
+            .find_map(|(d, rt)| rt.plan.iter_mut().find(|p| p.job.id == id).map(|p| (d, p)))
+            .expect("an open job that is not pending is planned");
+        let target = dcg.devices[d].memory;
+        if chunk.memory != target {
+            let (path, _) = dcg
+                .fastest_path(&[chunk.memory], target, chunk.bytes())
+                .expect("memories are connected");
+            planned.transfers.push(Transfer {
+                plan: schedulers::TransferPlan {
+                    datum: Datum::RayChunk(chunk.id),
+                    path,
+                },
+                hop: 0,
+                in_flight: false,
+            });
+        }
+        planned.job.chunks.push(chunk);
     }
 
     fn run(&mut self) -> Result<(), HarnessError> {
@@ -388,16 +431,31 @@ impl<'a> Engine<'a> {
             .flat_map(|d| d.plan.iter().filter(|p| !p.started()).map(|p| p.job.view()))
             .collect();
         let devices: Vec<DeviceState> = self
+            .platform
+            .dcg
             .devices
             .iter()
-            .map(|d| DeviceState {
-                running: d.running.as_ref().map(|r| r.view.id),
-                busy_until: if d.running.is_some() {
+            .zip(&self.devices)
+            .map(|(device, d)| {
+                let free_at = if d.running.is_some() {
                     d.estimated_end.max(self.now)
                 } else {
                     self.now
-                },
-                planned: d.plan.iter().map(|p| p.job.id).collect(),
+                };
+                let committed: f64 = d
+                    .plan
+                    .iter()
+                    .filter(|p| p.started())
+                    .map(|p| {
+                        self.timing
+                            .exec(device.id, p.job.kind, p.job.block, p.job.rays())
+                    })
+                    .sum();
+                DeviceState {
+                    running: d.running.as_ref().map(|r| r.view.clone()),
+                    busy_until: free_at.after(committed),
+                    planned: d.plan.iter().map(|p| p.job.id).collect(),
+                }
             })
             .collect();
         let view = SchedulerView {
@@ -442,15 +500,11 @@ impl<'a> Engine<'a> {
         }
         for plan in plans {
             let device = self.platform.dcg.device(plan.device).clone();
+            self.replace_prefetches(&device, plan.prefetch)?;
             for assignment in plan.jobs {
                 let mut job = self.pending.remove(&assignment.job).ok_or_else(|| {
                     bad(format!("job {} assigned to {} is not waiting (unknown, running, or assigned twice)", assignment.job.0, device.name))
                 })?;
-                for open in &mut self.open[job.kind.index()] {
-                    if *open == Some(job.id) {
-                        *open = None;
-                    }
-                }
                 let target = device.memory;
                 self.check_assignment(&job, &assignment.transfers, target, &device.name)?;
                 job.chunks.sort_by_key(|c| c.id);
@@ -538,10 +592,20 @@ impl<'a> Engine<'a> {
             self.residency.pin(m, b);
         }
         let head = &mut self.devices[d].plan[0];
-        if !transfers.is_empty() {
-            head.transfers
-                .retain(|t| t.plan.datum != Datum::Block(block) || t.in_flight);
-            head.transfers.extend(transfers);
+        let open = &mut self.open[head.job.kind.index()][head.job.block.0 as usize];
+        if *open == Some(head.job.id) {
+            *open = None;
+        }
+        for transfer in transfers {
+            // Replaced in place: events name transfers by their index in the list.
+            match head
+                .transfers
+                .iter()
+                .position(|t| t.plan.datum == Datum::Block(block) && !t.in_flight)
+            {
+                Some(i) => head.transfers[i] = transfer,
+                None => head.transfers.push(transfer),
+            }
         }
         head.pins.extend(pins);
         head.promoted = true;
@@ -634,6 +698,9 @@ impl<'a> Engine<'a> {
                     }
                 }
             }
+            for d in 0..self.devices.len() {
+                progressed |= self.try_prefetch_hops(d);
+            }
             for f in 0..self.films.len() {
                 progressed |= self.try_film_hop(f);
             }
@@ -715,6 +782,11 @@ impl<'a> Engine<'a> {
         let job_id = self.devices[d].plan[p].job.id;
         let bytes = match datum {
             Datum::Block(b) => {
+                if self.residency.holds(to, b) {
+                    // Another transfer brought it meanwhile: this hop is done without moving.
+                    self.finish_block_hop(d, p, t, from, to, b);
+                    return true;
+                }
                 if !self.residency.holds(from, b) {
                     // The copy a head's transfer would start from was evicted: fetch it again
                     // from where the block is now.
@@ -723,11 +795,6 @@ impl<'a> Engine<'a> {
                         return true;
                     }
                     return false;
-                }
-                if self.residency.holds(to, b) {
-                    // Another transfer brought it meanwhile: this hop is done without moving.
-                    self.finish_block_hop(d, p, t, from, to, b);
-                    return true;
                 }
                 if self.residency.arriving(to, b).is_some() || !self.channel_ready(channel) {
                     return false;
@@ -746,7 +813,7 @@ impl<'a> Engine<'a> {
                         .transfer_time(self.residency.block_bytes(b)),
                 );
                 match self.residency.reserve(to, b, arrival) {
-                    Ok(evicted) => self.evictions += evicted.len() as u64,
+                    Ok(evicted) => self.note_evicted(to, &evicted),
                     Err(_) => return false,
                 }
                 self.residency.block_bytes(b)
@@ -854,6 +921,7 @@ impl<'a> Engine<'a> {
                 }
             }
             Event::JobEnd(device) => self.finish_job(device.0 as usize),
+            Event::PrefetchHop { device, id } => self.land_prefetch_hop(device.0 as usize, id),
             Event::FilmHop(device) => {
                 let f = self
                     .films
@@ -905,6 +973,7 @@ impl<'a> Engine<'a> {
             * self.noise_factor(view.id);
         let end = self.now.after(truth);
         self.residency.touch(device.memory, view.block);
+        self.prefetches.used(device.memory, view.block);
         let rt = &mut self.devices[d];
         if let Some(since) = rt.waiting_since.take() {
             rt.stall_s += (self.now - since).secs();
@@ -1014,8 +1083,9 @@ impl<'a> Engine<'a> {
         true
     }
 
-    fn finish(self) -> Result<EngineRun, HarnessError> {
+    fn finish(mut self) -> Result<EngineRun, HarnessError> {
         self.stats.check_conservation()?;
+        let wasted_prefetch_bytes = self.prefetches.finish();
         let frame = self.now.secs().max(1e-12);
         let dcg = &self.platform.dcg;
         Ok(EngineRun {
@@ -1036,6 +1106,8 @@ impl<'a> Engine<'a> {
                 .map(|m| (m.name.clone(), self.residency.peak(m.id)))
                 .collect(),
             evictions: self.evictions,
+            wasted_prefetch_bytes,
+            scheduler_figures: self.scheduler.figures(),
             jobs: self.jobs_run,
             events: self.events.handled(),
             scheduler_wall_s: self.scheduler_wall_s,

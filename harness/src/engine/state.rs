@@ -167,6 +167,17 @@ impl Planned {
     }
 }
 
+/// A block transfer to a device's memory for a job the policy expects.
+#[derive(Debug)]
+pub struct Prefetch {
+    /// Its id, unique in the run.
+    pub id: u64,
+    /// The block and its path.
+    pub transfer: Transfer,
+    /// Bytes its hops have moved so far.
+    pub moved: u64,
+}
+
 /// A job running on a device, with what it produced (delivered when it ends).
 #[derive(Debug)]
 pub struct Running {
@@ -185,6 +196,8 @@ pub struct Running {
 pub struct DeviceRuntime {
     /// Planned jobs in order.
     pub plan: VecDeque<Planned>,
+    /// Block transfers for jobs the policy expects, in order.
+    pub prefetch: Vec<Prefetch>,
     /// The running job.
     pub running: Option<Running>,
     /// The timing model's estimate of the running job's end.

@@ -29,16 +29,33 @@ impl Dcg {
         target: MemoryId,
         cost: impl Fn(ChannelId) -> f64,
     ) -> Option<(Path, f64)> {
+        let starts: Vec<_> = sources.iter().map(|&s| (s, Ordered(0.0))).collect();
+        self.earliest_path(&starts, target, |c, Ordered(t)| Ordered(t + cost(c)))
+            .map(|(path, Ordered(t))| (path, t))
+    }
+
+    /// Dijkstra from sources that each hold the datum from a given key on (a time, or a cost),
+    /// where `relax(c, k)` is the key at the end of channel `c` for a datum at its start at
+    /// `k`. `relax` must not decrease keys, and a later start must not arrive earlier (FIFO
+    /// channels), which makes the answer the earliest arrival. Ties go to the lower channel id.
+    pub fn earliest_path<K: Ord + Copy>(
+        &self,
+        sources: &[(MemoryId, K)],
+        target: MemoryId,
+        relax: impl Fn(ChannelId, K) -> K,
+    ) -> Option<(Path, K)> {
         let n = self.memories.len();
-        let mut best = vec![f64::INFINITY; n];
+        let mut best: Vec<Option<K>> = vec![None; n];
         let mut previous: Vec<Option<ChannelId>> = vec![None; n];
         let mut heap = BinaryHeap::new();
-        for &s in sources {
-            best[s.0 as usize] = 0.0;
-            heap.push(Reverse((Ordered(0.0), s.0)));
+        for &(s, k) in sources {
+            if best[s.0 as usize].is_none_or(|b| k < b) {
+                best[s.0 as usize] = Some(k);
+                heap.push(Reverse((k, s.0)));
+            }
         }
-        while let Some(Reverse((Ordered(t), m))) = heap.pop() {
-            if t > best[m as usize] {
+        while let Some(Reverse((k, m))) = heap.pop() {
+            if best[m as usize].is_some_and(|b| k > b) {
                 continue;
             }
             if m == target.0 {
@@ -49,15 +66,15 @@ impl Dcg {
                     at = self.channel(c).from;
                 }
                 path.reverse();
-                return Some((path, t));
+                return Some((path, k));
             }
             for &c in self.outgoing(MemoryId(m)) {
                 let next = self.channel(c).to.0 as usize;
-                let arrival = t + cost(c);
-                if arrival < best[next] {
-                    best[next] = arrival;
+                let arrival = relax(c, k);
+                if best[next].is_none_or(|b| arrival < b) {
+                    best[next] = Some(arrival);
                     previous[next] = Some(c);
-                    heap.push(Reverse((Ordered(arrival), next as u32)));
+                    heap.push(Reverse((arrival, next as u32)));
                 }
             }
         }

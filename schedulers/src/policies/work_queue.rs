@@ -19,13 +19,13 @@ impl Scheduler for WorkQueue {
             }
             let Some(job) = fifo.next() else { break };
             let transfers = fetch_on_demand(view, device.id, job);
-            plans.push(DevicePlan {
-                device: device.id,
-                jobs: vec![Assignment {
+            plans.push(DevicePlan::new(
+                device.id,
+                vec![Assignment {
                     job: job.id,
                     transfers,
                 }],
-            });
+            ));
         }
         plans
     }

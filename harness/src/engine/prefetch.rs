@@ -1,0 +1,211 @@
+//! Prefetches: block transfers a policy asks for ahead of jobs that do not exist yet (job
+//! prediction). They run after every planned job's transfers, into free room only, and the
+//! ledger counts the bytes of those that no job used.
+
+use std::collections::BTreeMap;
+
+use schedulers::dcg::ComputeDevice;
+use schedulers::{BlockId, Datum, DeviceId, MemoryId, TransferPlan};
+
+use super::Engine;
+use super::events::Event;
+use super::state::{Prefetch, Transfer};
+use crate::error::HarnessError;
+
+/// What became of prefetched blocks.
+#[derive(Debug, Default)]
+pub struct PrefetchLedger {
+    next_id: u64,
+    /// Blocks a prefetch landed where no job has used them yet: bytes its hops moved.
+    unused: BTreeMap<(MemoryId, BlockId), u64>,
+    wasted: u64,
+}
+
+impl PrefetchLedger {
+    fn next_id(&mut self) -> u64 {
+        self.next_id += 1;
+        self.next_id
+    }
+
+    /// A job used the block on the memory: a prefetch that brought it paid off.
+    pub fn used(&mut self, memory: MemoryId, block: BlockId) {
+        self.unused.remove(&(memory, block));
+    }
+
+    /// The block left the memory: if a prefetch brought it and no job used it, it was wasted.
+    pub fn evicted(&mut self, memory: MemoryId, block: BlockId) {
+        self.wasted += self.unused.remove(&(memory, block)).unwrap_or(0);
+    }
+
+    /// Returns the wasted bytes, counting the prefetched blocks still unused at the frame's end.
+    pub fn finish(&mut self) -> u64 {
+        self.wasted + std::mem::take(&mut self.unused).values().sum::<u64>()
+    }
+}
+
+impl Engine<'_> {
+    /// Replaces the device's prefetches that have not left with `plans`, after checking that
+    /// each carries a block from a memory that holds it (or awaits it) to the device's memory.
+    /// A prefetch of a block already there, or on its way there, is dropped.
+    pub(super) fn replace_prefetches(
+        &mut self,
+        device: &ComputeDevice,
+        plans: Vec<TransferPlan>,
+    ) -> Result<(), HarnessError> {
+        let d = device.id.0 as usize;
+        self.devices[d].prefetch.retain(|p| p.transfer.started());
+        let target = device.memory;
+        for plan in plans {
+            let Datum::Block(block) = plan.datum else {
+                return Err(HarnessError::Scheduler(format!(
+                    "prefetch for {} carries {:?}: only blocks are prefetched",
+                    device.name, plan.datum
+                )));
+            };
+            if self.residency.holds(target, block)
+                || self.residency.arriving(target, block).is_some()
+            {
+                continue;
+            }
+            let dcg = &self.platform.dcg;
+            let source = plan
+                .path
+                .first()
+                .filter(|c| (c.0 as usize) < dcg.channels.len())
+                .map(|&c| dcg.channel(c).from);
+            let valid = source.is_some_and(|s| {
+                (self.residency.holds(s, block) || self.residency.arriving(s, block).is_some())
+                    && dcg.is_path(&plan.path, s, target)
+            });
+            if !valid {
+                return Err(HarnessError::Scheduler(format!(
+                    "prefetch of block {} for {}: its path does not lead from a memory holding it to the device's memory",
+                    block.0, device.name
+                )));
+            }
+            let id = self.prefetches.next_id();
+            self.devices[d].prefetch.push(Prefetch {
+                id,
+                transfer: Transfer {
+                    plan,
+                    hop: 0,
+                    in_flight: false,
+                },
+                moved: 0,
+            });
+        }
+        Ok(())
+    }
+
+    /// Starts every hop of the device's prefetches that can start now; returns true if one
+    /// did (or one was dropped or found done).
+    pub(super) fn try_prefetch_hops(&mut self, d: usize) -> bool {
+        let mut progressed = false;
+        let mut i = 0;
+        while i < self.devices[d].prefetch.len() {
+            let prefetch = &self.devices[d].prefetch[i];
+            let transfer = &prefetch.transfer;
+            if transfer.in_flight {
+                i += 1;
+                continue;
+            }
+            let Datum::Block(block) = transfer.plan.datum else {
+                unreachable!("only blocks are prefetched")
+            };
+            let channel = transfer.plan.path[transfer.hop];
+            let (from, to) = {
+                let c = self.platform.dcg.channel(channel);
+                (c.from, c.to)
+            };
+            if self.residency.holds(to, block) {
+                // Already there (another transfer brought it): this hop is done.
+                let prefetch = &mut self.devices[d].prefetch[i];
+                prefetch.transfer.hop += 1;
+                if prefetch.transfer.arrived() {
+                    self.devices[d].prefetch.remove(i);
+                } else {
+                    i += 1;
+                }
+                progressed = true;
+                continue;
+            }
+            if !self.residency.holds(from, block) {
+                if self.residency.arriving(from, block).is_none() {
+                    // Its source copy was evicted: the prefetch is given up.
+                    let dropped = self.devices[d].prefetch.remove(i);
+                    self.prefetches.wasted += dropped.moved;
+                    progressed = true;
+                } else {
+                    i += 1;
+                }
+                continue;
+            }
+            let bytes = self.residency.block_bytes(block);
+            if self.residency.arriving(to, block).is_some()
+                || self.residency.free(to) < bytes
+                || !self.channel_ready(channel)
+            {
+                i += 1;
+                continue;
+            }
+            let arrival = self
+                .now
+                .after(self.platform.dcg.channel(channel).transfer_time(bytes));
+            let evicted = self
+                .residency
+                .reserve(to, block, arrival)
+                .expect("free room was checked");
+            self.note_evicted(to, &evicted);
+            let end = self.occupy(channel, bytes, format!("prefetch b{}", block.0), "prefetch");
+            let prefetch = &mut self.devices[d].prefetch[i];
+            prefetch.transfer.in_flight = true;
+            prefetch.moved += bytes;
+            let id = prefetch.id;
+            self.events.push(
+                end,
+                Event::PrefetchHop {
+                    device: DeviceId(d as u32),
+                    id,
+                },
+            );
+            progressed = true;
+            i += 1;
+        }
+        progressed
+    }
+
+    /// Lands a hop of a prefetch; one that has reached the device's memory is done.
+    pub(super) fn land_prefetch_hop(&mut self, d: usize, id: u64) {
+        let i = self.devices[d]
+            .prefetch
+            .iter()
+            .position(|p| p.id == id)
+            .expect("prefetches in flight stay");
+        let prefetch = &mut self.devices[d].prefetch[i];
+        let transfer = &mut prefetch.transfer;
+        transfer.in_flight = false;
+        let Datum::Block(block) = transfer.plan.datum else {
+            unreachable!("only blocks are prefetched")
+        };
+        let to = self
+            .platform
+            .dcg
+            .channel(transfer.plan.path[transfer.hop])
+            .to;
+        transfer.hop += 1;
+        self.residency.land(to, block);
+        if transfer.arrived() {
+            let moved = prefetch.moved;
+            self.devices[d].prefetch.remove(i);
+            self.prefetches.unused.insert((to, block), moved);
+        }
+    }
+
+    /// Counts blocks evicted from a memory.
+    pub(super) fn note_evicted(&mut self, memory: MemoryId, evicted: &[BlockId]) {
+        self.evictions += evicted.len() as u64;
+        for &block in evicted {
+            self.prefetches.evicted(memory, block);
+        }
+    }
+}

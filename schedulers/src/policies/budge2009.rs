@@ -1,0 +1,99 @@
+//! `budge2009`: the scheduler of Budge et al., "Out-of-core Data Management for Path Tracing on
+//! Hybrid Resources" (Eurographics 2009), as DESIGN.md §7 describes it.
+//!
+//! - Priorities come from queue length and residency: a job's priority is its rays, times
+//!   [`RESIDENT_WEIGHT`] when its block is in (or on its way to) the device's memory.
+//! - GPUs wait for batches large enough to pay their launch cost: a GPU takes a job only when
+//!   the timing model puts its launch cost (TSetup) at no more than half the job's time, that
+//!   is when `rays >= TSetup / per-ray cost` on that GPU and block. Half is our choice: the
+//!   paper states the principle, not a number; at half, a GPU that waits for a batch loses at
+//!   most what the launch would have cost. On platforms without a CPU the rule is waived.
+//! - CPUs take what is small: a CPU takes first the jobs that no GPU would take, by priority,
+//!   and only then the best of the rest. GPUs choose before CPUs.
+//! - Each device holds [`DEPTH`] jobs, the running one included, so the next job's data are
+//!   fetched while the current one runs. Blocks are cached LRU (the engine's residency).
+//! - Data are fetched over the statically fastest path.
+
+use std::cmp::Reverse;
+
+use crate::dcg::{ComputeDevice, DeviceKind};
+use crate::scheduler::{
+    Assignment, DevicePlan, PendingJob, Scheduler, SchedulerView, fetch_on_demand,
+};
+
+/// A job whose block is in (or on its way to) the device's memory counts this many times its
+/// rays: it saves a fetch, which on the paper's platforms costs about as much as running a
+/// few queues' worth of rays.
+const RESIDENT_WEIGHT: u64 = 4;
+
+/// Jobs a device holds at once, the running one included.
+const DEPTH: usize = 2;
+
+/// The budge2009 policy. It keeps no state.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Budge2009;
+
+impl Scheduler for Budge2009 {
+    fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
+        let devices = &view.dcg.devices;
+        let has_cpu = devices.iter().any(|d| d.kind == DeviceKind::Cpu);
+        let gpus: Vec<&ComputeDevice> = devices
+            .iter()
+            .filter(|d| d.kind == DeviceKind::Gpu)
+            .collect();
+        let batch_for = |gpu: &ComputeDevice, job: &PendingJob| {
+            !has_cpu
+                || job.rays as f64 * view.timing.per_ray(gpu.id, job.kind, job.block)
+                    >= view.timing.setup(gpu.id)
+        };
+        let mut taken = vec![false; view.pending.len()];
+        let mut plans = Vec::new();
+        let order = gpus
+            .iter()
+            .copied()
+            .chain(devices.iter().filter(|d| d.kind == DeviceKind::Cpu));
+        for device in order {
+            let state = &view.devices[device.id.0 as usize];
+            let held = usize::from(state.running.is_some()) + state.planned.len();
+            if held >= DEPTH {
+                continue;
+            }
+            let mut jobs: Vec<Assignment> = view
+                .replaceable(device.id)
+                .map(|job| Assignment {
+                    job: job.id,
+                    transfers: fetch_on_demand(view, device.id, job),
+                })
+                .collect();
+            let kept = jobs.len();
+            for _ in held..DEPTH {
+                let priority = |job: &PendingJob| {
+                    let resident = view.holds_or_awaits(device.memory, job.block);
+                    job.rays * if resident { RESIDENT_WEIGHT } else { 1 }
+                };
+                let best = view
+                    .pending
+                    .iter()
+                    .enumerate()
+                    .filter(|&(i, job)| {
+                        !taken[i] && (device.kind == DeviceKind::Cpu || batch_for(device, job))
+                    })
+                    .max_by_key(|(_, job)| {
+                        let small = device.kind == DeviceKind::Cpu
+                            && !gpus.iter().any(|gpu| batch_for(gpu, job));
+                        (small, priority(job), Reverse(job.id))
+                    });
+                let Some((i, job)) = best else { break };
+                taken[i] = true;
+                jobs.push(Assignment {
+                    job: job.id,
+                    transfers: fetch_on_demand(view, device.id, job),
+                });
+            }
+            if jobs.len() > kept {
+                plans.push(DevicePlan::new(device.id, jobs));
+            }
+        }
+        plans
+    }
+}

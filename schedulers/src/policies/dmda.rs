@@ -1,0 +1,68 @@
+//! `dmda`: StarPU's "deque model data aware" policy. Jobs are taken in the order they were
+//! created; each goes to the device where it is expected to end first, the expected end being
+//! the device's availability (its running and planned work, by the timing model) plus the
+//! estimated transfer time of the data it lacks plus the estimated execution time. Every
+//! waiting job is assigned at once and appended to its device's queue; a queued job is not
+//! moved again. Data are fetched over the statically fastest path; the engine starts a queued
+//! job's transfers while the jobs ahead of it run.
+//!
+//! This policy is the worked example of the extension guide (README, "Adding a scheduler").
+
+use crate::scheduler::{Assignment, DevicePlan, Scheduler, SchedulerView, fetch_on_demand};
+
+/// The dmda policy. It keeps no state: the queues are the devices' plans.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Dmda;
+
+impl Scheduler for Dmda {
+    fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
+        let devices = &view.dcg.devices;
+        // Each device's queue as it stands: the jobs a plan would replace are kept, in order.
+        let mut plans: Vec<DevicePlan> = devices
+            .iter()
+            .map(|d| {
+                let kept = view
+                    .replaceable(d.id)
+                    .map(|job| Assignment {
+                        job: job.id,
+                        transfers: fetch_on_demand(view, d.id, job),
+                    })
+                    .collect();
+                DevicePlan::new(d.id, kept)
+            })
+            .collect();
+        let mut available: Vec<f64> = devices
+            .iter()
+            .map(|d| {
+                let queued: f64 = view
+                    .replaceable(d.id)
+                    .map(|j| view.timing.exec(d.id, j.kind, j.block, j.rays))
+                    .sum();
+                (view.devices[d.id.0 as usize].busy_until - view.now).secs() + queued
+            })
+            .collect();
+        let mut fifo: Vec<_> = view.pending.iter().collect();
+        fifo.sort_by_key(|j| (j.created, j.id));
+        for job in fifo {
+            let (best, end, transfers) = devices
+                .iter()
+                .map(|d| {
+                    let transfers = fetch_on_demand(view, d.id, job);
+                    let end = available[d.id.0 as usize]
+                        + view.transfer_estimate(job, &transfers)
+                        + view.timing.exec(d.id, job.kind, job.block, job.rays);
+                    (d.id, end, transfers)
+                })
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .expect("a platform has a compute device");
+            available[best.0 as usize] = end;
+            plans[best.0 as usize].jobs.push(Assignment {
+                job: job.id,
+                transfers,
+            });
+        }
+        // Devices that got no new job keep their plans untouched.
+        plans.retain(|p| p.jobs.len() > view.replaceable(p.device).count());
+        plans
+    }
+}

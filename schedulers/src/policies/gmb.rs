@@ -1,0 +1,519 @@
+//! `gmb`: Algorithms 1-3 of Son and Yoon 2017, without job prediction.
+//!
+//! - **Schedule** (Algorithm 1) fills per-device and per-channel timelines: while some compute
+//!   device's timeline ends before the horizon k and jobs are left, the device whose timeline
+//!   ends first gets the job NextJob picks; the job's T-jobs are merged onto the channel
+//!   timelines and the job starts when the last of them lands (or when the device is free).
+//! - **NextJob** (Algorithm 2) takes the job whose required data (its block and its ray chunks)
+//!   can all be on the device's memory soonest; ties go to the larger TExec/TSetup ratio. In
+//!   our timing model TSetup depends on the device alone, so on one device that is the larger
+//!   TExec; remaining ties go to the older job.
+//! - **FindPath** (Algorithm 3) is a Dijkstra search from a super source S: the edge from S to
+//!   a memory costs 0 (now) if the block is there, its arrival if a load of it is in flight or
+//!   on the timelines, and infinity otherwise; an edge u -> v costs max(arrival at u, end of
+//!   the channel's timeline) + TTrans.
+//!
+//! Every call plans afresh from the pending jobs and the planned jobs that have not started,
+//! so each device's plan is replaced; what the engine has started stays, and the devices'
+//! timelines start where that work is believed to end.
+//!
+//! The search is exact but pruned: a cheap lower bound on each job's data arrival (now, plus
+//! the fastest single hop into the device's memory for each datum not there) orders the jobs,
+//! FindPath runs once per block per decision, and jobs whose bound exceeds the best arrival
+//! found are not searched. That changes the cost, not the choice (a test checks it against
+//! the plain search over every job).
+//!
+//! The planner's pieces are shared with `gmb-predict`, which adds predicted jobs through
+//! [`Prediction`].
+
+use std::collections::BTreeMap;
+
+use crate::DeviceId;
+use crate::dcg::{ChannelId, MemoryId};
+use crate::job::{BlockId, ChunkId, Datum, JobId, JobKind};
+use crate::scheduler::{
+    Assignment, DevicePlan, PendingJob, RayChunk, Scheduler, SchedulerView, TransferPlan,
+};
+use crate::time::SimTime;
+
+/// The horizon k, in average jobs: timelines are filled until this many times the mean
+/// estimated job duration (over devices and waiting jobs) after now. Two keeps the next
+/// job's data in flight while the current one runs, and leaves the rest to the next call.
+pub(crate) const HORIZON_JOBS: f64 = 2.0;
+
+/// A job GMB may place: one that waits, or (gmb-predict) one that a placed job is expected to
+/// produce.
+#[derive(Clone, Debug)]
+pub(crate) struct Candidate<'v> {
+    /// RayIntersect or ShadowRayIntersect.
+    pub kind: JobKind,
+    /// The block it needs.
+    pub block: BlockId,
+    /// Its rays (predicted ones: the expected count).
+    pub rays: u64,
+    /// When it can start at the earliest: now for a waiting job; a predicted job's rays exist
+    /// once the job that produces them ends.
+    pub ready: SimTime,
+    /// Where it comes from.
+    pub origin: Origin<'v>,
+}
+
+/// Where a candidate comes from.
+#[derive(Clone, Debug)]
+pub(crate) enum Origin<'v> {
+    /// A pending job, or a planned one that has not started.
+    Waiting(&'v PendingJob),
+    /// Rays a placed job is expected to produce: they will lie on `memory`, `bytes` of them.
+    Predicted {
+        /// The job expected to produce them.
+        source: JobId,
+        /// The memory of the device that runs it.
+        memory: MemoryId,
+        /// Their bytes.
+        bytes: u64,
+    },
+}
+
+/// How a job's data reach a device's memory, and when the last of them is there.
+#[derive(Clone, Debug)]
+pub(crate) struct Fetch {
+    /// When the job can start as far as its data go (and its `ready`).
+    pub ready: SimTime,
+    /// The block's hops, from the memory the search started at (none when it is there).
+    block: Vec<ChannelId>,
+    /// That memory, and when the block is there.
+    block_source: (MemoryId, SimTime),
+    /// Each chunk not on the device's memory, with its path.
+    chunks: Vec<(ChunkId, u64, Vec<ChannelId>)>,
+}
+
+/// NextJob's answer: the candidate, how its data come, and the candidates whose data could
+/// be there at the same instant (the choice among them fell to the TExec tie-break).
+#[derive(Clone, Debug)]
+pub(crate) struct Choice {
+    /// Index of the chosen candidate.
+    pub index: usize,
+    /// Its fetch.
+    pub fetch: Fetch,
+    /// Indices of the others with the same data arrival.
+    pub tied: Vec<usize>,
+}
+
+/// What placing a candidate did.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Placed {
+    /// When the job is expected to end.
+    pub end: SimTime,
+    /// True when it brought a block transfer (for a predicted job: a prefetch).
+    pub transfers_block: bool,
+}
+
+/// Extra candidates and bookkeeping around Schedule; `gmb` has none.
+pub(crate) trait Prediction<'v> {
+    /// Told of each choice before the candidate is placed.
+    fn chose(&mut self, _chosen: &Candidate<'v>, _tied: &[&Candidate<'v>]) {}
+
+    /// Told of each placed candidate; returns the jobs it is expected to produce.
+    fn placed(
+        &mut self,
+        _candidate: &Candidate<'v>,
+        _device: DeviceId,
+        _placed: Placed,
+    ) -> Vec<Candidate<'v>> {
+        Vec::new()
+    }
+}
+
+/// No prediction.
+struct NoPrediction;
+
+impl Prediction<'_> for NoPrediction {}
+
+/// The timelines one call of Schedule builds.
+pub(crate) struct Planner<'v> {
+    view: &'v SchedulerView<'v>,
+    horizon: SimTime,
+    /// EndTime(p_d), by device.
+    device_end: Vec<SimTime>,
+    /// EndTime of each medium's timeline (channels sharing a medium share it).
+    medium_end: Vec<SimTime>,
+    /// Block loads on the timelines: (memory, block) -> arrival, and the full path from a
+    /// memory that holds or awaits the block.
+    loads: BTreeMap<(MemoryId, BlockId), (SimTime, Vec<ChannelId>)>,
+    /// Per memory, the least latency and the most bandwidth of the channels into it.
+    inbound: Vec<(f64, f64)>,
+    jobs: Vec<Vec<Assignment>>,
+    prefetch: Vec<Vec<TransferPlan>>,
+}
+
+impl<'v> Planner<'v> {
+    /// Starts the timelines where the engine's work is believed to end, with the horizon
+    /// [`HORIZON_JOBS`] mean jobs ahead.
+    pub fn new(view: &'v SchedulerView<'v>, candidates: &[Candidate<'v>]) -> Self {
+        let dcg = view.dcg;
+        let devices = dcg.devices.len();
+        let mut total = 0.0;
+        for device in &dcg.devices {
+            for c in candidates {
+                total += view.timing.exec(device.id, c.kind, c.block, c.rays);
+            }
+        }
+        let mean = total / (devices * candidates.len()).max(1) as f64;
+        let mut inbound = vec![(f64::INFINITY, 0.0_f64); dcg.memories.len()];
+        for c in &dcg.channels {
+            let slot = &mut inbound[c.to.0 as usize];
+            *slot = (slot.0.min(c.latency), slot.1.max(c.bandwidth));
+        }
+        Self {
+            view,
+            horizon: view.now.after(HORIZON_JOBS * mean),
+            device_end: view
+                .devices
+                .iter()
+                .map(|d| d.busy_until.max(view.now))
+                .collect(),
+            medium_end: view
+                .media_busy_until
+                .iter()
+                .map(|&t| t.max(view.now))
+                .collect(),
+            loads: BTreeMap::new(),
+            inbound,
+            jobs: vec![Vec::new(); devices],
+            prefetch: vec![Vec::new(); devices],
+        }
+    }
+
+    /// Returns the device whose timeline ends first, if it ends before the horizon.
+    pub fn next_device(&self) -> Option<DeviceId> {
+        let (d, &end) = self
+            .device_end
+            .iter()
+            .enumerate()
+            .min_by_key(|&(d, &end)| (end, d))?;
+        (end < self.horizon).then_some(DeviceId(d as u32))
+    }
+
+    /// Returns when a datum leaving `from` at `t` lands at the end of channel `c`.
+    fn hop(&self, c: ChannelId, t: SimTime, bytes: u64) -> SimTime {
+        let channel = self.view.dcg.channel(c);
+        t.max(self.medium_end[channel.medium.0 as usize])
+            .after(channel.transfer_time(bytes))
+    }
+
+    /// Returns a lower bound on when `bytes` not yet on `memory` can be there.
+    fn inbound_bound(&self, memory: MemoryId, bytes: u64) -> SimTime {
+        let (latency, bandwidth) = self.inbound[memory.0 as usize];
+        self.view.now.after(latency + bytes as f64 / bandwidth)
+    }
+
+    /// Returns when the block is on `memory` already or by a load in flight or on the
+    /// timelines, if it is.
+    fn block_there(&self, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+        let residency = self.view.residency;
+        if residency.holds(memory, block) {
+            return Some(self.view.now);
+        }
+        let planned = self.loads.get(&(memory, block)).map(|&(t, _)| t);
+        match (residency.arriving(memory, block), planned) {
+            (Some(a), Some(p)) => Some(a.max(self.view.now).min(p)),
+            (Some(a), None) => Some(a.max(self.view.now)),
+            (None, p) => p,
+        }
+    }
+
+    /// FindPath: the earliest way to bring the block to `target`, from every memory that holds
+    /// it or will (the super source's edges), over the channels' timelines.
+    pub fn find_path(
+        &self,
+        target: MemoryId,
+        block: BlockId,
+    ) -> (Vec<ChannelId>, MemoryId, SimTime) {
+        let dcg = self.view.dcg;
+        let mut sources: Vec<(MemoryId, SimTime)> = self
+            .view
+            .residency
+            .holders(block)
+            .into_iter()
+            .map(|m| (m, self.view.now))
+            .collect();
+        for memory in &dcg.memories {
+            if !self.view.residency.holds(memory.id, block)
+                && let Some(t) = self.block_there(memory.id, block)
+            {
+                sources.push((memory.id, t));
+            }
+        }
+        let bytes = self.view.residency.block_bytes(block);
+        let (path, arrival) = dcg
+            .earliest_path(&sources, target, |c, t| self.hop(c, t, bytes))
+            .expect("every device reaches a disk, and disks hold every block");
+        let source = path.first().map_or(target, |&c| dcg.channel(c).from);
+        (path, source, arrival)
+    }
+
+    /// Returns the earliest path of `bytes` leaving `from` at `t` to `target`.
+    fn path_from(
+        &self,
+        from: MemoryId,
+        t: SimTime,
+        target: MemoryId,
+        bytes: u64,
+    ) -> (Vec<ChannelId>, SimTime) {
+        self.view
+            .dcg
+            .earliest_path(&[(from, t)], target, |c, at| self.hop(c, at, bytes))
+            .expect("memories are connected")
+    }
+
+    /// Returns a lower bound on a candidate's start on a device of memory `target`.
+    fn lower_bound(&self, c: &Candidate, target: MemoryId) -> SimTime {
+        let bytes = self.view.residency.block_bytes(c.block);
+        let mut bound = c.ready.max(
+            self.block_there(target, c.block)
+                .unwrap_or_else(|| self.inbound_bound(target, bytes)),
+        );
+        match &c.origin {
+            Origin::Waiting(job) => {
+                for chunk in job.chunks.iter().filter(|ch| ch.memory != target) {
+                    bound = bound.max(self.inbound_bound(target, chunk.bytes));
+                }
+            }
+            Origin::Predicted { memory, bytes, .. } if *memory != target => {
+                let (latency, bandwidth) = self.inbound[target.0 as usize];
+                bound = bound.max(c.ready.after(latency + *bytes as f64 / bandwidth));
+            }
+            Origin::Predicted { .. } => {}
+        }
+        bound
+    }
+
+    /// Returns how a candidate's data reach `target` (the block's search from `cache`).
+    fn evaluate(
+        &self,
+        c: &Candidate,
+        target: MemoryId,
+        cache: &mut BTreeMap<BlockId, (Vec<ChannelId>, MemoryId, SimTime)>,
+    ) -> Fetch {
+        let (block, source, block_at) = cache
+            .entry(c.block)
+            .or_insert_with(|| self.find_path(target, c.block))
+            .clone();
+        let mut ready = c.ready.max(block_at);
+        let mut chunks = Vec::new();
+        match &c.origin {
+            Origin::Waiting(job) => {
+                for chunk in job.chunks.iter().filter(|ch| ch.memory != target) {
+                    let (path, at) =
+                        self.path_from(chunk.memory, self.view.now, target, chunk.bytes);
+                    ready = ready.max(at);
+                    chunks.push((chunk.id, chunk.bytes, path));
+                }
+            }
+            Origin::Predicted { memory, bytes, .. } if *memory != target => {
+                ready = ready.max(self.path_from(*memory, c.ready, target, *bytes).1);
+            }
+            Origin::Predicted { .. } => {}
+        }
+        Fetch {
+            ready,
+            block,
+            block_source: (source, block_at),
+            chunks,
+        }
+    }
+
+    /// Returns TExec of a candidate on a device.
+    fn exec(&self, device: DeviceId, c: &Candidate) -> f64 {
+        self.view.timing.exec(device, c.kind, c.block, c.rays)
+    }
+
+    /// NextJob: the candidate whose data can be on the device soonest, ties by the larger
+    /// TExec, then the lower index.
+    pub fn next_job(&self, device: DeviceId, candidates: &[Candidate<'v>]) -> Option<Choice> {
+        let target = self.view.dcg.device(device).memory;
+        let mut order: Vec<(SimTime, usize)> = candidates
+            .iter()
+            .enumerate()
+            .map(|(i, c)| (self.lower_bound(c, target), i))
+            .collect();
+        order.sort_unstable();
+        let mut cache = BTreeMap::new();
+        let mut best: Option<(usize, Fetch, f64)> = None;
+        let mut evaluated: Vec<(usize, SimTime)> = Vec::new();
+        for (bound, i) in order {
+            if best.as_ref().is_some_and(|(_, f, _)| bound > f.ready) {
+                break;
+            }
+            let fetch = self.evaluate(&candidates[i], target, &mut cache);
+            let exec = self.exec(device, &candidates[i]);
+            evaluated.push((i, fetch.ready));
+            if best
+                .as_ref()
+                .is_none_or(|&(b, ref f, e)| better((fetch.ready, exec, i), (f.ready, e, b)))
+            {
+                best = Some((i, fetch, exec));
+            }
+        }
+        let (index, fetch, _) = best?;
+        let tied = evaluated
+            .iter()
+            .filter(|&&(i, ready)| i != index && ready == fetch.ready)
+            .map(|&(i, _)| i)
+            .collect();
+        Some(Choice { index, fetch, tied })
+    }
+
+    /// Merges a chosen candidate's T-jobs onto the channel timelines and the job onto the
+    /// device's: it starts when its data are there and the device is free.
+    pub fn place(&mut self, device: DeviceId, c: &Candidate<'v>, fetch: Fetch) -> Placed {
+        let target = self.view.dcg.device(device).memory;
+        let block_transfer = self.merge_block(c.block, target, &fetch);
+        for (_, bytes, path) in &fetch.chunks {
+            let mut t = self.view.now;
+            for &hop in path {
+                t = self.occupy(hop, t, *bytes);
+            }
+        }
+        let d = device.0 as usize;
+        let start = self.device_end[d].max(fetch.ready);
+        let end = start.after(self.exec(device, c));
+        self.device_end[d] = end;
+        let transfers_block = block_transfer.is_some();
+        match &c.origin {
+            Origin::Waiting(job) => {
+                let mut transfers: Vec<TransferPlan> = block_transfer.into_iter().collect();
+                transfers.extend(fetch.chunks.into_iter().map(|(id, _, path)| TransferPlan {
+                    datum: Datum::RayChunk(id),
+                    path,
+                }));
+                self.jobs[d].push(Assignment {
+                    job: job.id,
+                    transfers,
+                });
+            }
+            Origin::Predicted { .. } => self.prefetch[d].extend(block_transfer),
+        }
+        Placed {
+            end,
+            transfers_block,
+        }
+    }
+
+    /// Puts the block's hops on the timelines (each hop's landing becomes a load) and returns
+    /// the transfer the engine needs, from a memory that holds or awaits the block, if the
+    /// block is neither on nor on its way to `target`.
+    fn merge_block(
+        &mut self,
+        block: BlockId,
+        target: MemoryId,
+        fetch: &Fetch,
+    ) -> Option<TransferPlan> {
+        let (source, mut t) = fetch.block_source;
+        let bytes = self.view.residency.block_bytes(block);
+        let mut path = if self.view.holds_or_awaits(source, block) {
+            Vec::new()
+        } else {
+            self.loads
+                .get(&(source, block))
+                .map(|(_, p)| p.clone())
+                .unwrap_or_default()
+        };
+        for &hop in &fetch.block {
+            t = self.occupy(hop, t, bytes);
+            path.push(hop);
+            let to = self.view.dcg.channel(hop).to;
+            self.loads.entry((to, block)).or_insert((t, path.clone()));
+        }
+        (!self.view.holds_or_awaits(target, block)).then_some(TransferPlan {
+            datum: Datum::Block(block),
+            path,
+        })
+    }
+
+    /// Puts a hop of `bytes` leaving at `t` on its channel's timeline; returns its landing.
+    fn occupy(&mut self, hop: ChannelId, t: SimTime, bytes: u64) -> SimTime {
+        let end = self.hop(hop, t, bytes);
+        let medium = self.view.dcg.channel(hop).medium.0 as usize;
+        self.medium_end[medium] = end;
+        end
+    }
+
+    /// Returns every device's new plan.
+    pub fn into_plans(self) -> Vec<DevicePlan> {
+        self.jobs
+            .into_iter()
+            .zip(self.prefetch)
+            .enumerate()
+            .map(|(d, (jobs, prefetch))| DevicePlan {
+                device: DeviceId(d as u32),
+                jobs,
+                prefetch,
+            })
+            .collect()
+    }
+}
+
+/// Returns true when (arrival, TExec, index) `a` beats `b`: earlier data, then more work,
+/// then the older candidate.
+fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool {
+    a.0.cmp(&b.0)
+        .then(b.1.total_cmp(&a.1))
+        .then(a.2.cmp(&b.2))
+        .is_lt()
+}
+
+/// Returns the jobs that wait (pending, and planned but not started), oldest first.
+pub(crate) fn waiting<'v>(view: &'v SchedulerView<'v>) -> Vec<Candidate<'v>> {
+    let mut jobs: Vec<&PendingJob> = view.pending.iter().chain(view.planned_jobs).collect();
+    jobs.sort_by_key(|j| (j.created, j.id));
+    jobs.into_iter()
+        .map(|job| Candidate {
+            kind: job.kind,
+            block: job.block,
+            rays: job.rays,
+            ready: view.now,
+            origin: Origin::Waiting(job),
+        })
+        .collect()
+}
+
+/// Schedule (Algorithm 1) over `candidates`, with `prediction`'s extra candidates.
+pub(crate) fn schedule<'v>(
+    view: &'v SchedulerView<'v>,
+    mut candidates: Vec<Candidate<'v>>,
+    prediction: &mut impl Prediction<'v>,
+) -> Vec<DevicePlan> {
+    let mut planner = Planner::new(view, &candidates);
+    while !candidates.is_empty() {
+        let Some(device) = planner.next_device() else {
+            break;
+        };
+        let Some(choice) = planner.next_job(device, &candidates) else {
+            break;
+        };
+        let tied: Vec<&Candidate> = choice.tied.iter().map(|&i| &candidates[i]).collect();
+        prediction.chose(&candidates[choice.index], &tied);
+        let chosen = candidates.remove(choice.index);
+        let placed = planner.place(device, &chosen, choice.fetch);
+        candidates.extend(prediction.placed(&chosen, device, placed));
+    }
+    planner.into_plans()
+}
+
+/// The gmb policy. It keeps no state between calls: each one plans afresh.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Gmb;
+
+impl Scheduler for Gmb {
+    fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
+        schedule(view, waiting(view), &mut NoPrediction)
+    }
+}
+
+/// Returns the chunks of a job (for tests and prediction: bytes per ray).
+pub(crate) fn bytes_per_ray(chunks: &[RayChunk]) -> f64 {
+    let rays: u64 = chunks.iter().map(|c| c.rays).sum();
+    let bytes: u64 = chunks.iter().map(|c| c.bytes).sum();
+    bytes as f64 / rays.max(1) as f64
+}

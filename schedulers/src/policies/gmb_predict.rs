@@ -1,0 +1,245 @@
+//! `gmb-predict`: `gmb` plus job prediction (Son and Yoon 2017).
+//!
+//! From each RayIntersect job on the timelines (running, or placed by this call) it predicts
+//! the ray queues the job will generate: for the job's block, the average outflow per ray
+//! observed so far (rays out to each kind and block, over rays in), times the job's rays. The
+//! [`PREDICTED_PER_JOB`] largest predicted queues of at least one ray become candidates that
+//! are ready when their source job is expected to end, with their rays on that job's memory.
+//! Schedule treats them like waiting jobs; one that is placed reserves its device's time, and
+//! its block's T-jobs go to the engine as prefetches to that device's memory.
+//!
+//! Misses, as the paper defines them:
+//! - mis-fetching: a predicted job for which a T-job was planned, but whose source job
+//!   produced no rays for that kind and block: `mis_fetching_rate` is their share of the
+//!   predicted jobs with T-jobs whose source has finished;
+//! - mis-ordering: a predicted job chosen over others whose data could be there at the same
+//!   instant (the choice fell to the ray counts), where the actual counts show that one of
+//!   the others had more rays: `mis_ordering_rate` is their share of the predicted jobs
+//!   chosen, once every job involved is known.
+//!
+//! Each predicted job (source job, kind, block) counts once however many calls choose it.
+
+use std::collections::{BTreeMap, BTreeSet};
+
+use super::gmb::{self, Candidate, Origin, Placed, Prediction};
+use crate::dcg::DeviceId;
+use crate::job::{BlockId, JobId, JobKind};
+use crate::scheduler::{DevicePlan, PendingJob, Scheduler, SchedulerView};
+use crate::time::SimTime;
+
+/// Predicted queues per RayIntersect job: the largest ones.
+const PREDICTED_PER_JOB: usize = 8;
+
+/// A predicted job: the job expected to produce its rays, its kind and its block.
+type Key = (JobId, JobKind, BlockId);
+
+/// One side of an ordering choice: rays known now, or a predicted job's (known later).
+#[derive(Clone, Copy, Debug)]
+enum Rays {
+    Known(u64),
+    Predicted(Key),
+}
+
+/// Rays that went from one block's RayIntersect jobs to each (kind, block).
+#[derive(Clone, Debug, Default)]
+struct Outflow {
+    rays_in: u64,
+    out: BTreeMap<(JobKind, BlockId), u64>,
+}
+
+/// The gmb-predict policy: what it has learned of outflows, and its prediction ledger.
+#[derive(Debug, Default)]
+pub struct GmbPredict {
+    outflow: BTreeMap<BlockId, Outflow>,
+    /// What finished RayIntersect jobs produced.
+    produced: BTreeMap<JobId, BTreeMap<(JobKind, BlockId), u64>>,
+    /// Predicted jobs chosen.
+    chosen: BTreeSet<Key>,
+    /// Predicted jobs chosen on a tie, with the others of the tie.
+    orderings: BTreeMap<Key, Vec<Rays>>,
+    /// Predicted jobs that brought a block T-job.
+    fetched: BTreeSet<Key>,
+}
+
+/// Prediction during one call of Schedule: the policy and the view its candidates borrow.
+struct Calls<'p, 'v> {
+    policy: &'p mut GmbPredict,
+    view: &'v SchedulerView<'v>,
+}
+
+impl GmbPredict {
+    /// Returns the queues a RayIntersect job of `rays` rays on `block` is expected to produce.
+    fn predict(&self, block: BlockId, rays: u64) -> Vec<((JobKind, BlockId), u64)> {
+        let Some(outflow) = self.outflow.get(&block).filter(|o| o.rays_in > 0) else {
+            return Vec::new();
+        };
+        let mut queues: Vec<((JobKind, BlockId), u64)> = outflow
+            .out
+            .iter()
+            .map(|(&queue, &out)| {
+                let expected = rays as f64 * out as f64 / outflow.rays_in as f64;
+                (queue, expected.round() as u64)
+            })
+            .filter(|&(_, n)| n >= 1)
+            .collect();
+        queues.sort_by_key(|&(queue, n)| (std::cmp::Reverse(n), queue));
+        queues.truncate(PREDICTED_PER_JOB);
+        queues
+    }
+
+    /// Returns the actual rays of a predicted job, once its source has finished.
+    fn actual(&self, key: Key) -> Option<u64> {
+        let (source, kind, block) = key;
+        self.produced
+            .get(&source)
+            .map(|out| out.get(&(kind, block)).copied().unwrap_or(0))
+    }
+
+    /// Returns (misses, decided) of the orderings whose jobs are all known.
+    fn ordering_misses(&self) -> (u64, u64) {
+        let mut misses = 0;
+        for (&key, others) in &self.orderings {
+            let Some(chosen) = self.actual(key) else {
+                continue;
+            };
+            let mut known = Vec::new();
+            for other in others {
+                match *other {
+                    Rays::Known(n) => known.push(Some(n)),
+                    Rays::Predicted(k) => known.push(self.actual(k)),
+                }
+            }
+            if known.iter().all(Option::is_some) && known.into_iter().flatten().any(|n| n > chosen)
+            {
+                misses += 1;
+            }
+        }
+        let decided = self
+            .chosen
+            .iter()
+            .filter(|&&k| self.actual(k).is_some())
+            .count();
+        (misses, decided as u64)
+    }
+
+    /// Returns (misses, decided) of the predicted jobs that brought T-jobs.
+    fn fetching_misses(&self) -> (u64, u64) {
+        let decided: Vec<u64> = self
+            .fetched
+            .iter()
+            .filter_map(|&k| self.actual(k))
+            .collect();
+        let misses = decided.iter().filter(|&&n| n == 0).count();
+        (misses as u64, decided.len() as u64)
+    }
+}
+
+impl<'v> Calls<'_, 'v> {
+    /// Returns the predicted jobs of a RayIntersect job ending at `end` on `device`.
+    fn predicted_by(&self, job: &PendingJob, device: DeviceId, end: SimTime) -> Vec<Candidate<'v>> {
+        if job.kind != JobKind::RayIntersect {
+            return Vec::new();
+        }
+        let memory = self.view.dcg.device(device).memory;
+        let per_ray = gmb::bytes_per_ray(&job.chunks);
+        self.policy
+            .predict(job.block, job.rays)
+            .into_iter()
+            .map(|((kind, block), rays)| Candidate {
+                kind,
+                block,
+                rays,
+                ready: end,
+                origin: Origin::Predicted {
+                    source: job.id,
+                    memory,
+                    bytes: (rays as f64 * per_ray) as u64,
+                },
+            })
+            .collect()
+    }
+}
+
+/// Returns a candidate's predicted-job key, if it is predicted.
+fn key(c: &Candidate) -> Option<Key> {
+    match c.origin {
+        Origin::Predicted { source, .. } => Some((source, c.kind, c.block)),
+        Origin::Waiting(_) => None,
+    }
+}
+
+impl<'v> Prediction<'v> for Calls<'_, 'v> {
+    fn chose(&mut self, chosen: &Candidate<'v>, tied: &[&Candidate<'v>]) {
+        let Some(k) = key(chosen) else { return };
+        let policy = &mut *self.policy;
+        if policy.chosen.insert(k) && !tied.is_empty() {
+            let others = tied
+                .iter()
+                .map(|c| key(c).map_or(Rays::Known(c.rays), Rays::Predicted))
+                .collect();
+            policy.orderings.insert(k, others);
+        }
+    }
+
+    fn placed(
+        &mut self,
+        candidate: &Candidate<'v>,
+        device: DeviceId,
+        placed: Placed,
+    ) -> Vec<Candidate<'v>> {
+        match &candidate.origin {
+            Origin::Waiting(job) => self.predicted_by(job, device, placed.end),
+            Origin::Predicted { .. } => {
+                if placed.transfers_block {
+                    self.policy
+                        .fetched
+                        .insert(key(candidate).expect("predicted"));
+                }
+                Vec::new()
+            }
+        }
+    }
+}
+
+impl Scheduler for GmbPredict {
+    fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
+        let mut candidates = gmb::waiting(view);
+        let mut calls = Calls { policy: self, view };
+        for (d, state) in view.devices.iter().enumerate() {
+            if let Some(job) = &state.running {
+                candidates.extend(calls.predicted_by(job, DeviceId(d as u32), state.busy_until));
+            }
+        }
+        gmb::schedule(view, candidates, &mut calls)
+    }
+
+    fn job_finished(
+        &mut self,
+        job: &PendingJob,
+        _device: DeviceId,
+        outputs: &[(JobKind, BlockId, u64)],
+    ) {
+        if job.kind != JobKind::RayIntersect {
+            return;
+        }
+        let outflow = self.outflow.entry(job.block).or_default();
+        outflow.rays_in += job.rays;
+        let produced = self.produced.entry(job.id).or_default();
+        for &(kind, block, rays) in outputs {
+            *outflow.out.entry((kind, block)).or_default() += rays;
+            *produced.entry((kind, block)).or_default() += rays;
+        }
+    }
+
+    fn figures(&self) -> Vec<(&'static str, f64)> {
+        let rate = |(misses, decided): (u64, u64)| misses as f64 / decided.max(1) as f64;
+        let ordering = rate(self.ordering_misses());
+        let fetching = rate(self.fetching_misses());
+        vec![
+            ("predicted_jobs", self.chosen.len() as f64),
+            ("mis_ordering_rate", ordering),
+            ("mis_fetching_rate", fetching),
+            ("prediction_miss_rate", ordering + fetching),
+        ]
+    }
+}
