@@ -3,12 +3,7 @@
 //! dropped outside the measurement) for every policy in [`POLICIES`], on synthetic views with
 //! no scene.
 //!
-//! The platform is one generated node of CPUs and GPUs of mixed catalog models (a third CPUs),
-//! each GPU with its own memory, and a disk, sized for 256 equal blocks so that main memory
-//! holds a quarter of them and each GPU a sixteenth. Main memory and every other GPU already
-//! hold some blocks. Jobs of both kinds spread over the blocks, with ray counts from a fixed
-//! hash and one ray chunk each on main memory or a GPU memory; every device is idle and every
-//! medium free. Two sweeps:
+//! The views are [`schedulers::synthetic`]'s. Two sweeps:
 //!
 //! - `decision/jobs/{policy}/{n}`: 10, 100, 1 000 and 10 000 pending jobs on 6 devices;
 //! - `decision/devices/{policy}/{n}`: 2, 6, 16 and 32 devices with 1 000 pending jobs.
@@ -16,41 +11,12 @@
 //! `cargo bench -p schedulers --bench decision` (add `-- decision/jobs/work-queue` to run
 //! one policy's sweep, or `-- --quick` for a fast pass).
 
-use std::fmt::Write as _;
 use std::time::Duration;
 
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
-use schedulers::dcg::MemoryKind;
-use schedulers::platform::{Overrides, Platform, SceneSize};
 use schedulers::registry::POLICIES;
-use schedulers::{
-    BlockId, ChunkId, Dcg, DeviceState, JobId, JobKind, MemoryId, PendingJob, RayChunk, Residency,
-    SchedulerView, SimTime, TimingModel,
-};
+use schedulers::synthetic::Fixture;
 
-/// Blocks of the synthetic scene.
-const BLOCKS: u32 = 256;
-/// Bytes of every block.
-const BLOCK_BYTES: u64 = 4_000_000;
-/// Main memory's capacity, in blocks.
-const MAIN_BLOCKS: f64 = 64.0;
-/// Each GPU memory's capacity, in blocks.
-const GPU_BLOCKS: f64 = 16.0;
-/// Bytes of one radiance ray in a chunk (as the engine counts them).
-const RAY_BYTES: u64 = 64;
-/// Bytes of one shadow ray in a chunk (as the engine counts them).
-const SHADOW_RAY_BYTES: u64 = 48;
-/// CPU models the generated node cycles through.
-const CPU_MODELS: [&str; 3] = ["xeon-x5670", "i7-4770k", "xeon-e5-2690-v3"];
-/// GPU models the generated node cycles through.
-const GPU_MODELS: [&str; 6] = [
-    "gtx-285",
-    "tesla-c2075",
-    "gtx-480",
-    "gtx-580",
-    "gtx-titan",
-    "gtx-980",
-];
 /// Pending-job counts of the jobs sweep.
 const JOB_COUNTS: [usize; 4] = [10, 100, 1_000, 10_000];
 /// Devices of the jobs sweep.
@@ -59,169 +25,6 @@ const JOBS_SWEEP_DEVICES: usize = 6;
 const DEVICE_COUNTS: [usize; 4] = [2, 6, 16, 32];
 /// Pending jobs of the devices sweep.
 const DEVICES_SWEEP_JOBS: usize = 1_000;
-
-/// Returns a well-mixed 64-bit hash of `x` (splitmix64's finaliser): the bench's only
-/// source of variety, the same on every run.
-fn mix(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-/// Returns the TOML of one node with `devices` compute devices (a third CPUs, at least one),
-/// each GPU with its own memory, and a disk.
-fn platform_toml(devices: usize) -> String {
-    let cpus = (devices / 3).max(1);
-    let mut text = format!(
-        "description = \"synthetic: one node of {devices} devices\"\n\n\
-         [[node]]\nname = \"n\"\nmain_memory = {{ blocks = {MAIN_BLOCKS:?} }}\n\
-         disk = {{ bandwidth_mb_s = 500.0, latency_ms = 0.1 }}\n"
-    );
-    for i in 0..cpus {
-        let model = CPU_MODELS[i % CPU_MODELS.len()];
-        write!(
-            text,
-            "\n[[node.cpu]]\nname = \"cpu{i}\"\nmodel = \"{model}\"\n"
-        )
-        .unwrap();
-    }
-    for i in 0..devices - cpus {
-        let model = GPU_MODELS[i % GPU_MODELS.len()];
-        write!(
-            text,
-            "\n[[node.gpu]]\nname = \"gpu{i}\"\nmodel = \"{model}\"\n\
-             memory = {{ blocks = {GPU_BLOCKS:?} }}\noverlap_copies = {}\n",
-            i.is_multiple_of(2)
-        )
-        .unwrap();
-    }
-    text
-}
-
-/// Everything a view borrows, built once per case outside the measurement.
-struct Fixture {
-    /// The generated platform's graph.
-    dcg: Dcg,
-    /// The prior timing model of its devices.
-    timing: TimingModel,
-    /// Blocks on every disk, some on main memory and on every other GPU.
-    residency: Residency,
-    /// Every device idle.
-    devices: Vec<DeviceState>,
-    /// Every medium free.
-    media_busy_until: Vec<SimTime>,
-    /// The pending jobs.
-    pending: Vec<PendingJob>,
-    /// The instant of the decision.
-    now: SimTime,
-}
-
-impl Fixture {
-    /// Builds the case of `devices` devices and `jobs` pending jobs.
-    fn new(devices: usize, jobs: usize) -> Self {
-        let platform = Platform::parse("synthetic.toml", &platform_toml(devices))
-            .expect("the generated platform parses");
-        let size = SceneSize {
-            total_bytes: u64::from(BLOCKS) * BLOCK_BYTES,
-            largest_block: BLOCK_BYTES,
-        };
-        let instance = platform
-            .instantiate(None, size, &Overrides::default())
-            .expect("the generated platform instantiates");
-        let dcg = instance.dcg;
-        assert_eq!(dcg.devices.len(), devices);
-        let timing = TimingModel::new(&instance.costs, BLOCKS as usize);
-        let residency = preload(&dcg);
-        let now = SimTime::from_secs(1.0);
-        let idle = DeviceState {
-            busy_until: now,
-            ..DeviceState::default()
-        };
-        // Ray chunks lie on main memory or a GPU memory, never on a disk.
-        let chunk_homes: Vec<MemoryId> = dcg
-            .memories
-            .iter()
-            .filter(|m| m.kind != MemoryKind::Disk)
-            .map(|m| m.id)
-            .collect();
-        let pending = (0..jobs as u64)
-            .map(|i| {
-                let h = mix(i);
-                let kind = JobKind::ALL[(h & 1) as usize];
-                let rays = 256 + (h >> 8) % 65_536;
-                let per_ray = match kind {
-                    JobKind::RayIntersect => RAY_BYTES,
-                    JobKind::ShadowRayIntersect => SHADOW_RAY_BYTES,
-                };
-                PendingJob {
-                    id: JobId(i),
-                    kind,
-                    block: BlockId(((h >> 32) % u64::from(BLOCKS)) as u32),
-                    rays,
-                    chunks: vec![RayChunk {
-                        id: ChunkId(i),
-                        memory: chunk_homes[((h >> 48) % chunk_homes.len() as u64) as usize],
-                        rays,
-                        bytes: rays * per_ray,
-                    }],
-                    created: SimTime(i * 1_000),
-                }
-            })
-            .collect();
-        Self {
-            media_busy_until: vec![SimTime::ZERO; dcg.media as usize],
-            devices: vec![idle; devices],
-            dcg,
-            timing,
-            residency,
-            pending,
-            now,
-        }
-    }
-
-    /// Returns the view a policy decides on.
-    fn view(&self) -> SchedulerView<'_> {
-        SchedulerView {
-            now: self.now,
-            dcg: &self.dcg,
-            timing: &self.timing,
-            residency: &self.residency,
-            devices: &self.devices,
-            media_busy_until: &self.media_busy_until,
-            pending: &self.pending,
-            planned_jobs: &[],
-        }
-    }
-}
-
-/// Returns the residency with main memory three-quarters full and every other GPU memory
-/// (the first, third, ...) three-quarters full of a stretch of blocks of its own, all landed.
-fn preload(dcg: &Dcg) -> Residency {
-    let mut residency = Residency::new(dcg, vec![BLOCK_BYTES; BLOCKS as usize]);
-    let mut gpu = 0u32;
-    for memory in &dcg.memories {
-        let (first, count) = match memory.kind {
-            MemoryKind::Disk => continue,
-            MemoryKind::Main => (0, MAIN_BLOCKS as u32 * 3 / 4),
-            MemoryKind::Gpu => {
-                gpu += 1;
-                if gpu.is_multiple_of(2) {
-                    continue;
-                }
-                (gpu * 37, GPU_BLOCKS as u32 * 3 / 4)
-            }
-        };
-        for k in 0..count {
-            let block = BlockId((first + k) % BLOCKS);
-            residency
-                .reserve(memory.id, block, SimTime::ZERO)
-                .expect("the preload fits");
-            residency.land(memory.id, block);
-        }
-    }
-    residency
-}
 
 /// Measures one decision of every policy on each case of a sweep, as
 /// `decision/{sweep}/{policy}/{n}`; `case` turns `n` into (devices, jobs). Prints, per case,

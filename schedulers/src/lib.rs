@@ -16,6 +16,7 @@ pub mod policies;
 pub mod registry;
 pub mod residency;
 pub mod scheduler;
+pub mod synthetic;
 pub mod time;
 pub mod timing;
 

@@ -251,27 +251,35 @@ impl<'a> Engine<'a> {
         summary
     }
 
-    /// Queues a chunk at its block: it joins the open job of its kind and block, or opens one.
-    /// A job is open while it is pending or planned behind its device's head; the head's rays
-    /// are fixed (it is about to run). A chunk that joins a planned job away from the job's
-    /// device gets a transfer over the statically fastest path.
+    /// Queues rays at their block: they join the open job of their kind and block, or open
+    /// one. A job is open until it starts. Rays join the job's chunk on their memory if it has
+    /// one that is not moving; otherwise they make a chunk of their own, which gets a transfer
+    /// over the statically fastest path if it joins a planned job away from its device. A
+    /// device's head takes no new transfer (it is about to run): rays away from its device
+    /// open a new job instead.
     fn add_chunk(&mut self, kind: JobKind, block: BlockId, memory: MemoryId, items: Items) {
-        let chunk = Chunk {
-            id: ChunkId(self.next_chunk),
-            memory,
-            items,
-        };
-        self.next_chunk += 1;
         self.new_jobs = true;
         let open = self.open[kind.index()][block.0 as usize];
-        if let Some(job) = open.and_then(|id| self.pending.get_mut(&id)) {
+        if let Some(id) = open
+            && let Some(job) = self.pending.get_mut(&id)
+        {
+            if let Some(chunk) = job.chunks.iter_mut().find(|c| c.memory == memory) {
+                chunk.items.append(items);
+                return;
+            }
+            let chunk = self.new_chunk(memory, items);
+            let job = self.pending.get_mut(&id).expect("pending");
             job.chunks.push(chunk);
             return;
         }
-        if let Some(id) = open {
-            self.join_planned(id, chunk);
-            return;
-        }
+        let items = match open {
+            Some(id) => match self.join_planned(id, memory, items) {
+                None => return,
+                Some(items) => items,
+            },
+            None => items,
+        };
+        let chunk = self.new_chunk(memory, items);
         let id = JobId(self.next_job);
         self.next_job += 1;
         self.open[kind.index()][block.0 as usize] = Some(id);
@@ -287,17 +295,49 @@ impl<'a> Engine<'a> {
         );
     }
 
-    /// Adds a chunk to the planned job `id` (not a head), with a transfer to its device's
-    /// memory if the chunk lies elsewhere.
-    fn join_planned(&mut self, id: JobId, chunk: Chunk) {
-        let dcg = &self.platform.dcg;
-        let (d, planned) = self
+    /// Returns a new chunk of rays on a memory.
+    fn new_chunk(&mut self, memory: MemoryId, items: Items) -> Chunk {
+        self.next_chunk += 1;
+        Chunk {
+            id: ChunkId(self.next_chunk - 1),
+            memory,
+            items,
+        }
+    }
+
+    /// Adds rays on `memory` to the planned job `id`: to its chunk there if that one is not
+    /// moving, or as a chunk with a transfer to the device's memory unless the job is its
+    /// device's head (the rays are handed back).
+    fn join_planned(&mut self, id: JobId, memory: MemoryId, items: Items) -> Option<Items> {
+        let (d, p) = self
             .devices
-            .iter_mut()
+            .iter()
             .enumerate()
-            .find_map(|(d, rt)| rt.plan.iter_mut().find(|p| p.job.id == id).map(|p| (d, p)))
+            .find_map(|(d, rt)| rt.plan.iter().position(|p| p.job.id == id).map(|p| (d, p)))
             .expect("an open job that is not pending is planned");
+        let planned = &mut self.devices[d].plan[p];
+        let still = |chunk: &Chunk| {
+            !planned
+                .transfers
+                .iter()
+                .any(|t| t.plan.datum == Datum::RayChunk(chunk.id) && t.started())
+        };
+        if let Some(i) = planned
+            .job
+            .chunks
+            .iter()
+            .position(|c| c.memory == memory && still(c))
+        {
+            planned.job.chunks[i].items.append(items);
+            return None;
+        }
+        let dcg = &self.platform.dcg;
         let target = dcg.devices[d].memory;
+        if planned.promoted && memory != target {
+            return Some(items);
+        }
+        let chunk = self.new_chunk(memory, items);
+        let planned = &mut self.devices[d].plan[p];
         if chunk.memory != target {
             let (path, _) = dcg
                 .fastest_path(&[chunk.memory], target, chunk.bytes())
@@ -312,6 +352,7 @@ impl<'a> Engine<'a> {
             });
         }
         planned.job.chunks.push(chunk);
+        None
     }
 
     fn run(&mut self) -> Result<(), HarnessError> {
@@ -592,10 +633,6 @@ impl<'a> Engine<'a> {
             self.residency.pin(m, b);
         }
         let head = &mut self.devices[d].plan[0];
-        let open = &mut self.open[head.job.kind.index()][head.job.block.0 as usize];
-        if *open == Some(head.job.id) {
-            *open = None;
-        }
         for transfer in transfers {
             // Replaced in place: events name transfers by their index in the list.
             match head
@@ -957,6 +994,10 @@ impl<'a> Engine<'a> {
             return Ok(false);
         }
         let mut planned = self.devices[d].plan.pop_front().expect("head exists");
+        let open = &mut self.open[planned.job.kind.index()][planned.job.block.0 as usize];
+        if *open == Some(planned.job.id) {
+            *open = None;
+        }
         self.promote(d);
         let view = planned.job.view();
         let block = scenes::BlockId(planned.job.block.0);

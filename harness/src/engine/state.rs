@@ -38,6 +38,15 @@ impl Items {
             Items::Shadows(s) => s.len(),
         }
     }
+
+    /// Moves `other`'s rays (of the same kind) to the end of these.
+    pub fn append(&mut self, other: Items) {
+        match (self, other) {
+            (Items::Rays(r), Items::Rays(mut o)) => r.append(&mut o),
+            (Items::Shadows(s), Items::Shadows(mut o)) => s.append(&mut o),
+            _ => unreachable!("a job's rays are of one kind"),
+        }
+    }
 }
 
 /// Rays produced together on one memory, waiting for one block.

@@ -30,7 +30,7 @@ use std::collections::BTreeMap;
 
 use crate::DeviceId;
 use crate::dcg::{ChannelId, MemoryId};
-use crate::job::{BlockId, ChunkId, Datum, JobId, JobKind};
+use crate::job::{BlockId, Datum, JobId, JobKind};
 use crate::scheduler::{
     Assignment, DevicePlan, PendingJob, RayChunk, Scheduler, SchedulerView, TransferPlan,
 };
@@ -56,6 +56,31 @@ pub(crate) struct Candidate<'v> {
     pub ready: SimTime,
     /// Where it comes from.
     pub origin: Origin<'v>,
+    /// Where its rays lie: per memory, the bytes of its largest transfer from there and when
+    /// they can leave. Arrival grows with bytes on any path, so the largest transfer from each
+    /// memory is the one that can hold the job back.
+    pub rays_from: Vec<(MemoryId, u64, SimTime)>,
+}
+
+impl<'v> Candidate<'v> {
+    /// Returns the candidate of a job that waits.
+    pub fn waiting(job: &'v PendingJob, now: SimTime) -> Self {
+        let mut rays_from: Vec<(MemoryId, u64, SimTime)> = Vec::new();
+        for chunk in &job.chunks {
+            match rays_from.iter_mut().find(|(m, _, _)| *m == chunk.memory) {
+                Some(slot) => slot.1 = slot.1.max(chunk.bytes),
+                None => rays_from.push((chunk.memory, chunk.bytes, now)),
+            }
+        }
+        Self {
+            kind: job.kind,
+            block: job.block,
+            rays: job.rays,
+            ready: now,
+            origin: Origin::Waiting(job),
+            rays_from,
+        }
+    }
 }
 
 /// Where a candidate comes from.
@@ -63,14 +88,10 @@ pub(crate) struct Candidate<'v> {
 pub(crate) enum Origin<'v> {
     /// A pending job, or a planned one that has not started.
     Waiting(&'v PendingJob),
-    /// Rays a placed job is expected to produce: they will lie on `memory`, `bytes` of them.
+    /// Rays a placed job is expected to produce (on the memory of its device).
     Predicted {
         /// The job expected to produce them.
         source: JobId,
-        /// The memory of the device that runs it.
-        memory: MemoryId,
-        /// Their bytes.
-        bytes: u64,
     },
 }
 
@@ -81,10 +102,8 @@ pub(crate) struct Fetch {
     pub ready: SimTime,
     /// The block's hops, from the memory the search started at (none when it is there).
     block: Vec<ChannelId>,
-    /// That memory, and when the block is there.
-    block_source: (MemoryId, SimTime),
-    /// Each chunk not on the device's memory, with its path.
-    chunks: Vec<(ChunkId, u64, Vec<ChannelId>)>,
+    /// That memory.
+    block_source: MemoryId,
 }
 
 /// NextJob's answer: the candidate, how its data come, and the candidates whose data could
@@ -273,17 +292,11 @@ impl<'v> Planner<'v> {
             self.block_there(target, c.block)
                 .unwrap_or_else(|| self.inbound_bound(target, bytes)),
         );
-        match &c.origin {
-            Origin::Waiting(job) => {
-                for chunk in job.chunks.iter().filter(|ch| ch.memory != target) {
-                    bound = bound.max(self.inbound_bound(target, chunk.bytes));
-                }
-            }
-            Origin::Predicted { memory, bytes, .. } if *memory != target => {
+        for &(memory, bytes, from) in &c.rays_from {
+            if memory != target {
                 let (latency, bandwidth) = self.inbound[target.0 as usize];
-                bound = bound.max(c.ready.after(latency + *bytes as f64 / bandwidth));
+                bound = bound.max(from.after(latency + bytes as f64 / bandwidth));
             }
-            Origin::Predicted { .. } => {}
         }
         bound
     }
@@ -295,31 +308,20 @@ impl<'v> Planner<'v> {
         target: MemoryId,
         cache: &mut BTreeMap<BlockId, (Vec<ChannelId>, MemoryId, SimTime)>,
     ) -> Fetch {
-        let (block, source, block_at) = cache
+        let (block, block_source, block_at) = cache
             .entry(c.block)
             .or_insert_with(|| self.find_path(target, c.block))
             .clone();
         let mut ready = c.ready.max(block_at);
-        let mut chunks = Vec::new();
-        match &c.origin {
-            Origin::Waiting(job) => {
-                for chunk in job.chunks.iter().filter(|ch| ch.memory != target) {
-                    let (path, at) =
-                        self.path_from(chunk.memory, self.view.now, target, chunk.bytes);
-                    ready = ready.max(at);
-                    chunks.push((chunk.id, chunk.bytes, path));
-                }
+        for &(memory, bytes, from) in &c.rays_from {
+            if memory != target {
+                ready = ready.max(self.path_from(memory, from, target, bytes).1);
             }
-            Origin::Predicted { memory, bytes, .. } if *memory != target => {
-                ready = ready.max(self.path_from(*memory, c.ready, target, *bytes).1);
-            }
-            Origin::Predicted { .. } => {}
         }
         Fetch {
             ready,
             block,
-            block_source: (source, block_at),
-            chunks,
+            block_source,
         }
     }
 
@@ -364,52 +366,69 @@ impl<'v> Planner<'v> {
         Some(Choice { index, fetch, tied })
     }
 
-    /// Merges a chosen candidate's T-jobs onto the channel timelines and the job onto the
-    /// device's: it starts when its data are there and the device is free.
+    /// Merges a chosen candidate's T-jobs onto the channel timelines (its block's, then its
+    /// chunks' in order) and the job onto the device's: it starts when the last of them lands
+    /// and the device is free.
     pub fn place(&mut self, device: DeviceId, c: &Candidate<'v>, fetch: Fetch) -> Placed {
         let target = self.view.dcg.device(device).memory;
-        let block_transfer = self.merge_block(c.block, target, &fetch);
-        for (_, bytes, path) in &fetch.chunks {
-            let mut t = self.view.now;
-            for &hop in path {
-                t = self.occupy(hop, t, *bytes);
+        let (block_transfer, mut start) = self.merge_block(c.block, target, &fetch);
+        start = start.max(c.ready);
+        let mut transfers: Vec<TransferPlan> = block_transfer.iter().cloned().collect();
+        match &c.origin {
+            Origin::Waiting(job) => {
+                for chunk in job.chunks.iter().filter(|ch| ch.memory != target) {
+                    let (path, _) =
+                        self.path_from(chunk.memory, self.view.now, target, chunk.bytes);
+                    let mut t = self.view.now;
+                    for &hop in &path {
+                        t = self.occupy(hop, t, chunk.bytes);
+                    }
+                    start = start.max(t);
+                    transfers.push(TransferPlan {
+                        datum: Datum::RayChunk(chunk.id),
+                        path,
+                    });
+                }
+            }
+            Origin::Predicted { .. } => {
+                // Its rays do not exist yet: only its block can go ahead.
+                for &(memory, bytes, from) in &c.rays_from {
+                    if memory != target {
+                        start = start.max(self.path_from(memory, from, target, bytes).1);
+                    }
+                }
             }
         }
         let d = device.0 as usize;
-        let start = self.device_end[d].max(fetch.ready);
+        let start = self.device_end[d].max(start);
         let end = start.after(self.exec(device, c));
         self.device_end[d] = end;
-        let transfers_block = block_transfer.is_some();
         match &c.origin {
-            Origin::Waiting(job) => {
-                let mut transfers: Vec<TransferPlan> = block_transfer.into_iter().collect();
-                transfers.extend(fetch.chunks.into_iter().map(|(id, _, path)| TransferPlan {
-                    datum: Datum::RayChunk(id),
-                    path,
-                }));
-                self.jobs[d].push(Assignment {
-                    job: job.id,
-                    transfers,
-                });
-            }
-            Origin::Predicted { .. } => self.prefetch[d].extend(block_transfer),
+            Origin::Waiting(job) => self.jobs[d].push(Assignment {
+                job: job.id,
+                transfers,
+            }),
+            Origin::Predicted { .. } => self.prefetch[d].extend(block_transfer.clone()),
         }
         Placed {
             end,
-            transfers_block,
+            transfers_block: block_transfer.is_some(),
         }
     }
 
-    /// Puts the block's hops on the timelines (each hop's landing becomes a load) and returns
-    /// the transfer the engine needs, from a memory that holds or awaits the block, if the
-    /// block is neither on nor on its way to `target`.
+    /// Puts the block's hops on the timelines (each hop's landing becomes a load). Returns the
+    /// transfer the engine needs (from a memory that holds or awaits the block) if the block
+    /// is neither on nor on its way to `target`, and when the block is there.
     fn merge_block(
         &mut self,
         block: BlockId,
         target: MemoryId,
         fetch: &Fetch,
-    ) -> Option<TransferPlan> {
-        let (source, mut t) = fetch.block_source;
+    ) -> (Option<TransferPlan>, SimTime) {
+        let source = fetch.block_source;
+        let mut t = self
+            .block_there(source, block)
+            .expect("the search starts where the block is or will be");
         let bytes = self.view.residency.block_bytes(block);
         let mut path = if self.view.holds_or_awaits(source, block) {
             Vec::new()
@@ -425,10 +444,11 @@ impl<'v> Planner<'v> {
             let to = self.view.dcg.channel(hop).to;
             self.loads.entry((to, block)).or_insert((t, path.clone()));
         }
-        (!self.view.holds_or_awaits(target, block)).then_some(TransferPlan {
+        let transfer = (!self.view.holds_or_awaits(target, block)).then_some(TransferPlan {
             datum: Datum::Block(block),
             path,
-        })
+        });
+        (transfer, t)
     }
 
     /// Puts a hop of `bytes` leaving at `t` on its channel's timeline; returns its landing.
@@ -468,13 +488,7 @@ pub(crate) fn waiting<'v>(view: &'v SchedulerView<'v>) -> Vec<Candidate<'v>> {
     let mut jobs: Vec<&PendingJob> = view.pending.iter().chain(view.planned_jobs).collect();
     jobs.sort_by_key(|j| (j.created, j.id));
     jobs.into_iter()
-        .map(|job| Candidate {
-            kind: job.kind,
-            block: job.block,
-            rays: job.rays,
-            ready: view.now,
-            origin: Origin::Waiting(job),
-        })
+        .map(|job| Candidate::waiting(job, view.now))
         .collect()
 }
 
@@ -511,9 +525,75 @@ impl Scheduler for Gmb {
     }
 }
 
-/// Returns the chunks of a job (for tests and prediction: bytes per ray).
+/// Returns the mean bytes per ray of a job's chunks (what a predicted ray weighs).
 pub(crate) fn bytes_per_ray(chunks: &[RayChunk]) -> f64 {
     let rays: u64 = chunks.iter().map(|c| c.rays).sum();
     let bytes: u64 = chunks.iter().map(|c| c.bytes).sum();
     bytes as f64 / rays.max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic::{Fixture, mix};
+
+    /// NextJob by the plain search: every candidate's data arrival, the best by [`better`].
+    fn plain_next_job(
+        planner: &Planner,
+        device: DeviceId,
+        candidates: &[Candidate],
+    ) -> (usize, SimTime) {
+        let target = planner.view.dcg.device(device).memory;
+        let (index, ready, _) = candidates
+            .iter()
+            .enumerate()
+            .map(|(i, c)| {
+                let fetch = planner.evaluate(c, target, &mut BTreeMap::new());
+                (i, fetch.ready, planner.exec(device, c))
+            })
+            .reduce(|a, b| {
+                if better((b.1, b.2, b.0), (a.1, a.2, a.0)) {
+                    b
+                } else {
+                    a
+                }
+            })
+            .expect("candidates");
+        (index, ready)
+    }
+
+    #[test]
+    fn the_pruned_search_decides_as_the_plain_one() {
+        for (devices, jobs) in [(2, 40), (6, 100), (16, 300)] {
+            let mut fixture = Fixture::new(devices, jobs);
+            // Media busy for different times, so that the timelines differ.
+            let now = fixture.now;
+            for (i, t) in fixture.media_busy_until.iter_mut().enumerate() {
+                *t = now.after(1e-3 * (mix(i as u64) % 7) as f64);
+            }
+            let view = fixture.view();
+            let mut candidates = waiting(&view);
+            let mut planner = Planner::new(&view, &candidates);
+            let mut decisions = 0;
+            while let Some(device) = planner.next_device() {
+                if candidates.is_empty() {
+                    break;
+                }
+                let choice = planner.next_job(device, &candidates).expect("candidates");
+                let plain = plain_next_job(&planner, device, &candidates);
+                assert_eq!(
+                    (choice.index, choice.fetch.ready),
+                    plain,
+                    "decision {decisions}"
+                );
+                let chosen = candidates.remove(choice.index);
+                planner.place(device, &chosen, choice.fetch);
+                decisions += 1;
+            }
+            assert!(
+                decisions >= devices,
+                "{decisions} decisions on {devices} devices"
+            );
+        }
+    }
 }

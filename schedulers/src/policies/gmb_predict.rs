@@ -150,11 +150,8 @@ impl<'v> Calls<'_, 'v> {
                 block,
                 rays,
                 ready: end,
-                origin: Origin::Predicted {
-                    source: job.id,
-                    memory,
-                    bytes: (rays as f64 * per_ray) as u64,
-                },
+                origin: Origin::Predicted { source: job.id },
+                rays_from: vec![(memory, (rays as f64 * per_ray) as u64, end)],
             })
             .collect()
     }
