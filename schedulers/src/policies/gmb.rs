@@ -29,7 +29,7 @@
 use std::collections::BTreeMap;
 
 use crate::DeviceId;
-use crate::dcg::{ChannelId, MemoryId};
+use crate::dcg::{ChannelId, MemoryId, MemoryKind};
 use crate::job::{BlockId, Datum, JobId, JobKind};
 use crate::scheduler::{
     Assignment, DevicePlan, PendingJob, RayChunk, Scheduler, SchedulerView, TransferPlan,
@@ -161,6 +161,11 @@ pub(crate) struct Planner<'v> {
     loads: BTreeMap<(MemoryId, BlockId), (SimTime, Vec<ChannelId>)>,
     /// Per memory, the least latency and the most bandwidth of the channels into it.
     inbound: Vec<(f64, f64)>,
+    /// Per block, true while only disks hold it (nothing else holds it, awaits it, or has a
+    /// load of it on the timelines).
+    on_disks_only: Vec<bool>,
+    /// The smallest block's bytes.
+    smallest_block: u64,
     jobs: Vec<Vec<Assignment>>,
     prefetch: Vec<Vec<TransferPlan>>,
 }
@@ -183,8 +188,24 @@ impl<'v> Planner<'v> {
             let slot = &mut inbound[c.to.0 as usize];
             *slot = (slot.0.min(c.latency), slot.1.max(c.bandwidth));
         }
+        let residency = view.residency;
+        let on_disks_only = (0..residency.blocks())
+            .map(|b| {
+                let block = BlockId(b as u32);
+                dcg.memories
+                    .iter()
+                    .filter(|m| m.kind != MemoryKind::Disk)
+                    .all(|m| !view.holds_or_awaits(m.id, block))
+            })
+            .collect();
+        let smallest_block = (0..residency.blocks())
+            .map(|b| residency.block_bytes(BlockId(b as u32)))
+            .min()
+            .unwrap_or(0);
         Self {
             view,
+            on_disks_only,
+            smallest_block,
             horizon: view.now.after(HORIZON_JOBS * mean),
             device_end: view
                 .devices
@@ -285,13 +306,30 @@ impl<'v> Planner<'v> {
             .expect("memories are connected")
     }
 
-    /// Returns a lower bound on a candidate's start on a device of memory `target`.
-    fn lower_bound(&self, c: &Candidate, target: MemoryId) -> SimTime {
+    /// Returns when the smallest block held by disks alone could be on `target`: a lower bound
+    /// for every such block (arrival grows with bytes).
+    fn disk_bound(&self, target: MemoryId) -> SimTime {
+        let disks: Vec<(MemoryId, SimTime)> =
+            self.view.dcg.disks().map(|d| (d, self.view.now)).collect();
+        let bytes = self.smallest_block;
+        self.view
+            .dcg
+            .earliest_path(&disks, target, |c, t| self.hop(c, t, bytes))
+            .map_or(self.view.now, |(_, t)| t)
+    }
+
+    /// Returns a lower bound on a candidate's start on a device of memory `target`, given
+    /// [`Self::disk_bound`] for it.
+    fn lower_bound(&self, c: &Candidate, target: MemoryId, disk_bound: SimTime) -> SimTime {
         let bytes = self.view.residency.block_bytes(c.block);
-        let mut bound = c.ready.max(
-            self.block_there(target, c.block)
-                .unwrap_or_else(|| self.inbound_bound(target, bytes)),
-        );
+        let block = match self.block_there(target, c.block) {
+            Some(t) => t,
+            None if self.on_disks_only[c.block.0 as usize] => {
+                disk_bound.max(self.inbound_bound(target, bytes))
+            }
+            None => self.inbound_bound(target, bytes),
+        };
+        let mut bound = c.ready.max(block);
         for &(memory, bytes, from) in &c.rays_from {
             if memory != target {
                 let (latency, bandwidth) = self.inbound[target.0 as usize];
@@ -334,10 +372,11 @@ impl<'v> Planner<'v> {
     /// TExec, then the lower index.
     pub fn next_job(&self, device: DeviceId, candidates: &[Candidate<'v>]) -> Option<Choice> {
         let target = self.view.dcg.device(device).memory;
+        let disk_bound = self.disk_bound(target);
         let mut order: Vec<(SimTime, usize)> = candidates
             .iter()
             .enumerate()
-            .map(|(i, c)| (self.lower_bound(c, target), i))
+            .map(|(i, c)| (self.lower_bound(c, target, disk_bound), i))
             .collect();
         order.sort_unstable();
         let mut cache = BTreeMap::new();
@@ -443,6 +482,7 @@ impl<'v> Planner<'v> {
             path.push(hop);
             let to = self.view.dcg.channel(hop).to;
             self.loads.entry((to, block)).or_insert((t, path.clone()));
+            self.on_disks_only[block.0 as usize] = false;
         }
         let transfer = (!self.view.holds_or_awaits(target, block)).then_some(TransferPlan {
             datum: Datum::Block(block),
