@@ -236,6 +236,15 @@ pub fn block_fetch_path(
     path
 }
 
+/// Returns the assignment of a job to a device with its data fetched on demand
+/// ([`fetch_on_demand`]).
+pub fn on_demand(view: &SchedulerView, device: DeviceId, job: &PendingJob) -> Assignment {
+    Assignment {
+        job: job.id,
+        transfers: fetch_on_demand(view, device, job),
+    }
+}
+
 /// Returns the transfers that fetch a job's data on demand over the statically fastest paths
 /// (latency + bytes / bandwidth, ignoring queues), from the memories that hold each datum now
 /// (a block already on its way to the device needs no transfer).

@@ -5,5 +5,6 @@ mod common;
 mod conformance;
 mod determinism;
 mod engine;
+mod prediction;
 mod wgpu_image;
 mod white_furnace;

@@ -17,9 +17,7 @@
 use std::cmp::Reverse;
 
 use crate::dcg::{ComputeDevice, DeviceKind};
-use crate::scheduler::{
-    Assignment, DevicePlan, PendingJob, Scheduler, SchedulerView, fetch_on_demand,
-};
+use crate::scheduler::{Assignment, DevicePlan, PendingJob, Scheduler, SchedulerView, on_demand};
 
 /// A job whose block is in (or on its way to) the device's memory counts this many times its
 /// rays: it saves a fetch, which on the paper's platforms costs about as much as running a
@@ -60,10 +58,7 @@ impl Scheduler for Budge2009 {
             }
             let mut jobs: Vec<Assignment> = view
                 .replaceable(device.id)
-                .map(|job| Assignment {
-                    job: job.id,
-                    transfers: fetch_on_demand(view, device.id, job),
-                })
+                .map(|job| on_demand(view, device.id, job))
                 .collect();
             let kept = jobs.len();
             for _ in held..DEPTH {
@@ -85,10 +80,7 @@ impl Scheduler for Budge2009 {
                     });
                 let Some((i, job)) = best else { break };
                 taken[i] = true;
-                jobs.push(Assignment {
-                    job: job.id,
-                    transfers: fetch_on_demand(view, device.id, job),
-                });
+                jobs.push(on_demand(view, device.id, job));
             }
             if jobs.len() > kept {
                 plans.push(DevicePlan::new(device.id, jobs));

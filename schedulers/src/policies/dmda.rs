@@ -8,7 +8,9 @@
 //!
 //! This policy is the worked example of the extension guide (README, "Adding a scheduler").
 
-use crate::scheduler::{Assignment, DevicePlan, Scheduler, SchedulerView, fetch_on_demand};
+use crate::scheduler::{
+    Assignment, DevicePlan, Scheduler, SchedulerView, fetch_on_demand, on_demand,
+};
 
 /// The dmda policy. It keeps no state: the queues are the devices' plans.
 #[derive(Clone, Copy, Debug, Default)]
@@ -23,10 +25,7 @@ impl Scheduler for Dmda {
             .map(|d| {
                 let kept = view
                     .replaceable(d.id)
-                    .map(|job| Assignment {
-                        job: job.id,
-                        transfers: fetch_on_demand(view, d.id, job),
-                    })
+                    .map(|job| on_demand(view, d.id, job))
                     .collect();
                 DevicePlan::new(d.id, kept)
             })

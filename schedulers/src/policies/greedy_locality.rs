@@ -4,7 +4,7 @@
 
 use std::cmp::Reverse;
 
-use crate::scheduler::{Assignment, DevicePlan, Scheduler, SchedulerView, fetch_on_demand};
+use crate::scheduler::{DevicePlan, Scheduler, SchedulerView, on_demand};
 
 /// The greedy-locality policy. It keeps no state.
 #[derive(Clone, Copy, Debug, Default)]
@@ -32,13 +32,9 @@ impl Scheduler for GreedyLocality {
                 });
             let Some((i, job)) = best else { break };
             taken[i] = true;
-            let transfers = fetch_on_demand(view, device.id, job);
             plans.push(DevicePlan::new(
                 device.id,
-                vec![Assignment {
-                    job: job.id,
-                    transfers,
-                }],
+                vec![on_demand(view, device.id, job)],
             ));
         }
         plans

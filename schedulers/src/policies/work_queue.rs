@@ -1,7 +1,7 @@
 //! `work-queue`: one global FIFO of jobs; an idle device takes the oldest; its data are fetched
 //! on demand over the statically fastest path; nothing is prefetched.
 
-use crate::scheduler::{Assignment, DevicePlan, Scheduler, SchedulerView, fetch_on_demand};
+use crate::scheduler::{DevicePlan, Scheduler, SchedulerView, on_demand};
 
 /// The work-queue policy. It keeps no state: the FIFO is the pending jobs by creation.
 #[derive(Clone, Copy, Debug, Default)]
@@ -18,13 +18,9 @@ impl Scheduler for WorkQueue {
                 continue;
             }
             let Some(job) = fifo.next() else { break };
-            let transfers = fetch_on_demand(view, device.id, job);
             plans.push(DevicePlan::new(
                 device.id,
-                vec![Assignment {
-                    job: job.id,
-                    transfers,
-                }],
+                vec![on_demand(view, device.id, job)],
             ));
         }
         plans
