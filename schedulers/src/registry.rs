@@ -34,7 +34,7 @@ pub const POLICIES: &[PolicyEntry] = &[
     PolicyEntry {
         name: "gmb",
         description: "Son and Yoon 2017, Algorithms 1-3: timelines to a horizon, the job whose data arrive soonest, Dijkstra fetch paths over channel timelines",
-        build: || Box::new(policies::gmb::Gmb),
+        build: || Box::new(policies::gmb::Gmb::default()),
     },
     PolicyEntry {
         name: "gmb-predict",

@@ -540,7 +540,8 @@ impl<'a> Engine<'a> {
             }
         }
         for plan in plans {
-            let device = self.platform.dcg.device(plan.device).clone();
+            let platform = self.platform;
+            let device = platform.dcg.device(plan.device);
             self.replace_prefetches(&device, plan.prefetch)?;
             for assignment in plan.jobs {
                 let mut job = self.pending.remove(&assignment.job).ok_or_else(|| {
@@ -775,7 +776,7 @@ impl<'a> Engine<'a> {
         &mut self,
         channel: schedulers::ChannelId,
         bytes: u64,
-        name: String,
+        name: impl FnOnce() -> String,
         category: &str,
     ) -> SimTime {
         let dcg = &self.platform.dcg;
@@ -785,18 +786,19 @@ impl<'a> Engine<'a> {
         *self.bytes_moved.entry(c.kind).or_default() += bytes;
         if let Some(gpu) = dcg.blocking_device(channel) {
             self.devices[gpu.0 as usize].copy_busy_until = end;
-            self.span(dcg.device(gpu).name.clone(), "dummy".into(), "dummy", end);
+            self.span(gpu.0 as usize, || "dummy".into(), "dummy", end);
         }
-        let track = self.tracks[dcg.devices.len() + c.medium.0 as usize].clone();
+        let track = dcg.devices.len() + c.medium.0 as usize;
         self.span(track, name, category, end);
         end
     }
 
-    fn span(&mut self, track: String, name: String, category: &str, end: SimTime) {
+    /// Records a span from now to `end` on a track (devices, then media), if spans are kept.
+    fn span(&mut self, track: usize, name: impl FnOnce() -> String, category: &str, end: SimTime) {
         if self.record_spans {
             self.spans.push(Span {
-                track,
-                name,
+                track: self.tracks[track].clone(),
+                name: name(),
                 category: category.into(),
                 start_s: self.now.secs(),
                 end_s: end.secs(),
@@ -856,23 +858,30 @@ impl<'a> Engine<'a> {
                 self.residency.block_bytes(b)
             }
             Datum::RayChunk(id) => {
+                if !self.channel_ready(channel) {
+                    return false;
+                }
                 let chunk = self.devices[d].plan[p]
                     .job
                     .chunks
                     .iter()
                     .find(|c| c.id == id)
                     .expect("validated");
-                if chunk.memory != from || !self.channel_ready(channel) {
+                if chunk.memory != from {
                     return false;
                 }
                 chunk.bytes()
             }
         };
-        let (name, category) = match datum {
-            Datum::Block(b) => (format!("block b{}", b.0), "block"),
-            Datum::RayChunk(_) => (format!("rays of job {}", job_id.0), "rays"),
+        let end = match datum {
+            Datum::Block(b) => self.occupy(channel, bytes, || format!("block b{}", b.0), "block"),
+            Datum::RayChunk(_) => self.occupy(
+                channel,
+                bytes,
+                || format!("rays of job {}", job_id.0),
+                "rays",
+            ),
         };
-        let end = self.occupy(channel, bytes, name, category);
         let transfer = &mut self.devices[d].plan[p].transfers[t];
         transfer.in_flight = true;
         self.events.push(
@@ -979,7 +988,8 @@ impl<'a> Engine<'a> {
 
     /// Starts the device's next planned job if it is idle and the job's data are there.
     fn try_start_job(&mut self, d: usize) -> Result<bool, HarnessError> {
-        let device = self.platform.dcg.devices[d].clone();
+        let platform = self.platform;
+        let device = &platform.dcg.devices[d];
         let rt = &self.devices[d];
         if rt.running.is_some() || rt.copy_busy_until > self.now {
             return Ok(false);
@@ -1024,8 +1034,8 @@ impl<'a> Engine<'a> {
                 .exec(device.id, view.kind, view.block, view.rays),
         );
         self.span(
-            device.name.clone(),
-            format!("{} b{}", view.kind.label(), view.block.0),
+            d,
+            || format!("{} b{}", view.kind.label(), view.block.0),
             view.kind.label(),
             end,
         );
@@ -1043,7 +1053,8 @@ impl<'a> Engine<'a> {
     /// Delivers a finished job's rays and deposits, refines the timing model, tells the policy.
     fn finish_job(&mut self, d: usize) {
         let running = self.devices[d].running.take().expect("a job runs");
-        let device = self.platform.dcg.devices[d].clone();
+        let platform = self.platform;
+        let device = &platform.dcg.devices[d];
         let seconds = (self.now - running.start).secs();
         self.devices[d].busy_s += seconds;
         self.timing.observe(
@@ -1116,7 +1127,7 @@ impl<'a> Engine<'a> {
         let end = self.occupy(
             channel,
             bytes,
-            format!("framebuffer of {}", self.platform.dcg.device(device).name),
+            || format!("framebuffer of {}", self.platform.dcg.device(device).name),
             "framebuffer",
         );
         self.films[f].1.in_flight = true;

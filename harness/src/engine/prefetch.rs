@@ -156,7 +156,12 @@ impl Engine<'_> {
                 .reserve(to, block, arrival)
                 .expect("free room was checked");
             self.note_evicted(to, &evicted);
-            let end = self.occupy(channel, bytes, format!("prefetch b{}", block.0), "prefetch");
+            let end = self.occupy(
+                channel,
+                bytes,
+                || format!("prefetch b{}", block.0),
+                "prefetch",
+            );
             let prefetch = &mut self.devices[d].prefetch[i];
             prefetch.transfer.in_flight = true;
             prefetch.moved += bytes;

@@ -81,6 +81,34 @@ impl Dcg {
         None
     }
 
+    /// Returns, for every memory, the least total `cost` of a path from it to `target`
+    /// (infinite where none leads there): Dijkstra backwards from the target.
+    pub fn costs_to(&self, target: MemoryId, cost: impl Fn(ChannelId) -> f64) -> Vec<f64> {
+        let n = self.memories.len();
+        let mut incoming: Vec<Vec<ChannelId>> = vec![Vec::new(); n];
+        for c in &self.channels {
+            incoming[c.to.0 as usize].push(c.id);
+        }
+        let mut best = vec![f64::INFINITY; n];
+        let mut heap = BinaryHeap::new();
+        best[target.0 as usize] = 0.0;
+        heap.push(Reverse((Ordered(0.0), target.0)));
+        while let Some(Reverse((Ordered(k), m))) = heap.pop() {
+            if k > best[m as usize] {
+                continue;
+            }
+            for &c in &incoming[m as usize] {
+                let from = self.channel(c).from.0 as usize;
+                let through = k + cost(c);
+                if through < best[from] {
+                    best[from] = through;
+                    heap.push(Reverse((Ordered(through), from as u32)));
+                }
+            }
+        }
+        best
+    }
+
     /// Returns true when `path` is a chain of channels from `from` to `to`.
     pub fn is_path(&self, path: &[ChannelId], from: MemoryId, to: MemoryId) -> bool {
         let mut at = from;

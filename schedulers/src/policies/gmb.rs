@@ -29,7 +29,7 @@
 use std::collections::BTreeMap;
 
 use crate::DeviceId;
-use crate::dcg::{ChannelId, MemoryId, MemoryKind};
+use crate::dcg::{ChannelId, MemoryId};
 use crate::job::{BlockId, Datum, JobId, JobKind};
 use crate::scheduler::{
     Assignment, DevicePlan, PendingJob, RayChunk, Scheduler, SchedulerView, TransferPlan,
@@ -161,11 +161,10 @@ pub(crate) struct Planner<'v> {
     loads: BTreeMap<(MemoryId, BlockId), (SimTime, Vec<ChannelId>)>,
     /// Per memory, the least latency and the most bandwidth of the channels into it.
     inbound: Vec<(f64, f64)>,
-    /// Per block, true while only disks hold it (nothing else holds it, awaits it, or has a
-    /// load of it on the timelines).
-    on_disks_only: Vec<bool>,
-    /// The smallest block's bytes.
-    smallest_block: u64,
+    /// Loads of each block on the timelines.
+    loads_of: Vec<u32>,
+    /// Static bounds on transfer times to each device's memory.
+    reach: Reach,
     jobs: Vec<Vec<Assignment>>,
     prefetch: Vec<Vec<TransferPlan>>,
 }
@@ -173,7 +172,11 @@ pub(crate) struct Planner<'v> {
 impl<'v> Planner<'v> {
     /// Starts the timelines where the engine's work is believed to end, with the horizon
     /// [`HORIZON_JOBS`] mean jobs ahead.
-    pub fn new(view: &'v SchedulerView<'v>, candidates: &[Candidate<'v>]) -> Self {
+    pub fn new(
+        view: &'v SchedulerView<'v>,
+        candidates: &[Candidate<'v>],
+        mut reach: Reach,
+    ) -> Self {
         let dcg = view.dcg;
         let devices = dcg.devices.len();
         let mut total = 0.0;
@@ -188,24 +191,13 @@ impl<'v> Planner<'v> {
             let slot = &mut inbound[c.to.0 as usize];
             *slot = (slot.0.min(c.latency), slot.1.max(c.bandwidth));
         }
-        let residency = view.residency;
-        let on_disks_only = (0..residency.blocks())
-            .map(|b| {
-                let block = BlockId(b as u32);
-                dcg.memories
-                    .iter()
-                    .filter(|m| m.kind != MemoryKind::Disk)
-                    .all(|m| !view.holds_or_awaits(m.id, block))
-            })
-            .collect();
-        let smallest_block = (0..residency.blocks())
-            .map(|b| residency.block_bytes(BlockId(b as u32)))
-            .min()
-            .unwrap_or(0);
+        for device in &dcg.devices {
+            reach.prepare(dcg, device.memory);
+        }
         Self {
             view,
-            on_disks_only,
-            smallest_block,
+            loads_of: vec![0; view.residency.blocks()],
+            reach,
             horizon: view.now.after(HORIZON_JOBS * mean),
             device_end: view
                 .devices
@@ -254,7 +246,9 @@ impl<'v> Planner<'v> {
         if residency.holds(memory, block) {
             return Some(self.view.now);
         }
-        let planned = self.loads.get(&(memory, block)).map(|&(t, _)| t);
+        let planned = (self.loads_of[block.0 as usize] > 0)
+            .then(|| self.loads.get(&(memory, block)).map(|&(t, _)| t))
+            .flatten();
         match (residency.arriving(memory, block), planned) {
             (Some(a), Some(p)) => Some(a.max(self.view.now).min(p)),
             (Some(a), None) => Some(a.max(self.view.now)),
@@ -306,34 +300,42 @@ impl<'v> Planner<'v> {
             .expect("memories are connected")
     }
 
-    /// Returns when the smallest block held by disks alone could be on `target`: a lower bound
-    /// for every such block (arrival grows with bytes).
-    fn disk_bound(&self, target: MemoryId) -> SimTime {
-        let disks: Vec<(MemoryId, SimTime)> =
-            self.view.dcg.disks().map(|d| (d, self.view.now)).collect();
-        let bytes = self.smallest_block;
-        self.view
-            .dcg
-            .earliest_path(&disks, target, |c, t| self.hop(c, t, bytes))
-            .map_or(self.view.now, |(_, t)| t)
+    /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`:
+    /// the least latency and the least seconds per byte of any path, ignoring queues.
+    fn static_bound(&self, from: MemoryId, t: SimTime, target: MemoryId, bytes: u64) -> SimTime {
+        let (latency, per_byte) = self.reach.to(target, from);
+        if latency.is_infinite() {
+            return SimTime::NEVER;
+        }
+        // Each hop of the real transfer rounds to the nanosecond: leave room for that.
+        let seconds = latency + bytes as f64 * per_byte - ROUNDING_ROOM_S;
+        t.after(seconds.max(0.0))
     }
 
-    /// Returns a lower bound on a candidate's start on a device of memory `target`, given
-    /// [`Self::disk_bound`] for it.
-    fn lower_bound(&self, c: &Candidate, target: MemoryId, disk_bound: SimTime) -> SimTime {
+    /// Returns a lower bound on a candidate's start on a device of memory `target`.
+    fn lower_bound(&self, c: &Candidate, target: MemoryId) -> SimTime {
         let bytes = self.view.residency.block_bytes(c.block);
-        let block = match self.block_there(target, c.block) {
-            Some(t) => t,
-            None if self.on_disks_only[c.block.0 as usize] => {
-                disk_bound.max(self.inbound_bound(target, bytes))
-            }
-            None => self.inbound_bound(target, bytes),
-        };
+        let block = self.block_there(target, c.block).unwrap_or_else(|| {
+            let reach = self
+                .view
+                .dcg
+                .memories
+                .iter()
+                .filter_map(|m| {
+                    self.block_there(m.id, c.block)
+                        .map(|t| self.static_bound(m.id, t, target, bytes))
+                })
+                .min()
+                .unwrap_or(SimTime::NEVER);
+            reach.max(self.inbound_bound(target, bytes))
+        });
         let mut bound = c.ready.max(block);
         for &(memory, bytes, from) in &c.rays_from {
             if memory != target {
                 let (latency, bandwidth) = self.inbound[target.0 as usize];
-                bound = bound.max(from.after(latency + bytes as f64 / bandwidth));
+                bound = bound
+                    .max(from.after(latency + bytes as f64 / bandwidth))
+                    .max(self.static_bound(memory, from, target, bytes));
             }
         }
         bound
@@ -372,11 +374,10 @@ impl<'v> Planner<'v> {
     /// TExec, then the lower index.
     pub fn next_job(&self, device: DeviceId, candidates: &[Candidate<'v>]) -> Option<Choice> {
         let target = self.view.dcg.device(device).memory;
-        let disk_bound = self.disk_bound(target);
         let mut order: Vec<(SimTime, usize)> = candidates
             .iter()
             .enumerate()
-            .map(|(i, c)| (self.lower_bound(c, target, disk_bound), i))
+            .map(|(i, c)| (self.lower_bound(c, target), i))
             .collect();
         order.sort_unstable();
         let mut cache = BTreeMap::new();
@@ -482,7 +483,7 @@ impl<'v> Planner<'v> {
             path.push(hop);
             let to = self.view.dcg.channel(hop).to;
             self.loads.entry((to, block)).or_insert((t, path.clone()));
-            self.on_disks_only[block.0 as usize] = false;
+            self.loads_of[block.0 as usize] += 1;
         }
         let transfer = (!self.view.holds_or_awaits(target, block)).then_some(TransferPlan {
             datum: Datum::Block(block),
@@ -499,9 +500,10 @@ impl<'v> Planner<'v> {
         end
     }
 
-    /// Returns every device's new plan.
-    pub fn into_plans(self) -> Vec<DevicePlan> {
-        self.jobs
+    /// Returns every device's new plan, and the reach table for the next call.
+    pub fn into_plans(self) -> (Vec<DevicePlan>, Reach) {
+        let plans = self
+            .jobs
             .into_iter()
             .zip(self.prefetch)
             .enumerate()
@@ -510,7 +512,8 @@ impl<'v> Planner<'v> {
                 jobs,
                 prefetch,
             })
-            .collect()
+            .collect();
+        (plans, self.reach)
     }
 }
 
@@ -532,13 +535,15 @@ pub(crate) fn waiting<'v>(view: &'v SchedulerView<'v>) -> Vec<Candidate<'v>> {
         .collect()
 }
 
-/// Schedule (Algorithm 1) over `candidates`, with `prediction`'s extra candidates.
+/// Schedule (Algorithm 1) over `candidates`, with `prediction`'s extra candidates; `reach`
+/// is kept from call to call (the graph does not change).
 pub(crate) fn schedule<'v>(
     view: &'v SchedulerView<'v>,
     mut candidates: Vec<Candidate<'v>>,
     prediction: &mut impl Prediction<'v>,
+    reach: &mut Reach,
 ) -> Vec<DevicePlan> {
-    let mut planner = Planner::new(view, &candidates);
+    let mut planner = Planner::new(view, &candidates, std::mem::take(reach));
     while !candidates.is_empty() {
         let Some(device) = planner.next_device() else {
             break;
@@ -552,16 +557,49 @@ pub(crate) fn schedule<'v>(
         let placed = planner.place(device, &chosen, choice.fetch);
         candidates.extend(prediction.placed(&chosen, device, placed));
     }
-    planner.into_plans()
+    let (plans, table) = planner.into_plans();
+    *reach = table;
+    plans
 }
 
-/// The gmb policy. It keeps no state between calls: each one plans afresh.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Gmb;
+/// Lower bounds on transfer times between memories, per target memory: for every memory, the
+/// least latency and the least seconds per byte of any path from it to the target. The
+/// search uses them to skip jobs whose data cannot arrive in time.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Reach {
+    to: BTreeMap<MemoryId, (Vec<f64>, Vec<f64>)>,
+}
+
+impl Reach {
+    /// Computes the bounds to `target` if they are not there yet.
+    fn prepare(&mut self, dcg: &crate::Dcg, target: MemoryId) {
+        self.to.entry(target).or_insert_with(|| {
+            (
+                dcg.costs_to(target, |c| dcg.channel(c).latency),
+                dcg.costs_to(target, |c| 1.0 / dcg.channel(c).bandwidth),
+            )
+        });
+    }
+
+    /// Returns (latency, seconds per byte) from `from` to `target` (prepared).
+    fn to(&self, target: MemoryId, from: MemoryId) -> (f64, f64) {
+        let (latency, per_byte) = &self.to[&target];
+        (latency[from.0 as usize], per_byte[from.0 as usize])
+    }
+}
+
+/// Seconds a static bound gives up, for the rounding of each hop to the nanosecond.
+const ROUNDING_ROOM_S: f64 = 1e-7;
+
+/// The gmb policy. Each call plans afresh; it keeps only the static reach table.
+#[derive(Clone, Debug, Default)]
+pub struct Gmb {
+    reach: Reach,
+}
 
 impl Scheduler for Gmb {
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
-        schedule(view, waiting(view), &mut NoPrediction)
+        schedule(view, waiting(view), &mut NoPrediction, &mut self.reach)
     }
 }
 
@@ -613,7 +651,7 @@ mod tests {
             }
             let view = fixture.view();
             let mut candidates = waiting(&view);
-            let mut planner = Planner::new(&view, &candidates);
+            let mut planner = Planner::new(&view, &candidates, Reach::default());
             let mut decisions = 0;
             while let Some(device) = planner.next_device() {
                 if candidates.is_empty() {

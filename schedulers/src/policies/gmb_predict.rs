@@ -59,6 +59,8 @@ pub struct GmbPredict {
     orderings: BTreeMap<Key, Vec<Rays>>,
     /// Predicted jobs that brought a block T-job.
     fetched: BTreeSet<Key>,
+    /// gmb's static reach table.
+    reach: gmb::Reach,
 }
 
 /// Prediction during one call of Schedule: the policy and the view its candidates borrow.
@@ -207,7 +209,10 @@ impl Scheduler for GmbPredict {
                 candidates.extend(calls.predicted_by(job, DeviceId(d as u32), state.busy_until));
             }
         }
-        gmb::schedule(view, candidates, &mut calls)
+        let mut reach = std::mem::take(&mut calls.policy.reach);
+        let plans = gmb::schedule(view, candidates, &mut calls, &mut reach);
+        self.reach = reach;
+        plans
     }
 
     fn job_finished(
