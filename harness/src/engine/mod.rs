@@ -542,7 +542,7 @@ impl<'a> Engine<'a> {
         for plan in plans {
             let platform = self.platform;
             let device = platform.dcg.device(plan.device);
-            self.replace_prefetches(&device, plan.prefetch)?;
+            self.replace_prefetches(device, plan.prefetch)?;
             for assignment in plan.jobs {
                 let mut job = self.pending.remove(&assignment.job).ok_or_else(|| {
                     bad(format!("job {} assigned to {} is not waiting (unknown, running, or assigned twice)", assignment.job.0, device.name))
