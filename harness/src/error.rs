@@ -32,6 +32,14 @@ pub enum HarnessError {
     /// The platform cannot work, or its file cannot be read.
     #[error(transparent)]
     Platform(#[from] schedulers::platform::PlatformError),
+    /// An experiment file is malformed or names something unknown.
+    #[error("{experiment}: {message}")]
+    Experiment {
+        /// The experiment's name or file.
+        experiment: String,
+        /// What is wrong, with the field or line.
+        message: String,
+    },
     /// A scheduler name is not known.
     #[error("{0}")]
     UnknownScheduler(String),
@@ -58,6 +66,7 @@ impl HarnessError {
             | Self::Argument { .. }
             | Self::Output { .. }
             | Self::Platform(_)
+            | Self::Experiment { .. }
             | Self::UnknownScheduler(_) => 2,
             Self::Kernel(_) | Self::LostRays(_) | Self::Scheduler(_) | Self::Engine(_) => 1,
         }

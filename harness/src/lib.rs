@@ -7,8 +7,10 @@ pub mod engine;
 pub mod error;
 pub mod kernel_choice;
 pub mod output;
+pub mod plot;
 pub mod render;
 pub mod run;
+pub mod sweep;
 pub mod tracer;
 
 pub use error::HarnessError;

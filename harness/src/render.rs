@@ -73,6 +73,7 @@ pub fn render_scene(
                     threads: request.threads,
                     kernel: request.kernel,
                     record_spans: false,
+                    pages: false,
                 },
             )?;
             let s = &run.summary;

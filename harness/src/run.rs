@@ -38,6 +38,8 @@ pub struct RunRequest {
     pub kernel: KernelChoice,
     /// Whether to record spans for a trace.
     pub record_spans: bool,
+    /// Fixed-size pages: every block occupies and moves as many bytes as the largest.
+    pub pages: bool,
 }
 
 /// A finished run.
@@ -71,8 +73,10 @@ pub struct RunSummary {
     pub depth: u32,
     /// SceneData blocks.
     pub blocks: usize,
-    /// Sum of the blocks' bytes.
+    /// Sum of the blocks' bytes (as stored: padded with `pages`).
     pub scene_bytes: u64,
+    /// Fixed-size pages: every block counted at the largest block's bytes.
+    pub pages: bool,
     /// Image width.
     pub width: u32,
     /// Image height.
@@ -161,6 +165,16 @@ fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, Harness
     run_with_blocks(scene, &blocks, request, build_start.elapsed().as_secs_f64())
 }
 
+/// Returns the bytes each block occupies and moves: its own, or with `pages` the largest
+/// block's (fixed-size pages, as a paging system would store them).
+pub fn wire_bytes(blocks: &BlockSet, pages: bool) -> Vec<u64> {
+    let exact: Vec<u64> = blocks.blocks.iter().map(|b| b.byte_size()).collect();
+    match (pages, exact.iter().max()) {
+        (true, Some(&largest)) => vec![largest; exact.len()],
+        _ => exact,
+    }
+}
+
 /// Runs `scene` already cut into `blocks` (built from the request's block count and
 /// subdivision, `build_wall_s` ago) on the current rayon pool. Sweeps and benches that run
 /// many configurations on one block set build it once.
@@ -173,14 +187,10 @@ pub fn run_with_blocks(
     let platform = Platform::load(&request.platform)?;
     let scheduler =
         schedulers::registry::build(&request.scheduler).map_err(HarnessError::UnknownScheduler)?;
+    let block_bytes = wire_bytes(blocks, request.pages);
     let size = SceneSize {
-        total_bytes: blocks.total_bytes(),
-        largest_block: blocks
-            .blocks
-            .iter()
-            .map(|b| b.byte_size())
-            .max()
-            .unwrap_or(0),
+        total_bytes: block_bytes.iter().sum(),
+        largest_block: block_bytes.iter().copied().max().unwrap_or(0),
     };
     let instance =
         platform.instantiate(request.composition.as_deref(), size, &request.overrides)?;
@@ -200,6 +210,7 @@ pub fn run_with_blocks(
         noise: request.noise,
         noise_seed: request.settings.seed,
         record_spans: request.record_spans,
+        block_bytes,
     })?;
     let wall_s = start.elapsed().as_secs_f64();
     let stats = &run.stats;
@@ -216,6 +227,7 @@ pub fn run_with_blocks(
         depth: settings.max_depth,
         blocks: blocks.blocks.len(),
         scene_bytes: size.total_bytes,
+        pages: request.pages,
         width: settings.width,
         height: settings.height,
         noise: request.noise,

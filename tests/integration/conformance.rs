@@ -96,6 +96,7 @@ fn check_policies_on(scene: &Scene) {
                 threads: Some(2),
                 kernel: Default::default(),
                 record_spans: false,
+                pages: false,
             };
             let what = format!("{} on {} with {label}", policy.name, scene.name);
             match harness::run::in_pool(Some(2), || run_with_blocks(scene, &blocks, &request, 0.0))

@@ -32,6 +32,7 @@ fn request(platform: &str, composition: Option<String>, overrides: Overrides) ->
         threads: Some(2),
         kernel: Default::default(),
         record_spans: false,
+        pages: false,
     }
 }
 
@@ -169,6 +170,7 @@ fn simulate_policy(
         noise: 0.0,
         noise_seed: 0,
         record_spans: false,
+        block_bytes: harness::run::wire_bytes(&blocks, false),
     })
 }
 

@@ -31,6 +31,7 @@ fn gmb_predict_reports_its_misses_and_its_prefetches() {
         threads: Some(2),
         kernel: Default::default(),
         record_spans: false,
+        pages: false,
     };
     let run = harness::run::in_pool(Some(2), || run_with_blocks(&atrium, &blocks, &request, 0.0))
         .unwrap()

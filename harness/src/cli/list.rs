@@ -33,6 +33,12 @@ pub fn print(out: &mut impl Write) {
             platform.compositions().join(", ")
         );
     }
+    let _ = writeln!(out, "experiments (or a path to an experiment .toml file):");
+    for (name, _) in crate::sweep::experiment::SHIPPED {
+        let experiment =
+            crate::sweep::experiment::Experiment::load(name).expect("shipped experiments parse");
+        let _ = writeln!(out, "  {name:<17} {}", experiment.description);
+    }
     let _ = writeln!(out, "subdivisions:");
     let _ = writeln!(
         out,

@@ -4,6 +4,7 @@ mod args;
 mod list;
 mod render;
 mod run;
+mod sweep;
 
 use std::ffi::OsString;
 use std::io::Write;
@@ -24,7 +25,9 @@ enum Command {
     Render(render::RenderArgs),
     /// Runs one scheduler on one platform composition in the simulated engine.
     Run(run::RunArgs),
-    /// Lists what can be chosen: scenes, schedulers, platforms and subdivisions.
+    /// Runs an experiment's grid of runs in parallel; writes one CSV row per run and its plots.
+    Sweep(sweep::SweepArgs),
+    /// Lists what can be chosen: scenes, schedulers, platforms, experiments and subdivisions.
     List,
 }
 
@@ -45,6 +48,7 @@ where
     let result = match cli.command {
         Command::Render(args) => render::run(&args),
         Command::Run(args) => run::run(&args),
+        Command::Sweep(args) => sweep::run(&args),
         Command::List => {
             list::print(&mut std::io::stdout().lock());
             Ok(())

@@ -40,6 +40,9 @@ pub struct RunArgs {
     /// LAN bandwidth in MB/s, overriding the platform.
     #[arg(long)]
     lan_mb_s: Option<f64>,
+    /// Fixed-size pages: every block occupies and moves as many bytes as the largest.
+    #[arg(long)]
+    pages: bool,
     /// Relative standard deviation of seeded noise on job durations (0: exact).
     #[arg(long, default_value_t = 0.0)]
     noise: f64,
@@ -96,6 +99,7 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         threads: args.scene.threads.map(|t| t as usize),
         kernel: args.scene.kernel,
         record_spans: args.trace.is_some(),
+        pages: args.pages,
     };
     let result = run_scene(&scene, &request)?;
     let s = &result.summary;

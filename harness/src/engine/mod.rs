@@ -55,6 +55,8 @@ pub struct EngineSetup<'a> {
     pub noise_seed: u64,
     /// Whether to record every job and transfer as a span.
     pub record_spans: bool,
+    /// Bytes each block occupies in a memory and moves over a channel, by block id.
+    pub block_bytes: Vec<u64>,
 }
 
 /// What a simulated run measured.
@@ -148,13 +150,6 @@ impl<'a> Engine<'a> {
         let dcg = &setup.platform.dcg;
         let blocks = setup.ctx.blocks.blocks.len();
         let settings = setup.ctx.shading.settings;
-        let block_bytes: Vec<u64> = setup
-            .ctx
-            .blocks
-            .blocks
-            .iter()
-            .map(|b| b.byte_size())
-            .collect();
         let mut tracks: Vec<String> = dcg.devices.iter().map(|d| d.name.clone()).collect();
         tracks.extend((0..dcg.media).map(|m| medium_name(setup.platform, m)));
         Self {
@@ -167,7 +162,7 @@ impl<'a> Engine<'a> {
             now: SimTime::ZERO,
             events: EventQueue::default(),
             timing: TimingModel::new(&setup.platform.costs, blocks),
-            residency: Residency::new(dcg, block_bytes),
+            residency: Residency::new(dcg, setup.block_bytes),
             pending: BTreeMap::new(),
             open: [vec![None; blocks], vec![None; blocks]],
             next_job: 0,

@@ -1,0 +1,442 @@
+//! Line charts: one line with markers per series, 95% intervals as error bars.
+
+use std::path::{Path, PathBuf};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use super::legend::{Entry, Glyph, Legend};
+use super::render::{Figure, write_figure};
+use super::style::{colour, draw_marker, marker};
+use super::ticks::{self, Linear};
+use super::xy::{self, Frame, XAxis};
+use crate::error::HarnessError;
+
+/// A line chart: a line per series over a shared x axis.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LineChart {
+    /// Drawn above the plot.
+    pub title: String,
+    /// The x axis' description, units included (`"blocks"`).
+    pub x_label: String,
+    /// The y axis' description, units included (`"throughput (M rays/s)"`).
+    pub y_label: String,
+    /// What the x values are.
+    pub x: Axis,
+    /// The lines, in legend order.
+    pub series: Vec<Series>,
+}
+
+/// What a line chart's x values are.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Axis {
+    /// Numbers, on a linear or (`log`, base 10, all x positive) logarithmic scale.
+    Numeric {
+        /// Whether the scale is logarithmic.
+        log: bool,
+    },
+    /// Names (platform compositions such as `"2cpu+1gpu"`), evenly spaced in this order; a
+    /// point's x is the index of its name.
+    Categories(Vec<String>),
+}
+
+/// One line.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Series {
+    /// The legend's label for it.
+    pub label: String,
+    /// Its points; drawn in order of x. Points whose x or y is not finite are left out.
+    pub points: Vec<Point>,
+}
+
+/// One point of a line.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Point {
+    /// The x value (a category's index on [`Axis::Categories`]).
+    pub x: f64,
+    /// The y value.
+    pub y: f64,
+    /// A 95% interval `(low, high)` around `y`, drawn as an error bar.
+    pub interval: Option<(f64, f64)>,
+}
+
+/// Writes the chart as `STEM.svg` and `STEM.png` (900 x 600); returns both paths.
+pub fn write_line_chart(chart: &LineChart, stem: &Path) -> Result<Vec<PathBuf>, HarnessError> {
+    write_figure(chart, stem)
+}
+
+impl LineChart {
+    /// Returns a point's position on the chart's x coordinate (log10 on a log axis).
+    fn x_of(&self, x: f64) -> f64 {
+        match self.x {
+            Axis::Numeric { log: true } => x.log10(),
+            _ => x,
+        }
+    }
+
+    /// Returns each series' finite points in order of x.
+    fn drawn_points(&self) -> Vec<Vec<Point>> {
+        self.series
+            .iter()
+            .map(|s| {
+                let mut points: Vec<Point> = s
+                    .points
+                    .iter()
+                    .filter(|p| p.y.is_finite() && self.x_of(p.x).is_finite())
+                    .copied()
+                    .collect();
+                points.sort_by(|a, b| a.x.total_cmp(&b.x));
+                points
+            })
+            .collect()
+    }
+
+    /// Returns the x axis for the points.
+    fn x_axis(&self, points: &[Vec<Point>]) -> XAxis {
+        let xs: Vec<f64> = points.iter().flatten().map(|p| p.x).collect();
+        match &self.x {
+            Axis::Categories(names) => {
+                let names = names.clone();
+                XAxis {
+                    range: (-0.4, names.len().max(1) as f64 - 0.6),
+                    ticks: (0..names.len()).map(|i| i as f64).collect(),
+                    label: Box::new(move |v| category(&names, v)),
+                }
+            }
+            Axis::Numeric { log: false } => {
+                let range = ticks::padded(ticks::extent(xs).unwrap_or((0.0, 1.0)), 0.04);
+                let ticks = Linear::new(range, 10);
+                XAxis {
+                    range,
+                    ticks: ticks.values.clone(),
+                    label: Box::new(move |v| ticks.label(v)),
+                }
+            }
+            Axis::Numeric { log: true } => {
+                let logs = ticks::extent(xs.iter().map(|x| x.log10())).unwrap_or((0.0, 1.0));
+                let range = ticks::padded(logs, 0.04);
+                XAxis {
+                    range,
+                    ticks: ticks::log(range.0, range.1, &xs),
+                    label: Box::new(|v| ticks::general(10f64.powf(v))),
+                }
+            }
+        }
+    }
+
+    /// Returns what is wrong with the chart's data, if anything.
+    fn check(&self) -> Result<(), String> {
+        for s in &self.series {
+            for p in s.points.iter().filter(|p| p.x.is_finite()) {
+                match &self.x {
+                    Axis::Numeric { log: true } if p.x <= 0.0 => {
+                        return Err(format!(
+                            "series {:?}: x = {} on a logarithmic axis",
+                            s.label, p.x
+                        ));
+                    }
+                    Axis::Categories(names)
+                        if p.x < 0.0 || p.x.fract() != 0.0 || p.x >= names.len() as f64 =>
+                    {
+                        return Err(format!(
+                            "series {:?}: x = {} is not the index of one of the {} categories",
+                            s.label,
+                            p.x,
+                            names.len()
+                        ));
+                    }
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Returns the name of the category at `v`, or nothing between categories.
+pub(super) fn category(names: &[String], v: f64) -> String {
+    let i = v.round();
+    if (v - i).abs() > 1e-6 || i < 0.0 {
+        return String::new();
+    }
+    names.get(i as usize).cloned().unwrap_or_default()
+}
+
+impl Figure for LineChart {
+    fn size(&self) -> (u32, u32) {
+        xy::SIZE
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
+        self.check()?;
+        let points = self.drawn_points();
+        let ys = points.iter().flatten().flat_map(|p| {
+            let (lo, hi) = p.interval.unwrap_or((p.y, p.y));
+            [p.y, lo, hi]
+        });
+        let frame = Frame {
+            title: &self.title,
+            x_label: &self.x_label,
+            y_label: &self.y_label,
+            x: self.x_axis(&points),
+            x_grid: true,
+            y: {
+                // Room below a zero baseline, so markers on it are not cut by the axis.
+                let (lo, hi) = ticks::value_range(ticks::extent(ys));
+                (if lo == 0.0 { -0.02 * hi } else { lo }, hi)
+            },
+            legend: Legend {
+                entries: self
+                    .series
+                    .iter()
+                    .enumerate()
+                    .map(|(i, s)| Entry {
+                        label: s.label.clone(),
+                        colour: colour(i),
+                        glyph: Glyph::Line(marker(i)),
+                    })
+                    .collect(),
+            },
+            obstacles: obstacles(&points, |x| self.x_of(x)),
+        };
+        xy::draw(root, &frame, |chart, root| {
+            let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+            for (i, line) in points.iter().enumerate() {
+                let c = colour(i);
+                chart
+                    .draw_series(LineSeries::new(
+                        line.iter().map(|p| (self.x_of(p.x), p.y)),
+                        c.stroke_width(2),
+                    ))
+                    .map_err(e)?;
+                for p in line {
+                    let x = self.x_of(p.x);
+                    if let Some((lo, hi)) =
+                        p.interval.filter(|(l, h)| l.is_finite() && h.is_finite())
+                    {
+                        let (px, top) = chart.backend_coord(&(x, hi));
+                        let (_, bottom) = chart.backend_coord(&(x, lo));
+                        for path in [
+                            vec![(px, top), (px, bottom)],
+                            vec![(px - 5, top), (px + 5, top)],
+                            vec![(px - 5, bottom), (px + 5, bottom)],
+                        ] {
+                            root.draw(&PathElement::new(path, c.stroke_width(1)))
+                                .map_err(e)?;
+                        }
+                    }
+                    draw_marker(root, marker(i), chart.backend_coord(&(x, p.y)), c)?;
+                }
+            }
+            Ok(())
+        })
+    }
+}
+
+/// Returns what a legend should not hide: the markers, error bars and points along the lines.
+fn obstacles(points: &[Vec<Point>], x_of: impl Fn(f64) -> f64) -> Vec<[f64; 4]> {
+    let mut out = Vec::new();
+    for line in points {
+        for p in line {
+            let x = x_of(p.x);
+            let (lo, hi) = p.interval.unwrap_or((p.y, p.y));
+            out.push([x, lo.min(p.y), x, hi.max(p.y)]);
+        }
+        for pair in line.windows(2) {
+            let (x0, x1) = (x_of(pair[0].x), x_of(pair[1].x));
+            for k in 1..16 {
+                let t = f64::from(k) / 16.0;
+                let (x, y) = (x0 + (x1 - x0) * t, pair[0].y + (pair[1].y - pair[0].y) * t);
+                out.push([x, y, x, y]);
+            }
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plot::test_support::{assert_written, sample_dir};
+
+    /// Throughput of three schedulers over platform compositions, with intervals.
+    fn compositions() -> LineChart {
+        let names = ["1cpu", "2cpu", "2cpu+1gpu", "2cpu+2gpu", "4cpu+4gpu"];
+        let series = ["GMB", "work-queue", "round-robin"]
+            .iter()
+            .enumerate()
+            .map(|(s, label)| Series {
+                label: label.to_string(),
+                points: (0..names.len())
+                    .map(|i| {
+                        let y = (1.0 + i as f64) * (3.0 - s as f64) * 0.8;
+                        Point {
+                            x: i as f64,
+                            y,
+                            interval: Some((y * 0.92, y * 1.08)),
+                        }
+                    })
+                    .collect(),
+            })
+            .collect();
+        LineChart {
+            title: "Throughput by platform".into(),
+            x_label: "platform composition".into(),
+            y_label: "throughput (M rays/s)".into(),
+            x: Axis::Categories(names.iter().map(|n| n.to_string()).collect()),
+            series,
+        }
+    }
+
+    /// Frame time over block counts on a log axis.
+    fn blocks() -> LineChart {
+        LineChart {
+            title: "Frame time by block count".into(),
+            x_label: "blocks".into(),
+            y_label: "frame time (s)".into(),
+            x: Axis::Numeric { log: true },
+            series: (0..4)
+                .map(|s| Series {
+                    label: format!("scheduler {s}"),
+                    points: [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0]
+                        .iter()
+                        .map(|b: &f64| Point {
+                            x: *b,
+                            y: 10.0 / (1.0 + s as f64) + b.sqrt() * (1.0 + s as f64),
+                            interval: None,
+                        })
+                        .collect(),
+                })
+                .collect(),
+        }
+    }
+
+    #[test]
+    fn line_charts_write_svg_and_png_with_every_label() {
+        let dir = tempfile::tempdir().unwrap();
+        for (name, chart) in [("compositions", compositions()), ("blocks", blocks())] {
+            let paths = write_line_chart(&chart, &dir.path().join(name)).unwrap();
+            let mut texts = vec![
+                chart.title.as_str(),
+                chart.x_label.as_str(),
+                chart.y_label.as_str(),
+            ];
+            texts.extend(chart.series.iter().map(|s| s.label.as_str()));
+            assert_written(&paths, &texts);
+            if let Some(samples) = sample_dir() {
+                write_line_chart(&chart, &samples.join(name)).unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn crowded_charts_keep_the_legend_off_the_data() {
+        let dir = tempfile::tempdir().unwrap();
+        // Long category names turn upright; a rising and a falling line leave no corner free,
+        // so the legend gets headroom above the data.
+        let names: Vec<String> = (1..=14).map(|i| format!("{i}cpu+{i}gpu+lan")).collect();
+        let line = |label: &str, f: &dyn Fn(f64) -> f64| Series {
+            label: label.into(),
+            points: (0..names.len())
+                .map(|i| Point {
+                    x: i as f64,
+                    y: f(i as f64),
+                    interval: None,
+                })
+                .collect(),
+        };
+        let crossing = LineChart {
+            title: "Crossing lines".into(),
+            x_label: "platform composition".into(),
+            y_label: "speed-up (x)".into(),
+            x: Axis::Categories(names.clone()),
+            series: vec![line("rising", &|x| x), line("falling", &|x| 13.0 - x)],
+        };
+        // Twelve series: too tall a legend for headroom, so it goes beside the plot.
+        let many = LineChart {
+            title: "Many series".into(),
+            x_label: "rays per batch (k)".into(),
+            y_label: "throughput (M rays/s)".into(),
+            x: Axis::Numeric { log: false },
+            series: (0..12)
+                .map(|s| Series {
+                    label: format!("scheduler {s}"),
+                    points: (0..=10)
+                        .map(|i| Point {
+                            x: f64::from(i) * 64.0,
+                            y: f64::from(s) + f64::from(i) * 0.5,
+                            interval: None,
+                        })
+                        .collect(),
+                })
+                .collect(),
+        };
+        for (name, chart) in [("crossing", crossing), ("many", many)] {
+            let paths = write_line_chart(&chart, &dir.path().join(name)).unwrap();
+            let mut texts = vec![chart.title.as_str()];
+            texts.extend(chart.series.iter().map(|s| s.label.as_str()));
+            assert_written(&paths, &texts);
+            if let Some(samples) = sample_dir() {
+                write_line_chart(&chart, &samples.join(name)).unwrap();
+            }
+        }
+    }
+
+    #[test]
+    fn categories_label_the_x_axis() {
+        let dir = tempfile::tempdir().unwrap();
+        let paths = write_line_chart(&compositions(), &dir.path().join("c")).unwrap();
+        assert_written(&paths, &["2cpu+1gpu", "4cpu+4gpu"]);
+    }
+
+    #[test]
+    fn a_missing_directory_is_an_output_error() {
+        let stem = Path::new("/nonexistent-plot-dir/sub/chart");
+        match write_line_chart(&blocks(), stem) {
+            Err(HarnessError::Output { path, .. }) => {
+                assert!(path.starts_with("/nonexistent-plot-dir"), "{path:?}")
+            }
+            other => panic!("expected an output error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn bad_x_values_are_output_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut chart = blocks();
+        chart.series[0].points[0].x = 0.0;
+        let err = write_line_chart(&chart, &dir.path().join("log")).unwrap_err();
+        assert!(matches!(err, HarnessError::Output { .. }), "{err}");
+        assert!(err.to_string().contains("logarithmic"), "{err}");
+        let mut chart = compositions();
+        chart.series[1].points[0].x = 7.0;
+        let err = write_line_chart(&chart, &dir.path().join("cat")).unwrap_err();
+        assert!(err.to_string().contains("categories"), "{err}");
+    }
+
+    #[test]
+    fn empty_and_degenerate_charts_still_draw() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut chart = blocks();
+        chart.series.clear();
+        write_line_chart(&chart, &dir.path().join("empty")).unwrap();
+        chart.x = Axis::Numeric { log: false };
+        chart.series = vec![Series {
+            label: "one".into(),
+            points: vec![
+                Point {
+                    x: 3.0,
+                    y: 2.0,
+                    interval: None,
+                },
+                Point {
+                    x: f64::NAN,
+                    y: 1.0,
+                    interval: None,
+                },
+            ],
+        }];
+        let paths = write_line_chart(&chart, &dir.path().join("one")).unwrap();
+        assert_written(&paths, &["one"]);
+    }
+}

@@ -1,0 +1,364 @@
+//! Experiment files: a grid of runs (scene x platform x composition x scheduler x depth x seed
+//! x platform parameters) over one frame, and the plots drawn from its rows.
+//!
+//! An experiment is checked whole before any run: an unknown scene, platform, composition,
+//! scheduler, plot column or key is refused with the file, the field and the known names.
+
+use std::path::Path;
+
+use scenes::Subdivision;
+use schedulers::platform::Platform;
+use serde::Deserialize;
+
+use crate::error::HarnessError;
+
+/// The experiments shipped with the harness, with their files.
+pub const SHIPPED: [(&str, &str); 5] = [
+    (
+        "fig1-workstation",
+        include_str!("../../experiments/fig1-workstation.toml"),
+    ),
+    (
+        "cluster-scaling",
+        include_str!("../../experiments/cluster-scaling.toml"),
+    ),
+    ("bounces", include_str!("../../experiments/bounces.toml")),
+    (
+        "prediction",
+        include_str!("../../experiments/prediction.toml"),
+    ),
+    (
+        "stability",
+        include_str!("../../experiments/stability.toml"),
+    ),
+];
+
+/// An experiment file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Its name (set from the shipped name or the file stem, not read from the file).
+    #[serde(skip)]
+    pub name: String,
+    /// One line saying what it shows.
+    pub description: String,
+    /// The frame every run renders.
+    pub render: Frame,
+    /// The grids: a run for every combination of each grid's values, grid after grid.
+    #[serde(rename = "grid")]
+    pub grids: Vec<Grid>,
+    /// Plots drawn from the rows.
+    #[serde(default, rename = "plot")]
+    pub plots: Vec<PlotSpec>,
+}
+
+/// The frame of every run.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Frame {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Samples per pixel.
+    pub spp: u32,
+    /// SceneData blocks.
+    pub blocks: usize,
+    /// How the scene is cut: `kdtree` or `grid`.
+    #[serde(default = "default_subdivision")]
+    pub subdivision: String,
+    /// Triangles of the procedural scenes (their default when absent).
+    #[serde(default)]
+    pub triangles: Option<usize>,
+    /// Layout seed of the procedural scenes.
+    #[serde(default = "first_seed")]
+    pub scene_seed: u64,
+}
+
+fn first_seed() -> u64 {
+    1
+}
+
+fn default_subdivision() -> String {
+    "kdtree".into()
+}
+
+/// The values each parameter takes; a run for every combination.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Grid {
+    /// Scene names (or files).
+    pub scenes: Vec<String>,
+    /// Platform names (or files).
+    pub platforms: Vec<String>,
+    /// Composition names, or `["all"]` for every composition of each platform.
+    #[serde(default = "all")]
+    pub compositions: Vec<String>,
+    /// Scheduler names, or `["all"]` for every registered policy.
+    #[serde(default = "all")]
+    pub schedulers: Vec<String>,
+    /// Maximum path lengths.
+    pub depths: Vec<u32>,
+    /// Seeds (the image's and the noise's).
+    pub seeds: Vec<u64>,
+    /// GPU memories in blocks; empty for the platform's own.
+    #[serde(default)]
+    pub gpu_memory_blocks: Vec<f64>,
+    /// Main memories in blocks; empty for the platform's own.
+    #[serde(default)]
+    pub main_memory_blocks: Vec<f64>,
+    /// LAN bandwidths in MB/s; empty for the platform's own.
+    #[serde(default)]
+    pub lan_mb_s: Vec<f64>,
+    /// Relative standard deviations of the noise on job durations.
+    #[serde(default = "no_noise")]
+    pub noise: Vec<f64>,
+    /// Fixed-size pages (every block counted at the largest block's bytes), or exact sizes.
+    #[serde(default = "exact_sizes")]
+    pub pages: Vec<bool>,
+}
+
+fn exact_sizes() -> Vec<bool> {
+    vec![false]
+}
+
+fn all() -> Vec<String> {
+    vec!["all".into()]
+}
+
+fn no_noise() -> Vec<f64> {
+    vec![0.0]
+}
+
+/// A plot of the rows.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct PlotSpec {
+    /// File stem under the output directory (`.svg` and `.png` are written).
+    pub file: String,
+    /// Title.
+    pub title: String,
+    /// `line` or `bars`.
+    #[serde(default = "line")]
+    pub kind: String,
+    /// The column on the x axis.
+    pub x: String,
+    /// The column on the y axis (its mean over seeds, with a 95% interval).
+    pub y: String,
+    /// A factor the y values are multiplied by (e.g. 1e-6 for millions).
+    #[serde(default = "one")]
+    pub scale: f64,
+    /// The x axis label, with units.
+    pub x_label: String,
+    /// The y axis label, with units.
+    pub y_label: String,
+    /// A logarithmic x axis (numeric columns only).
+    #[serde(default)]
+    pub log_x: bool,
+    /// The column whose values make the series.
+    #[serde(default = "scheduler")]
+    pub series: String,
+    /// Only rows whose columns have these values.
+    #[serde(default, rename = "where")]
+    pub filter: std::collections::BTreeMap<String, String>,
+}
+
+fn line() -> String {
+    "line".into()
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+fn scheduler() -> String {
+    "scheduler".into()
+}
+
+impl Experiment {
+    /// Loads a shipped experiment by name, or an experiment file.
+    pub fn load(name: &str) -> Result<Self, HarnessError> {
+        if let Some((shipped, text)) = SHIPPED.iter().find(|(n, _)| *n == name) {
+            return Self::parse(shipped, text);
+        }
+        let path = Path::new(name);
+        if !path.exists() {
+            let known: Vec<&str> = SHIPPED.iter().map(|(n, _)| *n).collect();
+            return Err(bad(
+                name,
+                format!(
+                    "no such experiment file; shipped experiments: {}",
+                    known.join(", ")
+                ),
+            ));
+        }
+        let text = std::fs::read_to_string(path).map_err(|e| bad(name, e.to_string()))?;
+        let stem = path
+            .file_stem()
+            .map_or(name.into(), |s| s.to_string_lossy().into_owned());
+        let mut experiment = Self::parse(name, &text)?;
+        experiment.name = stem;
+        Ok(experiment)
+    }
+
+    /// Parses and checks an experiment; `source` names it in errors.
+    pub fn parse(source: &str, text: &str) -> Result<Self, HarnessError> {
+        let mut experiment: Experiment = toml::from_str(text).map_err(|e| {
+            let at = e
+                .span()
+                .map(|s| format!("line {}: ", text[..s.start].matches('\n').count() + 1))
+                .unwrap_or_default();
+            bad(source, format!("{at}{}", e.message()))
+        })?;
+        experiment.name = source.into();
+        experiment.check(source)?;
+        Ok(experiment)
+    }
+
+    /// Checks every name and value against what the harness knows.
+    fn check(&self, source: &str) -> Result<(), HarnessError> {
+        if self.grids.is_empty() {
+            return Err(bad(
+                source,
+                "field `grid`: needs at least one [[grid]]".into(),
+            ));
+        }
+        for (i, grid) in self.grids.iter().enumerate() {
+            check_grid(source, i, grid)?;
+        }
+        let field = |f: &str, message: String| bad(source, format!("field `{f}`: {message}"));
+        if self.subdivision().is_none() {
+            return Err(field(
+                "render.subdivision",
+                format!("`{}` is not kdtree or grid", self.render.subdivision),
+            ));
+        }
+        let r = &self.render;
+        if r.width == 0 || r.height == 0 || r.spp == 0 || r.blocks == 0 {
+            return Err(field(
+                "render",
+                "width, height, spp and blocks must be positive".into(),
+            ));
+        }
+        for (i, plot) in self.plots.iter().enumerate() {
+            for (what, column) in [("x", &plot.x), ("y", &plot.y), ("series", &plot.series)] {
+                if !super::record::COLUMNS.contains(&column.as_str()) {
+                    return Err(field(
+                        &format!("plot[{i}].{what}"),
+                        format!(
+                            "unknown column `{column}`; columns: {}",
+                            super::record::COLUMNS.join(", ")
+                        ),
+                    ));
+                }
+            }
+            if let Some(column) = plot
+                .filter
+                .keys()
+                .find(|c| !super::record::COLUMNS.contains(&c.as_str()))
+            {
+                return Err(field(
+                    &format!("plot[{i}].where"),
+                    format!("unknown column `{column}`"),
+                ));
+            }
+            if plot.kind != "line" && plot.kind != "bars" {
+                return Err(field(
+                    &format!("plot[{i}].kind"),
+                    format!("`{}` is not line or bars", plot.kind),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// Returns the subdivision the file names.
+    pub fn subdivision(&self) -> Option<Subdivision> {
+        match self.render.subdivision.as_str() {
+            "kdtree" => Some(Subdivision::KdTree),
+            "grid" => Some(Subdivision::Grid),
+            _ => None,
+        }
+    }
+}
+
+/// Checks one grid's names and values.
+fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessError> {
+    let field = |f: &str, message: String| {
+        let f = f.replacen("grid.", &format!("grid[{index}]."), 1);
+        bad(source, format!("field `{f}`: {message}"))
+    };
+    for scene in &grid.scenes {
+        let known = scenes::catalog::SCENES.iter().any(|(n, _)| n == scene);
+        if !known && !Path::new(scene).exists() {
+            let names: Vec<&str> = scenes::catalog::SCENES.iter().map(|(n, _)| *n).collect();
+            return Err(field(
+                "grid.scenes",
+                format!(
+                    "unknown scene `{scene}`; known scenes: {}",
+                    names.join(", ")
+                ),
+            ));
+        }
+    }
+    for platform in &grid.platforms {
+        let loaded =
+            Platform::load(platform).map_err(|e| field("grid.platforms", e.to_string()))?;
+        let known = loaded.compositions();
+        for composition in &grid.compositions {
+            if composition != "all" && !known.contains(composition) {
+                return Err(field(
+                    "grid.compositions",
+                    format!(
+                        "platform `{platform}` has no composition `{composition}`; its compositions: {}",
+                        known.join(", ")
+                    ),
+                ));
+            }
+        }
+    }
+    for scheduler in &grid.schedulers {
+        if scheduler != "all" {
+            schedulers::registry::build(scheduler).map_err(|e| field("grid.schedulers", e))?;
+        }
+    }
+    let empty = [
+        ("grid.scenes", grid.scenes.is_empty()),
+        ("grid.platforms", grid.platforms.is_empty()),
+        ("grid.compositions", grid.compositions.is_empty()),
+        ("grid.schedulers", grid.schedulers.is_empty()),
+        ("grid.depths", grid.depths.is_empty()),
+        ("grid.seeds", grid.seeds.is_empty()),
+        ("grid.noise", grid.noise.is_empty()),
+        ("grid.pages", grid.pages.is_empty()),
+    ];
+    if let Some((name, _)) = empty.iter().find(|(_, e)| *e) {
+        return Err(field(name, "needs at least one value".into()));
+    }
+    let positive = [
+        ("grid.gpu_memory_blocks", &grid.gpu_memory_blocks),
+        ("grid.main_memory_blocks", &grid.main_memory_blocks),
+        ("grid.lan_mb_s", &grid.lan_mb_s),
+    ];
+    for (name, values) in positive {
+        if values.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
+            return Err(field(name, "values must be positive".into()));
+        }
+    }
+    if grid
+        .noise
+        .iter()
+        .any(|v| !(v.is_finite() && (0.0..=10.0).contains(v)))
+    {
+        return Err(field("grid.noise", "values must be in [0, 10]".into()));
+    }
+    Ok(())
+}
+
+/// Returns the error of a bad experiment file.
+fn bad(source: &str, message: String) -> HarnessError {
+    HarnessError::Experiment {
+        experiment: source.into(),
+        message,
+    }
+}

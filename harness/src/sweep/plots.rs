@@ -1,0 +1,200 @@
+//! An experiment's plots: for each plot of the file, the rows it selects grouped into series,
+//! each point the mean of its rows (over seeds and whatever else varies) with a 95% interval.
+
+use std::path::{Path, PathBuf};
+
+use super::experiment::{Experiment, PlotSpec};
+use super::record::RunRecord;
+use crate::error::HarnessError;
+use crate::plot::{Axis, BarChart, LineChart, Point, Series, write_bar_chart, write_line_chart};
+
+/// Draws every plot of the experiment into `out`; returns the files written.
+pub fn draw(
+    experiment: &Experiment,
+    records: &[RunRecord],
+    out: &Path,
+) -> Result<Vec<PathBuf>, HarnessError> {
+    let mut files = Vec::new();
+    for spec in &experiment.plots {
+        let table = Table::of(spec, records);
+        let stem = out.join(&spec.file);
+        files.extend(match spec.kind.as_str() {
+            "bars" => write_bar_chart(&table.bars(spec), &stem)?,
+            _ => write_line_chart(&table.lines(spec), &stem)?,
+        });
+    }
+    Ok(files)
+}
+
+/// The selected rows of one plot: x values and series in the order rows give them, and each
+/// (series, x) cell's y values.
+struct Table {
+    xs: Vec<String>,
+    numeric_x: bool,
+    series: Vec<String>,
+    cells: Vec<Vec<Vec<f64>>>,
+}
+
+impl Table {
+    /// Returns the table of the rows a plot selects: successful runs matching its `where`
+    /// that have an x value.
+    fn of(spec: &PlotSpec, records: &[RunRecord]) -> Self {
+        let selected: Vec<&RunRecord> = records
+            .iter()
+            .filter(|r| r.status == "ok" && !text(r, &spec.x).is_empty())
+            .filter(|r| {
+                spec.filter
+                    .iter()
+                    .all(|(column, value)| r.text(column).as_deref() == Some(value.as_str()))
+            })
+            .collect();
+        let mut xs: Vec<String> = Vec::new();
+        let mut series: Vec<String> = Vec::new();
+        for r in &selected {
+            let (x, s) = (text(r, &spec.x), text(r, &spec.series));
+            if !xs.contains(&x) {
+                xs.push(x);
+            }
+            if !series.contains(&s) {
+                series.push(s);
+            }
+        }
+        let numeric_x = selected.iter().all(|r| r.number(&spec.x).is_some());
+        let mut cells = vec![vec![Vec::new(); xs.len()]; series.len()];
+        for r in &selected {
+            let Some(y) = r.number(&spec.y) else { continue };
+            let xi = xs
+                .iter()
+                .position(|x| *x == text(r, &spec.x))
+                .expect("listed");
+            let si = series
+                .iter()
+                .position(|s| *s == text(r, &spec.series))
+                .expect("listed");
+            cells[si][xi].push(y * spec.scale);
+        }
+        Self {
+            xs,
+            numeric_x,
+            series,
+            cells,
+        }
+    }
+
+    /// Returns the line chart: one series per value of the series column.
+    fn lines(&self, spec: &PlotSpec) -> LineChart {
+        let x_of = |i: usize| {
+            if self.numeric_x {
+                self.xs[i].parse().unwrap_or(f64::NAN)
+            } else {
+                i as f64
+            }
+        };
+        LineChart {
+            title: spec.title.clone(),
+            x_label: spec.x_label.clone(),
+            y_label: spec.y_label.clone(),
+            x: if self.numeric_x {
+                Axis::Numeric { log: spec.log_x }
+            } else {
+                Axis::Categories(self.xs.clone())
+            },
+            series: self
+                .series
+                .iter()
+                .zip(&self.cells)
+                .map(|(label, row)| Series {
+                    label: label.clone(),
+                    points: row
+                        .iter()
+                        .enumerate()
+                        .filter(|(_, ys)| !ys.is_empty())
+                        .map(|(i, ys)| {
+                            let (mean, interval) = mean_and_interval(ys);
+                            Point {
+                                x: x_of(i),
+                                y: mean,
+                                interval,
+                            }
+                        })
+                        .collect(),
+                })
+                .collect(),
+        }
+    }
+
+    /// Returns the grouped bar chart: a group per x value, a bar per series (the mean).
+    fn bars(&self, spec: &PlotSpec) -> BarChart {
+        BarChart {
+            title: spec.title.clone(),
+            x_label: spec.x_label.clone(),
+            y_label: spec.y_label.clone(),
+            categories: self.xs.clone(),
+            series: self
+                .series
+                .iter()
+                .zip(&self.cells)
+                .map(|(label, row)| {
+                    let means = row
+                        .iter()
+                        .map(|ys| {
+                            if ys.is_empty() {
+                                0.0
+                            } else {
+                                mean_and_interval(ys).0
+                            }
+                        })
+                        .collect();
+                    (label.clone(), means)
+                })
+                .collect(),
+        }
+    }
+}
+
+/// Returns a row's value of a column as text.
+fn text(record: &RunRecord, column: &str) -> String {
+    record.text(column).unwrap_or_default()
+}
+
+/// Returns the mean of the values and, from two values on, its 95% interval (Student's t).
+pub fn mean_and_interval(values: &[f64]) -> (f64, Option<(f64, f64)>) {
+    let n = values.len();
+    let mean = values.iter().sum::<f64>() / n.max(1) as f64;
+    if n < 2 {
+        return (mean, None);
+    }
+    let variance = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    let half = t_975(n - 1) * (variance / n as f64).sqrt();
+    (mean, Some((mean - half, mean + half)))
+}
+
+/// Returns the 97.5% quantile of Student's t with `dof` degrees of freedom.
+fn t_975(dof: usize) -> f64 {
+    const TABLE: [f64; 10] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    ];
+    match dof {
+        0 => f64::NAN,
+        1..=10 => TABLE[dof - 1],
+        11..=20 => 2.086,
+        21..=30 => 2.042,
+        _ => 1.96,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_interval_is_students() {
+        let (mean, interval) = mean_and_interval(&[1.0, 2.0, 3.0]);
+        assert_eq!(mean, 2.0);
+        let (lo, hi) = interval.unwrap();
+        // sd = 1, n = 3, t(2) = 4.303: half width 4.303 / sqrt(3).
+        assert!((hi - mean - 4.303 / 3f64.sqrt()).abs() < 1e-9);
+        assert!((mean - lo - 4.303 / 3f64.sqrt()).abs() < 1e-9);
+        assert_eq!(mean_and_interval(&[5.0]), (5.0, None));
+    }
+}

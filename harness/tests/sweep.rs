@@ -1,0 +1,158 @@
+//! `harness sweep`: a grid of runs as a tidy CSV and plots; the same seeds give the same CSV
+//! (wall-clock columns aside); a file naming something unknown is refused before any run.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn harness(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_harness"))
+        .args(args)
+        .output()
+        .expect("harness runs")
+}
+
+/// A small experiment: cornell on two platforms, two schedulers, two seeds, one plot.
+const TINY: &str = r#"
+description = "tiny"
+
+[render]
+width = 8
+height = 8
+spp = 1
+blocks = 4
+
+[[grid]]
+scenes = ["cornell"]
+platforms = ["workstation"]
+compositions = ["2cpu", "2cpu+1gpu"]
+schedulers = ["work-queue", "gmb"]
+depths = [3]
+seeds = [1, 2]
+
+[[grid]]
+scenes = ["cornell"]
+platforms = ["cluster4a"]
+compositions = ["2node"]
+schedulers = ["budge2009"]
+depths = [3]
+seeds = [1]
+lan_mb_s = [10.0, 100.0]
+
+[[plot]]
+file = "tiny-throughput"
+title = "Tiny"
+x = "composition"
+x_label = "compute devices"
+y = "throughput_rays_per_s"
+scale = 1e-6
+y_label = "throughput (M rays per simulated s)"
+where = { platform = "workstation" }
+"#;
+
+fn sweep(dir: &Path, body: &str, out: &str) -> Output {
+    let file = dir.join("tiny.toml");
+    std::fs::write(&file, body).unwrap();
+    harness(&[
+        "sweep",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join(out).to_str().unwrap(),
+        "--quiet",
+    ])
+}
+
+/// Returns the CSV without its wall-clock columns.
+fn without_wall_columns(csv: &str) -> Vec<Vec<String>> {
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let keep: Vec<usize> = (0..rows[0].len())
+        .filter(|&i| !rows[0][i].ends_with("wall_s"))
+        .collect();
+    rows.iter()
+        .map(|r| keep.iter().map(|&i| r[i].to_owned()).collect())
+        .collect()
+}
+
+#[test]
+fn a_sweep_writes_one_row_per_run_and_repeats_itself() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = sweep(dir.path(), TINY, "a");
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    let second = sweep(dir.path(), TINY, "b");
+    assert!(second.status.success());
+    let a = std::fs::read_to_string(dir.path().join("a/tiny.csv")).unwrap();
+    let b = std::fs::read_to_string(dir.path().join("b/tiny.csv")).unwrap();
+    let rows = without_wall_columns(&a);
+    assert_eq!(rows.len(), 1 + 2 * 2 * 2 + 2, "header and one row per run");
+    assert_eq!(rows, without_wall_columns(&b));
+    let header = &rows[0];
+    let column = |name: &str| header.iter().position(|c| c == name).unwrap();
+    for row in &rows[1..] {
+        assert_eq!(row[column("status")], "ok");
+    }
+    // Every scheduler and platform renders the image of its seed.
+    let hashes: Vec<(&str, &str)> = rows[1..]
+        .iter()
+        .map(|r| (r[column("seed")].as_str(), r[column("image_hash")].as_str()))
+        .collect();
+    for (seed, hash) in &hashes {
+        assert!(hashes.iter().all(|(s, h)| s != seed || h == hash));
+    }
+    for plot in ["tiny-throughput.svg", "tiny-throughput.png"] {
+        assert!(dir.path().join("a").join(plot).metadata().unwrap().len() > 0);
+    }
+}
+
+/// Asserts exit code 2, no panic, every needle in the message, and no output written.
+fn assert_refused(dir: &Path, body: &str, needles: &[&str]) {
+    let output = sweep(dir, body, "refused");
+    let message = String::from_utf8_lossy(&output.stderr).into_owned();
+    assert_eq!(output.status.code(), Some(2), "{message}");
+    assert!(!message.contains("panicked"), "{message}");
+    for needle in needles {
+        assert!(message.contains(needle), "`{needle}` not in:\n{message}");
+    }
+    assert!(
+        !dir.join("refused").exists(),
+        "nothing runs before the file is checked"
+    );
+}
+
+#[test]
+fn unknown_names_are_refused_before_any_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    assert_refused(
+        dir,
+        &TINY.replacen("\"cornell\"", "\"kichen\"", 1),
+        &["grid[0].scenes", "kichen", "kitchen"],
+    );
+    assert_refused(
+        dir,
+        &TINY.replacen("\"workstation\"", "\"workstatoin\"", 1),
+        &["grid[0].platforms", "workstatoin", "workstation"],
+    );
+    assert_refused(
+        dir,
+        &TINY.replacen("\"2cpu+1gpu\"", "\"2cpu+9gpu\"", 1),
+        &["grid[0].compositions", "2cpu+9gpu", "2cpu+4gpu"],
+    );
+    assert_refused(
+        dir,
+        &TINY.replacen("\"gmb\"", "\"gbm\"", 1),
+        &["grid[0].schedulers", "gbm", "gmb-predict"],
+    );
+    assert_refused(
+        dir,
+        &TINY.replacen("depths = [3]", "depths = [3]\nbandwith = [1.0]", 1),
+        &["line 16", "bandwith", "lan_mb_s"],
+    );
+    assert_refused(
+        dir,
+        &TINY.replacen("y = \"throughput_rays_per_s\"", "y = \"throughput\"", 1),
+        &["plot[0].y", "throughput", "throughput_rays_per_s"],
+    );
+}
