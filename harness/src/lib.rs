@@ -9,6 +9,7 @@ pub mod kernel_choice;
 pub mod output;
 pub mod plot;
 pub mod render;
+pub mod reproduce;
 pub mod run;
 pub mod sweep;
 pub mod tracer;

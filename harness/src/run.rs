@@ -4,7 +4,7 @@ use std::collections::BTreeMap;
 use std::time::Instant;
 
 use scenes::{BlockSet, LightSet, Scene, Subdivision};
-use schedulers::platform::{Overrides, Platform, SceneSize};
+use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 use serde::Serialize;
 
 use crate::engine::{EngineRun, EngineSetup, simulate};
@@ -12,6 +12,7 @@ use crate::error::HarnessError;
 use crate::kernel_choice::KernelChoice;
 use crate::tracer::jobs::JobContext;
 use crate::tracer::shading::{RenderSettings, ShadingContext};
+use crate::tracer::stats::RayStats;
 
 /// What to run.
 #[derive(Clone, Debug, PartialEq)]
@@ -119,6 +120,17 @@ pub struct RunSummary {
     pub evictions: u64,
     /// Bytes moved by the policy's prefetches whose block no job used where it landed.
     pub wasted_prefetch_bytes: u64,
+    /// Simulated seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
+    pub job_transfer_s: f64,
+    /// Share of that transfer time hidden behind computation: 1 - fetch stall / transfer time
+    /// (0 when devices waited longer than the transfers took, queues included).
+    pub hidden_transfer_share: f64,
+    /// A lower bound on the frame time: the larger of the compute bound (all the work the
+    /// kernels did, spread over every device at its speed, setup ignored) and the I/O bound
+    /// (every used block read off the disks once, all disks at once).
+    pub lower_bound_s: f64,
+    /// `lower_bound_s / frame_time_s`: how close the schedule came to the bound.
+    pub efficiency: f64,
     /// The policy's own figures (for `gmb-predict`: its prediction misses), by name.
     #[serde(flatten)]
     pub scheduler_figures: BTreeMap<String, f64>,
@@ -163,6 +175,51 @@ fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, Harness
     let build_start = Instant::now();
     let blocks = BlockSet::build(scene, request.blocks, request.subdivision)?;
     run_with_blocks(scene, &blocks, request, build_start.elapsed().as_secs_f64())
+}
+
+/// Returns the compute bound of a frame: the kernels' work (rays, nodes, triangles; setup
+/// left out) divided among the devices in proportion to their speeds, so that all finish at
+/// once: `1 / sum_d (1 / T_d)` where `T_d` is the time device `d` alone would take.
+fn compute_bound(instance: &PlatformInstance, stats: &RayStats) -> f64 {
+    let w = &stats.work;
+    let rate: f64 = instance
+        .costs
+        .iter()
+        .map(|c| {
+            let alone = w.rays as f64 * c.per_ray_s
+                + w.nodes as f64 * c.per_node_s
+                + w.triangles as f64 * c.per_triangle_s;
+            if alone > 0.0 { 1.0 / alone } else { 0.0 }
+        })
+        .sum();
+    if rate > 0.0 { 1.0 / rate } else { 0.0 }
+}
+
+/// Returns the I/O bound of a frame: the used blocks' bytes read once, over every disk at its
+/// bandwidth at once, after one disk latency.
+fn io_bound(instance: &PlatformInstance, used_bytes: u64) -> f64 {
+    let dcg = &instance.dcg;
+    let disk_channels: Vec<_> = dcg
+        .channels
+        .iter()
+        .filter(|c| c.kind == schedulers::dcg::ChannelKind::Disk)
+        .collect();
+    // Channels that share a medium (a disk read by several memories) share its bandwidth.
+    let mut per_medium: BTreeMap<u32, f64> = BTreeMap::new();
+    for c in &disk_channels {
+        let slot = per_medium.entry(c.medium.0).or_default();
+        *slot = slot.max(c.bandwidth);
+    }
+    let bandwidth: f64 = per_medium.values().sum();
+    let latency = disk_channels
+        .iter()
+        .map(|c| c.latency)
+        .fold(f64::INFINITY, f64::min);
+    if bandwidth > 0.0 {
+        latency + used_bytes as f64 / bandwidth
+    } else {
+        0.0
+    }
 }
 
 /// Returns the bytes each block occupies and moves: its own, or with `pages` the largest
@@ -215,6 +272,8 @@ pub fn run_with_blocks(
     let wall_s = start.elapsed().as_secs_f64();
     let stats = &run.stats;
     let frame_time_s = run.frame_time.secs();
+    let lower_bound_s =
+        compute_bound(&instance, stats).max(io_bound(&instance, run.used_block_bytes));
     let settings = request.settings;
     let summary = RunSummary {
         scene: scene.name.clone(),
@@ -253,6 +312,14 @@ pub fn run_with_blocks(
         peak_resident_bytes: run.peak_resident.iter().cloned().collect(),
         evictions: run.evictions,
         wasted_prefetch_bytes: run.wasted_prefetch_bytes,
+        job_transfer_s: run.job_transfer_s,
+        hidden_transfer_share: if run.job_transfer_s > 0.0 {
+            (1.0 - run.fetch_stall_s / run.job_transfer_s).max(0.0)
+        } else {
+            1.0
+        },
+        lower_bound_s,
+        efficiency: lower_bound_s / frame_time_s.max(1e-12),
         scheduler_figures: run
             .scheduler_figures
             .iter()

@@ -3,6 +3,7 @@
 mod args;
 mod list;
 mod render;
+mod reproduce;
 mod run;
 mod sweep;
 
@@ -25,6 +26,8 @@ enum Command {
     Render(render::RenderArgs),
     /// Runs one scheduler on one platform composition in the simulated engine.
     Run(run::RunArgs),
+    /// Runs every shipped experiment and writes results/: CSVs, plots, timelines, REPORT.md.
+    Reproduce(reproduce::ReproduceArgs),
     /// Runs an experiment's grid of runs in parallel; writes one CSV row per run and its plots.
     Sweep(sweep::SweepArgs),
     /// Lists what can be chosen: scenes, schedulers, platforms, experiments and subdivisions.
@@ -49,6 +52,7 @@ where
         Command::Render(args) => render::run(&args),
         Command::Run(args) => run::run(&args),
         Command::Sweep(args) => sweep::run(&args),
+        Command::Reproduce(args) => reproduce::run(&args),
         Command::List => {
             list::print(&mut std::io::stdout().lock());
             Ok(())

@@ -83,6 +83,10 @@ pub struct EngineRun {
     /// Bytes moved by prefetches (a policy's transfers for jobs it expects) whose block no
     /// job used where it landed before it was evicted or the frame ended.
     pub wasted_prefetch_bytes: u64,
+    /// Simulated seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
+    pub job_transfer_s: f64,
+    /// Bytes of the blocks at least one job used.
+    pub used_block_bytes: u64,
     /// The policy's own figures (name, value).
     pub scheduler_figures: Vec<(&'static str, f64)>,
     /// E-jobs run.
@@ -137,6 +141,8 @@ struct Engine<'a> {
     bytes_moved: BTreeMap<ChannelKind, u64>,
     evictions: u64,
     prefetches: prefetch::PrefetchLedger,
+    job_transfer_s: f64,
+    used_blocks: Vec<bool>,
     jobs_run: u64,
     scheduler_wall_s: f64,
     kernel_wall_s: f64,
@@ -192,6 +198,8 @@ impl<'a> Engine<'a> {
             bytes_moved: BTreeMap::new(),
             evictions: 0,
             prefetches: prefetch::PrefetchLedger::default(),
+            job_transfer_s: 0.0,
+            used_blocks: vec![false; blocks],
             jobs_run: 0,
             scheduler_wall_s: 0.0,
             kernel_wall_s: 0.0,
@@ -868,6 +876,7 @@ impl<'a> Engine<'a> {
                 chunk.bytes()
             }
         };
+        self.job_transfer_s += self.platform.dcg.channel(channel).transfer_time(bytes);
         let end = match datum {
             Datum::Block(b) => self.occupy(channel, bytes, || format!("block b{}", b.0), "block"),
             Datum::RayChunk(_) => self.occupy(
@@ -1019,6 +1028,7 @@ impl<'a> Engine<'a> {
             * self.noise_factor(view.id);
         let end = self.now.after(truth);
         self.residency.touch(device.memory, view.block);
+        self.used_blocks[view.block.0 as usize] = true;
         self.prefetches.used(device.memory, view.block);
         let rt = &mut self.devices[d];
         if let Some(since) = rt.waiting_since.take() {
@@ -1154,6 +1164,11 @@ impl<'a> Engine<'a> {
                 .collect(),
             evictions: self.evictions,
             wasted_prefetch_bytes,
+            job_transfer_s: self.job_transfer_s,
+            used_block_bytes: (0..self.used_blocks.len())
+                .filter(|&b| self.used_blocks[b])
+                .map(|b| self.residency.block_bytes(BlockId(b as u32)))
+                .sum(),
             scheduler_figures: self.scheduler.figures(),
             jobs: self.jobs_run,
             events: self.events.handled(),

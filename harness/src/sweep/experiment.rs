@@ -13,7 +13,7 @@ use serde::Deserialize;
 use crate::error::HarnessError;
 
 /// The experiments shipped with the harness, with their files.
-pub const SHIPPED: [(&str, &str); 5] = [
+pub const SHIPPED: [(&str, &str); 7] = [
     (
         "fig1-workstation",
         include_str!("../../experiments/fig1-workstation.toml"),
@@ -30,6 +30,14 @@ pub const SHIPPED: [(&str, &str); 5] = [
     (
         "stability",
         include_str!("../../experiments/stability.toml"),
+    ),
+    (
+        "latency-hiding",
+        include_str!("../../experiments/latency-hiding.toml"),
+    ),
+    (
+        "efficiency",
+        include_str!("../../experiments/efficiency.toml"),
     ),
 ];
 
@@ -50,6 +58,24 @@ pub struct Experiment {
     /// Plots drawn from the rows.
     #[serde(default, rename = "plot")]
     pub plots: Vec<PlotSpec>,
+    /// The full size (`harness reproduce` without `--quick`): replaces the frame's fields and
+    /// every grid's seeds that it names.
+    #[serde(default)]
+    pub full: FullSize,
+}
+
+/// What the full size of an experiment changes.
+#[derive(Clone, Debug, Default, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FullSize {
+    /// Image width in pixels.
+    pub width: Option<u32>,
+    /// Image height in pixels.
+    pub height: Option<u32>,
+    /// Samples per pixel.
+    pub spp: Option<u32>,
+    /// Seeds of every grid.
+    pub seeds: Option<Vec<u64>>,
 }
 
 /// The frame of every run.
@@ -272,6 +298,21 @@ impl Experiment {
         Ok(())
     }
 
+    /// Returns the experiment at its full size.
+    pub fn at_full_size(&self) -> Self {
+        let mut full = self.clone();
+        let f = &self.full;
+        full.render.width = f.width.unwrap_or(full.render.width);
+        full.render.height = f.height.unwrap_or(full.render.height);
+        full.render.spp = f.spp.unwrap_or(full.render.spp);
+        if let Some(seeds) = &f.seeds {
+            for grid in &mut full.grids {
+                grid.seeds = seeds.clone();
+            }
+        }
+        full
+    }
+
     /// Returns the subdivision the file names.
     pub fn subdivision(&self) -> Option<Subdivision> {
         match self.render.subdivision.as_str() {
@@ -360,5 +401,26 @@ fn bad(source: &str, message: String) -> HarnessError {
     HarnessError::Experiment {
         experiment: source.into(),
         message,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shipped_experiments_parse_and_grow_at_full_size() {
+        for (name, _) in SHIPPED {
+            let quick = Experiment::load(name).unwrap();
+            let full = quick.at_full_size();
+            let runs = |e: &Experiment| crate::sweep::grid::runs(e).unwrap().len();
+            assert!(runs(&quick) > 0, "{name}");
+            assert!(runs(&full) >= runs(&quick), "{name}");
+            assert!(
+                full.render.width * full.render.height * full.render.spp
+                    > quick.render.width * quick.render.height * quick.render.spp,
+                "{name}: the full size is larger"
+            );
+        }
     }
 }

@@ -8,7 +8,7 @@
 
 pub mod experiment;
 pub mod grid;
-mod plots;
+pub(crate) mod plots;
 pub mod record;
 
 use std::collections::BTreeMap;

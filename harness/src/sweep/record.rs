@@ -72,6 +72,14 @@ pub struct RunRecord {
     pub jobs: Option<u64>,
     /// Bytes of prefetches no job used.
     pub wasted_prefetch_bytes: Option<u64>,
+    /// Simulated seconds of jobs' transfer hops, summed.
+    pub job_transfer_s: Option<f64>,
+    /// Share of that transfer time hidden behind computation (0 to 1).
+    pub hidden_transfer_share: Option<f64>,
+    /// Lower bound on the frame time (compute or I/O), seconds.
+    pub lower_bound_s: Option<f64>,
+    /// Lower bound over frame time (0 to 1).
+    pub efficiency: Option<f64>,
     /// gmb-predict: predicted jobs chosen.
     pub predicted_jobs: Option<f64>,
     /// gmb-predict: share of predicted jobs chosen on ray counts the actual counts proved wrong.
@@ -89,7 +97,7 @@ pub struct RunRecord {
 }
 
 /// Every column, in order (plots and filters name these).
-pub const COLUMNS: [&str; 38] = [
+pub const COLUMNS: [&str; 42] = [
     "experiment",
     "scene",
     "platform",
@@ -121,6 +129,10 @@ pub const COLUMNS: [&str; 38] = [
     "evictions",
     "jobs",
     "wasted_prefetch_bytes",
+    "job_transfer_s",
+    "hidden_transfer_share",
+    "lower_bound_s",
+    "efficiency",
     "predicted_jobs",
     "mis_ordering_rate",
     "mis_fetching_rate",
@@ -173,6 +185,10 @@ impl RunRecord {
             evictions: summary.map(|s| s.evictions),
             jobs: summary.map(|s| s.jobs),
             wasted_prefetch_bytes: summary.map(|s| s.wasted_prefetch_bytes),
+            job_transfer_s: summary.map(|s| s.job_transfer_s),
+            hidden_transfer_share: summary.map(|s| s.hidden_transfer_share),
+            lower_bound_s: summary.map(|s| s.lower_bound_s),
+            efficiency: summary.map(|s| s.efficiency),
             predicted_jobs: figure("predicted_jobs"),
             mis_ordering_rate: figure("mis_ordering_rate"),
             mis_fetching_rate: figure("mis_fetching_rate"),
