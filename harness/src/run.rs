@@ -122,8 +122,8 @@ pub struct RunSummary {
     pub wasted_prefetch_bytes: u64,
     /// Simulated seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
     pub job_transfer_s: f64,
-    /// Share of that transfer time hidden behind computation: 1 - fetch stall / transfer time
-    /// (0 when devices waited longer than the transfers took, queues included).
+    /// Share of that transfer time hidden behind computation: the part of each hop during
+    /// which the device whose job needed it was running another job.
     pub hidden_transfer_share: f64,
     /// A lower bound on the frame time: the larger of the compute bound (all the work the
     /// kernels did, spread over every device at its speed, setup ignored) and the I/O bound
@@ -314,7 +314,7 @@ pub fn run_with_blocks(
         wasted_prefetch_bytes: run.wasted_prefetch_bytes,
         job_transfer_s: run.job_transfer_s,
         hidden_transfer_share: if run.job_transfer_s > 0.0 {
-            (1.0 - run.fetch_stall_s / run.job_transfer_s).max(0.0)
+            run.hidden_transfer_s / run.job_transfer_s
         } else {
             1.0
         },

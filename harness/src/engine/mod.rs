@@ -85,6 +85,9 @@ pub struct EngineRun {
     pub wasted_prefetch_bytes: u64,
     /// Simulated seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
     pub job_transfer_s: f64,
+    /// The part of those seconds during which the device whose job needed the hop was
+    /// running another job: transfer time hidden behind computation.
+    pub hidden_transfer_s: f64,
     /// Bytes of the blocks at least one job used.
     pub used_block_bytes: u64,
     /// The policy's own figures (name, value).
@@ -142,6 +145,7 @@ struct Engine<'a> {
     evictions: u64,
     prefetches: prefetch::PrefetchLedger,
     job_transfer_s: f64,
+    hidden_transfer_s: f64,
     used_blocks: Vec<bool>,
     jobs_run: u64,
     scheduler_wall_s: f64,
@@ -199,6 +203,7 @@ impl<'a> Engine<'a> {
             evictions: 0,
             prefetches: prefetch::PrefetchLedger::default(),
             job_transfer_s: 0.0,
+            hidden_transfer_s: 0.0,
             used_blocks: vec![false; blocks],
             jobs_run: 0,
             scheduler_wall_s: 0.0,
@@ -876,7 +881,12 @@ impl<'a> Engine<'a> {
                 chunk.bytes()
             }
         };
-        self.job_transfer_s += self.platform.dcg.channel(channel).transfer_time(bytes);
+        let seconds = self.platform.dcg.channel(channel).transfer_time(bytes);
+        self.job_transfer_s += seconds;
+        // The part of the hop during which the device that needs it computes.
+        if let Some(running) = &self.devices[d].running {
+            self.hidden_transfer_s += seconds.min((running.end - self.now).secs());
+        }
         let end = match datum {
             Datum::Block(b) => self.occupy(channel, bytes, || format!("block b{}", b.0), "block"),
             Datum::RayChunk(_) => self.occupy(
@@ -1048,6 +1058,7 @@ impl<'a> Engine<'a> {
             view,
             output,
             start: self.now,
+            end,
             pins: std::mem::take(&mut planned.pins),
         });
         self.events.push(end, Event::JobEnd(device.id));
@@ -1165,6 +1176,7 @@ impl<'a> Engine<'a> {
             evictions: self.evictions,
             wasted_prefetch_bytes,
             job_transfer_s: self.job_transfer_s,
+            hidden_transfer_s: self.hidden_transfer_s,
             used_block_bytes: (0..self.used_blocks.len())
                 .filter(|&b| self.used_blocks[b])
                 .map(|b| self.residency.block_bytes(BlockId(b as u32)))

@@ -196,6 +196,8 @@ pub struct Running {
     pub output: JobOutput,
     /// When it started.
     pub start: SimTime,
+    /// When it ends.
+    pub end: SimTime,
     /// The pins it holds.
     pub pins: Vec<(MemoryId, BlockId)>,
 }

@@ -307,7 +307,8 @@ fn latency(md: &mut String, rows: &[&RunRecord]) {
         md,
         "**Paper:** with all GPUs, gmb hides 27% (Boeing 777) and 23% (Sponza museum) more \
          fetch latency than prior methods, and reaches up to 8% more throughput than \
-         budge2009.\n\n**Ours** (mean over the seeds; hidden = 1 - stall / transfer time):\n"
+         budge2009.\n\n**Ours** (mean over the seeds; hidden: the share of job transfer time during which the device \
+         that needed the transfer was computing):\n"
     );
     let _ = writeln!(
         md,
@@ -372,13 +373,16 @@ fn efficiency(md: &mut String, rows: &[&RunRecord]) {
     let _ = writeln!(md);
 }
 
+/// A stability axis: its column, its label, and which rows lie on it.
+type Axis = (&'static str, &'static str, fn(&RunRecord) -> bool);
+
 fn stability(md: &mut String, rows: &[&RunRecord]) {
     let _ = writeln!(
         md,
         "**Paper:** not measured there. **Ours:** the ranking of the policies at each \
          point (mean over the seeds); a change of leader is a flip.\n"
     );
-    let axes: [(&str, &str, fn(&RunRecord) -> bool); 3] = [
+    let axes: [Axis; 3] = [
         ("noise", "timing-model noise", |r| {
             r.gpu_memory_blocks.is_none() && r.lan_mb_s.is_none()
         }),
