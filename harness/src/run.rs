@@ -123,8 +123,8 @@ pub struct RunSummary {
     /// Simulated seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
     pub job_transfer_s: f64,
     /// Share of that transfer time hidden behind computation: the part of each hop during
-    /// which the device whose job needed it was running another job.
-    pub hidden_transfer_share: f64,
+    /// which the device whose job needed it was running another job (none without transfers).
+    pub hidden_transfer_share: Option<f64>,
     /// A lower bound on the frame time: the larger of the compute bound (all the work the
     /// kernels did, spread over every device at its speed, setup ignored) and the I/O bound
     /// (every used block read off the disks once, all disks at once).
@@ -313,11 +313,8 @@ pub fn run_with_blocks(
         evictions: run.evictions,
         wasted_prefetch_bytes: run.wasted_prefetch_bytes,
         job_transfer_s: run.job_transfer_s,
-        hidden_transfer_share: if run.job_transfer_s > 0.0 {
-            run.hidden_transfer_s / run.job_transfer_s
-        } else {
-            1.0
-        },
+        hidden_transfer_share: (run.job_transfer_s > 0.0)
+            .then(|| run.hidden_transfer_s / run.job_transfer_s),
         lower_bound_s,
         efficiency: lower_bound_s / frame_time_s.max(1e-12),
         scheduler_figures: run

@@ -79,6 +79,11 @@ impl Residency {
         }
     }
 
+    /// Returns true when the memory holds the block or a copy of it is on its way there.
+    pub fn holds_or_awaits(&self, memory: MemoryId, block: BlockId) -> bool {
+        self.holds(memory, block) || self.arriving(memory, block).is_some()
+    }
+
     /// Returns the memories that hold the block now.
     pub fn holders(&self, block: BlockId) -> Vec<MemoryId> {
         (0..self.slots.len())

@@ -57,6 +57,8 @@ impl PendingJob {
 pub struct DeviceState {
     /// The job running, if any (its chunks as they were when it started).
     pub running: Option<PendingJob>,
+    /// When the timing model believes the running job ends (now when none runs).
+    pub running_until: SimTime,
     /// When the device is believed to be free for work a plan gives it: the timing model's
     /// end of the running job, then of the planned jobs a plan can no longer replace (now
     /// when it has neither).
@@ -105,7 +107,7 @@ impl SchedulerView<'_> {
 
     /// Returns true when the memory holds the block or a transfer of it to there is on its way.
     pub fn holds_or_awaits(&self, memory: MemoryId, block: BlockId) -> bool {
-        self.residency.holds(memory, block) || self.residency.arriving(memory, block).is_some()
+        self.residency.holds_or_awaits(memory, block)
     }
 
     /// Returns the device's planned jobs that a plan for it would replace, in order.

@@ -502,6 +502,7 @@ impl<'a> Engine<'a> {
                     .sum();
                 DeviceState {
                     running: d.running.as_ref().map(|r| r.view.clone()),
+                    running_until: free_at,
                     busy_until: free_at.after(committed),
                     planned: d.plan.iter().map(|p| p.job.id).collect(),
                 }
@@ -576,6 +577,15 @@ impl<'a> Engine<'a> {
             }
             self.promote(plan.device.0 as usize);
         }
+        // A device left with nothing to do no longer waits for data: it is idle.
+        for rt in &mut self.devices {
+            if rt.running.is_none()
+                && rt.plan.is_empty()
+                && let Some(since) = rt.waiting_since.take()
+            {
+                rt.stall_s += (self.now - since).secs();
+            }
+        }
         Ok(())
     }
 
@@ -595,8 +605,7 @@ impl<'a> Engine<'a> {
         let mut pins = Vec::new();
         let mut transfers: Vec<Transfer> = Vec::new();
         let mut refetch = false;
-        let there =
-            self.residency.holds(target, block) || self.residency.arriving(target, block).is_some();
+        let there = self.residency.holds_or_awaits(target, block);
         for transfer in &self.devices[d].plan[0].transfers {
             if transfer.plan.datum != Datum::Block(block) {
                 continue;
@@ -686,11 +695,7 @@ impl<'a> Engine<'a> {
             };
             let source = dcg.channel(first).from;
             let at_source = match t.datum {
-                Datum::Block(b) => {
-                    b == job.block
-                        && (self.residency.holds(source, b)
-                            || self.residency.arriving(source, b).is_some())
-                }
+                Datum::Block(b) => b == job.block && self.residency.holds_or_awaits(source, b),
                 Datum::RayChunk(id) => job.chunks.iter().any(|c| c.id == id && c.memory == source),
             };
             if !at_source {
@@ -706,8 +711,7 @@ impl<'a> Engine<'a> {
                 )));
             }
         }
-        let block_there = self.residency.holds(target, job.block)
-            || self.residency.arriving(target, job.block).is_some();
+        let block_there = self.residency.holds_or_awaits(target, job.block);
         let block_transfer = transfers
             .iter()
             .find(|t| t.datum == Datum::Block(job.block));
@@ -829,6 +833,20 @@ impl<'a> Engine<'a> {
         let job_id = self.devices[d].plan[p].job.id;
         let bytes = match datum {
             Datum::Block(b) => {
+                let end = self
+                    .platform
+                    .dcg
+                    .channel(*transfer.plan.path.last().expect("a hop is left"))
+                    .to;
+                if end != to && self.residency.holds_or_awaits(end, b) {
+                    // The block reached (or is on its way to) the device's memory by another
+                    // transfer: the rest of this one is moot once it is there.
+                    if self.residency.holds(end, b) {
+                        self.skip_to_arrival(d, p, t, end, b);
+                        return true;
+                    }
+                    return false;
+                }
                 if self.residency.holds(to, b) {
                     // Another transfer brought it meanwhile: this hop is done without moving.
                     self.finish_block_hop(d, p, t, from, to, b);
@@ -907,6 +925,28 @@ impl<'a> Engine<'a> {
             },
         );
         true
+    }
+
+    /// Completes block transfer `t` of plan `p` on device `d` without moving: the block is
+    /// already on `end`, the device's memory. The pins it held on the way are released, and a
+    /// head pins the block where it is.
+    fn skip_to_arrival(&mut self, d: usize, p: usize, t: usize, end: MemoryId, block: BlockId) {
+        let planned = &mut self.devices[d].plan[p];
+        let mut kept = Vec::new();
+        for pin in std::mem::take(&mut planned.pins) {
+            if pin.1 == block && pin.0 != end {
+                self.residency.unpin(pin.0, pin.1);
+            } else {
+                kept.push(pin);
+            }
+        }
+        planned.pins = kept;
+        if planned.promoted && !planned.pins.contains(&(end, block)) {
+            self.residency.pin(end, block);
+            planned.pins.push((end, block));
+        }
+        let transfer = &mut planned.transfers[t];
+        transfer.hop = transfer.plan.path.len();
     }
 
     /// Replaces transfer `t` of plan `p` on device `d` by the statically fastest path from the

@@ -62,9 +62,7 @@ impl Engine<'_> {
                     device.name, plan.datum
                 )));
             };
-            if self.residency.holds(target, block)
-                || self.residency.arriving(target, block).is_some()
-            {
+            if self.residency.holds_or_awaits(target, block) {
                 continue;
             }
             let dcg = &self.platform.dcg;
@@ -74,8 +72,7 @@ impl Engine<'_> {
                 .filter(|c| (c.0 as usize) < dcg.channels.len())
                 .map(|&c| dcg.channel(c).from);
             let valid = source.is_some_and(|s| {
-                (self.residency.holds(s, block) || self.residency.arriving(s, block).is_some())
-                    && dcg.is_path(&plan.path, s, target)
+                self.residency.holds_or_awaits(s, block) && dcg.is_path(&plan.path, s, target)
             });
             if !valid {
                 return Err(HarnessError::Scheduler(format!(

@@ -44,7 +44,11 @@ pub fn write(
             f.wall_s
         );
     }
-    let _ = writeln!(md, "| timelines | 6 | 0 | {timelines_wall_s:.0} |\n");
+    let _ = writeln!(
+        md,
+        "| timelines | {} | 0 | {timelines_wall_s:.0} |\n",
+        schedulers::registry::POLICIES.len()
+    );
     for f in finished {
         section(&mut md, f);
     }

@@ -169,17 +169,21 @@ pub fn mean_and_interval(values: &[f64]) -> (f64, Option<(f64, f64)>) {
     (mean, Some((mean - half, mean + half)))
 }
 
-/// Returns the 97.5% quantile of Student's t with `dof` degrees of freedom.
+/// Returns the 97.5% quantile of Student's t with `dof` degrees of freedom (beyond 30, the
+/// value of the largest tabulated dof not above it, which errs wide).
 fn t_975(dof: usize) -> f64 {
-    const TABLE: [f64; 10] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228,
+    const TABLE: [f64; 30] = [
+        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+        2.052, 2.048, 2.045, 2.042,
     ];
     match dof {
         0 => f64::NAN,
-        1..=10 => TABLE[dof - 1],
-        11..=20 => 2.086,
-        21..=30 => 2.042,
-        _ => 1.96,
+        1..=30 => TABLE[dof - 1],
+        31..=39 => 2.042,
+        40..=59 => 2.021,
+        60..=119 => 2.000,
+        _ => 1.980,
     }
 }
 

@@ -186,7 +186,7 @@ impl RunRecord {
             jobs: summary.map(|s| s.jobs),
             wasted_prefetch_bytes: summary.map(|s| s.wasted_prefetch_bytes),
             job_transfer_s: summary.map(|s| s.job_transfer_s),
-            hidden_transfer_share: summary.map(|s| s.hidden_transfer_share),
+            hidden_transfer_share: summary.and_then(|s| s.hidden_transfer_share),
             lower_bound_s: summary.map(|s| s.lower_bound_s),
             efficiency: summary.map(|s| s.efficiency),
             predicted_jobs: figure("predicted_jobs"),

@@ -45,23 +45,25 @@ impl Scheduler for Budge2009 {
                     >= view.timing.setup(gpu.id)
         };
         let mut taken = vec![false; view.pending.len()];
-        let mut plans = Vec::new();
-        let order = gpus
+        let order: Vec<&ComputeDevice> = gpus
             .iter()
             .copied()
-            .chain(devices.iter().filter(|d| d.kind == DeviceKind::Cpu));
-        for device in order {
-            let state = &view.devices[device.id.0 as usize];
-            let held = usize::from(state.running.is_some()) + state.planned.len();
-            if held >= DEPTH {
-                continue;
-            }
-            let mut jobs: Vec<Assignment> = view
-                .replaceable(device.id)
-                .map(|job| on_demand(view, device.id, job))
-                .collect();
-            let kept = jobs.len();
-            for _ in held..DEPTH {
+            .chain(devices.iter().filter(|d| d.kind == DeviceKind::Cpu))
+            .collect();
+        let held: Vec<usize> = view
+            .devices
+            .iter()
+            .map(|s| usize::from(s.running.is_some()) + s.planned.len())
+            .collect();
+        // Round by round, each device takes one more job until it holds DEPTH, so that idle
+        // devices get work before any device gets its second job.
+        let mut added: Vec<Vec<Assignment>> = vec![Vec::new(); devices.len()];
+        for round in 0..DEPTH {
+            for device in &order {
+                let d = device.id.0 as usize;
+                if held[d] + added[d].len() > round {
+                    continue;
+                }
                 let priority = |job: &PendingJob| {
                     let resident = view.holds_or_awaits(device.memory, job.block);
                     job.rays * if resident { RESIDENT_WEIGHT } else { 1 }
@@ -78,13 +80,24 @@ impl Scheduler for Budge2009 {
                             && !gpus.iter().any(|gpu| batch_for(gpu, job));
                         (small, priority(job), Reverse(job.id))
                     });
-                let Some((i, job)) = best else { break };
-                taken[i] = true;
-                jobs.push(on_demand(view, device.id, job));
+                if let Some((i, job)) = best {
+                    taken[i] = true;
+                    added[d].push(on_demand(view, device.id, job));
+                }
             }
-            if jobs.len() > kept {
-                plans.push(DevicePlan::new(device.id, jobs));
+        }
+        let mut plans = Vec::new();
+        for (d, new) in added.into_iter().enumerate() {
+            if new.is_empty() {
+                continue;
             }
+            let device = devices[d].id;
+            let mut jobs: Vec<Assignment> = view
+                .replaceable(device)
+                .map(|job| on_demand(view, device, job))
+                .collect();
+            jobs.extend(new);
+            plans.push(DevicePlan::new(device, jobs));
         }
         plans
     }

@@ -8,6 +8,8 @@
 //!
 //! This policy is the worked example of the extension guide (README, "Adding a scheduler").
 
+use crate::TransferPlan;
+use crate::job::{BlockId, Datum};
 use crate::scheduler::{
     Assignment, DevicePlan, Scheduler, SchedulerView, fetch_on_demand, on_demand,
 };
@@ -40,6 +42,12 @@ impl Scheduler for Dmda {
                 (view.devices[d.id.0 as usize].busy_until - view.now).secs() + queued
             })
             .collect();
+        // Blocks each device's queue already brings: a later job of the block pays no fetch
+        // in the estimate (its plan still carries the transfer, which the engine skips).
+        let mut coming: Vec<Vec<BlockId>> = devices
+            .iter()
+            .map(|d| view.replaceable(d.id).map(|j| j.block).collect())
+            .collect();
         let mut fifo: Vec<_> = view.pending.iter().collect();
         fifo.sort_by_key(|j| (j.created, j.id));
         for job in fifo {
@@ -47,14 +55,23 @@ impl Scheduler for Dmda {
                 .iter()
                 .map(|d| {
                     let transfers = fetch_on_demand(view, d.id, job);
+                    let fetched: Vec<TransferPlan> = transfers
+                        .iter()
+                        .filter(|t| {
+                            t.datum != Datum::Block(job.block)
+                                || !coming[d.id.0 as usize].contains(&job.block)
+                        })
+                        .cloned()
+                        .collect();
                     let end = available[d.id.0 as usize]
-                        + view.transfer_estimate(job, &transfers)
+                        + view.transfer_estimate(job, &fetched)
                         + view.timing.exec(d.id, job.kind, job.block, job.rays);
                     (d.id, end, transfers)
                 })
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .expect("a platform has a compute device");
             available[best.0 as usize] = end;
+            coming[best.0 as usize].push(job.block);
             plans[best.0 as usize].jobs.push(Assignment {
                 job: job.id,
                 transfers,

@@ -130,7 +130,7 @@ pub(crate) struct Placed {
 /// Extra candidates and bookkeeping around Schedule; `gmb` has none.
 pub(crate) trait Prediction<'v> {
     /// Told of each choice before the candidate is placed.
-    fn chose(&mut self, _chosen: &Candidate<'v>, _tied: &[&Candidate<'v>]) {}
+    fn chose(&mut self, _device: DeviceId, _chosen: &Candidate<'v>, _tied: &[&Candidate<'v>]) {}
 
     /// Told of each placed candidate; returns the jobs it is expected to produce.
     fn placed(
@@ -227,9 +227,16 @@ impl<'v> Planner<'v> {
     }
 
     /// Returns when a datum leaving `from` at `t` lands at the end of channel `c`.
+    /// A GPU that cannot overlap copies with kernels takes part in its copies (the paper's
+    /// dummy job): the hop waits for the GPU's timeline too.
     fn hop(&self, c: ChannelId, t: SimTime, bytes: u64) -> SimTime {
-        let channel = self.view.dcg.channel(c);
+        let dcg = self.view.dcg;
+        let channel = dcg.channel(c);
+        let gpu_free = dcg
+            .blocking_device(c)
+            .map_or(SimTime::ZERO, |g| self.device_end[g.0 as usize]);
         t.max(self.medium_end[channel.medium.0 as usize])
+            .max(gpu_free)
             .after(channel.transfer_time(bytes))
     }
 
@@ -279,8 +286,14 @@ impl<'v> Planner<'v> {
             }
         }
         let bytes = self.view.residency.block_bytes(block);
+        // A memory the block is already on its way to gets it no earlier by another route:
+        // the engine waits for the copy in flight.
         let (path, arrival) = dcg
-            .earliest_path(&sources, target, |c, t| self.hop(c, t, bytes))
+            .earliest_path(&sources, target, |c, t| {
+                let landed = self.hop(c, t, bytes);
+                self.block_there(dcg.channel(c).to, block)
+                    .map_or(landed, |there| landed.max(there))
+            })
             .expect("every device reaches a disk, and disks hold every block");
         let source = path.first().map_or(target, |&c| dcg.channel(c).from);
         (path, source, arrival)
@@ -495,8 +508,12 @@ impl<'v> Planner<'v> {
     /// Puts a hop of `bytes` leaving at `t` on its channel's timeline; returns its landing.
     fn occupy(&mut self, hop: ChannelId, t: SimTime, bytes: u64) -> SimTime {
         let end = self.hop(hop, t, bytes);
-        let medium = self.view.dcg.channel(hop).medium.0 as usize;
-        self.medium_end[medium] = end;
+        let dcg = self.view.dcg;
+        self.medium_end[dcg.channel(hop).medium.0 as usize] = end;
+        if let Some(gpu) = dcg.blocking_device(hop) {
+            let busy = &mut self.device_end[gpu.0 as usize];
+            *busy = (*busy).max(end);
+        }
         end
     }
 
@@ -552,7 +569,7 @@ pub(crate) fn schedule<'v>(
             break;
         };
         let tied: Vec<&Candidate> = choice.tied.iter().map(|&i| &candidates[i]).collect();
-        prediction.chose(&candidates[choice.index], &tied);
+        prediction.chose(device, &candidates[choice.index], &tied);
         let chosen = candidates.remove(choice.index);
         let placed = planner.place(device, &chosen, choice.fetch);
         candidates.extend(prediction.placed(&chosen, device, placed));
@@ -648,6 +665,25 @@ mod tests {
             let now = fixture.now;
             for (i, t) in fixture.media_busy_until.iter_mut().enumerate() {
                 *t = now.after(1e-3 * (mix(i as u64) % 7) as f64);
+            }
+            // Loads in flight, so that some memories await blocks.
+            let memories: Vec<MemoryId> = fixture
+                .dcg
+                .memories
+                .iter()
+                .filter(|m| m.kind != crate::dcg::MemoryKind::Disk)
+                .map(|m| m.id)
+                .collect();
+            for k in 0..24u64 {
+                let memory = memories[(mix(k) % memories.len() as u64) as usize];
+                let block = BlockId((mix(k + 100) % u64::from(crate::synthetic::BLOCKS)) as u32);
+                if !fixture.residency.holds(memory, block)
+                    && fixture.residency.arriving(memory, block).is_none()
+                    && fixture.residency.free(memory) >= fixture.residency.block_bytes(block)
+                {
+                    let arrival = now.after(1e-4 * (1 + mix(k + 200) % 50) as f64);
+                    fixture.residency.reserve(memory, block, arrival).unwrap();
+                }
             }
             let view = fixture.view();
             let mut candidates = waiting(&view);

@@ -13,9 +13,13 @@
 //!   produced no rays for that kind and block: `mis_fetching_rate` is their share of the
 //!   predicted jobs with T-jobs whose source has finished;
 //! - mis-ordering: a predicted job chosen over others whose data could be there at the same
-//!   instant (the choice fell to the ray counts), where the actual counts show that one of
-//!   the others had more rays: `mis_ordering_rate` is their share of the predicted jobs
-//!   chosen, once every job involved is known.
+//!   instant (the choice fell to the TExec tie-break, on predicted ray counts), where the
+//!   actual counts give one of the others the larger TExec: `mis_ordering_rate` is their
+//!   share of the predicted jobs chosen, once every job involved is known. A chosen job that
+//!   never came counts as a mis-fetch, not here.
+//!
+//! Both rates count the T-jobs and choices the policy planned; a planned prefetch the engine
+//! never started (replaced at the next call, or its block already there) still counts.
 //!
 //! Each predicted job (source job, kind, block) counts once however many calls choose it.
 
@@ -40,6 +44,14 @@ enum Rays {
     Predicted(Key),
 }
 
+/// One side of an ordering choice: its rays, and the timing model's seconds per ray for it
+/// on the device chosen for (so that sides compare by TExec, as the tie-break did).
+#[derive(Clone, Copy, Debug)]
+struct Side {
+    rays: Rays,
+    per_ray: f64,
+}
+
 /// Rays that went from one block's RayIntersect jobs to each (kind, block).
 #[derive(Clone, Debug, Default)]
 struct Outflow {
@@ -56,7 +68,7 @@ pub struct GmbPredict {
     /// Predicted jobs chosen.
     chosen: BTreeSet<Key>,
     /// Predicted jobs chosen on a tie, with the others of the tie.
-    orderings: BTreeMap<Key, Vec<Rays>>,
+    orderings: BTreeMap<Key, (f64, Vec<Side>)>,
     /// Predicted jobs that brought a block T-job.
     fetched: BTreeSet<Key>,
     /// gmb's static reach table.
@@ -100,19 +112,23 @@ impl GmbPredict {
     /// Returns (misses, decided) of the orderings whose jobs are all known.
     fn ordering_misses(&self) -> (u64, u64) {
         let mut misses = 0;
-        for (&key, others) in &self.orderings {
-            let Some(chosen) = self.actual(key) else {
+        for (&key, (per_ray, others)) in &self.orderings {
+            // A predicted job that never came is a mis-fetch, not a mis-ordering.
+            let Some(chosen) = self.actual(key).filter(|&n| n > 0) else {
                 continue;
             };
-            let mut known = Vec::new();
-            for other in others {
-                match *other {
-                    Rays::Known(n) => known.push(Some(n)),
-                    Rays::Predicted(k) => known.push(self.actual(k)),
-                }
-            }
-            if known.iter().all(Option::is_some) && known.into_iter().flatten().any(|n| n > chosen)
-            {
+            let exec: Option<Vec<f64>> = others
+                .iter()
+                .map(|side| {
+                    let rays = match side.rays {
+                        Rays::Known(n) => Some(n),
+                        Rays::Predicted(k) => self.actual(k),
+                    };
+                    rays.map(|n| n as f64 * side.per_ray)
+                })
+                .collect();
+            let chosen_exec = chosen as f64 * per_ray;
+            if exec.is_some_and(|e| e.iter().any(|&x| x > chosen_exec)) {
                 misses += 1;
             }
         }
@@ -168,15 +184,20 @@ fn key(c: &Candidate) -> Option<Key> {
 }
 
 impl<'v> Prediction<'v> for Calls<'_, 'v> {
-    fn chose(&mut self, chosen: &Candidate<'v>, tied: &[&Candidate<'v>]) {
+    fn chose(&mut self, device: DeviceId, chosen: &Candidate<'v>, tied: &[&Candidate<'v>]) {
         let Some(k) = key(chosen) else { return };
+        let timing = self.view.timing;
+        let per_ray = |c: &Candidate| timing.per_ray(device, c.kind, c.block);
         let policy = &mut *self.policy;
         if policy.chosen.insert(k) && !tied.is_empty() {
             let others = tied
                 .iter()
-                .map(|c| key(c).map_or(Rays::Known(c.rays), Rays::Predicted))
+                .map(|c| Side {
+                    rays: key(c).map_or(Rays::Known(c.rays), Rays::Predicted),
+                    per_ray: per_ray(c),
+                })
                 .collect();
-            policy.orderings.insert(k, others);
+            policy.orderings.insert(k, (per_ray(chosen), others));
         }
     }
 
@@ -206,7 +227,7 @@ impl Scheduler for GmbPredict {
         let mut calls = Calls { policy: self, view };
         for (d, state) in view.devices.iter().enumerate() {
             if let Some(job) = &state.running {
-                candidates.extend(calls.predicted_by(job, DeviceId(d as u32), state.busy_until));
+                candidates.extend(calls.predicted_by(job, DeviceId(d as u32), state.running_until));
             }
         }
         let mut reach = std::mem::take(&mut calls.policy.reach);
