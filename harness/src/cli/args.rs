@@ -1,4 +1,5 @@
-//! Arguments shared by the commands that render: the scene and the image.
+//! Arguments shared by the commands: the scene and the image for those that render, and the
+//! output directory and workers for those that run many.
 
 use std::path::PathBuf;
 
@@ -99,4 +100,28 @@ pub fn check_png(name: &str, path: &std::path::Path) -> Result<(), HarnessError>
         });
     }
     Ok(())
+}
+
+/// Where many runs write and how many workers they share (`sweep`, `reproduce`).
+#[derive(Args, Debug)]
+pub struct BatchArgs {
+    /// Directory for the CSVs, plots and report (created if missing).
+    #[arg(long, default_value = "results")]
+    pub out: PathBuf,
+    /// Worker threads shared by the runs (all cores when omitted).
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    pub threads: Option<u32>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+impl BatchArgs {
+    /// Returns the sweep options these arguments ask for.
+    pub fn options(&self) -> crate::sweep::SweepOptions {
+        crate::sweep::SweepOptions {
+            threads: self.threads.map(|t| t as usize),
+            progress: !self.quiet,
+        }
+    }
 }
