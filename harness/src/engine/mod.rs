@@ -102,10 +102,25 @@ pub struct EngineRun {
     pub kernel_wall_s: f64,
     /// Wall seconds inside the jobs (kernels plus the shading and routing they feed).
     pub job_wall_s: f64,
+    /// Every job run: device index, kind, rays and simulated seconds (for calibration).
+    pub job_samples: Vec<JobSample>,
     /// Track names (devices, then media), for traces.
     pub tracks: Vec<String>,
     /// Spans, if recorded.
     pub spans: Vec<Span>,
+}
+
+/// One job as it ran.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JobSample {
+    /// The device's index.
+    pub device: usize,
+    /// RayIntersect or ShadowRayIntersect.
+    pub kind: JobKind,
+    /// Its rays.
+    pub rays: u64,
+    /// Its simulated duration in seconds.
+    pub seconds: f64,
 }
 
 /// Runs one frame.
@@ -147,6 +162,7 @@ struct Engine<'a> {
     job_transfer_s: f64,
     hidden_transfer_s: f64,
     used_blocks: Vec<bool>,
+    job_samples: Vec<JobSample>,
     jobs_run: u64,
     scheduler_wall_s: f64,
     kernel_wall_s: f64,
@@ -205,6 +221,7 @@ impl<'a> Engine<'a> {
             job_transfer_s: 0.0,
             hidden_transfer_s: 0.0,
             used_blocks: vec![false; blocks],
+            job_samples: Vec::new(),
             jobs_run: 0,
             scheduler_wall_s: 0.0,
             kernel_wall_s: 0.0,
@@ -1113,6 +1130,12 @@ impl<'a> Engine<'a> {
         let device = &platform.dcg.devices[d];
         let seconds = (self.now - running.start).secs();
         self.devices[d].busy_s += seconds;
+        self.job_samples.push(JobSample {
+            device: d,
+            kind: running.view.kind,
+            rays: running.view.rays,
+            seconds,
+        });
         self.timing.observe(
             device.id,
             running.view.kind,
@@ -1227,6 +1250,7 @@ impl<'a> Engine<'a> {
             scheduler_wall_s: self.scheduler_wall_s,
             kernel_wall_s: self.kernel_wall_s,
             job_wall_s: self.job_wall_s,
+            job_samples: self.job_samples,
             film: self.client_film,
             stats: self.stats,
             tracks: self.tracks,

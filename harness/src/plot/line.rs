@@ -47,6 +47,8 @@ pub struct Series {
     pub label: String,
     /// Its points; drawn in order of x. Points whose x or y is not finite are left out.
     pub points: Vec<Point>,
+    /// True to join the points with a line; false for markers alone (a scatter).
+    pub joined: bool,
 }
 
 /// One point of a line.
@@ -203,12 +205,14 @@ impl Figure for LineChart {
             let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
             for (i, line) in points.iter().enumerate() {
                 let c = colour(i);
-                chart
-                    .draw_series(LineSeries::new(
-                        line.iter().map(|p| (self.x_of(p.x), p.y)),
-                        c.stroke_width(2),
-                    ))
-                    .map_err(e)?;
+                if self.series[i].joined {
+                    chart
+                        .draw_series(LineSeries::new(
+                            line.iter().map(|p| (self.x_of(p.x), p.y)),
+                            c.stroke_width(2),
+                        ))
+                        .map_err(e)?;
+                }
                 for p in line {
                     let x = self.x_of(p.x);
                     if let Some((lo, hi)) =
@@ -267,6 +271,7 @@ mod tests {
             .enumerate()
             .map(|(s, label)| Series {
                 label: label.to_string(),
+                joined: true,
                 points: (0..names.len())
                     .map(|i| {
                         let y = (1.0 + i as f64) * (3.0 - s as f64) * 0.8;
@@ -298,6 +303,7 @@ mod tests {
             series: (0..4)
                 .map(|s| Series {
                     label: format!("scheduler {s}"),
+                    joined: true,
                     points: [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0]
                         .iter()
                         .map(|b: &f64| Point {
@@ -337,6 +343,7 @@ mod tests {
         let names: Vec<String> = (1..=14).map(|i| format!("{i}cpu+{i}gpu+lan")).collect();
         let line = |label: &str, f: &dyn Fn(f64) -> f64| Series {
             label: label.into(),
+            joined: true,
             points: (0..names.len())
                 .map(|i| Point {
                     x: i as f64,
@@ -361,6 +368,7 @@ mod tests {
             series: (0..12)
                 .map(|s| Series {
                     label: format!("scheduler {s}"),
+                    joined: true,
                     points: (0..=10)
                         .map(|i| Point {
                             x: f64::from(i) * 64.0,
@@ -423,6 +431,7 @@ mod tests {
         chart.x = Axis::Numeric { log: false };
         chart.series = vec![Series {
             label: "one".into(),
+            joined: true,
             points: vec![
                 Point {
                     x: 3.0,

@@ -5,6 +5,7 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 
 use super::Finished;
+use super::calibration::Calibration;
 use crate::sweep::plots::mean_and_interval;
 use crate::sweep::record::RunRecord;
 
@@ -12,6 +13,7 @@ use crate::sweep::record::RunRecord;
 pub fn write(
     finished: &[Finished],
     timelines: &[PathBuf],
+    calibration: &Calibration,
     timelines_wall_s: f64,
     quick: bool,
 ) -> String {
@@ -46,8 +48,8 @@ pub fn write(
     }
     let _ = writeln!(
         md,
-        "| timelines | {} | 0 | {timelines_wall_s:.0} |\n",
-        schedulers::registry::POLICIES.len()
+        "| timelines and calibration | {} | 0 | {timelines_wall_s:.0} |\n",
+        schedulers::registry::POLICIES.len() + 1
     );
     for f in finished {
         section(&mut md, f);
@@ -65,13 +67,44 @@ pub fn write(
     {
         let _ = writeln!(md, "![{}]({})\n", file.display(), file.display());
     }
+    let _ = writeln!(md, "## calibration\n");
+    let _ = writeln!(
+        md,
+        "**Paper (Fig. 2):** job time grows linearly with the size of the ray queue, which fits \
+         its timing model. **Ours:** every job of one run (work-queue, kitchen on the \
+         workstation with every GPU, 128x128, 2 spp), its simulated time against its rays, and \
+         the least-squares line per device model; CSV: [`calibration.csv`](calibration.csv).\n"
+    );
+    for file in calibration
+        .files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+    {
+        let _ = writeln!(md, "![{}]({})\n", file.display(), file.display());
+    }
+    let _ = writeln!(
+        md,
+        "| device model | job kind | TSetup (us) | per ray (ns) | R2 | jobs |\n|---|---|---|---|---|---|"
+    );
+    for (model, kind, f) in &calibration.fits {
+        let _ = writeln!(
+            md,
+            "| {model} | {} | {:.1} | {:.2} | {:.3} | {} |",
+            kind.label(),
+            f.setup_s * 1e6,
+            f.per_ray_s * 1e9,
+            f.r2,
+            f.jobs
+        );
+    }
+    let _ = writeln!(md);
     let _ = writeln!(md, "## Not measured yet\n");
     let _ = writeln!(
         md,
         "Speed against accuracy (image error against simulated time from progressive \
-         passes, and throughput against the timing model's prediction error) and the \
-         calibration of Fig. 2 (job time against queue size, measured on real devices) have \
-         no experiment in this version; they are stated here rather than left out."
+         passes, and throughput against the timing model's prediction error) has no \
+         experiment in this version, and calibration on this machine's real devices waits for \
+         live mode; they are stated here rather than left out."
     );
     md
 }

@@ -105,6 +105,7 @@ impl Table {
                 .zip(&self.cells)
                 .map(|(label, row)| Series {
                     label: label.clone(),
+                    joined: true,
                     points: row
                         .iter()
                         .enumerate()
