@@ -49,6 +49,10 @@ pub struct Series {
     pub points: Vec<Point>,
     /// True to join the points with a line; false for markers alone (a scatter).
     pub joined: bool,
+    /// The palette entry (colour and marker) to draw it with; its index when `None`. Two
+    /// series that share one read as a pair: a joined series given a style is drawn as a bare
+    /// line, the fit of the scatter beside it.
+    pub style: Option<usize>,
 }
 
 /// One point of a line.
@@ -194,8 +198,8 @@ impl Figure for LineChart {
                     .enumerate()
                     .map(|(i, s)| Entry {
                         label: s.label.clone(),
-                        colour: colour(i),
-                        glyph: Glyph::Line(marker(i)),
+                        colour: colour(s.style.unwrap_or(i)),
+                        glyph: Glyph::Line(marker(s.style.unwrap_or(i))),
                     })
                     .collect(),
             },
@@ -204,7 +208,8 @@ impl Figure for LineChart {
         xy::draw(root, &frame, |chart, root| {
             let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
             for (i, line) in points.iter().enumerate() {
-                let c = colour(i);
+                let style = self.series[i].style.unwrap_or(i);
+                let c = colour(style);
                 if self.series[i].joined {
                     chart
                         .draw_series(LineSeries::new(
@@ -229,7 +234,9 @@ impl Figure for LineChart {
                                 .map_err(e)?;
                         }
                     }
-                    draw_marker(root, marker(i), chart.backend_coord(&(x, p.y)), c)?;
+                    if !self.series[i].joined || self.series[i].style.is_none() {
+                        draw_marker(root, marker(style), chart.backend_coord(&(x, p.y)), c)?;
+                    }
                 }
             }
             Ok(())
@@ -272,6 +279,7 @@ mod tests {
             .map(|(s, label)| Series {
                 label: label.to_string(),
                 joined: true,
+                style: None,
                 points: (0..names.len())
                     .map(|i| {
                         let y = (1.0 + i as f64) * (3.0 - s as f64) * 0.8;
@@ -304,6 +312,7 @@ mod tests {
                 .map(|s| Series {
                     label: format!("scheduler {s}"),
                     joined: true,
+                    style: None,
                     points: [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0]
                         .iter()
                         .map(|b: &f64| Point {
@@ -344,6 +353,7 @@ mod tests {
         let line = |label: &str, f: &dyn Fn(f64) -> f64| Series {
             label: label.into(),
             joined: true,
+            style: None,
             points: (0..names.len())
                 .map(|i| Point {
                     x: i as f64,
@@ -369,6 +379,7 @@ mod tests {
                 .map(|s| Series {
                     label: format!("scheduler {s}"),
                     joined: true,
+                    style: None,
                     points: (0..=10)
                         .map(|i| Point {
                             x: f64::from(i) * 64.0,
@@ -432,6 +443,7 @@ mod tests {
         chart.series = vec![Series {
             label: "one".into(),
             joined: true,
+            style: None,
             points: vec![
                 Point {
                     x: 3.0,

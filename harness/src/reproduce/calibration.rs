@@ -153,12 +153,13 @@ fn chart(
     }
     let mut series = Vec::new();
     let mut fits = Vec::new();
-    for (model, points) in by_model {
+    for (k, (model, points)) in by_model.into_iter().enumerate() {
         let line = fit(&points);
         let top = points.iter().map(|p| p.0).fold(0.0, f64::max);
         series.push(Series {
             label: format!("{model} jobs"),
             joined: false,
+            style: Some(k),
             points: points
                 .iter()
                 .map(|&(x, y)| Point {
@@ -170,12 +171,13 @@ fn chart(
         });
         series.push(Series {
             label: format!(
-                "{model}: {:.1} us + {:.2} ns/ray, R2 {:.3}",
+                "{model} fit: {:.1} us + {:.2} ns/ray, R2 {:.3}",
                 line.setup_s * 1e3,
                 line.per_ray_s * 1e6,
                 line.r2
             ),
             joined: true,
+            style: Some(k),
             points: [0.0, top]
                 .into_iter()
                 .map(|x| Point {
@@ -196,10 +198,7 @@ fn chart(
         ));
     }
     let chart = LineChart {
-        title: format!(
-            "{} jobs: time against queue size (kitchen, workstation 2cpu+4gpu)",
-            kind.label()
-        ),
+        title: format!("{} jobs", kind.label()),
         x_label: "rays in the job (queue size)".into(),
         y_label: "simulated job time (ms)".into(),
         x: Axis::Numeric { log: false },

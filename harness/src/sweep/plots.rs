@@ -106,6 +106,7 @@ impl Table {
                 .map(|(label, row)| Series {
                     label: label.clone(),
                     joined: true,
+                    style: None,
                     points: row
                         .iter()
                         .enumerate()
