@@ -50,6 +50,8 @@ pub struct RunResult {
     pub run: EngineRun,
     /// The summary written with `--summary`.
     pub summary: RunSummary,
+    /// Each compute device's name and device model, by device index.
+    pub devices: Vec<(String, String)>,
 }
 
 /// What `harness run --summary` writes. Wall-clock fields end in `wall_s`; everything else is
@@ -330,5 +332,15 @@ pub fn run_with_blocks(
         scheduler_wall_s: run.scheduler_wall_s,
         build_wall_s,
     };
-    Ok(RunResult { run, summary })
+    let devices = instance
+        .dcg
+        .devices
+        .iter()
+        .map(|d| (d.name.clone(), d.model.clone()))
+        .collect();
+    Ok(RunResult {
+        run,
+        summary,
+        devices,
+    })
 }

@@ -8,16 +8,13 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use scenes::catalog::{SceneOptions, load_scene};
-use scenes::{BlockSet, Subdivision};
 use schedulers::JobKind;
-use schedulers::platform::Overrides;
 
+use super::Showcase;
 use crate::engine::JobSample;
 use crate::error::HarnessError;
 use crate::output::write_atomically;
 use crate::plot::{Axis, LineChart, Point, Series, write_line_chart};
-use crate::run::{RunRequest, in_pool, run_with_blocks};
 use crate::sweep::SweepOptions;
 use crate::tracer::shading::RenderSettings;
 
@@ -76,42 +73,13 @@ pub struct Calibration {
 }
 
 /// Runs the calibration and writes `calibration.csv` and one plot per job kind.
-pub fn run(out: &Path, options: SweepOptions) -> Result<Calibration, HarnessError> {
-    let scene = load_scene("kitchen", &SceneOptions::default())?;
-    let blocks = BlockSet::build(&scene, 64, Subdivision::KdTree)?;
-    let request = RunRequest {
-        settings: SETTINGS,
-        blocks: 64,
-        subdivision: Subdivision::KdTree,
-        platform: "workstation".into(),
-        composition: Some("2cpu+4gpu".into()),
-        scheduler: "work-queue".into(),
-        overrides: Overrides::default(),
-        noise: 0.0,
-        threads: options.threads,
-        kernel: Default::default(),
-        record_spans: false,
-        pages: false,
-    };
-    let result = in_pool(options.threads, || {
-        run_with_blocks(&scene, &blocks, &request, 0.0)
-    })??;
-    let bytes = crate::run::wire_bytes(&blocks, false);
-    let size = schedulers::platform::SceneSize {
-        total_bytes: bytes.iter().sum(),
-        largest_block: bytes.iter().copied().max().unwrap_or(0),
-    };
-    let instance = schedulers::platform::Platform::load("workstation")?.instantiate(
-        Some("2cpu+4gpu"),
-        size,
-        &Overrides::default(),
-    )?;
-    let models: Vec<(String, String)> = instance
-        .dcg
-        .devices
-        .iter()
-        .map(|d| (d.name.clone(), d.model.clone()))
-        .collect();
+pub fn run(
+    showcase: &Showcase,
+    out: &Path,
+    options: SweepOptions,
+) -> Result<Calibration, HarnessError> {
+    let result = showcase.run(SETTINGS, "work-queue", false, options)?;
+    let models = &result.devices;
     let samples = &result.run.job_samples;
     let mut csv = String::from("device,model,kind,rays,seconds\n");
     for s in samples {
@@ -129,7 +97,7 @@ pub fn run(out: &Path, options: SweepOptions) -> Result<Calibration, HarnessErro
     let mut files = vec![PathBuf::from("calibration.csv")];
     let mut fits = Vec::new();
     for kind in JobKind::ALL {
-        let (chart, kind_fits) = chart(kind, samples, &models);
+        let (chart, kind_fits) = chart(kind, samples, models);
         for file in write_line_chart(&chart, &out.join(format!("calibration-{}", kind.label())))? {
             files.push(file.strip_prefix(out).unwrap_or(&file).to_owned());
         }

@@ -9,11 +9,17 @@ mod timelines;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use scenes::catalog::{SceneOptions, load_scene};
+use scenes::{BlockSet, Scene, Subdivision};
+use schedulers::platform::Overrides;
+
 use crate::error::HarnessError;
 use crate::output::write_atomically;
+use crate::run::{RunRequest, RunResult, in_pool, run_with_blocks};
 use crate::sweep::experiment::{Experiment, SHIPPED};
 use crate::sweep::record::RunRecord;
 use crate::sweep::{SweepOptions, run_experiment};
+use crate::tracer::shading::RenderSettings;
 
 /// One experiment's outcome.
 pub struct Finished {
@@ -56,8 +62,9 @@ pub fn reproduce(
         });
     }
     let start = Instant::now();
-    let mut timeline_files = timelines::draw(out, options)?;
-    let calibration = calibration::run(out, options)?;
+    let showcase = Showcase::new()?;
+    let mut timeline_files = timelines::draw(&showcase, out, options)?;
+    let calibration = calibration::run(&showcase, out, options)?;
     let timelines_wall_s = start.elapsed().as_secs_f64();
     let report = report::write(
         &finished,
@@ -76,4 +83,50 @@ pub fn reproduce(
     files.extend(timeline_files.iter().map(|p| out.join(p)));
     files.push(path);
     Ok(files)
+}
+
+/// The scene the timelines and the calibration run: the kitchen in 64 blocks, on the
+/// workstation with every GPU (GPU memories the platform's sixteenth of the scene).
+pub struct Showcase {
+    scene: Scene,
+    blocks: BlockSet,
+}
+
+impl Showcase {
+    /// Blocks of the kitchen.
+    pub const BLOCKS: usize = 64;
+
+    /// Loads the kitchen and cuts it.
+    fn new() -> Result<Self, HarnessError> {
+        let scene = load_scene("kitchen", &SceneOptions::default())?;
+        let blocks = BlockSet::build(&scene, Self::BLOCKS, Subdivision::KdTree)?;
+        Ok(Self { scene, blocks })
+    }
+
+    /// Runs one frame with a policy.
+    fn run(
+        &self,
+        settings: RenderSettings,
+        scheduler: &str,
+        record_spans: bool,
+        options: SweepOptions,
+    ) -> Result<RunResult, HarnessError> {
+        let request = RunRequest {
+            settings,
+            blocks: Self::BLOCKS,
+            subdivision: Subdivision::KdTree,
+            platform: "workstation".into(),
+            composition: Some("2cpu+4gpu".into()),
+            scheduler: scheduler.into(),
+            overrides: Overrides::default(),
+            noise: 0.0,
+            threads: options.threads,
+            kernel: Default::default(),
+            record_spans,
+            pages: false,
+        };
+        in_pool(options.threads, || {
+            run_with_blocks(&self.scene, &self.blocks, &request, 0.0)
+        })?
+    }
 }

@@ -240,10 +240,11 @@ impl<'v> Planner<'v> {
             .after(channel.transfer_time(bytes))
     }
 
-    /// Returns a lower bound on when `bytes` not yet on `memory` can be there.
-    fn inbound_bound(&self, memory: MemoryId, bytes: u64) -> SimTime {
+    /// Returns a lower bound on when `bytes` that leave for `memory` at `t` can be there: the
+    /// fastest single hop into it.
+    fn inbound_bound(&self, memory: MemoryId, t: SimTime, bytes: u64) -> SimTime {
         let (latency, bandwidth) = self.inbound[memory.0 as usize];
-        self.view.now.after(latency + bytes as f64 / bandwidth)
+        t.after(latency + bytes as f64 / bandwidth)
     }
 
     /// Returns when the block is on `memory` already or by a load in flight or on the
@@ -340,14 +341,13 @@ impl<'v> Planner<'v> {
                 })
                 .min()
                 .unwrap_or(SimTime::NEVER);
-            reach.max(self.inbound_bound(target, bytes))
+            reach.max(self.inbound_bound(target, self.view.now, bytes))
         });
         let mut bound = c.ready.max(block);
         for &(memory, bytes, from) in &c.rays_from {
             if memory != target {
-                let (latency, bandwidth) = self.inbound[target.0 as usize];
                 bound = bound
-                    .max(from.after(latency + bytes as f64 / bandwidth))
+                    .max(self.inbound_bound(target, from, bytes))
                     .max(self.static_bound(memory, from, target, bytes));
             }
         }
