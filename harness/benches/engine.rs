@@ -34,6 +34,7 @@ fn bench(c: &mut Criterion) {
         kernel: Default::default(),
         record_spans: false,
         pages: false,
+        progressive: false,
     };
     let blocks = BlockSet::build(&scene, request.blocks, request.subdivision).unwrap();
     let run = || run_with_blocks(&scene, &blocks, &request, 0.0).unwrap();

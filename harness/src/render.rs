@@ -44,6 +44,40 @@ pub struct RenderResult {
     pub summary: RenderSummary,
 }
 
+/// An in-core render: one BVH over the whole scene, path by path.
+pub struct InCore {
+    /// The accumulated image.
+    pub film: Film,
+    /// Ray counters.
+    pub stats: RayStats,
+    /// Bytes of the whole-scene block.
+    pub scene_bytes: u64,
+    /// Wall seconds to build the whole-scene BVH.
+    pub build_s: f64,
+    /// Wall seconds of the render.
+    pub wall_s: f64,
+}
+
+/// Renders `scene` in core on the current rayon pool (the reference the blocked execution
+/// is checked against, and the reference image of RMSE measurements).
+pub fn in_core(scene: &Scene, settings: RenderSettings) -> InCore {
+    let build_start = Instant::now();
+    let all: Vec<u32> = (0..scene.triangles.len() as u32).collect();
+    let whole = SceneBlock::build(BlockId(0), scene, &all);
+    let build_s = build_start.elapsed().as_secs_f64();
+    let lights = LightSet::new(scene);
+    let shading = ShadingContext::new(scene, &lights, settings);
+    let start = Instant::now();
+    let (film, stats) = render_in_core(&shading, &whole);
+    InCore {
+        film,
+        stats,
+        scene_bytes: whole.byte_size(),
+        build_s,
+        wall_s: start.elapsed().as_secs_f64(),
+    }
+}
+
 /// Renders `scene`, checks that no ray was lost, and summarises the run. `scene_s` is the time
 /// it took to get the scene, for the summary.
 pub fn render_scene(
@@ -74,6 +108,7 @@ pub fn render_scene(
                     kernel: request.kernel,
                     record_spans: false,
                     pages: false,
+                    progressive: false,
                 },
             )?;
             let s = &run.summary;
@@ -89,22 +124,15 @@ pub fn render_scene(
             )
         }
         None => in_pool(request.threads, || {
-            let build_start = Instant::now();
-            let all: Vec<u32> = (0..scene.triangles.len() as u32).collect();
-            let whole = SceneBlock::build(BlockId(0), scene, &all);
-            let build_s = build_start.elapsed().as_secs_f64();
-            let lights = LightSet::new(scene);
-            let shading = ShadingContext::new(scene, &lights, settings);
-            let start = Instant::now();
-            let (film, stats) = render_in_core(&shading, &whole);
+            let r = in_core(scene, settings);
             (
-                film,
-                stats,
+                r.film,
+                r.stats,
                 1,
                 "none".to_owned(),
-                whole.byte_size(),
-                build_s,
-                start.elapsed().as_secs_f64(),
+                r.scene_bytes,
+                r.build_s,
+                r.wall_s,
             )
         })?,
     };

@@ -7,7 +7,7 @@ use scenes::{BlockSet, LightSet, Scene, Subdivision};
 use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 use serde::Serialize;
 
-use crate::engine::{EngineRun, EngineSetup, simulate};
+use crate::engine::{EngineRun, EngineSetup, JobSample, simulate};
 use crate::error::HarnessError;
 use crate::kernel_choice::KernelChoice;
 use crate::tracer::jobs::JobContext;
@@ -41,6 +41,8 @@ pub struct RunRequest {
     pub record_spans: bool,
     /// Fixed-size pages: every block occupies and moves as many bytes as the largest.
     pub pages: bool,
+    /// Progressive passes of one sample each, the next started when the last ends.
+    pub progressive: bool,
 }
 
 /// A finished run.
@@ -86,6 +88,8 @@ pub struct RunSummary {
     pub height: u32,
     /// Noise on job durations.
     pub noise: f64,
+    /// Progressive passes of one sample each.
+    pub progressive: bool,
     /// The intersection kernel (`cpu`, `wgpu`).
     pub kernel: String,
     /// Simulated frame time in seconds, AdditiveCompose included.
@@ -133,6 +137,11 @@ pub struct RunSummary {
     pub lower_bound_s: f64,
     /// `lower_bound_s / frame_time_s`: how close the schedule came to the bound.
     pub efficiency: f64,
+    /// The timing model's mean relative error over the E-jobs run: the mean of
+    /// |predicted - simulated| / simulated, each prediction made when its job started.
+    pub timing_model_error: f64,
+    /// With progressive passes, the simulated second each pass's last ray finished.
+    pub pass_end_s: Vec<f64>,
     /// The policy's own figures (for `gmb-predict`: its prediction misses), by name.
     #[serde(flatten)]
     pub scheduler_figures: BTreeMap<String, f64>,
@@ -224,6 +233,16 @@ fn io_bound(instance: &PlatformInstance, used_bytes: u64) -> f64 {
     }
 }
 
+/// Returns the mean relative error of the jobs' predicted durations (0 without jobs).
+fn timing_model_error(samples: &[JobSample]) -> f64 {
+    let errors: Vec<f64> = samples
+        .iter()
+        .filter(|s| s.seconds > 0.0)
+        .map(|s| (s.predicted_seconds - s.seconds).abs() / s.seconds)
+        .collect();
+    errors.iter().sum::<f64>() / errors.len().max(1) as f64
+}
+
 /// Returns the bytes each block occupies and moves: its own, or with `pages` the largest
 /// block's (fixed-size pages, as a paging system would store them).
 pub fn wire_bytes(blocks: &BlockSet, pages: bool) -> Vec<u64> {
@@ -270,6 +289,7 @@ pub fn run_with_blocks(
         noise_seed: request.settings.seed,
         record_spans: request.record_spans,
         block_bytes,
+        progressive: request.progressive,
     })?;
     let wall_s = start.elapsed().as_secs_f64();
     let stats = &run.stats;
@@ -292,6 +312,7 @@ pub fn run_with_blocks(
         width: settings.width,
         height: settings.height,
         noise: request.noise,
+        progressive: request.progressive,
         kernel: kernel.name().to_owned(),
         frame_time_s,
         compose_s: run.compose_s,
@@ -319,6 +340,8 @@ pub fn run_with_blocks(
             .then(|| run.hidden_transfer_s / run.job_transfer_s),
         lower_bound_s,
         efficiency: lower_bound_s / frame_time_s.max(1e-12),
+        timing_model_error: timing_model_error(&run.job_samples),
+        pass_end_s: run.passes.iter().map(|p| p.time_s).collect(),
         scheduler_figures: run
             .scheduler_figures
             .iter()

@@ -97,6 +97,7 @@ fn check_policies_on(scene: &Scene) {
                 kernel: Default::default(),
                 record_spans: false,
                 pages: false,
+                progressive: false,
             };
             let what = format!("{} on {} with {label}", policy.name, scene.name);
             match harness::run::in_pool(Some(2), || run_with_blocks(scene, &blocks, &request, 0.0))

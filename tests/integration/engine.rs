@@ -33,6 +33,7 @@ fn request(platform: &str, composition: Option<String>, overrides: Overrides) ->
         kernel: Default::default(),
         record_spans: false,
         pages: false,
+        progressive: false,
     }
 }
 
@@ -171,6 +172,7 @@ fn simulate_policy(
         noise_seed: 0,
         record_spans: false,
         block_bytes: harness::run::wire_bytes(&blocks, false),
+        progressive: false,
     })
 }
 

@@ -32,6 +32,7 @@ fn gmb_predict_reports_its_misses_and_its_prefetches() {
         kernel: Default::default(),
         record_spans: false,
         pages: false,
+        progressive: false,
     };
     let run = harness::run::in_pool(Some(2), || run_with_blocks(&atrium, &blocks, &request, 0.0))
         .unwrap()

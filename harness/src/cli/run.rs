@@ -43,6 +43,10 @@ pub struct RunArgs {
     /// Fixed-size pages: every block occupies and moves as many bytes as the largest.
     #[arg(long)]
     pages: bool,
+    /// Progressive passes: one sample at a time, the next started when the last one's rays
+    /// are done (the summary's `pass_end_s` gives when each ended).
+    #[arg(long)]
+    progressive: bool,
     /// Relative standard deviation of seeded noise on job durations (0: exact).
     #[arg(long, default_value_t = 0.0)]
     noise: f64,
@@ -100,6 +104,7 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         kernel: args.scene.kernel,
         record_spans: args.trace.is_some(),
         pages: args.pages,
+        progressive: args.progressive,
     };
     let result = run_scene(&scene, &request)?;
     let s = &result.summary;

@@ -13,6 +13,7 @@
 //! nothing to do while jobs wait or when new jobs have arrived.
 
 mod events;
+mod passes;
 mod prefetch;
 pub mod state;
 pub mod trace;
@@ -30,11 +31,10 @@ use schedulers::{
 
 use crate::error::HarnessError;
 use crate::tracer::film::Film;
-use crate::tracer::jobs::{
-    JobContext, JobOutput, camera_rays, ray_intersect, shadow_ray_intersect,
-};
+use crate::tracer::jobs::{JobContext, JobOutput, ray_intersect, shadow_ray_intersect};
 use crate::tracer::stats::RayStats;
 use events::{Event, EventQueue};
+pub use passes::PassSample;
 use state::{Chunk, DeviceRuntime, FilmTransfer, Items, Job, Planned, Running, Transfer};
 use trace::Span;
 
@@ -57,6 +57,10 @@ pub struct EngineSetup<'a> {
     pub record_spans: bool,
     /// Bytes each block occupies in a memory and moves over a channel, by block id.
     pub block_bytes: Vec<u64>,
+    /// Progressive passes: each sample's camera rays are created when the previous sample's
+    /// rays have all finished, and the image is kept at the end of every pass. Otherwise
+    /// every sample's camera rays are created at time zero.
+    pub progressive: bool,
 }
 
 /// What a simulated run measured.
@@ -104,6 +108,8 @@ pub struct EngineRun {
     pub job_wall_s: f64,
     /// Every job run: device index, kind, rays and simulated seconds (for calibration).
     pub job_samples: Vec<JobSample>,
+    /// With progressive passes, each pass as it ended; otherwise empty.
+    pub passes: Vec<PassSample>,
     /// Track names (devices, then media), for traces.
     pub tracks: Vec<String>,
     /// Spans, if recorded.
@@ -121,6 +127,8 @@ pub struct JobSample {
     pub rays: u64,
     /// Its simulated duration in seconds.
     pub seconds: f64,
+    /// The duration the timing model predicted when the job started, in seconds.
+    pub predicted_seconds: f64,
 }
 
 /// Runs one frame.
@@ -163,6 +171,10 @@ struct Engine<'a> {
     hidden_transfer_s: f64,
     used_blocks: Vec<bool>,
     job_samples: Vec<JobSample>,
+    progressive: bool,
+    /// Samples whose camera rays have been created.
+    passes_created: u32,
+    passes: Vec<PassSample>,
     jobs_run: u64,
     scheduler_wall_s: f64,
     kernel_wall_s: f64,
@@ -222,21 +234,15 @@ impl<'a> Engine<'a> {
             hidden_transfer_s: 0.0,
             used_blocks: vec![false; blocks],
             job_samples: Vec::new(),
+            progressive: setup.progressive,
+            passes_created: 0,
+            passes: Vec::new(),
             jobs_run: 0,
             scheduler_wall_s: 0.0,
             kernel_wall_s: 0.0,
             job_wall_s: 0.0,
             tracks,
             spans: Vec::new(),
-        }
-    }
-
-    /// The client creates every sample's camera rays at time zero, on its memory.
-    fn create_camera_rays(&mut self) {
-        let client = self.platform.dcg.client;
-        for sample in 0..self.ctx.shading.settings.spp {
-            let output = camera_rays(&self.ctx, sample);
-            self.deliver(output, client, None);
         }
     }
 
@@ -381,7 +387,7 @@ impl<'a> Engine<'a> {
     }
 
     fn run(&mut self) -> Result<(), HarnessError> {
-        self.create_camera_rays();
+        self.create_first_passes();
         loop {
             self.advance()?;
             let idle = self
@@ -395,6 +401,9 @@ impl<'a> Engine<'a> {
                 self.advance()?;
             }
             if self.compose_started.is_none() && self.drained() {
+                if self.next_pass() {
+                    continue;
+                }
                 self.start_compose();
                 self.advance()?;
             }
@@ -1101,10 +1110,10 @@ impl<'a> Engine<'a> {
         if let Some(since) = rt.waiting_since.take() {
             rt.stall_s += (self.now - since).secs();
         }
-        rt.estimated_end = self.now.after(
-            self.timing
-                .exec(device.id, view.kind, view.block, view.rays),
-        );
+        let predicted = self
+            .timing
+            .exec(device.id, view.kind, view.block, view.rays);
+        rt.estimated_end = self.now.after(predicted);
         self.span(
             d,
             || format!("{} b{}", view.kind.label(), view.block.0),
@@ -1116,6 +1125,7 @@ impl<'a> Engine<'a> {
             output,
             start: self.now,
             end,
+            predicted,
             pins: std::mem::take(&mut planned.pins),
         });
         self.events.push(end, Event::JobEnd(device.id));
@@ -1135,6 +1145,7 @@ impl<'a> Engine<'a> {
             kind: running.view.kind,
             rays: running.view.rays,
             seconds,
+            predicted_seconds: running.predicted,
         });
         self.timing.observe(
             device.id,
@@ -1251,6 +1262,7 @@ impl<'a> Engine<'a> {
             kernel_wall_s: self.kernel_wall_s,
             job_wall_s: self.job_wall_s,
             job_samples: self.job_samples,
+            passes: self.passes,
             film: self.client_film,
             stats: self.stats,
             tracks: self.tracks,

@@ -198,6 +198,8 @@ pub struct Running {
     pub start: SimTime,
     /// When it ends.
     pub end: SimTime,
+    /// The duration the timing model predicted at its start, seconds.
+    pub predicted: f64,
     /// The pins it holds.
     pub pins: Vec<(MemoryId, BlockId)>,
 }

@@ -2,10 +2,10 @@
 //! timeline of one run of each policy, and `REPORT.md`, which shows the plots and sets the
 //! paper's figures beside ours.
 
-mod calibration;
 mod report;
 mod timelines;
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -18,6 +18,7 @@ use crate::output::write_atomically;
 use crate::run::{RunRequest, RunResult, in_pool, run_with_blocks};
 use crate::sweep::experiment::{Experiment, SHIPPED};
 use crate::sweep::record::RunRecord;
+use crate::sweep::tables::DetailRow;
 use crate::sweep::{SweepOptions, run_experiment};
 use crate::tracer::shading::RenderSettings;
 
@@ -27,6 +28,8 @@ pub struct Finished {
     pub experiment: Experiment,
     /// Its rows.
     pub records: Vec<RunRecord>,
+    /// Its detail tables' rows, by table name.
+    pub tables: BTreeMap<String, Vec<DetailRow>>,
     /// Its files, relative to the output directory.
     pub files: Vec<PathBuf>,
     /// Wall seconds it took.
@@ -57,23 +60,16 @@ pub fn reproduce(
                 .map(|f| f.strip_prefix(out).unwrap_or(f).to_owned())
                 .collect(),
             records: outcome.records,
+            tables: outcome.tables,
             wall_s: start.elapsed().as_secs_f64(),
             experiment,
         });
     }
     let start = Instant::now();
     let showcase = Showcase::new()?;
-    let mut timeline_files = timelines::draw(&showcase, out, options)?;
-    let calibration = calibration::run(&showcase, out, options)?;
+    let timeline_files = timelines::draw(&showcase, out, options)?;
     let timelines_wall_s = start.elapsed().as_secs_f64();
-    let report = report::write(
-        &finished,
-        &timeline_files,
-        &calibration,
-        timelines_wall_s,
-        quick,
-    );
-    timeline_files.extend(calibration.files.iter().cloned());
+    let report = report::write(&finished, &timeline_files, timelines_wall_s, quick);
     let path = out.join("REPORT.md");
     write_atomically(&path, report.as_bytes())?;
     let mut files: Vec<PathBuf> = finished
@@ -85,7 +81,7 @@ pub fn reproduce(
     Ok(files)
 }
 
-/// The scene the timelines and the calibration run: the kitchen in 64 blocks, on the
+/// The scene the timelines run: the kitchen in 64 blocks, on the
 /// workstation with every GPU (GPU memories the platform's sixteenth of the scene).
 pub struct Showcase {
     scene: Scene,
@@ -124,6 +120,7 @@ impl Showcase {
             kernel: Default::default(),
             record_spans,
             pages: false,
+            progressive: false,
         };
         in_pool(options.threads, || {
             run_with_blocks(&self.scene, &self.blocks, &request, 0.0)

@@ -4,16 +4,18 @@
 use std::fmt::Write as _;
 use std::path::PathBuf;
 
+use std::collections::BTreeMap;
+
 use super::Finished;
-use super::calibration::Calibration;
+use crate::sweep::fit::{Fit, fit};
 use crate::sweep::plots::mean_and_interval;
 use crate::sweep::record::RunRecord;
+use crate::sweep::tables::DetailRow;
 
 /// Returns the report of the finished experiments.
 pub fn write(
     finished: &[Finished],
     timelines: &[PathBuf],
-    calibration: &Calibration,
     timelines_wall_s: f64,
     quick: bool,
 ) -> String {
@@ -48,8 +50,8 @@ pub fn write(
     }
     let _ = writeln!(
         md,
-        "| timelines and calibration | {} | 0 | {timelines_wall_s:.0} |\n",
-        schedulers::registry::POLICIES.len() + 1
+        "| timelines | {} | 0 | {timelines_wall_s:.0} |\n",
+        schedulers::registry::POLICIES.len()
     );
     for f in finished {
         section(&mut md, f);
@@ -67,44 +69,11 @@ pub fn write(
     {
         let _ = writeln!(md, "![{}]({})\n", file.display(), file.display());
     }
-    let _ = writeln!(md, "## calibration\n");
-    let _ = writeln!(
-        md,
-        "**Paper (Fig. 2):** job time grows linearly with the size of the ray queue, which fits \
-         its timing model. **Ours:** every job of one run (work-queue, kitchen on the \
-         workstation with every GPU, 128x128, 2 spp), its simulated time against its rays, and \
-         the least-squares line per device model; CSV: [`calibration.csv`](calibration.csv).\n"
-    );
-    for file in calibration
-        .files
-        .iter()
-        .filter(|f| f.extension().is_some_and(|e| e == "png"))
-    {
-        let _ = writeln!(md, "![{}]({})\n", file.display(), file.display());
-    }
-    let _ = writeln!(
-        md,
-        "| device model | job kind | TSetup (us) | per ray (ns) | R2 | jobs |\n|---|---|---|---|---|---|"
-    );
-    for (model, kind, f) in &calibration.fits {
-        let _ = writeln!(
-            md,
-            "| {model} | {} | {:.1} | {:.2} | {:.3} | {} |",
-            kind.label(),
-            f.setup_s * 1e6,
-            f.per_ray_s * 1e9,
-            f.r2,
-            f.jobs
-        );
-    }
-    let _ = writeln!(md);
     let _ = writeln!(md, "## Not measured yet\n");
     let _ = writeln!(
         md,
-        "Speed against accuracy (image error against simulated time from progressive \
-         passes, and throughput against the timing model's prediction error) has no \
-         experiment in this version, and calibration on this machine's real devices waits for \
-         live mode; they are stated here rather than left out."
+        "Calibration on this machine's real devices, and the simulator's error against them, \
+         wait for live mode; they are stated here rather than left out."
     );
     md
 }
@@ -113,10 +82,18 @@ pub fn write(
 fn section(md: &mut String, f: &Finished) {
     let e = &f.experiment;
     let _ = writeln!(md, "## {}\n\n{}\n", e.name, e.description);
+    let csvs: Vec<String> = std::iter::once(format!("{}.csv", e.name))
+        .chain(e.tables.iter().map(|t| format!("{}-{t}.csv", e.name)))
+        .map(|c| format!("[`{c}`]({c})"))
+        .collect();
     let _ = writeln!(
         md,
-        "Frame {}x{}, {} spp, {} blocks; CSV: [`{}.csv`]({}.csv).\n",
-        e.render.width, e.render.height, e.render.spp, e.render.blocks, e.name, e.name
+        "Frame {}x{}, {} spp, {} blocks; CSV: {}.\n",
+        e.render.width,
+        e.render.height,
+        e.render.spp,
+        e.render.blocks,
+        csvs.join(", ")
     );
     for file in f
         .files
@@ -129,13 +106,30 @@ fn section(md: &mut String, f: &Finished) {
     match e.name.as_str() {
         "fig1-workstation" => fig1(md, &ok),
         "cluster-scaling" => scaling(md, &ok),
-        "bounces" => bounces(md, &ok),
+        "bounces" => bounces(md, &ok, table(f, "bounces")),
         "prediction" => prediction(md, &ok),
         "stability" => stability(md, &ok),
         "latency-hiding" => latency(md, &ok),
         "efficiency" => efficiency(md, &ok),
+        "calibration" => calibration(md, table(f, "jobs")),
+        "speed-accuracy" => speed_accuracy(md, &ok, table(f, "passes")),
         _ => {}
     }
+}
+
+/// Returns an experiment's rows of a detail table (none if it wrote no such table).
+fn table<'a>(f: &'a Finished, name: &str) -> &'a [DetailRow] {
+    f.tables.get(name).map_or(&[], Vec::as_slice)
+}
+
+/// Returns a detail row's column as text.
+fn cell(row: &DetailRow, column: &str) -> String {
+    row.text(column).unwrap_or_default()
+}
+
+/// Returns a detail row's column as a number (NaN when it is not one).
+fn value(row: &DetailRow, column: &str) -> f64 {
+    row.number(column).unwrap_or(f64::NAN)
 }
 
 /// Returns the mean of a column over the rows that `keep` selects, if any has a value.
@@ -265,7 +259,7 @@ fn scaling(md: &mut String, rows: &[&RunRecord]) {
     let _ = writeln!(md);
 }
 
-fn bounces(md: &mut String, rows: &[&RunRecord]) {
+fn bounces(md: &mut String, rows: &[&RunRecord], per_bounce: &[DetailRow]) {
     let _ = writeln!(
         md,
         "**Paper (Fig. 4):** throughput falls as paths grow longer and rays less coherent; \
@@ -296,9 +290,122 @@ fn bounces(md: &mut String, rows: &[&RunRecord]) {
         .collect();
     let _ = writeln!(
         md,
-        "- depth {last} over depth {first}: {}.\n",
+        "- depth {last} over depth {first}: {}.",
         list.join(", ")
     );
+    // Per bounce, at the longest path length: rays created at each bounce, as a share of the
+    // camera rays (the same for every policy: the same rays).
+    let policy = per_bounce.first().map(|r| cell(r, "scheduler"));
+    let longest: Vec<&DetailRow> = per_bounce
+        .iter()
+        .filter(|r| cell(r, "depth") == *last && Some(cell(r, "scheduler")) == policy)
+        .collect();
+    if let Some(camera) = longest.first().map(|r| value(r, "rays")) {
+        let shares: Vec<String> = longest
+            .iter()
+            .map(|r| {
+                format!(
+                    "{} {:.0}%",
+                    cell(r, "bounce"),
+                    100.0 * value(r, "rays") / camera
+                )
+            })
+            .collect();
+        let _ = writeln!(
+            md,
+            "- rays (radiance and shadow) created at each bounce at depth {last}, against bounce 0: {}. \
+             Throughput per bounce is each bounce's rays over the frame time \
+             ([`bounces-bounces.csv`](bounces-bounces.csv)).",
+            shares.join(", ")
+        );
+    }
+    let _ = writeln!(md);
+}
+
+fn calibration(md: &mut String, jobs: &[DetailRow]) {
+    let _ = writeln!(
+        md,
+        "**Paper (Fig. 2):** job time grows linearly with the size of the ray queue, which fits \
+         its timing model. **Ours:** every job's simulated time against its rays, and the \
+         least-squares line per device model and job kind:\n"
+    );
+    let mut points: BTreeMap<(String, String), Vec<(f64, f64)>> = BTreeMap::new();
+    for row in jobs {
+        points
+            .entry((cell(row, "model"), cell(row, "kind")))
+            .or_default()
+            .push((value(row, "rays"), value(row, "seconds")));
+    }
+    let _ = writeln!(
+        md,
+        "| device model | job kind | TSetup (us) | per ray (ns) | R2 | jobs |\n|---|---|---|---|---|---|"
+    );
+    for ((model, kind), points) in &points {
+        let Fit {
+            intercept,
+            slope,
+            r2,
+            points,
+        } = fit(points);
+        let _ = writeln!(
+            md,
+            "| {model} | {kind} | {:.1} | {:.2} | {r2:.3} | {points} |",
+            intercept * 1e6,
+            slope * 1e9
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nIn simulate mode a job's time is its device model's cost of the kernel's work \
+         (nodes and triangles), so the scatter is how far rays stand in for work.\n"
+    );
+}
+
+fn speed_accuracy(md: &mut String, rows: &[&RunRecord], passes: &[DetailRow]) {
+    let _ = writeln!(
+        md,
+        "**Paper:** not measured there. **Ours:** with progressive passes every policy renders \
+         the same samples, so each pass has the same RMSE under every policy; the policies \
+         differ in when they reach it. Simulated time to finish the last pass, with its RMSE \
+         against the reference:\n"
+    );
+    let mut last: Vec<(String, f64, f64)> = Vec::new();
+    for row in passes.iter().filter(|r| cell(r, "seed") == "1") {
+        let (policy, t, e) = (
+            cell(row, "scheduler"),
+            value(row, "time_s"),
+            value(row, "rmse"),
+        );
+        match last.iter_mut().find(|(p, _, _)| *p == policy) {
+            Some(entry) => *entry = (policy, t, e),
+            None => last.push((policy, t, e)),
+        }
+    }
+    last.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let list: Vec<String> = last
+        .iter()
+        .map(|(p, t, e)| format!("{p} {t:.3} s (RMSE {e:.4})"))
+        .collect();
+    let _ = writeln!(md, "- {}.\n", list.join(", "));
+    let _ = writeln!(
+        md,
+        "Throughput as noise on job durations grows: the timing model's mean relative error \
+         (over the policies' runs) and each policy's throughput, mean over seeds. A noisy \
+         duration is clamped at 5% of the exact one, so at high noise a few jobs that run far \
+         faster than predicted weigh heavily in the mean relative error:\n"
+    );
+    let fixed: Vec<&RunRecord> = rows.iter().copied().filter(|r| !r.progressive).collect();
+    for noise in distinct(&fixed, "noise") {
+        let at = |r: &RunRecord| r.text("noise").as_deref() == Some(noise.as_str());
+        let error = mean(&fixed, at, "timing_model_error").unwrap_or(f64::NAN);
+        let _ = writeln!(
+            md,
+            "- noise {noise} (model error {:.0}%): {}",
+            error * 100.0,
+            ranked_list(&ranking(&fixed, at))
+        );
+    }
+    let _ = writeln!(md);
 }
 
 fn prediction(md: &mut String, rows: &[&RunRecord]) {

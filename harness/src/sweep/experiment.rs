@@ -10,10 +10,11 @@ use scenes::Subdivision;
 use schedulers::platform::Platform;
 use serde::Deserialize;
 
+use super::tables::TableKind;
 use crate::error::HarnessError;
 
 /// The experiments shipped with the harness, with their files.
-pub const SHIPPED: [(&str, &str); 7] = [
+pub const SHIPPED: [(&str, &str); 9] = [
     (
         "fig1-workstation",
         include_str!("../../experiments/fig1-workstation.toml"),
@@ -39,6 +40,14 @@ pub const SHIPPED: [(&str, &str); 7] = [
         "efficiency",
         include_str!("../../experiments/efficiency.toml"),
     ),
+    (
+        "calibration",
+        include_str!("../../experiments/calibration.toml"),
+    ),
+    (
+        "speed-accuracy",
+        include_str!("../../experiments/speed-accuracy.toml"),
+    ),
 ];
 
 /// An experiment file.
@@ -55,6 +64,10 @@ pub struct Experiment {
     /// The grids: a run for every combination of each grid's values, grid after grid.
     #[serde(rename = "grid")]
     pub grids: Vec<Grid>,
+    /// Detail tables written beside the runs (`jobs`, `passes`, `bounces`), each as
+    /// `<name>-<table>.csv`.
+    #[serde(default)]
+    pub tables: Vec<String>,
     /// Plots drawn from the rows.
     #[serde(default, rename = "plot")]
     pub plots: Vec<PlotSpec>,
@@ -99,6 +112,10 @@ pub struct Frame {
     /// Layout seed of the procedural scenes.
     #[serde(default = "first_seed")]
     pub scene_seed: u64,
+    /// Samples per pixel of a reference image (in core, its own seed) that each run's image
+    /// and each progressive pass is measured against (RMSE); none when absent.
+    #[serde(default)]
+    pub reference_spp: Option<u32>,
 }
 
 fn first_seed() -> u64 {
@@ -142,8 +159,13 @@ pub struct Grid {
     /// Fixed-size pages (every block counted at the largest block's bytes), or exact sizes.
     #[serde(default = "exact_sizes")]
     pub pages: Vec<bool>,
+    /// Progressive passes of one sample each (the `passes` table records them), or every
+    /// sample's rays at once.
+    #[serde(default = "exact_sizes")]
+    pub progressive: Vec<bool>,
 }
 
+/// `[false]`: the default of a switch.
 fn exact_sizes() -> Vec<bool> {
     vec![false]
 }
@@ -164,9 +186,18 @@ pub struct PlotSpec {
     pub file: String,
     /// Title.
     pub title: String,
-    /// `line` or `bars`.
+    /// The rows: `runs` (one per run), or a detail table the experiment writes.
+    #[serde(default = "runs")]
+    pub table: String,
+    /// `line` (the mean of each x's rows, with a 95% interval), `bars` (the mean), `curve`
+    /// (every row a point, joined in x order: one run per series) or `points` (every row a
+    /// point, not joined).
     #[serde(default = "line")]
     pub kind: String,
+    /// With `points`: each series' least-squares line, its intercept, slope and R^2 in the
+    /// legend.
+    #[serde(default)]
+    pub fit: bool,
     /// The column on the x axis.
     pub x: String,
     /// The column on the y axis (its mean over seeds, with a 95% interval).
@@ -192,6 +223,13 @@ pub struct PlotSpec {
 fn line() -> String {
     "line".into()
 }
+
+fn runs() -> String {
+    "runs".into()
+}
+
+/// The kinds of plot.
+const PLOT_KINDS: [&str; 4] = ["line", "bars", "curve", "points"];
 
 fn one() -> f64 {
     1.0
@@ -260,42 +298,85 @@ impl Experiment {
             ));
         }
         let r = &self.render;
-        if r.width == 0 || r.height == 0 || r.spp == 0 || r.blocks == 0 {
+        if r.width == 0
+            || r.height == 0
+            || r.spp == 0
+            || r.blocks == 0
+            || r.reference_spp == Some(0)
+        {
             return Err(field(
                 "render",
-                "width, height, spp and blocks must be positive".into(),
+                "width, height, spp, blocks and reference_spp must be positive".into(),
             ));
         }
+        for (i, table) in self.tables.iter().enumerate() {
+            if TableKind::parse(table).is_none() {
+                let known: Vec<&str> = TableKind::ALL.iter().map(|k| k.name()).collect();
+                return Err(field(
+                    &format!("tables[{i}]"),
+                    format!("unknown table `{table}`; tables: {}", known.join(", ")),
+                ));
+            }
+        }
         for (i, plot) in self.plots.iter().enumerate() {
-            for (what, column) in [("x", &plot.x), ("y", &plot.y), ("series", &plot.series)] {
-                if !super::record::COLUMNS.contains(&column.as_str()) {
+            self.check_plot(source, i, plot)?;
+        }
+        Ok(())
+    }
+
+    /// Checks a plot's table, kind and columns.
+    fn check_plot(&self, source: &str, i: usize, plot: &PlotSpec) -> Result<(), HarnessError> {
+        let field =
+            |f: &str, message: String| bad(source, format!("field `plot[{i}].{f}`: {message}"));
+        let columns: Vec<&str> = if plot.table == "runs" {
+            super::record::COLUMNS.to_vec()
+        } else {
+            match TableKind::parse(&plot.table) {
+                Some(kind) if self.tables.contains(&plot.table) => kind.columns(),
+                _ => {
                     return Err(field(
-                        &format!("plot[{i}].{what}"),
+                        "table",
                         format!(
-                            "unknown column `{column}`; columns: {}",
-                            super::record::COLUMNS.join(", ")
+                            "`{}` is not `runs` or a table of `tables` ({})",
+                            plot.table,
+                            self.tables.join(", ")
                         ),
                     ));
                 }
             }
-            if let Some(column) = plot
-                .filter
-                .keys()
-                .find(|c| !super::record::COLUMNS.contains(&c.as_str()))
-            {
+        };
+        let named = [("x", &plot.x), ("y", &plot.y), ("series", &plot.series)];
+        let filtered = plot.filter.keys().map(|c| ("where", c));
+        for (what, column) in named.into_iter().chain(filtered) {
+            if !columns.contains(&column.as_str()) {
                 return Err(field(
-                    &format!("plot[{i}].where"),
-                    format!("unknown column `{column}`"),
-                ));
-            }
-            if plot.kind != "line" && plot.kind != "bars" {
-                return Err(field(
-                    &format!("plot[{i}].kind"),
-                    format!("`{}` is not line or bars", plot.kind),
+                    what,
+                    format!(
+                        "unknown column `{column}` of table `{}`; its columns: {}",
+                        plot.table,
+                        columns.join(", ")
+                    ),
                 ));
             }
         }
+        if !PLOT_KINDS.contains(&plot.kind.as_str()) {
+            return Err(field(
+                "kind",
+                format!("`{}` is not one of {}", plot.kind, PLOT_KINDS.join(", ")),
+            ));
+        }
+        if plot.fit && plot.kind != "points" {
+            return Err(field("fit", "a fit needs kind = \"points\"".into()));
+        }
         Ok(())
+    }
+
+    /// Returns the detail tables the experiment writes.
+    pub fn table_kinds(&self) -> Vec<TableKind> {
+        self.tables
+            .iter()
+            .map(|t| TableKind::parse(t).expect("checked when parsed"))
+            .collect()
     }
 
     /// Returns the experiment at its full size.
@@ -372,6 +453,7 @@ fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessErro
         ("grid.seeds", grid.seeds.is_empty()),
         ("grid.noise", grid.noise.is_empty()),
         ("grid.pages", grid.pages.is_empty()),
+        ("grid.progressive", grid.progressive.is_empty()),
     ];
     if let Some((name, _)) = empty.iter().find(|(_, e)| *e) {
         return Err(field(name, "needs at least one value".into()));

@@ -32,6 +32,8 @@ pub struct RunSpec {
     pub noise: f64,
     /// Fixed-size pages.
     pub pages: bool,
+    /// Progressive passes of one sample each.
+    pub progressive: bool,
 }
 
 impl RunSpec {
@@ -82,7 +84,7 @@ pub fn runs(experiment: &Experiment) -> Result<Vec<RunSpec>, HarnessError> {
 }
 
 /// Returns the runs of one grid, scene by scene, then platform, composition, scheduler,
-/// depth, seed, GPU memory, main memory, LAN, noise and pages.
+/// depth, seed, GPU memory, main memory, LAN, noise, pages and progressive passes.
 fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, HarnessError> {
     let r = &experiment.render;
     let base = RunSpec {
@@ -103,6 +105,7 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         lan_mb_s: None,
         noise: 0.0,
         pages: false,
+        progressive: false,
     };
     let schedulers: Vec<String> = if grid.schedulers.iter().any(|s| s == "all") {
         POLICIES.iter().map(|p| p.name.to_owned()).collect()
@@ -145,5 +148,10 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         |r, v| r.lan_mb_s = v,
     )?;
     let runs = expand(runs, |_| Ok(grid.noise.clone()), |r, v| r.noise = v)?;
-    expand(runs, |_| Ok(grid.pages.clone()), |r, v| r.pages = v)
+    let runs = expand(runs, |_| Ok(grid.pages.clone()), |r, v| r.pages = v)?;
+    expand(
+        runs,
+        |_| Ok(grid.progressive.clone()),
+        |r, v| r.progressive = v,
+    )
 }

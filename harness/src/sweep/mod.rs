@@ -7,14 +7,17 @@
 //! row with its `status`, not the end of the sweep: stability experiments look for those.
 
 pub mod experiment;
+pub mod fit;
 pub mod grid;
 pub(crate) mod plots;
 pub mod record;
+pub mod tables;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
+use glam::Vec3;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use scenes::catalog::{SceneOptions, load_scene};
@@ -26,6 +29,7 @@ use crate::run::{RunRequest, run_with_blocks};
 use experiment::Experiment;
 use grid::RunSpec;
 use record::RunRecord;
+use tables::{DetailRow, TableKind};
 
 /// How to run a sweep.
 #[derive(Clone, Copy, Debug)]
@@ -41,15 +45,25 @@ pub struct SweepOptions {
 pub struct SweepOutcome {
     /// One row per run, in the grid's order.
     pub records: Vec<RunRecord>,
-    /// The files written: the CSV, then the plots.
+    /// The detail tables' rows by table name, in the grid's order.
+    pub tables: BTreeMap<String, Vec<DetailRow>>,
+    /// The files written: the CSVs, then the plots.
     pub files: Vec<PathBuf>,
 }
 
-/// A scene ready to run: loaded, cut into blocks, and how long the cut took.
+/// A scene ready to run: loaded, cut into blocks, how long the cut took, and its reference
+/// images by depth when the experiment has a reference.
 struct Prepared {
     scene: Scene,
     blocks: BlockSet,
     build_wall_s: f64,
+    references: BTreeMap<u32, Vec<Vec3>>,
+}
+
+/// What one run gave: its row and its rows of each detail table.
+struct Ran {
+    record: RunRecord,
+    details: Vec<Vec<DetailRow>>,
 }
 
 /// Runs the experiment and writes `out/<name>.csv` and its plots.
@@ -63,25 +77,44 @@ pub fn run_experiment(
         path: out.to_owned(),
         message: e.to_string(),
     })?;
-    let records = crate::run::in_pool(options.threads, || -> Result<_, HarnessError> {
+    let ran = crate::run::in_pool(options.threads, || -> Result<_, HarnessError> {
         let prepared = prepare(experiment, &specs)?;
         let bar = progress_bar(&experiment.name, specs.len(), options.progress);
-        let records: Vec<RunRecord> = specs
+        let ran: Vec<Ran> = specs
             .par_iter()
             .map(|spec| {
-                let record = run_one(experiment, &prepared[&spec.scene], spec);
+                let ran = run_one(experiment, &prepared[&spec.scene], spec);
                 bar.inc(1);
-                record
+                ran
             })
             .collect();
         bar.finish_and_clear();
-        Ok(records)
+        Ok(ran)
     })??;
+    let kinds = experiment.table_kinds();
+    let mut tables: BTreeMap<String, Vec<DetailRow>> = BTreeMap::new();
+    let mut records = Vec::with_capacity(ran.len());
+    for run in ran {
+        for (kind, rows) in kinds.iter().zip(run.details) {
+            tables.entry(kind.name().into()).or_default().extend(rows);
+        }
+        records.push(run.record);
+    }
     let csv_path = out.join(format!("{}.csv", experiment.name));
     write_csv(&csv_path, &records)?;
     let mut files = vec![csv_path];
-    files.extend(plots::draw(experiment, &records, out)?);
-    Ok(SweepOutcome { records, files })
+    for kind in &kinds {
+        let path = out.join(format!("{}-{}.csv", experiment.name, kind.name()));
+        let rows = tables.entry(kind.name().into()).or_default();
+        write_table(&path, *kind, rows)?;
+        files.push(path);
+    }
+    files.extend(plots::draw(experiment, &records, &tables, out)?);
+    Ok(SweepOutcome {
+        records,
+        tables,
+        files,
+    })
 }
 
 /// Loads each scene of the grid once and cuts it into the experiment's blocks.
@@ -110,14 +143,44 @@ fn prepare(
                 scene,
                 blocks,
                 build_wall_s,
+                references: BTreeMap::new(),
             },
         );
+    }
+    if let Some(spp) = experiment.render.reference_spp {
+        for spec in specs {
+            let p = prepared.get_mut(&spec.scene).expect("prepared above");
+            let depth = spec.settings.max_depth;
+            if !p.references.contains_key(&depth) {
+                let image = reference_image(&p.scene, spec.settings, spp);
+                p.references.insert(depth, image);
+            }
+        }
     }
     Ok(prepared)
 }
 
-/// Runs one spec; a failed run is a row with its status.
-fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> RunRecord {
+/// Seed of the reference images: none of the runs' seeds, so that the reference's noise is
+/// not the runs' own.
+const REFERENCE_SEED: u64 = 0x5eed_0f_5eed;
+
+/// Renders the reference a run's image is measured against: in core, `spp` samples, the
+/// run's size and depth, its own seed.
+fn reference_image(
+    scene: &Scene,
+    settings: crate::tracer::shading::RenderSettings,
+    spp: u32,
+) -> Vec<Vec3> {
+    let settings = crate::tracer::shading::RenderSettings {
+        spp,
+        seed: REFERENCE_SEED,
+        ..settings
+    };
+    crate::render::in_core(scene, settings).film.radiance(spp)
+}
+
+/// Runs one spec; a failed run is a row with its status (and no detail rows).
+fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran {
     let request = RunRequest {
         settings: spec.settings,
         blocks: spec.blocks,
@@ -131,6 +194,7 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> RunR
         kernel: Default::default(),
         record_spans: false,
         pages: spec.pages,
+        progressive: spec.progressive,
     };
     let result = run_with_blocks(
         &prepared.scene,
@@ -138,9 +202,29 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> RunR
         &request,
         prepared.build_wall_s,
     );
+    let reference = prepared
+        .references
+        .get(&spec.settings.max_depth)
+        .map(Vec::as_slice);
     match result {
-        Ok(run) => RunRecord::new(&experiment.name, spec, Ok(&run.summary)),
-        Err(e) => RunRecord::new(&experiment.name, spec, Err(e.to_string())),
+        Ok(run) => {
+            let rmse = reference.map(|r| run.run.film.rmse(spec.settings.spp, r));
+            let record = RunRecord::new(&experiment.name, spec, Ok(&run.summary), rmse);
+            let details = experiment
+                .table_kinds()
+                .into_iter()
+                .map(|kind| kind.rows(&record, &run, reference))
+                .collect();
+            Ran { record, details }
+        }
+        Err(e) => Ran {
+            record: RunRecord::new(&experiment.name, spec, Err(e.to_string()), None),
+            details: experiment
+                .table_kinds()
+                .iter()
+                .map(|_| Vec::new())
+                .collect(),
+        },
     }
 }
 
@@ -161,14 +245,30 @@ fn progress_bar(name: &str, runs: usize, shown: bool) -> ProgressBar {
 
 /// Writes the rows as CSV, replacing the file only once it is whole.
 fn write_csv(path: &Path, records: &[RunRecord]) -> Result<(), HarnessError> {
+    write_rows(path, |writer| {
+        records.iter().try_for_each(|r| writer.serialize(r))
+    })
+}
+
+/// Writes a detail table as CSV (its header even when it has no rows).
+fn write_table(path: &Path, kind: TableKind, rows: &[DetailRow]) -> Result<(), HarnessError> {
+    write_rows(path, |writer| {
+        writer.write_record(kind.columns())?;
+        rows.iter().try_for_each(|r| writer.write_record(r.cells()))
+    })
+}
+
+/// Writes what `fill` writes to a CSV writer to `path`, replacing the file only once whole.
+fn write_rows(
+    path: &Path,
+    fill: impl FnOnce(&mut csv::Writer<Vec<u8>>) -> csv::Result<()>,
+) -> Result<(), HarnessError> {
     let fail = |message: String| HarnessError::Output {
         path: path.to_owned(),
         message,
     };
     let mut writer = csv::Writer::from_writer(Vec::new());
-    for record in records {
-        writer.serialize(record).map_err(|e| fail(e.to_string()))?;
-    }
+    fill(&mut writer).map_err(|e| fail(e.to_string()))?;
     let bytes = writer.into_inner().map_err(|e| fail(e.to_string()))?;
     write_atomically(path, &bytes)
 }

@@ -1,29 +1,148 @@
-//! An experiment's plots: for each plot of the file, the rows it selects grouped into series,
-//! each point the mean of its rows (over seeds and whatever else varies) with a 95% interval.
+//! An experiment's plots: for each plot of the file, the rows it selects (from the runs or a
+//! detail table) grouped into series; a point is the mean of an x value's rows (over seeds and
+//! whatever else varies) with a 95% interval, or, for `curve` and `points`, one row.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::experiment::{Experiment, PlotSpec};
+use super::fit::fit;
 use super::record::RunRecord;
+use super::tables::DetailRow;
 use crate::error::HarnessError;
 use crate::plot::{Axis, BarChart, LineChart, Point, Series, write_bar_chart, write_line_chart};
 
-/// Draws every plot of the experiment into `out`; returns the files written.
+/// A row a plot can select: a run's, or a detail table's.
+pub trait Row {
+    /// A column's value as text, `None` for a column the row lacks.
+    fn text(&self, column: &str) -> Option<String>;
+    /// A column's value as a number, if it is one.
+    fn number(&self, column: &str) -> Option<f64>;
+    /// Whether the row comes from a run that succeeded.
+    fn succeeded(&self) -> bool;
+}
+
+impl Row for RunRecord {
+    fn text(&self, column: &str) -> Option<String> {
+        RunRecord::text(self, column)
+    }
+    fn number(&self, column: &str) -> Option<f64> {
+        RunRecord::number(self, column)
+    }
+    fn succeeded(&self) -> bool {
+        self.status == "ok"
+    }
+}
+
+impl Row for DetailRow {
+    fn text(&self, column: &str) -> Option<String> {
+        DetailRow::text(self, column)
+    }
+    fn number(&self, column: &str) -> Option<f64> {
+        DetailRow::number(self, column)
+    }
+    fn succeeded(&self) -> bool {
+        true
+    }
+}
+
+/// Draws every plot of the experiment into `out` from the runs' rows and the detail tables
+/// (by name); returns the files written.
 pub fn draw(
     experiment: &Experiment,
     records: &[RunRecord],
+    tables: &BTreeMap<String, Vec<DetailRow>>,
     out: &Path,
 ) -> Result<Vec<PathBuf>, HarnessError> {
     let mut files = Vec::new();
     for spec in &experiment.plots {
-        let table = Table::of(spec, records);
+        let rows: Vec<&dyn Row> = match tables.get(&spec.table) {
+            Some(rows) => rows.iter().map(|r| r as &dyn Row).collect(),
+            None => records.iter().map(|r| r as &dyn Row).collect(),
+        };
+        let rows = selected(spec, &rows);
         let stem = out.join(&spec.file);
         files.extend(match spec.kind.as_str() {
-            "bars" => write_bar_chart(&table.bars(spec), &stem)?,
-            _ => write_line_chart(&table.lines(spec), &stem)?,
+            "bars" => write_bar_chart(&Table::of(spec, &rows).bars(spec), &stem)?,
+            "curve" | "points" => write_line_chart(&scatter(spec, &rows), &stem)?,
+            _ => write_line_chart(&Table::of(spec, &rows).lines(spec), &stem)?,
         });
     }
     Ok(files)
+}
+
+/// Returns the rows a plot selects: of successful runs, matching its `where`, with an x value.
+fn selected<'a>(spec: &PlotSpec, rows: &[&'a dyn Row]) -> Vec<&'a dyn Row> {
+    rows.iter()
+        .copied()
+        .filter(|r| r.succeeded() && !text(*r, &spec.x).is_empty())
+        .filter(|r| {
+            spec.filter
+                .iter()
+                .all(|(column, value)| r.text(column).as_deref() == Some(value.as_str()))
+        })
+        .collect()
+}
+
+/// Returns the chart of a `curve` or `points` plot: every row a point of its series (x and y
+/// numeric), a curve joined in x order, points with each series' least-squares line if asked.
+fn scatter(spec: &PlotSpec, rows: &[&dyn Row]) -> LineChart {
+    let mut by_series: Vec<(String, Vec<(f64, f64)>)> = Vec::new();
+    for r in rows {
+        let (Some(x), Some(y)) = (r.number(&spec.x), r.number(&spec.y)) else {
+            continue;
+        };
+        let label = text(*r, &spec.series);
+        match by_series.iter_mut().find(|(l, _)| *l == label) {
+            Some((_, points)) => points.push((x, y * spec.scale)),
+            None => by_series.push((label, vec![(x, y * spec.scale)])),
+        }
+    }
+    let joined = spec.kind == "curve";
+    let point = |(x, y): (f64, f64)| Point {
+        x,
+        y,
+        interval: None,
+    };
+    let mut series = Vec::new();
+    for (k, (label, mut points)) in by_series.into_iter().enumerate() {
+        if joined {
+            points.sort_by(|a, b| a.0.total_cmp(&b.0));
+        }
+        let line = (spec.fit && points.len() > 1).then(|| fit(&points));
+        series.push(Series {
+            label: label.clone(),
+            joined,
+            style: Some(k),
+            points: points.iter().copied().map(point).collect(),
+        });
+        if let Some(line) = line {
+            let (lo, hi) = points
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p.0), hi.max(p.0))
+                });
+            series.push(Series {
+                label: format!(
+                    "{label} fit: {:.3} + {:.3e} x, R2 {:.3}",
+                    line.intercept, line.slope, line.r2
+                ),
+                joined: true,
+                style: Some(k),
+                points: [lo, hi]
+                    .into_iter()
+                    .map(|x| point((x, line.intercept + line.slope * x)))
+                    .collect(),
+            });
+        }
+    }
+    LineChart {
+        title: spec.title.clone(),
+        x_label: spec.x_label.clone(),
+        y_label: spec.y_label.clone(),
+        x: Axis::Numeric { log: spec.log_x },
+        series,
+    }
 }
 
 /// The selected rows of one plot: x values and series in the order rows give them, and each
@@ -36,22 +155,12 @@ struct Table {
 }
 
 impl Table {
-    /// Returns the table of the rows a plot selects: successful runs matching its `where`
-    /// that have an x value.
-    fn of(spec: &PlotSpec, records: &[RunRecord]) -> Self {
-        let selected: Vec<&RunRecord> = records
-            .iter()
-            .filter(|r| r.status == "ok" && !text(r, &spec.x).is_empty())
-            .filter(|r| {
-                spec.filter
-                    .iter()
-                    .all(|(column, value)| r.text(column).as_deref() == Some(value.as_str()))
-            })
-            .collect();
+    /// Returns the table of the rows a plot selected.
+    fn of(spec: &PlotSpec, selected: &[&dyn Row]) -> Self {
         let mut xs: Vec<String> = Vec::new();
         let mut series: Vec<String> = Vec::new();
-        for r in &selected {
-            let (x, s) = (text(r, &spec.x), text(r, &spec.series));
+        for r in selected {
+            let (x, s) = (text(*r, &spec.x), text(*r, &spec.series));
             if !xs.contains(&x) {
                 xs.push(x);
             }
@@ -61,15 +170,15 @@ impl Table {
         }
         let numeric_x = selected.iter().all(|r| r.number(&spec.x).is_some());
         let mut cells = vec![vec![Vec::new(); xs.len()]; series.len()];
-        for r in &selected {
+        for r in selected {
             let Some(y) = r.number(&spec.y) else { continue };
             let xi = xs
                 .iter()
-                .position(|x| *x == text(r, &spec.x))
+                .position(|x| *x == text(*r, &spec.x))
                 .expect("listed");
             let si = series
                 .iter()
-                .position(|s| *s == text(r, &spec.series))
+                .position(|s| *s == text(*r, &spec.series))
                 .expect("listed");
             cells[si][xi].push(y * spec.scale);
         }
@@ -155,8 +264,8 @@ impl Table {
 }
 
 /// Returns a row's value of a column as text.
-fn text(record: &RunRecord, column: &str) -> String {
-    record.text(column).unwrap_or_default()
+fn text(row: &dyn Row, column: &str) -> String {
+    row.text(column).unwrap_or_default()
 }
 
 /// Returns the mean of the values and, from two values on, its 95% interval (Student's t).

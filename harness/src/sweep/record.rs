@@ -42,6 +42,8 @@ pub struct RunRecord {
     pub noise: f64,
     /// Fixed-size pages (every block counted at the largest block's bytes).
     pub pages: bool,
+    /// Progressive passes of one sample each.
+    pub progressive: bool,
     /// `ok`, or why the run failed.
     pub status: String,
     /// Simulated frame time, seconds.
@@ -88,6 +90,10 @@ pub struct RunRecord {
     pub mis_fetching_rate: Option<f64>,
     /// gmb-predict: the two rates summed, as Table 2 sums them.
     pub prediction_miss_rate: Option<f64>,
+    /// The timing model's mean relative error over the run's jobs (0 to 1 and beyond).
+    pub timing_model_error: Option<f64>,
+    /// RMSE of the image against the experiment's reference (empty without one).
+    pub rmse: Option<f64>,
     /// SHA-256 of the image (the same for every scheduler and platform).
     pub image_hash: String,
     /// Wall seconds of the run.
@@ -96,8 +102,11 @@ pub struct RunRecord {
     pub scheduler_wall_s: Option<f64>,
 }
 
+/// The columns that say what ran (the rest say what it measured); detail tables repeat them.
+pub const PARAMETERS: usize = 17;
+
 /// Every column, in order (plots and filters name these).
-pub const COLUMNS: [&str; 42] = [
+pub const COLUMNS: [&str; 45] = [
     "experiment",
     "scene",
     "platform",
@@ -114,6 +123,7 @@ pub const COLUMNS: [&str; 42] = [
     "lan_mb_s",
     "noise",
     "pages",
+    "progressive",
     "status",
     "frame_time_s",
     "throughput_rays_per_s",
@@ -137,14 +147,22 @@ pub const COLUMNS: [&str; 42] = [
     "mis_ordering_rate",
     "mis_fetching_rate",
     "prediction_miss_rate",
+    "timing_model_error",
+    "rmse",
     "image_hash",
     "wall_s",
     "scheduler_wall_s",
 ];
 
 impl RunRecord {
-    /// Returns the row of a run: its parameters, and its summary or why it failed.
-    pub fn new(experiment: &str, spec: &RunSpec, outcome: Result<&RunSummary, String>) -> Self {
+    /// Returns the row of a run: its parameters, and its summary (with the image's RMSE
+    /// against a reference, where there is one) or why it failed.
+    pub fn new(
+        experiment: &str,
+        spec: &RunSpec,
+        outcome: Result<&RunSummary, String>,
+        rmse: Option<f64>,
+    ) -> Self {
         let summary = outcome.as_ref().ok();
         let by_kind =
             |kind: &str| summary.map(|s| s.bytes_moved_by_kind.get(kind).copied().unwrap_or(0));
@@ -166,6 +184,7 @@ impl RunRecord {
             lan_mb_s: spec.lan_mb_s,
             noise: spec.noise,
             pages: spec.pages,
+            progressive: spec.progressive,
             status: match &outcome {
                 Ok(_) => "ok".into(),
                 Err(why) => why.clone(),
@@ -193,6 +212,8 @@ impl RunRecord {
             mis_ordering_rate: figure("mis_ordering_rate"),
             mis_fetching_rate: figure("mis_fetching_rate"),
             prediction_miss_rate: figure("prediction_miss_rate"),
+            timing_model_error: summary.map(|s| s.timing_model_error),
+            rmse,
             image_hash: summary.map(|s| s.image_hash.clone()).unwrap_or_default(),
             wall_s: summary.map(|s| s.wall_s),
             scheduler_wall_s: summary.map(|s| s.scheduler_wall_s),
@@ -240,13 +261,16 @@ mod tests {
             lan_mb_s: None,
             noise: 0.0,
             pages: false,
+            progressive: false,
         };
-        let record = RunRecord::new("test", &spec, Err("failed".into()));
+        let record = RunRecord::new("test", &spec, Err("failed".into()), None);
         let mut writer = csv::Writer::from_writer(Vec::new());
         writer.serialize(&record).unwrap();
         let text = String::from_utf8(writer.into_inner().unwrap()).unwrap();
         let header = text.lines().next().unwrap();
         assert_eq!(header, COLUMNS.join(","));
+        assert_eq!(COLUMNS[PARAMETERS - 1], "progressive");
+        assert_eq!(COLUMNS[PARAMETERS], "status");
         assert_eq!(record.text("status").as_deref(), Some("failed"));
         assert_eq!(record.text("frame_time_s").as_deref(), Some(""));
         assert_eq!(record.number("depth"), Some(2.0));

@@ -93,6 +93,23 @@ impl Film {
             .collect()
     }
 
+    /// Returns the root-mean-square difference of this film's mean radiance for `spp` samples
+    /// from `reference` (row-major, one value per pixel), over pixels and channels.
+    pub fn rmse(&self, spp: u32, reference: &[Vec3]) -> f64 {
+        assert_eq!(
+            self.sums.len(),
+            reference.len(),
+            "an image of the film's size"
+        );
+        let squares: f64 = self
+            .radiance(spp)
+            .iter()
+            .zip(reference)
+            .map(|(a, b)| f64::from((*a - *b).length_squared()))
+            .sum();
+        (squares / (3 * reference.len().max(1)) as f64).sqrt()
+    }
+
     /// Returns the SHA-256 of the size and the fixed-point sums, in hex: equal images, equal digests.
     pub fn hash(&self) -> String {
         let mut hasher = Sha256::new();
@@ -126,6 +143,21 @@ mod tests {
         deposits.iter().rev().for_each(|d| backward.add(d));
         assert_eq!(forward.hash(), backward.hash());
         assert_ne!(forward.hash(), Film::new(7, 1).hash());
+    }
+
+    #[test]
+    fn rmse_is_zero_against_itself_and_grows_with_the_difference() {
+        let mut film = Film::new(2, 1);
+        film.add(&Deposit::new(0, Vec3::splat(2.0)).unwrap());
+        let image = film.radiance(1);
+        assert_eq!(film.rmse(1, &image), 0.0);
+        // Pixel 0 is 2 in every channel against 1: a squared error of 1 in 3 of 6 values.
+        let reference = [Vec3::ONE, Vec3::ZERO];
+        assert!((film.rmse(1, &reference) - 0.5f64.sqrt()).abs() < 1e-6);
+        assert!(
+            film.rmse(2, &reference) < 1e-6,
+            "two samples halve the mean"
+        );
     }
 
     #[test]
