@@ -1,6 +1,7 @@
 //! The `harness` command line.
 
 mod args;
+mod calibrate;
 mod list;
 mod render;
 mod reproduce;
@@ -30,6 +31,8 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
     /// Runs an experiment's grid of runs in parallel; writes one CSV row per run and its plots.
     Sweep(sweep::SweepArgs),
+    /// Times this machine's devices (jobs, disk reads, uploads) and writes a platform file.
+    Calibrate(calibrate::CalibrateArgs),
     /// Lists what can be chosen: scenes, schedulers, platforms, experiments and subdivisions.
     List,
 }
@@ -53,6 +56,7 @@ where
         Command::Run(args) => run::run(&args),
         Command::Sweep(args) => sweep::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
+        Command::Calibrate(args) => calibrate::run(&args),
         Command::List => {
             list::print(&mut std::io::stdout().lock());
             Ok(())

@@ -188,6 +188,16 @@ impl Gpu {
         }
     }
 
+    /// Submits the copies that buffer creation left pending and waits until the device has
+    /// done all its work.
+    pub(crate) fn finish(&self) -> Result<(), KernelError> {
+        self.queue.submit(std::iter::empty());
+        self.device
+            .poll(PollType::wait_indefinitely())
+            .map(drop)
+            .map_err(error)
+    }
+
     /// Maps the first `bytes` of `buffer` and waits until the mapping (and all work submitted
     /// before it) is done.
     pub(crate) fn map(

@@ -56,6 +56,17 @@ impl WgpuKernel {
         self.resident(block).map(drop)
     }
 
+    /// Uploads the block's nodes and triangles afresh (dropping a resident copy first) and
+    /// waits until the device has them: what a block's copy to this GPU costs. Returns the
+    /// bytes and the wall seconds.
+    pub fn timed_upload(&self, block: &SceneBlock) -> Result<(u64, f64), KernelError> {
+        self.evict(block.uid);
+        let start = std::time::Instant::now();
+        let resident = self.resident(block)?;
+        self.gpu.finish()?;
+        Ok((resident.bytes(), start.elapsed().as_secs_f64()))
+    }
+
     /// Returns the bytes of GPU buffers that resident blocks hold (what GPU memory residency
     /// counts); ray and hit buffers are not included.
     pub fn resident_bytes(&self) -> u64 {

@@ -9,17 +9,17 @@ use super::PlatformError;
 use crate::dcg::DeviceKind;
 
 /// FP32 operations of one compressed 8-wide node test (8 slab tests of 12 FLOP).
-const NODE_FLOP: f64 = 96.0;
+pub const NODE_FLOP: f64 = 96.0;
 /// FP32 operations of one ray-triangle test (Moller-Trumbore).
-const TRIANGLE_FLOP: f64 = 30.0;
+pub const TRIANGLE_FLOP: f64 = 30.0;
 /// FP32-equivalent operations of shading, sampling and routing one ray.
-const RAY_FLOP: f64 = 400.0;
+pub const RAY_FLOP: f64 = 400.0;
 
 /// The catalog shipped with the harness.
 const CATALOG: &str = include_str!("../../platforms/catalog.toml");
 
-/// A device model as the catalog gives it.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
+/// A device model as the catalog (or a platform file's `[models]`) gives it.
+#[derive(Clone, Debug, Deserialize, serde::Serialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DeviceModel {
     /// `cpu` or `gpu`.
@@ -33,8 +33,10 @@ pub struct DeviceModel {
     /// Fixed cost of one job, in microseconds.
     pub setup_us: f64,
     /// A GPU's own memory, in GB.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub memory_gb: Option<f64>,
     /// A GPU's link payload rate per direction, in GB/s.
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub pcie_gb_s: Option<f64>,
 }
 
@@ -71,6 +73,34 @@ impl DeviceModel {
         }
     }
 
+    /// Checks the figures; `name` is the model's field in errors.
+    fn check(&self, source: &str, name: &str) -> Result<(), PlatformError> {
+        let field =
+            |f: &str, message: &str| PlatformError::field(source, &format!("{name}.{f}"), message);
+        if self.kind != "cpu" && self.kind != "gpu" {
+            return Err(field("kind", "must be \"cpu\" or \"gpu\""));
+        }
+        if !(self.gflops > 0.0 && self.gflops.is_finite()) {
+            return Err(field("gflops", "must be positive"));
+        }
+        if !(self.efficiency > 0.0 && self.efficiency <= 1.0) {
+            return Err(field("efficiency", "must be in (0, 1]"));
+        }
+        if !(self.setup_us >= 0.0 && self.setup_us.is_finite()) {
+            return Err(field("setup_us", "must be non-negative"));
+        }
+        if self.kind == "gpu" && self.memory_gb.is_none_or(|g| !(g > 0.0)) {
+            return Err(field(
+                "memory_gb",
+                "a GPU model needs a positive memory size",
+            ));
+        }
+        if self.kind == "gpu" && self.pcie_gb_s.is_none_or(|g| !(g > 0.0)) {
+            return Err(field("pcie_gb_s", "a GPU model needs a positive link rate"));
+        }
+        Ok(())
+    }
+
     /// Returns the model's kernel costs: each unit of work's FLOP at the sustained rate.
     pub fn cost(&self) -> KernelCost {
         let rate = self.gflops * 1e9 * self.efficiency;
@@ -100,32 +130,31 @@ impl Catalog {
         let models: BTreeMap<String, DeviceModel> =
             toml::from_str(text).map_err(|e| PlatformError::toml("catalog.toml", text, &e))?;
         for (name, m) in &models {
-            let field = |f: &str, message: &str| {
-                PlatformError::field("catalog.toml", &format!("{name}.{f}"), message)
-            };
-            if m.kind != "cpu" && m.kind != "gpu" {
-                return Err(field("kind", "must be \"cpu\" or \"gpu\""));
-            }
-            if !(m.gflops > 0.0 && m.gflops.is_finite()) {
-                return Err(field("gflops", "must be positive"));
-            }
-            if !(m.efficiency > 0.0 && m.efficiency <= 1.0) {
-                return Err(field("efficiency", "must be in (0, 1]"));
-            }
-            if !(m.setup_us >= 0.0 && m.setup_us.is_finite()) {
-                return Err(field("setup_us", "must be non-negative"));
-            }
-            if m.kind == "gpu" && m.memory_gb.is_none_or(|g| g <= 0.0) {
-                return Err(field(
-                    "memory_gb",
-                    "a GPU model needs a positive memory size",
-                ));
-            }
-            if m.kind == "gpu" && m.pcie_gb_s.is_none_or(|g| g <= 0.0) {
-                return Err(field("pcie_gb_s", "a GPU model needs a positive link rate"));
-            }
+            m.check("catalog.toml", name)?;
         }
         Ok(Self { models })
+    }
+
+    /// Returns this catalog with a platform file's own models added; `source` names the file
+    /// and `field` its table of models in errors. A name the catalog has already is refused.
+    pub fn with(
+        mut self,
+        source: &str,
+        field: &str,
+        models: &BTreeMap<String, DeviceModel>,
+    ) -> Result<Self, PlatformError> {
+        for (name, m) in models {
+            m.check(source, &format!("{field}.{name}"))?;
+            if self.models.contains_key(name) {
+                return Err(PlatformError::field(
+                    source,
+                    &format!("{field}.{name}"),
+                    "the catalog has a model of that name already; give this one another",
+                ));
+            }
+            self.models.insert(name.clone(), m.clone());
+        }
+        Ok(self)
     }
 
     /// Returns a model by name.

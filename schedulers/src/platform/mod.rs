@@ -170,6 +170,9 @@ pub struct Overrides {
 #[serde(deny_unknown_fields)]
 struct PlatformFile {
     description: String,
+    /// Device models of this platform's own (a calibrated machine's), beside the catalog's.
+    #[serde(default)]
+    models: std::collections::BTreeMap<String, catalog::DeviceModel>,
     lan: Option<LinkSpec>,
     #[serde(rename = "node")]
     nodes: Vec<NodeSpec>,
@@ -290,7 +293,7 @@ impl Platform {
     pub fn parse(source: &str, text: &str) -> Result<Self, PlatformError> {
         let file: PlatformFile =
             toml::from_str(text).map_err(|e| PlatformError::toml(source, text, &e))?;
-        let catalog = Catalog::shipped();
+        let catalog = Catalog::shipped().with(source, "models", &file.models)?;
         let positive = |v: f64| v.is_finite() && v > 0.0;
         if file.nodes.is_empty() {
             return Err(PlatformError::field(
@@ -817,5 +820,28 @@ mod tests {
             "two nodes are named `n`",
         );
         refused("description = \"t\"\n[[node]\n", "p.toml:2");
+        let own = |name: &str, efficiency: f64| {
+            format!(
+                "{NODE}disk = {{ bandwidth_mb_s = 1.0 }}\n[[node.cpu]]\nname = \"c\"\nmodel = \"{name}\"\n\
+                 [models.{name}]\nkind = \"cpu\"\nspec = \"s\"\ngflops = 2.0\nefficiency = {efficiency}\nsetup_us = 1.0\n"
+            )
+        };
+        refused(&own("xeon-x5670", 1.0), "models.xeon-x5670");
+        refused(&own("measured", 1.5), "models.measured.efficiency");
+    }
+
+    #[test]
+    fn a_platform_may_bring_its_own_device_models() {
+        let text = format!(
+            "{NODE}disk = {{ bandwidth_mb_s = 1.0 }}\n[[node.cpu]]\nname = \"c\"\nmodel = \"measured\"\n\
+             [models.measured]\nkind = \"cpu\"\nspec = \"s\"\ngflops = 2.0\nefficiency = 1.0\nsetup_us = 3.0\n"
+        );
+        let instance = Platform::parse("p.toml", &text)
+            .unwrap()
+            .instantiate(None, SIZE, &Overrides::default())
+            .unwrap();
+        assert_eq!(instance.dcg.devices[0].model, "measured");
+        assert!((instance.costs[0].setup_s - 3e-6).abs() < 1e-15);
+        assert!((instance.costs[0].per_node_s - catalog::NODE_FLOP / 2e9).abs() < 1e-18);
     }
 }

@@ -1,0 +1,123 @@
+//! Measuring this machine's channels: reads of files that are not in the page cache (the
+//! disk -> main memory channel), and block uploads to the wgpu adapter (main -> GPU).
+
+use std::io::Write;
+use std::path::Path;
+use std::time::Instant;
+
+use kernels::WgpuKernel;
+use scenes::BlockSet;
+
+use crate::error::HarnessError;
+use crate::sweep::fit::fit;
+
+/// A channel's measured figures: `seconds = latency + bytes / bandwidth`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct LinkFit {
+    /// Latency, seconds (the fit's intercept, at least zero).
+    pub latency_s: f64,
+    /// Bandwidth, bytes per second.
+    pub bandwidth_b_s: f64,
+    /// The fit's R^2.
+    pub r2: f64,
+    /// Transfers measured.
+    pub samples: usize,
+    /// Whether the measurement is what it claims: for disk reads, that the page cache could
+    /// be emptied of the file before each read (otherwise the figure is memory's).
+    pub trusted: bool,
+}
+
+impl LinkFit {
+    /// Fits (bytes, seconds) samples. A slope that noise makes non-positive falls back to the
+    /// mean rate of the largest transfer.
+    fn of(samples: &[(f64, f64)], trusted: bool) -> Self {
+        let line = fit(samples);
+        let largest = samples
+            .iter()
+            .copied()
+            .fold((0.0, 0.0), |a, s| if s.0 > a.0 { s } else { a });
+        let bandwidth_b_s = if line.slope > 0.0 {
+            1.0 / line.slope
+        } else {
+            largest.0 / largest.1.max(1e-12)
+        };
+        Self {
+            latency_s: line.intercept.max(0.0),
+            bandwidth_b_s,
+            r2: line.r2,
+            samples: samples.len(),
+            trusted,
+        }
+    }
+}
+
+/// File sizes read by the disk probe, bytes.
+const FILE_SIZES: [usize; 4] = [1 << 20, 4 << 20, 16 << 20, 64 << 20];
+
+/// Reads files of several sizes written in `dir`, each after asking the kernel to drop its
+/// pages from the cache, `repeats` times per size (the fastest kept); removes them after.
+pub fn disk(dir: &Path, repeats: usize) -> Result<LinkFit, HarnessError> {
+    let fail = |path: &Path, e: std::io::Error| HarnessError::Output {
+        path: path.to_owned(),
+        message: e.to_string(),
+    };
+    let mut samples = Vec::new();
+    let mut trusted = true;
+    for (i, &size) in FILE_SIZES.iter().enumerate() {
+        let path = dir.join(format!(".harness-calibrate-{}-{i}.bin", std::process::id()));
+        let result = (|| {
+            let mut file = std::fs::File::create(&path)?;
+            // Bytes that do not compress, so that no layer below makes the read cheaper.
+            let bytes: Vec<u8> = (0..size as u64)
+                .map(|k| (k.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as u8)
+                .collect();
+            file.write_all(&bytes)?;
+            file.sync_all()?;
+            let mut best = f64::INFINITY;
+            for _ in 0..repeats.max(1) {
+                trusted &= drop_cached(&file);
+                let start = Instant::now();
+                let read = std::fs::read(&path)?;
+                best = best.min(start.elapsed().as_secs_f64());
+                debug_assert_eq!(read.len(), size);
+            }
+            Ok(best)
+        })();
+        let _ = std::fs::remove_file(&path);
+        samples.push((size as f64, result.map_err(|e| fail(&path, e))?));
+    }
+    Ok(LinkFit::of(&samples, trusted))
+}
+
+/// Asks the kernel to drop a synced file's pages from the page cache; returns whether it could.
+#[cfg(target_os = "linux")]
+fn drop_cached(file: &std::fs::File) -> bool {
+    use std::os::fd::AsRawFd;
+    // SAFETY: posix_fadvise reads only its arguments; the descriptor is open for the call.
+    unsafe { libc::posix_fadvise(file.as_raw_fd(), 0, 0, libc::POSIX_FADV_DONTNEED) == 0 }
+}
+
+/// No portable way elsewhere: the read may come from the cache.
+#[cfg(not(target_os = "linux"))]
+fn drop_cached(_file: &std::fs::File) -> bool {
+    false
+}
+
+/// Uploads each block to the adapter `repeats` times (the fastest kept) and fits the times.
+pub fn upload(
+    kernel: &WgpuKernel,
+    blocks: &BlockSet,
+    repeats: usize,
+) -> Result<LinkFit, HarnessError> {
+    let mut samples = Vec::new();
+    for block in &blocks.blocks {
+        let mut best = (0, f64::INFINITY);
+        for _ in 0..repeats.max(1) {
+            let (bytes, seconds) = kernel.timed_upload(block)?;
+            best = (bytes, best.1.min(seconds));
+        }
+        kernel.evict(block.uid);
+        samples.push((best.0 as f64, best.1));
+    }
+    Ok(LinkFit::of(&samples, true))
+}

@@ -1,0 +1,152 @@
+//! `harness calibrate`: times this machine's devices and writes them as a platform file.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use scenes::Subdivision;
+use scenes::catalog::{SceneOptions, load_scene};
+
+use crate::calibrate::{CalibrateRequest, calibrate};
+use crate::error::HarnessError;
+use crate::output::write_atomically;
+use crate::tracer::shading::RenderSettings;
+
+/// Arguments of `harness calibrate`.
+#[derive(Args, Debug)]
+pub struct CalibrateArgs {
+    /// The scene whose rays fill the job queues: a name from `harness list`.
+    #[arg(long, default_value = "kitchen")]
+    scene: String,
+    /// Path of kitchen.obj.zst, instead of $HARNESS_KITCHEN or a search of the cargo registry.
+    #[arg(long)]
+    kitchen: Option<PathBuf>,
+    /// SceneData blocks.
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..=1_000_000))]
+    blocks: u32,
+    /// Width and height of the frame whose camera rays fill the queues.
+    #[arg(long, default_value_t = 128, value_parser = clap::value_parser!(u32).range(1..=16384))]
+    size: u32,
+    /// Sample passes of camera rays in the queues.
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    samples: u32,
+    /// Job sizes in rays, comma-separated.
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "256,512,1024,2048,4096,8192,16384"
+    )]
+    sizes: Vec<usize>,
+    /// Blocks whose queues are timed (those with the most camera rays).
+    #[arg(long, default_value_t = 4, value_parser = clap::value_parser!(u32).range(1..=1024))]
+    queues: u32,
+    /// Runs of each job, upload and read.
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..=100))]
+    repeats: u32,
+    /// Measure the CPU and the disk only, not the wgpu adapter.
+    #[arg(long)]
+    no_gpu: bool,
+    /// Directory for the disk probe's files (removed after).
+    #[arg(long)]
+    scratch: Option<PathBuf>,
+    /// The platform file to write.
+    #[arg(long, default_value = "local-calibrated.toml")]
+    out: PathBuf,
+    /// A JSON file of every job timed and every fit.
+    #[arg(long)]
+    summary: Option<PathBuf>,
+}
+
+/// Measures, prints the fits, and writes the platform file (and the summary).
+pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
+    if args.out.extension().is_none_or(|e| e != "toml") {
+        return Err(HarnessError::Argument {
+            name: "out".into(),
+            message: format!("{} does not end in .toml", args.out.display()),
+        });
+    }
+    if let Some(&bad) = args.sizes.iter().find(|&&n| n == 0) {
+        return Err(HarnessError::Argument {
+            name: "sizes".into(),
+            message: format!("{bad}: a job needs at least one ray"),
+        });
+    }
+    if args.sizes.len() < 2 {
+        return Err(HarnessError::Argument {
+            name: "sizes".into(),
+            message: "a line needs two sizes at least".into(),
+        });
+    }
+    let scene = load_scene(
+        &args.scene,
+        &SceneOptions {
+            kitchen: args.kitchen.clone(),
+            ..SceneOptions::default()
+        },
+    )?;
+    let request = CalibrateRequest {
+        settings: RenderSettings {
+            width: args.size,
+            height: args.size,
+            spp: args.samples,
+            max_depth: 2,
+            seed: 1,
+        },
+        blocks: args.blocks as usize,
+        subdivision: Subdivision::KdTree,
+        sizes: args.sizes.clone(),
+        queues: args.queues as usize,
+        repeats: args.repeats as usize,
+        gpu: !args.no_gpu,
+        scratch: args.scratch.clone().unwrap_or_else(std::env::temp_dir),
+    };
+    let calibration = calibrate(&scene, &request)?;
+    for d in &calibration.devices {
+        eprintln!(
+            "{} ({}): setup {:.1} us, {:.3} GFLOPS of weighted work, R2 {:.3}",
+            d.kind,
+            d.device,
+            d.work.setup_s * 1e6,
+            1e-9 / d.work.slope,
+            d.work.r2
+        );
+        for (kind, line) in &d.per_ray {
+            eprintln!(
+                "  {kind}: TSetup {:.1} us + {:.2} ns per ray, R2 {:.3} ({} jobs)",
+                line.setup_s * 1e6,
+                line.slope * 1e9,
+                line.r2,
+                line.jobs
+            );
+        }
+    }
+    let links = std::iter::once(("disk reads", Some(&calibration.disk)))
+        .chain(std::iter::once(("uploads", calibration.upload.as_ref())));
+    for (name, link) in links {
+        if let Some(l) = link {
+            eprintln!(
+                "{name}: {:.1} MB/s, latency {:.1} us, R2 {:.3}{}",
+                l.bandwidth_b_s / 1e6,
+                l.latency_s * 1e6,
+                l.r2,
+                if l.trusted {
+                    ""
+                } else {
+                    " (from the page cache)"
+                }
+            );
+        }
+    }
+    write_atomically(&args.out, calibration.platform_toml().as_bytes())?;
+    if let Some(path) = &args.summary {
+        write_atomically(
+            path,
+            &serde_json::to_vec_pretty(&calibration).expect("calibrations serialise"),
+        )?;
+    }
+    eprintln!(
+        "wrote {}; run it with `harness run --platform {}`",
+        args.out.display(),
+        args.out.display()
+    );
+    Ok(())
+}
