@@ -2,6 +2,7 @@
 //! timeline of one run of each policy, and `REPORT.md`, which shows the plots and sets the
 //! paper's figures beside ours.
 
+mod machine;
 mod report;
 mod timelines;
 
@@ -67,9 +68,17 @@ pub fn reproduce(
     }
     let start = Instant::now();
     let showcase = Showcase::new()?;
-    let timeline_files = timelines::draw(&showcase, out, options)?;
+    let mut timeline_files = timelines::draw(&showcase, out, options)?;
     let timelines_wall_s = start.elapsed().as_secs_f64();
-    let report = report::write(&finished, &timeline_files, timelines_wall_s, quick);
+    let machine = machine::measure(out)?;
+    let report = report::write(
+        &finished,
+        &timeline_files,
+        &machine,
+        timelines_wall_s,
+        quick,
+    );
+    timeline_files.extend(machine.files.iter().cloned());
     let path = out.join("REPORT.md");
     write_atomically(&path, report.as_bytes())?;
     let mut files: Vec<PathBuf> = finished

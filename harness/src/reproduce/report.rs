@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use std::collections::BTreeMap;
 
 use super::Finished;
+use super::machine::Machine;
 use crate::sweep::fit::{Fit, fit};
 use crate::sweep::plots::mean_and_interval;
 use crate::sweep::record::RunRecord;
@@ -16,6 +17,7 @@ use crate::sweep::tables::DetailRow;
 pub fn write(
     finished: &[Finished],
     timelines: &[PathBuf],
+    machine: &Machine,
     timelines_wall_s: f64,
     quick: bool,
 ) -> String {
@@ -69,13 +71,90 @@ pub fn write(
     {
         let _ = writeln!(md, "![{}]({})\n", file.display(), file.display());
     }
+    this_machine(&mut md, machine);
     let _ = writeln!(md, "## Not measured yet\n");
     let _ = writeln!(
         md,
-        "Calibration on this machine's real devices, and the simulator's error against them, \
-         wait for live mode; they are stated here rather than left out."
+        "The simulator's error against live runs on this machine waits for live mode; it is \
+         stated here rather than left out."
     );
     md
+}
+
+/// The paper's Fig. 2 on this machine's real devices, and the measured platform.
+fn this_machine(md: &mut String, machine: &Machine) {
+    let c = &machine.calibration;
+    let _ = writeln!(md, "## This machine (`harness calibrate`)\n");
+    let _ = writeln!(
+        md,
+        "**Paper (Fig. 2):** job time grows linearly with the ray queue. **Ours, measured:** \
+         real RayIntersect and ShadowRayIntersect jobs of 256 to 16384 rays from the kitchen, \
+         timed by the wall clock on one CPU core and on the wgpu adapter, with each line \
+         fitted; the platform file [`local-calibrated.toml`](local-calibrated.toml) holds the \
+         measured models, CSV: [`machine-jobs.csv`](machine-jobs.csv). Wall-clock figures: a \
+         rerun gives other numbers.\n"
+    );
+    for file in machine
+        .files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "png"))
+    {
+        let _ = writeln!(md, "![{}]({})\n", file.display(), file.display());
+    }
+    let _ = writeln!(
+        md,
+        "| device | job kind | TSetup (us) | per ray (ns) | R2 | jobs |\n|---|---|---|---|---|---|"
+    );
+    for d in &c.devices {
+        for (kind, l) in &d.per_ray {
+            let _ = writeln!(
+                md,
+                "| {} | {kind} | {:.1} | {:.1} | {:.3} | {} |",
+                d.device,
+                l.setup_s * 1e6,
+                l.slope * 1e9,
+                l.r2,
+                l.jobs
+            );
+        }
+    }
+    let catalog = schedulers::platform::catalog::Catalog::shipped();
+    let _ = writeln!(md);
+    for (d, assumed) in c.devices.iter().zip(["local-core", "lavapipe"]) {
+        let model = catalog.get(assumed).expect("shipped models");
+        let _ = writeln!(
+            md,
+            "- {}: {:.2} GFLOPS of weighted work measured (R2 {:.3}), against the {:.2} that \
+             the catalog's `{assumed}` assumes.",
+            d.device,
+            1e-9 / d.work.slope,
+            d.work.r2,
+            model.gflops * model.efficiency
+        );
+    }
+    let _ = writeln!(
+        md,
+        "- disk reads: {:.0} MB/s, latency {:.2} ms (R2 {:.3}{}).",
+        c.disk.bandwidth_b_s / 1e6,
+        c.disk.latency_s * 1e3,
+        c.disk.r2,
+        if c.disk.trusted {
+            ""
+        } else {
+            "; from the page cache"
+        }
+    );
+    if let Some(u) = &c.upload {
+        let _ = writeln!(
+            md,
+            "- uploads to the adapter: {:.0} MB/s, latency {:.0} us (R2 {:.3}: the kitchen's \
+             blocks are small, so latency and noise dominate).",
+            u.bandwidth_b_s / 1e6,
+            u.latency_s * 1e6,
+            u.r2
+        );
+    }
+    let _ = writeln!(md);
 }
 
 /// Writes one experiment's section: description, plots, and the paper beside ours.

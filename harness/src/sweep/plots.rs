@@ -98,21 +98,54 @@ fn scatter(spec: &PlotSpec, rows: &[&dyn Row]) -> LineChart {
             None => by_series.push((label, vec![(x, y * spec.scale)])),
         }
     }
-    let joined = spec.kind == "curve";
+    let chart = LineChart {
+        title: spec.title.clone(),
+        x_label: spec.x_label.clone(),
+        y_label: spec.y_label.clone(),
+        x: Axis::Numeric { log: spec.log_x },
+        series: Vec::new(),
+    };
+    let shape = if spec.kind == "curve" {
+        Scatter::Curve
+    } else if spec.fit {
+        Scatter::Fitted
+    } else {
+        Scatter::Points
+    };
+    scatter_chart(chart, by_series, shape)
+}
+
+/// How a scatter chart draws its series.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scatter {
+    /// Points joined in x order.
+    Curve,
+    /// Points alone.
+    Points,
+    /// Points with each series' least-squares line, its intercept, slope and R^2 in the legend.
+    Fitted,
+}
+
+/// Returns `chart` (its series replaced) with one series per (label, points) in `shape`.
+pub fn scatter_chart(
+    mut chart: LineChart,
+    series: Vec<(String, Vec<(f64, f64)>)>,
+    shape: Scatter,
+) -> LineChart {
     let point = |(x, y): (f64, f64)| Point {
         x,
         y,
         interval: None,
     };
-    let mut series = Vec::new();
-    for (k, (label, mut points)) in by_series.into_iter().enumerate() {
-        if joined {
+    chart.series.clear();
+    for (k, (label, mut points)) in series.into_iter().enumerate() {
+        if shape == Scatter::Curve {
             points.sort_by(|a, b| a.0.total_cmp(&b.0));
         }
-        let line = (spec.fit && points.len() > 1).then(|| fit(&points));
-        series.push(Series {
+        let line = (shape == Scatter::Fitted && points.len() > 1).then(|| fit(&points));
+        chart.series.push(Series {
             label: label.clone(),
-            joined,
+            joined: shape == Scatter::Curve,
             style: Some(k),
             points: points.iter().copied().map(point).collect(),
         });
@@ -122,7 +155,7 @@ fn scatter(spec: &PlotSpec, rows: &[&dyn Row]) -> LineChart {
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
                     (lo.min(p.0), hi.max(p.0))
                 });
-            series.push(Series {
+            chart.series.push(Series {
                 label: format!(
                     "{label} fit: {:.3} + {:.3e} x, R2 {:.3}",
                     line.intercept, line.slope, line.r2
@@ -136,13 +169,7 @@ fn scatter(spec: &PlotSpec, rows: &[&dyn Row]) -> LineChart {
             });
         }
     }
-    LineChart {
-        title: spec.title.clone(),
-        x_label: spec.x_label.clone(),
-        y_label: spec.y_label.clone(),
-        x: Axis::Numeric { log: spec.log_x },
-        series,
-    }
+    chart
 }
 
 /// The selected rows of one plot: x values and series in the order rows give them, and each

@@ -1,0 +1,95 @@
+//! This machine measured (`harness calibrate` inside `reproduce`): the paper's Fig. 2 on real
+//! devices, every timed job's wall time against its rays with each device's and kind's
+//! least-squares line, and the platform file of the measured machine.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use scenes::Subdivision;
+use scenes::catalog::{SceneOptions, load_scene};
+
+use crate::calibrate::{CalibrateRequest, Calibration, calibrate};
+use crate::error::HarnessError;
+use crate::output::write_atomically;
+use crate::plot::{Axis, LineChart, write_line_chart};
+use crate::sweep::plots::{Scatter, scatter_chart};
+use crate::tracer::shading::RenderSettings;
+
+/// What the step produced.
+pub struct Machine {
+    /// The measurements.
+    pub calibration: Calibration,
+    /// The platform file, the CSV and the plot, relative to the output directory.
+    pub files: Vec<PathBuf>,
+}
+
+/// Calibrates this machine on the kitchen (the adapter too, if there is one) and writes
+/// `local-calibrated.toml`, `machine-jobs.csv` and the `machine-jobs` plot into `out`.
+pub fn measure(out: &Path) -> Result<Machine, HarnessError> {
+    let scene = load_scene("kitchen", &SceneOptions::default())?;
+    let request = CalibrateRequest {
+        settings: RenderSettings {
+            width: 128,
+            height: 128,
+            spp: 4,
+            max_depth: 2,
+            seed: 1,
+        },
+        blocks: 64,
+        subdivision: Subdivision::KdTree,
+        sizes: vec![256, 512, 1024, 2048, 4096, 8192, 16384],
+        queues: 4,
+        repeats: 3,
+        gpu: kernels::WgpuKernel::new().is_ok(),
+        scratch: out.to_owned(),
+    };
+    let calibration = calibrate(&scene, &request)?;
+    let mut files = Vec::new();
+    let platform = Path::new("local-calibrated.toml");
+    write_atomically(&out.join(platform), calibration.platform_toml().as_bytes())?;
+    files.push(platform.to_owned());
+    let mut csv = String::from("kind,device,job_kind,block,rays,nodes,triangles,seconds\n");
+    let mut series = Vec::new();
+    for d in &calibration.devices {
+        for kind in schedulers::JobKind::ALL {
+            let points: Vec<(f64, f64)> = d
+                .jobs
+                .iter()
+                .filter(|j| j.kind == kind)
+                .map(|j| (j.rays as f64, j.seconds * 1e3))
+                .collect();
+            if !points.is_empty() {
+                series.push((format!("{} {}", d.kind, kind.label()), points));
+            }
+        }
+        for j in &d.jobs {
+            let _ = writeln!(
+                csv,
+                "{},{:?},{},{},{},{},{},{}",
+                d.kind,
+                d.device,
+                j.kind.label(),
+                j.block,
+                j.rays,
+                j.nodes,
+                j.triangles,
+                j.seconds
+            );
+        }
+    }
+    let table = Path::new("machine-jobs.csv");
+    write_atomically(&out.join(table), csv.as_bytes())?;
+    files.push(table.to_owned());
+    let chart = LineChart {
+        title: "Real jobs on this machine (kitchen)".into(),
+        x_label: "rays in the job (queue size)".into(),
+        y_label: "wall time of the job (ms)".into(),
+        x: Axis::Numeric { log: false },
+        series: Vec::new(),
+    };
+    let chart = scatter_chart(chart, series, Scatter::Fitted);
+    for file in write_line_chart(&chart, &out.join("machine-jobs"))? {
+        files.push(file.strip_prefix(out).unwrap_or(&file).to_owned());
+    }
+    Ok(Machine { calibration, files })
+}
