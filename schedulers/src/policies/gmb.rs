@@ -354,28 +354,34 @@ impl<'v> Planner<'v> {
         bound
     }
 
-    /// Returns how a candidate's data reach `target` (the block's search from `cache`).
+    /// Returns how a candidate's data reach `target` (the block's search from `cache`), or
+    /// `None` as soon as some datum is found to land after `limit`: such a candidate loses to
+    /// the one whose data are all there by `limit`, so the rest of its search is skipped.
     fn evaluate(
         &self,
         c: &Candidate,
         target: MemoryId,
         cache: &mut BTreeMap<BlockId, (Vec<ChannelId>, MemoryId, SimTime)>,
-    ) -> Fetch {
+        limit: SimTime,
+    ) -> Option<Fetch> {
         let (block, block_source, block_at) = cache
             .entry(c.block)
             .or_insert_with(|| self.find_path(target, c.block))
             .clone();
         let mut ready = c.ready.max(block_at);
         for &(memory, bytes, from) in &c.rays_from {
+            if ready > limit {
+                return None;
+            }
             if memory != target {
                 ready = ready.max(self.path_from(memory, from, target, bytes).1);
             }
         }
-        Fetch {
+        (ready <= limit).then_some(Fetch {
             ready,
             block,
             block_source,
-        }
+        })
     }
 
     /// Returns TExec of a candidate on a device.
@@ -400,7 +406,10 @@ impl<'v> Planner<'v> {
             if best.as_ref().is_some_and(|(_, f, _)| bound > f.ready) {
                 break;
             }
-            let fetch = self.evaluate(&candidates[i], target, &mut cache);
+            let limit = best.as_ref().map_or(SimTime::NEVER, |(_, f, _)| f.ready);
+            let Some(fetch) = self.evaluate(&candidates[i], target, &mut cache, limit) else {
+                continue;
+            };
             let exec = self.exec(device, &candidates[i]);
             evaluated.push((i, fetch.ready));
             if best
@@ -643,7 +652,9 @@ mod tests {
             .iter()
             .enumerate()
             .map(|(i, c)| {
-                let fetch = planner.evaluate(c, target, &mut BTreeMap::new());
+                let fetch = planner
+                    .evaluate(c, target, &mut BTreeMap::new(), SimTime::NEVER)
+                    .expect("no limit");
                 (i, fetch.ready, planner.exec(device, c))
             })
             .reduce(|a, b| {
