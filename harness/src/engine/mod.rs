@@ -258,12 +258,12 @@ impl<'a> Engine<'a> {
             .rays
             .into_iter()
             .enumerate()
-            .map(|(b, r)| (JobKind::RayIntersect, b, Items::Rays(r)));
+            .map(|(b, r)| (JobKind::RayIntersect, b, Items::rays(r)));
         let shadows = output
             .shadows
             .into_iter()
             .enumerate()
-            .map(|(b, s)| (JobKind::ShadowRayIntersect, b, Items::Shadows(s)));
+            .map(|(b, s)| (JobKind::ShadowRayIntersect, b, Items::shadows(s)));
         let mut summary = Vec::new();
         for (kind, block, items) in rays
             .chain(shadows)

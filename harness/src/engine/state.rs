@@ -8,7 +8,7 @@ use schedulers::{
 };
 
 use crate::tracer::film::Film;
-use crate::tracer::jobs::JobOutput;
+use crate::tracer::jobs::{JobOutput, Segments};
 use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
 
 /// Bytes of one radiance ray on the wire (a compact encoding of its work item).
@@ -16,16 +16,28 @@ pub const RAY_BYTES: u64 = 64;
 /// Bytes of one shadow ray on the wire.
 pub const SHADOW_RAY_BYTES: u64 = 48;
 
-/// The rays of a chunk.
+/// The rays of a chunk, as segments in order (see [`Segments`]) and their count.
 #[derive(Debug)]
 pub enum Items {
     /// Radiance rays.
-    Rays(Vec<RayWorkItem>),
+    Rays(Segments<RayWorkItem>, usize),
     /// Shadow rays.
-    Shadows(Vec<ShadowWorkItem>),
+    Shadows(Segments<ShadowWorkItem>, usize),
 }
 
 impl Items {
+    /// Returns radiance rays as items.
+    pub fn rays(segments: Segments<RayWorkItem>) -> Self {
+        let n = segments.iter().map(Vec::len).sum();
+        Items::Rays(segments, n)
+    }
+
+    /// Returns shadow rays as items.
+    pub fn shadows(segments: Segments<ShadowWorkItem>) -> Self {
+        let n = segments.iter().map(Vec::len).sum();
+        Items::Shadows(segments, n)
+    }
+
     /// Returns true when it holds no ray.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
@@ -34,16 +46,21 @@ impl Items {
     /// Returns the number of rays.
     pub fn len(&self) -> usize {
         match self {
-            Items::Rays(r) => r.len(),
-            Items::Shadows(s) => s.len(),
+            Items::Rays(_, n) | Items::Shadows(_, n) => *n,
         }
     }
 
     /// Moves `other`'s rays (of the same kind) to the end of these.
     pub fn append(&mut self, other: Items) {
         match (self, other) {
-            (Items::Rays(r), Items::Rays(mut o)) => r.append(&mut o),
-            (Items::Shadows(s), Items::Shadows(mut o)) => s.append(&mut o),
+            (Items::Rays(r, n), Items::Rays(o, m)) => {
+                r.extend(o);
+                *n += m;
+            }
+            (Items::Shadows(s, n), Items::Shadows(o, m)) => {
+                s.extend(o);
+                *n += m;
+            }
             _ => unreachable!("a job's rays are of one kind"),
         }
     }
@@ -69,8 +86,8 @@ impl Chunk {
     /// Returns the bytes a transfer of it moves.
     pub fn bytes(&self) -> u64 {
         match &self.items {
-            Items::Rays(r) => r.len() as u64 * RAY_BYTES,
-            Items::Shadows(s) => s.len() as u64 * SHADOW_RAY_BYTES,
+            Items::Rays(_, n) => *n as u64 * RAY_BYTES,
+            Items::Shadows(_, n) => *n as u64 * SHADOW_RAY_BYTES,
         }
     }
 }
@@ -117,14 +134,14 @@ impl Job {
         }
     }
 
-    /// Takes the chunks' rays, chunk by chunk, split by kind.
+    /// Takes the chunks' rays, chunk by chunk (each as its segments), split by kind.
     pub fn take_items(&mut self) -> (Vec<Vec<RayWorkItem>>, Vec<Vec<ShadowWorkItem>>) {
         let mut rays = Vec::new();
         let mut shadows = Vec::new();
         for chunk in self.chunks.drain(..) {
             match chunk.items {
-                Items::Rays(r) => rays.push(r),
-                Items::Shadows(s) => shadows.push(s),
+                Items::Rays(r, _) => rays.extend(r),
+                Items::Shadows(s, _) => shadows.extend(s),
             }
         }
         (rays, shadows)

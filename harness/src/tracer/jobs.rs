@@ -3,7 +3,7 @@
 //! routes to other queues, the radiance it adds to the framebuffer, and its counters. Jobs
 //! do not depend on where or when they run, which is what lets any schedule give the same image.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use kernels::{IntersectKernel, KernelError, KernelHit, KernelRay, WorkCounters};
 use rayon::prelude::*;
 use scenes::blocks::BlockPlace;
@@ -25,13 +25,17 @@ pub struct JobContext<'a> {
     pub kernel: &'a dyn IntersectKernel,
 }
 
+/// Work items bound for one block: segments, in order, each produced by one parallel task.
+/// Handing segments on instead of one list saves copying every ray once more per visit.
+pub type Segments<T> = Vec<Vec<T>>;
+
 /// What a job produced.
 #[derive(Debug, Default)]
 pub struct JobOutput {
     /// Radiance rays to enqueue, grouped by the block they wait for (index: block id).
-    pub rays: Vec<Vec<RayWorkItem>>,
+    pub rays: Vec<Segments<RayWorkItem>>,
     /// Shadow rays to enqueue, grouped by the block they wait for (index: block id).
-    pub shadows: Vec<Vec<ShadowWorkItem>>,
+    pub shadows: Vec<Segments<ShadowWorkItem>>,
     /// Radiance for the framebuffer of the device that ran the job.
     pub deposits: Vec<Deposit>,
     /// Rays created, finished and tested.
@@ -43,8 +47,10 @@ pub struct JobOutput {
 /// What one parallel task of a job produced, in ray order.
 #[derive(Default)]
 struct Part {
-    rays: Vec<RayWorkItem>,
-    shadows: Vec<ShadowWorkItem>,
+    /// Radiance rays by the block they wait for (index: block id).
+    rays: Vec<Vec<RayWorkItem>>,
+    /// Shadow rays by the block they wait for (index: block id).
+    shadows: Vec<Vec<ShadowWorkItem>>,
     deposits: Vec<Deposit>,
     stats: RayStats,
     /// A reused buffer for new rays' block lists.
@@ -56,8 +62,26 @@ struct Part {
 const RAYS_PER_TASK: usize = 2048;
 
 impl Part {
+    fn new(blocks: usize) -> Self {
+        Self {
+            rays: (0..blocks).map(|_| Vec::new()).collect(),
+            shadows: (0..blocks).map(|_| Vec::new()).collect(),
+            ..Self::default()
+        }
+    }
+
     fn deposit(&mut self, pixel: u32, radiance: Vec3) {
         self.deposits.extend(Deposit::new(pixel, radiance));
+    }
+
+    /// Queues a radiance ray at the block it waits for.
+    fn push_ray(&mut self, item: RayWorkItem) {
+        self.rays[item.blocks.block().index()].push(item);
+    }
+
+    /// Queues a shadow ray at the block it waits for.
+    fn push_shadow(&mut self, item: ShadowWorkItem) {
+        self.shadows[item.blocks.block().index()].push(item);
     }
 
     /// Creates a radiance ray: queued at the first block on its list, or finished in the sky.
@@ -70,7 +94,7 @@ impl Part {
             &mut self.scratch,
         );
         match BlockList::new(&self.scratch) {
-            Some(blocks) => self.rays.push(RayWorkItem {
+            Some(blocks) => self.push_ray(RayWorkItem {
                 ray,
                 hit: None,
                 blocks,
@@ -92,7 +116,7 @@ impl Part {
             &mut self.scratch,
         );
         match BlockList::new(&self.scratch) {
-            Some(blocks) => self.shadows.push(ShadowWorkItem { ray, blocks }),
+            Some(blocks) => self.push_shadow(ShadowWorkItem { ray, blocks }),
             None => {
                 self.stats.shadow_finished += 1;
                 self.deposit(ray.pixel, ray.contribution);
@@ -118,42 +142,81 @@ impl Part {
     }
 }
 
+/// Segments as one sequence: where each segment starts in it.
+struct Flat<'s, T> {
+    segments: &'s [Vec<T>],
+    /// `starts[s]`: the index of segment `s`'s first item; the last entry is the length.
+    starts: Vec<usize>,
+}
+
+impl<'s, T> Flat<'s, T> {
+    fn new(segments: &'s [Vec<T>]) -> Self {
+        let mut starts = Vec::with_capacity(segments.len() + 1);
+        let mut n = 0;
+        starts.push(0);
+        for segment in segments {
+            n += segment.len();
+            starts.push(n);
+        }
+        Self { segments, starts }
+    }
+
+    fn len(&self) -> usize {
+        *self.starts.last().expect("one start at least")
+    }
+
+    /// Returns the items from index `start` on, in order.
+    fn from(&self, start: usize) -> impl Iterator<Item = &'s T> + use<'s, T> {
+        let segments = self.segments;
+        // The last segment starting at or before `start` (empty ones share their start).
+        let s = self.starts.partition_point(|&o| o <= start) - 1;
+        let (head, rest) = match segments.get(s) {
+            Some(segment) => (&segment[start - self.starts[s]..], &segments[s + 1..]),
+            None => (&[][..], &[][..]),
+        };
+        head.iter().chain(rest.iter().flatten())
+    }
+}
+
 impl JobOutput {
-    /// Runs `step` over each slice of `inputs` in fixed-size tasks in parallel, then groups
-    /// the tasks' rays by block in input order, so the result does not depend on the thread
-    /// count. `step` gets the item's index over all slices.
-    fn par_steps<T: Sync, F>(ctx: &JobContext, inputs: &[&[T]], step: F) -> JobOutput
+    /// Runs `step` over the items of `inputs` (segments in order) in fixed-size tasks in
+    /// parallel, then groups the tasks' rays by block in input order, so the result does not
+    /// depend on the thread count. `step` gets the item's index over all segments.
+    fn par_steps<T: Sync, F>(ctx: &JobContext, inputs: &[Vec<T>], step: F) -> JobOutput
     where
         F: Fn(&mut Part, usize, &T) + Sync,
     {
-        let flat: Vec<&T> = inputs.iter().flat_map(|items| items.iter()).collect();
-        let parts: Vec<Part> = flat
-            .par_chunks(RAYS_PER_TASK)
-            .enumerate()
-            .map(|(chunk, items)| {
-                let mut part = Part::default();
-                for (i, item) in items.iter().enumerate() {
-                    step(&mut part, chunk * RAYS_PER_TASK + i, item);
+        let blocks = ctx.blocks.blocks.len();
+        let flat = Flat::new(inputs);
+        let tasks = flat.len().div_ceil(RAYS_PER_TASK);
+        let parts: Vec<Part> = (0..tasks)
+            .into_par_iter()
+            .map(|task| {
+                let mut part = Part::new(blocks);
+                let start = task * RAYS_PER_TASK;
+                for (i, item) in flat.from(start).take(RAYS_PER_TASK).enumerate() {
+                    step(&mut part, start + i, item);
                 }
                 part
             })
             .collect();
-        let blocks = ctx.blocks.blocks.len();
         let mut output = JobOutput {
-            rays: group(blocks, &parts, |p| &p.rays),
-            shadows: group(blocks, &parts, |p| &p.shadows),
+            rays: (0..blocks).map(|_| Vec::new()).collect(),
+            shadows: (0..blocks).map(|_| Vec::new()).collect(),
             ..JobOutput::default()
         };
         for part in parts {
             output.deposits.extend(part.deposits);
             output.stats.add(&part.stats);
-            for item in part.rays {
-                let b = item.blocks.block().index();
-                output.rays[b].push(item);
+            for (b, segment) in part.rays.into_iter().enumerate() {
+                if !segment.is_empty() {
+                    output.rays[b].push(segment);
+                }
             }
-            for item in part.shadows {
-                let b = item.blocks.block().index();
-                output.shadows[b].push(item);
+            for (b, segment) in part.shadows.into_iter().enumerate() {
+                if !segment.is_empty() {
+                    output.shadows[b].push(segment);
+                }
             }
         }
         output
@@ -169,36 +232,18 @@ impl JobOutput {
     }
 }
 
-/// Returns one empty list per block, each with room for the parts' items bound for it.
-fn group<T: Routed>(
-    blocks: usize,
-    parts: &[Part],
-    items: impl Fn(&Part) -> &Vec<T>,
-) -> Vec<Vec<T>> {
-    let mut counts = vec![0usize; blocks];
-    for part in parts {
-        for item in items(part) {
-            counts[item.block().index()] += 1;
-        }
-    }
-    counts.into_iter().map(Vec::with_capacity).collect()
-}
-
-/// A work item that waits for a block.
-trait Routed {
-    fn block(&self) -> BlockId;
-}
-
-impl Routed for RayWorkItem {
-    fn block(&self) -> BlockId {
-        self.blocks.block()
-    }
-}
-
-impl Routed for ShadowWorkItem {
-    fn block(&self) -> BlockId {
-        self.blocks.block()
-    }
+/// Returns the kernel rays of a job's items, in order, built in parallel.
+fn kernel_rays<T: Sync>(inputs: &[Vec<T>], ray: impl Fn(&T) -> KernelRay + Sync) -> Vec<KernelRay> {
+    let flat = Flat::new(inputs);
+    let mut rays = vec![KernelRay::new(Vec3A::ZERO, Vec3A::ZERO, 0.0); flat.len()];
+    rays.par_chunks_mut(RAYS_PER_TASK)
+        .enumerate()
+        .for_each(|(task, out)| {
+            for (slot, item) in out.iter_mut().zip(flat.from(task * RAYS_PER_TASK)) {
+                *slot = ray(item);
+            }
+        });
+    rays
 }
 
 /// Creates the camera rays of one sample pass over every pixel.
@@ -206,7 +251,7 @@ pub fn camera_rays(ctx: &JobContext, sample: u32) -> JobOutput {
     let settings = ctx.shading.settings;
     let frame = ctx.shading.camera.frame(settings.width, settings.height);
     let pixels: Vec<u32> = (0..settings.width * settings.height).collect();
-    JobOutput::par_steps(ctx, &[&pixels], |output, _, &pixel| {
+    JobOutput::par_steps(ctx, std::slice::from_ref(&pixels), |output, _, &pixel| {
         output.spawn_ray(ctx, ctx.shading.camera_ray(&frame, pixel, sample))
     })
 }
@@ -220,23 +265,18 @@ pub fn ray_intersect(
     chunks: &[Vec<RayWorkItem>],
 ) -> Result<JobOutput, KernelError> {
     let scene_block = ctx.blocks.block(block);
-    let rays: Vec<KernelRay> = chunks
-        .iter()
-        .flatten()
-        .map(|item| {
-            KernelRay::new(
-                item.ray.origin,
-                item.ray.direction,
-                item.hit.map_or(f32::INFINITY, |h| h.t),
-            )
-        })
-        .collect();
+    let rays = kernel_rays(chunks, |item: &RayWorkItem| {
+        KernelRay::new(
+            item.ray.origin,
+            item.ray.direction,
+            item.hit.map_or(f32::INFINITY, |h| h.t),
+        )
+    });
     let mut hits = vec![KernelHit::MISS; rays.len()];
     let kernel_start = std::time::Instant::now();
     ctx.kernel.closest_hit(scene_block, &rays, &mut hits)?;
     let kernel_s = kernel_start.elapsed().as_secs_f64();
-    let inputs: Vec<&[RayWorkItem]> = chunks.iter().map(Vec::as_slice).collect();
-    let output = JobOutput::par_steps(ctx, &inputs, |output, i, item| {
+    let output = JobOutput::par_steps(ctx, chunks, |output, i, item| {
         let kernel_hit = &hits[i];
         debug_assert_eq!(item.blocks.block(), block, "ray queued at the wrong block");
         let mut hit = item.hit;
@@ -250,7 +290,7 @@ pub fn ray_intersect(
             });
         }
         match item.blocks.next(hit.map_or(f32::INFINITY, |h| h.t)) {
-            Some(blocks) => output.rays.push(RayWorkItem {
+            Some(blocks) => output.push_ray(RayWorkItem {
                 ray: item.ray,
                 hit,
                 blocks,
@@ -269,23 +309,20 @@ pub fn shadow_ray_intersect(
     chunks: &[Vec<ShadowWorkItem>],
 ) -> Result<JobOutput, KernelError> {
     let scene_block = ctx.blocks.block(block);
-    let rays: Vec<KernelRay> = chunks
-        .iter()
-        .flatten()
-        .map(|item| KernelRay::new(item.ray.origin, item.ray.direction, item.ray.tmax))
-        .collect();
+    let rays = kernel_rays(chunks, |item: &ShadowWorkItem| {
+        KernelRay::new(item.ray.origin, item.ray.direction, item.ray.tmax)
+    });
     let mut hits = vec![KernelHit::MISS; rays.len()];
     let kernel_start = std::time::Instant::now();
     ctx.kernel.any_hit(scene_block, &rays, &mut hits)?;
     let kernel_s = kernel_start.elapsed().as_secs_f64();
-    let inputs: Vec<&[ShadowWorkItem]> = chunks.iter().map(Vec::as_slice).collect();
-    let output = JobOutput::par_steps(ctx, &inputs, |output, i, item| {
+    let output = JobOutput::par_steps(ctx, chunks, |output, i, item| {
         if hits[i].is_hit() {
             output.stats.shadow_finished += 1;
             return;
         }
         match item.blocks.next(item.ray.tmax) {
-            Some(blocks) => output.shadows.push(ShadowWorkItem {
+            Some(blocks) => output.push_shadow(ShadowWorkItem {
                 ray: item.ray,
                 blocks,
             }),
