@@ -12,7 +12,9 @@ use scenes::{BlockId, BlockSet};
 use super::film::Deposit;
 use super::shading::ShadingContext;
 use super::stats::RayStats;
-use super::work_items::{BlockList, PathRay, RayWorkItem, ShadowRay, ShadowWorkItem, SurfaceHit};
+use super::work_items::{
+    BlockList, ClosestHit, PathRay, RayWorkItem, ShadowRay, ShadowWorkItem, SurfaceHit,
+};
 
 /// What every job reads.
 #[derive(Clone, Copy)]
@@ -96,7 +98,7 @@ impl Part {
         match BlockList::new(&self.scratch) {
             Some(blocks) => self.push_ray(RayWorkItem {
                 ray,
-                hit: None,
+                hit: ClosestHit::NONE,
                 blocks,
             }),
             None => {
@@ -266,11 +268,7 @@ pub fn ray_intersect(
 ) -> Result<JobOutput, KernelError> {
     let scene_block = ctx.blocks.block(block);
     let rays = kernel_rays(chunks, |item: &RayWorkItem| {
-        KernelRay::new(
-            item.ray.origin,
-            item.ray.direction,
-            item.hit.map_or(f32::INFINITY, |h| h.t),
-        )
+        KernelRay::new(item.ray.origin, item.ray.direction, item.hit.t)
     });
     let mut hits = vec![KernelHit::MISS; rays.len()];
     let kernel_start = std::time::Instant::now();
@@ -280,22 +278,27 @@ pub fn ray_intersect(
         let kernel_hit = &hits[i];
         debug_assert_eq!(item.blocks.block(), block, "ray queued at the wrong block");
         let mut hit = item.hit;
-        if kernel_hit.is_hit() && hit.is_none_or(|h| kernel_hit.t < h.t) {
-            hit = Some(SurfaceHit {
+        if kernel_hit.is_hit() && (!hit.is_hit() || kernel_hit.t < hit.t) {
+            hit = ClosestHit {
                 t: kernel_hit.t,
                 block,
                 triangle: kernel_hit.triangle,
-                normal: Vec3::from(scene_block.normal(kernel_hit.triangle)),
-                material: scene_block.material_ids[kernel_hit.triangle as usize],
-            });
+            };
         }
-        match item.blocks.next(hit.map_or(f32::INFINITY, |h| h.t)) {
+        let ray = (item.ray.origin, item.ray.direction, f32::INFINITY);
+        let next = item
+            .blocks
+            .next(&ctx.blocks.top_level, ray, hit.t, &mut output.scratch);
+        match next {
             Some(blocks) => output.push_ray(RayWorkItem {
                 ray: item.ray,
                 hit,
                 blocks,
             }),
-            None => output.finish_ray(ctx, &item.ray, hit.as_ref()),
+            None => {
+                let surface = hit.surface(ctx.blocks);
+                output.finish_ray(ctx, &item.ray, surface.as_ref())
+            }
         }
     });
     Ok(output.with_work(&hits, kernel_s))
@@ -321,7 +324,15 @@ pub fn shadow_ray_intersect(
             output.stats.shadow_finished += 1;
             return;
         }
-        match item.blocks.next(item.ray.tmax) {
+        // Its list was made within its tmax, so it enters every block left on it in time.
+        let ray = (item.ray.origin, item.ray.direction, item.ray.tmax);
+        let next = item.blocks.next(
+            &ctx.blocks.top_level,
+            ray,
+            f32::INFINITY,
+            &mut output.scratch,
+        );
+        match next {
             Some(blocks) => output.push_shadow(ShadowWorkItem {
                 ray: item.ray,
                 blocks,

@@ -1,10 +1,9 @@
 //! The rays of the path tracer as work items, and the per-block queues that hold them.
 
-use std::sync::Arc;
-
 use glam::{Vec3, Vec3A};
-use scenes::BlockId;
-use scenes::blocks::BlockPlace;
+use kernels::NO_HIT;
+use scenes::blocks::{BlockPlace, TopLevel};
+use scenes::{BlockId, BlockSet};
 
 /// One segment of a path, before it is traced.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,26 +55,51 @@ pub struct SurfaceHit {
     pub material: u32,
 }
 
-/// A ray's blocks in the order it meets them (computed once, when the ray is created, from
-/// the replicated top level), and its place among them: the block it waits for.
-#[derive(Clone, Debug, PartialEq)]
+/// Blocks a work item keeps inline after the one it waits for. A ray that meets more blocks
+/// gets the rest of its list from the top level again once these are used up.
+const AHEAD: usize = 14;
+
+/// A ray's blocks in the order it meets them (computed from the replicated top level when the
+/// ray is created), and its place among them: the block it waits for. The list is kept inline
+/// (block ids only, up to [`AHEAD`] after the current one), so that a work item is plain
+/// data: moving a ray on to its next queue copies it and touches nothing else. Entry
+/// distances are not kept: the top level gives the same one again when it is needed.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BlockList {
-    places: Arc<[BlockPlace]>,
-    position: u32,
-    /// The block at `position`, kept inline: queues read it for every ray, and the shared
-    /// list is elsewhere in memory.
+    /// The block the ray waits for.
     block: BlockId,
+    /// The blocks after it; `ahead[position..len]` are still to come.
+    ahead: [u16; AHEAD],
+    position: u8,
+    len: u8,
+    /// True when the ray's list goes on after `ahead[len - 1]`.
+    truncated: bool,
 }
 
 impl BlockList {
     /// Returns the list placed at its first block, or `None` when it is empty.
     pub fn new(places: &[BlockPlace]) -> Option<Self> {
-        let first = places.first()?;
-        Some(Self {
+        let (first, rest) = places.split_first()?;
+        let mut list = Self {
             block: first.block,
-            places: places.into(),
+            ahead: [0; AHEAD],
             position: 0,
-        })
+            len: 0,
+            truncated: false,
+        };
+        for place in rest {
+            match u16::try_from(place.block.0) {
+                Ok(id) if usize::from(list.len) < AHEAD => {
+                    list.ahead[usize::from(list.len)] = id;
+                    list.len += 1;
+                }
+                _ => {
+                    list.truncated = true;
+                    break;
+                }
+            }
+        }
+        Some(list)
     }
 
     /// Returns the block the ray waits for.
@@ -83,14 +107,70 @@ impl BlockList {
         self.block
     }
 
-    /// Returns the list placed at the next block, if the ray enters it within `tmax`.
-    pub fn next(&self, tmax: f32) -> Option<Self> {
-        let position = self.position + 1;
-        let next = self.places.get(position as usize)?;
-        (next.entry <= tmax).then(|| Self {
-            places: Arc::clone(&self.places),
-            position,
-            block: next.block,
+    /// Returns the list placed at the next block, if the ray enters it within `within`.
+    /// `origin`, `direction` and `tmax` are the ray's, as its list was made from them;
+    /// `scratch` is a buffer for a list that has to be made again.
+    pub fn next(
+        &self,
+        top: &TopLevel,
+        (origin, direction, tmax): (Vec3A, Vec3A, f32),
+        within: f32,
+        scratch: &mut Vec<BlockPlace>,
+    ) -> Option<Self> {
+        let next = if self.position < self.len {
+            Self {
+                block: BlockId(u32::from(self.ahead[usize::from(self.position)])),
+                position: self.position + 1,
+                ..*self
+            }
+        } else if self.truncated {
+            top.blocks_after_into(origin, direction, tmax, self.block, scratch);
+            Self::new(scratch)?
+        } else {
+            return None;
+        };
+        // Every entry is at most infinity: the test needs no entry then.
+        let enters = within == f32::INFINITY || top.entry(next.block, origin, direction) <= within;
+        enters.then_some(next)
+    }
+}
+
+/// The closest hit so far of a radiance ray as its work item carries it: the triangle and
+/// its distance. The rest of a [`SurfaceHit`] is read from the block when the ray is shaded.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosestHit {
+    /// Distance along the ray (infinite when there is no hit).
+    pub t: f32,
+    /// The block holding the triangle.
+    pub block: BlockId,
+    /// Block-local triangle index, or [`NO_HIT`].
+    pub triangle: u32,
+}
+
+impl ClosestHit {
+    /// No hit yet.
+    pub const NONE: Self = Self {
+        t: f32::INFINITY,
+        block: BlockId(0),
+        triangle: NO_HIT,
+    };
+
+    /// Returns true when there is a hit.
+    pub fn is_hit(&self) -> bool {
+        self.triangle != NO_HIT
+    }
+
+    /// Returns the hit with what shading needs from the block it lies in, if there is one.
+    pub fn surface(&self, blocks: &BlockSet) -> Option<SurfaceHit> {
+        self.is_hit().then(|| {
+            let block = blocks.block(self.block);
+            SurfaceHit {
+                t: self.t,
+                block: self.block,
+                triangle: self.triangle,
+                normal: Vec3::from(block.normal(self.triangle)),
+                material: block.material_ids[self.triangle as usize],
+            }
         })
     }
 }
@@ -101,7 +181,7 @@ pub struct RayWorkItem {
     /// The path segment.
     pub ray: PathRay,
     /// The closest hit so far.
-    pub hit: Option<SurfaceHit>,
+    pub hit: ClosestHit,
     /// Its block list and place.
     pub blocks: BlockList,
 }
@@ -151,5 +231,17 @@ impl<T> WorkQueue<T> {
     /// Removes and returns every waiting item, oldest first.
     pub fn take(&mut self) -> Vec<T> {
         std::mem::take(&mut self.items)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn work_items_stay_small() {
+        // Every visit of a block copies a work item: size matters.
+        assert_eq!(size_of::<RayWorkItem>(), 112);
+        assert_eq!(size_of::<ShadowWorkItem>(), 112);
     }
 }

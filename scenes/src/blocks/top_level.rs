@@ -1,6 +1,6 @@
 //! The replicated top level: block bounds, and the order in which a ray meets the blocks.
 
-use glam::Vec3A;
+use glam::{Vec3A, Vec4};
 use obvhs::aabb::Aabb;
 use obvhs::ray::safe_inverse;
 
@@ -16,17 +16,35 @@ pub struct BlockPlace {
     pub block: BlockId,
 }
 
-/// The bounds of every block, and a small BVH over them that gives a ray its block list.
+/// The bounds of every block, and a small four-wide BVH over them that gives a ray its block
+/// list.
 #[derive(Clone, Debug)]
 pub struct TopLevel {
     bounds: Vec<Aabb>,
-    nodes: Vec<Node>,
-    /// Block indices in leaf order.
-    order: Vec<u32>,
+    /// The BVH; the root is `nodes[0]`.
+    nodes: Vec<WideNode>,
 }
 
-/// A node of the top-level BVH: a leaf holds `count` blocks from `first` in `order`; an inner
-/// node (`count == 0`) has its children at `first` and `first + 1`.
+/// A node of the top-level BVH: up to four children, each a block or another node, with
+/// their bounds laid out lane by lane so that one ray meets all four at once.
+#[derive(Clone, Copy, Debug)]
+struct WideNode {
+    min: [Vec4; 3],
+    max: [Vec4; 3],
+    /// Per lane: a block id with [`BLOCK`] set, or a node index.
+    children: [u32; 4],
+    /// Bit `i` set when lane `i` holds a child.
+    lanes: u32,
+}
+
+/// Marks a wide node's child as a block.
+const BLOCK: u32 = 1 << 31;
+
+/// Blocks per leaf of the binary BVH the wide one is collapsed from.
+const LEAF_SIZE: usize = 2;
+
+/// A node of the binary BVH built first: a leaf holds `count` blocks from `first` in
+/// `order`; an inner node (`count == 0`) has its children at `first` and `first + 1`.
 #[derive(Clone, Copy, Debug)]
 struct Node {
     bounds: Aabb,
@@ -34,31 +52,27 @@ struct Node {
     count: u32,
 }
 
-/// Blocks per top-level leaf.
-const LEAF_SIZE: usize = 2;
-
 impl TopLevel {
     /// Builds the top level over the block bounds (`bounds[i]` is block `i`'s).
     pub fn new(bounds: Vec<Aabb>) -> Self {
+        assert!(bounds.len() < BLOCK as usize, "block ids fit in 31 bits");
         let mut order: Vec<u32> = (0..bounds.len() as u32).collect();
-        let mut nodes = vec![Node {
+        let mut binary = vec![Node {
             bounds: Aabb::empty(),
             first: 0,
             count: 0,
         }];
-        build(&bounds, &mut order, 0, bounds.len(), 0, &mut nodes);
-        Self {
-            bounds,
-            nodes,
-            order,
+        build(&bounds, &mut order, 0, bounds.len(), 0, &mut binary);
+        let mut nodes = Vec::new();
+        if !bounds.is_empty() {
+            collapse(&bounds, &binary, &order, 0, &mut nodes);
         }
+        Self { bounds, nodes }
     }
 
     /// Returns the bytes of the top level (it is replicated on every memory).
     pub fn byte_size(&self) -> u64 {
-        (self.bounds.len() * size_of::<Aabb>()
-            + self.nodes.len() * size_of::<Node>()
-            + self.order.len() * 4) as u64
+        (self.bounds.len() * size_of::<Aabb>() + self.nodes.len() * size_of::<WideNode>()) as u64
     }
 
     /// Returns the ray's block list: every block it meets within `[0, tmax]`, ordered by
@@ -79,44 +93,181 @@ impl TopLevel {
         places: &mut Vec<BlockPlace>,
     ) {
         places.clear();
-        if self.bounds.is_empty() {
+        if self.nodes.is_empty() {
             return;
         }
-        let inv = Vec3A::new(
-            safe_inverse(direction.x),
-            safe_inverse(direction.y),
-            safe_inverse(direction.z),
-        );
+        let inv = inverse(direction);
+        let o = [
+            Vec4::splat(origin.x),
+            Vec4::splat(origin.y),
+            Vec4::splat(origin.z),
+        ];
+        let i = [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)];
+        let (zero, tmax4) = (Vec4::ZERO, Vec4::splat(tmax));
         let mut stack = [0u32; 64];
         let mut depth = 1;
         while depth > 0 {
             depth -= 1;
             let node = &self.nodes[stack[depth] as usize];
-            if interval(&node.bounds, origin, inv, tmax).is_none() {
+            // The lanes' intervals, as `interval` computes them one box at a time.
+            let t1x = (node.min[0] - o[0]) * i[0];
+            let t2x = (node.max[0] - o[0]) * i[0];
+            let t1y = (node.min[1] - o[1]) * i[1];
+            let t2y = (node.max[1] - o[1]) * i[1];
+            let t1z = (node.min[2] - o[2]) * i[2];
+            let t2z = (node.max[2] - o[2]) * i[2];
+            let near = t1x.min(t2x).max(t1y.min(t2y)).max(t1z.min(t2z)).max(zero);
+            let far = t1x.max(t2x).min(t1y.max(t2y)).min(t1z.max(t2z)).min(tmax4);
+            let mut hit = near.cmple(far).bitmask() & node.lanes;
+            if hit == 0 {
                 continue;
             }
-            if node.count == 0 {
-                stack[depth] = node.first;
-                stack[depth + 1] = node.first + 1;
-                depth += 2;
-                continue;
-            }
-            for &block in &self.order[node.first as usize..(node.first + node.count) as usize] {
-                if let Some((entry, _)) = interval(&self.bounds[block as usize], origin, inv, tmax)
-                {
+            let near = near.to_array();
+            while hit != 0 {
+                let lane = hit.trailing_zeros() as usize;
+                hit &= hit - 1;
+                let child = node.children[lane];
+                if child & BLOCK != 0 {
                     places.push(BlockPlace {
-                        entry,
-                        block: BlockId(block),
+                        entry: near[lane],
+                        block: BlockId(child & !BLOCK),
                     });
+                } else {
+                    stack[depth] = child;
+                    depth += 1;
                 }
             }
         }
-        places.sort_unstable_by(|a, b| {
-            (a.entry, a.block.0)
-                .partial_cmp(&(b.entry, b.block.0))
-                .expect("entries are not NaN")
-        });
+        sort_places(places);
     }
+
+    /// Writes into `places` (cleared first) the blocks of the ray's list after `after`, which
+    /// must be on it: the rest of the list of [`TopLevel::blocks_along_into`], computed again.
+    pub fn blocks_after_into(
+        &self,
+        origin: Vec3A,
+        direction: Vec3A,
+        tmax: f32,
+        after: BlockId,
+        places: &mut Vec<BlockPlace>,
+    ) {
+        self.blocks_along_into(origin, direction, tmax, places);
+        let at = places
+            .iter()
+            .position(|p| p.block == after)
+            .expect("the block is on the ray's list");
+        places.drain(..=at);
+    }
+
+    /// Returns the distance at which the ray enters `block`, as its block list has it
+    /// (the ray must meet the block).
+    pub fn entry(&self, block: BlockId, origin: Vec3A, direction: Vec3A) -> f32 {
+        let (near, _) = slabs(&self.bounds[block.index()], origin, inverse(direction));
+        near
+    }
+}
+
+/// Sorts a block list by entry distance, ties by block id, as one integer key per place:
+/// entries are not negative (a -0.0 is taken as 0.0, which it equals) nor NaN, so their bits
+/// order as they do.
+fn sort_places(places: &mut [BlockPlace]) {
+    let key = |p: &BlockPlace| (u64::from((p.entry + 0.0).to_bits()) << 32) | u64::from(p.block.0);
+    places.sort_unstable_by_key(key);
+}
+
+/// Returns the safe inverse of a direction, as every top-level test takes it.
+fn inverse(direction: Vec3A) -> Vec3A {
+    Vec3A::new(
+        safe_inverse(direction.x),
+        safe_inverse(direction.y),
+        safe_inverse(direction.z),
+    )
+}
+
+/// Collapses the binary subtree at `binary[index]` into wide node `nodes.len()` and its
+/// descendants: a node takes the children of its children while they fit in four lanes,
+/// larger boxes first. Returns the wide node's index.
+fn collapse(
+    bounds: &[Aabb],
+    binary: &[Node],
+    order: &[u32],
+    index: usize,
+    nodes: &mut Vec<WideNode>,
+) -> u32 {
+    // A child is a binary node or a block.
+    #[derive(Clone, Copy)]
+    enum Child {
+        Node(usize),
+        Block(u32),
+    }
+    let area = |child: &Child| match *child {
+        Child::Node(n) => binary[n].bounds.half_area(),
+        Child::Block(_) => 0.0,
+    };
+    let expansion = |n: usize| -> Vec<Child> {
+        let node = binary[n];
+        if node.count == 0 {
+            vec![
+                Child::Node(node.first as usize),
+                Child::Node(node.first as usize + 1),
+            ]
+        } else {
+            order[node.first as usize..(node.first + node.count) as usize]
+                .iter()
+                .map(|&b| Child::Block(b))
+                .collect()
+        }
+    };
+    let mut children = expansion(index);
+    loop {
+        // The largest expandable child whose children fit.
+        let candidate = children
+            .iter()
+            .enumerate()
+            .filter_map(|(i, c)| match *c {
+                Child::Node(n) if children.len() - 1 + expansion(n).len() <= 4 => Some((i, n)),
+                _ => None,
+            })
+            .max_by(|a, b| {
+                area(&Child::Node(a.1))
+                    .partial_cmp(&area(&Child::Node(b.1)))
+                    .expect("finite bounds")
+            });
+        let Some((i, n)) = candidate else {
+            break;
+        };
+        children.splice(i..=i, expansion(n));
+    }
+    let me = nodes.len();
+    nodes.push(WideNode {
+        min: [Vec4::ZERO; 3],
+        max: [Vec4::ZERO; 3],
+        children: [0; 4],
+        lanes: 0,
+    });
+    let mut wide = WideNode {
+        min: [Vec4::ZERO; 3],
+        max: [Vec4::ZERO; 3],
+        children: [0; 4],
+        lanes: 0,
+    };
+    let (mut min, mut max) = ([[0.0f32; 4]; 3], [[0.0f32; 4]; 3]);
+    for (lane, child) in children.iter().enumerate() {
+        let (b, id) = match *child {
+            Child::Node(n) => (binary[n].bounds, collapse(bounds, binary, order, n, nodes)),
+            Child::Block(block) => (bounds[block as usize], block | BLOCK),
+        };
+        for axis in 0..3 {
+            min[axis][lane] = b.min[axis];
+            max[axis][lane] = b.max[axis];
+        }
+        wide.children[lane] = id;
+        wide.lanes |= 1 << lane;
+    }
+    wide.min = min.map(Vec4::from_array);
+    wide.max = max.map(Vec4::from_array);
+    nodes[me] = wide;
+    me as u32
 }
 
 /// Builds the subtree of `order[start..end]` into `nodes[index]`: median split of the box
@@ -169,14 +320,20 @@ fn build(
     build(bounds, order, middle, end, first + 1, nodes);
 }
 
-/// Returns the interval `[near, far]` of the ray inside `bounds`, clipped to `[0, tmax]`
-/// (`near` is 0 when it starts inside), if it is not empty.
-fn interval(bounds: &Aabb, origin: Vec3A, inv_direction: Vec3A, tmax: f32) -> Option<(f32, f32)> {
+/// Returns the ray's distances `(near, far)` to the slabs of `bounds` (`near` clipped to 0).
+fn slabs(bounds: &Aabb, origin: Vec3A, inv_direction: Vec3A) -> (f32, f32) {
     let t1 = (bounds.min - origin) * inv_direction;
     let t2 = (bounds.max - origin) * inv_direction;
     // The safe inverse keeps every product finite, so no NaN reaches min and max.
-    let near = t1.min(t2).max_element().max(0.0);
-    let far = t1.max(t2).min_element().min(tmax);
+    (t1.min(t2).max_element().max(0.0), t1.max(t2).min_element())
+}
+
+/// Returns the interval `[near, far]` of the ray inside `bounds`, clipped to `[0, tmax]`
+/// (`near` is 0 when it starts inside), if it is not empty.
+#[cfg(test)]
+fn interval(bounds: &Aabb, origin: Vec3A, inv_direction: Vec3A, tmax: f32) -> Option<(f32, f32)> {
+    let (near, far) = slabs(bounds, origin, inv_direction);
+    let far = far.min(tmax);
     (near <= far).then_some((near, far))
 }
 
@@ -239,6 +396,28 @@ mod tests {
                 .map(|p| (p.entry, p.block.0))
                 .collect();
             assert_eq!(got, expected, "ray {r}");
+        }
+    }
+
+    #[test]
+    fn the_rest_of_a_list_and_entries_are_those_of_the_whole_list() {
+        let mut boxes = Vec::new();
+        for i in 0..40 {
+            let c = Vec3A::new((i % 4) as f32, ((i / 4) % 5) as f32, (i / 20) as f32) * 0.9;
+            boxes.push(Aabb::new(c, c + Vec3A::splat(1.1)));
+        }
+        let top = TopLevel::new(boxes);
+        let mut rest = Vec::new();
+        for r in 0..50 {
+            let f = r as f32;
+            let o = Vec3A::new((f * 0.5).sin() * 5.0, (f * 0.3).cos() * 5.0, 0.5);
+            let d = Vec3A::new((f * 1.7).cos(), (f * 0.4).sin(), 0.3).normalize();
+            let all = top.blocks_along(o, d, 9.0);
+            for (k, place) in all.iter().enumerate() {
+                assert_eq!(top.entry(place.block, o, d), place.entry);
+                top.blocks_after_into(o, d, 9.0, place.block, &mut rest);
+                assert_eq!(rest, all[k + 1..]);
+            }
         }
     }
 
