@@ -47,16 +47,54 @@ pub struct JobOutput {
 }
 
 /// What one parallel task of a job produced, in ray order.
-#[derive(Default)]
 struct Part {
     /// Radiance rays by the block they wait for (index: block id).
-    rays: Vec<Vec<RayWorkItem>>,
+    rays: Vec<Pieces<RayWorkItem>>,
     /// Shadow rays by the block they wait for (index: block id).
-    shadows: Vec<Vec<ShadowWorkItem>>,
+    shadows: Vec<Pieces<ShadowWorkItem>>,
     deposits: Vec<Deposit>,
     stats: RayStats,
     /// A reused buffer for new rays' block lists.
     scratch: Vec<BlockPlace>,
+}
+
+/// Work items bound for one block, as segments that are filled and never grown: a full one
+/// is set aside and a larger one opened, so no item is copied on the way.
+struct Pieces<T> {
+    full: Vec<Vec<T>>,
+    open: Vec<T>,
+}
+
+/// Items in the first segment of a block's [`Pieces`], and the most in any.
+const PIECE_ITEMS: (usize, usize) = (32, 1024);
+
+impl<T> Pieces<T> {
+    fn new() -> Self {
+        Self {
+            full: Vec::new(),
+            open: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, item: T) {
+        if self.open.len() == self.open.capacity() {
+            let items = (self.open.capacity() * 2).clamp(PIECE_ITEMS.0, PIECE_ITEMS.1);
+            let full = std::mem::replace(&mut self.open, Vec::with_capacity(items));
+            if !full.is_empty() {
+                self.full.push(full);
+            }
+        }
+        self.open.push(item);
+    }
+
+    /// Moves the segments, in order, to the end of `segments`.
+    fn append_to(self, segments: &mut Segments<T>) {
+        segments.extend(self.full);
+        if !self.open.is_empty() {
+            segments.push(self.open);
+        }
+    }
 }
 
 /// Rays handled by one parallel task. Fixed, so that outputs are merged in the same order on
@@ -66,9 +104,11 @@ const RAYS_PER_TASK: usize = 2048;
 impl Part {
     fn new(blocks: usize) -> Self {
         Self {
-            rays: (0..blocks).map(|_| Vec::new()).collect(),
-            shadows: (0..blocks).map(|_| Vec::new()).collect(),
-            ..Self::default()
+            rays: (0..blocks).map(|_| Pieces::new()).collect(),
+            shadows: (0..blocks).map(|_| Pieces::new()).collect(),
+            deposits: Vec::new(),
+            stats: RayStats::default(),
+            scratch: Vec::new(),
         }
     }
 
@@ -210,15 +250,11 @@ impl JobOutput {
         for part in parts {
             output.deposits.extend(part.deposits);
             output.stats.add(&part.stats);
-            for (b, segment) in part.rays.into_iter().enumerate() {
-                if !segment.is_empty() {
-                    output.rays[b].push(segment);
-                }
+            for (pieces, segments) in part.rays.into_iter().zip(&mut output.rays) {
+                pieces.append_to(segments);
             }
-            for (b, segment) in part.shadows.into_iter().enumerate() {
-                if !segment.is_empty() {
-                    output.shadows[b].push(segment);
-                }
+            for (pieces, segments) in part.shadows.into_iter().zip(&mut output.shadows) {
+                pieces.append_to(segments);
             }
         }
         output
@@ -285,20 +321,16 @@ pub fn ray_intersect(
                 triangle: kernel_hit.triangle,
             };
         }
+        let mut next = RayWorkItem { hit, ..*item };
         let ray = (item.ray.origin, item.ray.direction, f32::INFINITY);
-        let next = item
+        if next
             .blocks
-            .next(&ctx.blocks.top_level, ray, hit.t, &mut output.scratch);
-        match next {
-            Some(blocks) => output.push_ray(RayWorkItem {
-                ray: item.ray,
-                hit,
-                blocks,
-            }),
-            None => {
-                let surface = hit.surface(ctx.blocks);
-                output.finish_ray(ctx, &item.ray, surface.as_ref())
-            }
+            .advance(&ctx.blocks.top_level, ray, hit.t, &mut output.scratch)
+        {
+            output.push_ray(next);
+        } else {
+            let surface = hit.surface(ctx.blocks);
+            output.finish_ray(ctx, &item.ray, surface.as_ref());
         }
     });
     Ok(output.with_work(&hits, kernel_s))
@@ -325,22 +357,18 @@ pub fn shadow_ray_intersect(
             return;
         }
         // Its list was made within its tmax, so it enters every block left on it in time.
+        let mut next = *item;
         let ray = (item.ray.origin, item.ray.direction, item.ray.tmax);
-        let next = item.blocks.next(
+        if next.blocks.advance(
             &ctx.blocks.top_level,
             ray,
             f32::INFINITY,
             &mut output.scratch,
-        );
-        match next {
-            Some(blocks) => output.push_shadow(ShadowWorkItem {
-                ray: item.ray,
-                blocks,
-            }),
-            None => {
-                output.stats.shadow_finished += 1;
-                output.deposit(item.ray.pixel, item.ray.contribution);
-            }
+        ) {
+            output.push_shadow(next);
+        } else {
+            output.stats.shadow_finished += 1;
+            output.deposit(item.ray.pixel, item.ray.contribution);
         }
     });
     Ok(output.with_work(&hits, kernel_s))

@@ -107,31 +107,32 @@ impl BlockList {
         self.block
     }
 
-    /// Returns the list placed at the next block, if the ray enters it within `within`.
-    /// `origin`, `direction` and `tmax` are the ray's, as its list was made from them;
-    /// `scratch` is a buffer for a list that has to be made again.
-    pub fn next(
-        &self,
+    /// Places the list at the next block and returns true if the ray enters it within
+    /// `within`; returns false (the list is then of no further use) otherwise. `origin`,
+    /// `direction` and `tmax` are the ray's, as its list was made from them; `scratch` is a
+    /// buffer for a list that has to be made again.
+    #[inline]
+    pub fn advance(
+        &mut self,
         top: &TopLevel,
         (origin, direction, tmax): (Vec3A, Vec3A, f32),
         within: f32,
         scratch: &mut Vec<BlockPlace>,
-    ) -> Option<Self> {
-        let next = if self.position < self.len {
-            Self {
-                block: BlockId(u32::from(self.ahead[usize::from(self.position)])),
-                position: self.position + 1,
-                ..*self
-            }
+    ) -> bool {
+        if self.position < self.len {
+            self.block = BlockId(u32::from(self.ahead[usize::from(self.position)]));
+            self.position += 1;
         } else if self.truncated {
             top.blocks_after_into(origin, direction, tmax, self.block, scratch);
-            Self::new(scratch)?
+            match Self::new(scratch) {
+                Some(rest) => *self = rest,
+                None => return false,
+            }
         } else {
-            return None;
-        };
+            return false;
+        }
         // Every entry is at most infinity: the test needs no entry then.
-        let enters = within == f32::INFINITY || top.entry(next.block, origin, direction) <= within;
-        enters.then_some(next)
+        within == f32::INFINITY || top.entry(self.block, origin, direction) <= within
     }
 }
 
@@ -176,7 +177,7 @@ impl ClosestHit {
 }
 
 /// A radiance ray waiting in the queue of the block at its place.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RayWorkItem {
     /// The path segment.
     pub ray: PathRay,
@@ -187,7 +188,7 @@ pub struct RayWorkItem {
 }
 
 /// A shadow ray waiting in the queue of the block at its place.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowWorkItem {
     /// The shadow ray.
     pub ray: ShadowRay,
