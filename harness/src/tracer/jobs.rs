@@ -136,11 +136,7 @@ impl Part {
             &mut self.scratch,
         );
         match BlockList::new(&self.scratch) {
-            Some(blocks) => self.push_ray(RayWorkItem {
-                ray,
-                hit: ClosestHit::NONE,
-                blocks,
-            }),
+            Some(blocks) => self.push_ray(RayWorkItem::new(ray, ClosestHit::NONE, blocks)),
             None => {
                 self.stats.radiance_finished += 1;
                 self.deposit(ray.pixel, ctx.shading.escape(&ray));
@@ -158,7 +154,7 @@ impl Part {
             &mut self.scratch,
         );
         match BlockList::new(&self.scratch) {
-            Some(blocks) => self.push_shadow(ShadowWorkItem { ray, blocks }),
+            Some(blocks) => self.push_shadow(ShadowWorkItem::new(ray, blocks)),
             None => {
                 self.stats.shadow_finished += 1;
                 self.deposit(ray.pixel, ray.contribution);
@@ -304,7 +300,8 @@ pub fn ray_intersect(
 ) -> Result<JobOutput, KernelError> {
     let scene_block = ctx.blocks.block(block);
     let rays = kernel_rays(chunks, |item: &RayWorkItem| {
-        KernelRay::new(item.ray.origin, item.ray.direction, item.hit.t)
+        let (origin, direction) = item.line();
+        KernelRay::new(origin, direction, item.hit.t)
     });
     let mut hits = vec![KernelHit::MISS; rays.len()];
     let kernel_start = std::time::Instant::now();
@@ -321,8 +318,10 @@ pub fn ray_intersect(
                 triangle: kernel_hit.triangle,
             };
         }
-        let mut next = RayWorkItem { hit, ..*item };
-        let ray = (item.ray.origin, item.ray.direction, f32::INFINITY);
+        let mut next = *item;
+        next.hit = hit;
+        let (origin, direction) = item.line();
+        let ray = (origin, direction, f32::INFINITY);
         if next
             .blocks
             .advance(&ctx.blocks.top_level, ray, hit.t, &mut output.scratch)
@@ -330,7 +329,7 @@ pub fn ray_intersect(
             output.push_ray(next);
         } else {
             let surface = hit.surface(ctx.blocks);
-            output.finish_ray(ctx, &item.ray, surface.as_ref());
+            output.finish_ray(ctx, &item.ray(), surface.as_ref());
         }
     });
     Ok(output.with_work(&hits, kernel_s))
@@ -345,7 +344,8 @@ pub fn shadow_ray_intersect(
 ) -> Result<JobOutput, KernelError> {
     let scene_block = ctx.blocks.block(block);
     let rays = kernel_rays(chunks, |item: &ShadowWorkItem| {
-        KernelRay::new(item.ray.origin, item.ray.direction, item.ray.tmax)
+        let ray = item.ray();
+        KernelRay::new(ray.origin, ray.direction, ray.tmax)
     });
     let mut hits = vec![KernelHit::MISS; rays.len()];
     let kernel_start = std::time::Instant::now();
@@ -358,7 +358,8 @@ pub fn shadow_ray_intersect(
         }
         // Its list was made within its tmax, so it enters every block left on it in time.
         let mut next = *item;
-        let ray = (item.ray.origin, item.ray.direction, item.ray.tmax);
+        let shadow = item.ray();
+        let ray = (shadow.origin, shadow.direction, shadow.tmax);
         if next.blocks.advance(
             &ctx.blocks.top_level,
             ray,
@@ -368,7 +369,7 @@ pub fn shadow_ray_intersect(
             output.push_shadow(next);
         } else {
             output.stats.shadow_finished += 1;
-            output.deposit(item.ray.pixel, item.ray.contribution);
+            output.deposit(shadow.pixel, shadow.contribution);
         }
     });
     Ok(output.with_work(&hits, kernel_s))

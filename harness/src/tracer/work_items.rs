@@ -176,24 +176,112 @@ impl ClosestHit {
     }
 }
 
-/// A radiance ray waiting in the queue of the block at its place.
+/// A radiance ray waiting in the queue of the block at its place. Every visit of a block
+/// copies it, so it is packed: vectors as three floats.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RayWorkItem {
-    /// The path segment.
-    pub ray: PathRay,
+    ray: PackedPathRay,
     /// The closest hit so far.
     pub hit: ClosestHit,
     /// Its block list and place.
     pub blocks: BlockList,
 }
 
-/// A shadow ray waiting in the queue of the block at its place.
+/// A [`PathRay`] without the padding of its aligned vectors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PackedPathRay {
+    origin: Vec3,
+    direction: Vec3,
+    throughput: Vec3,
+    pixel: u32,
+    sample: u32,
+    depth: u32,
+}
+
+impl RayWorkItem {
+    /// Returns the work item of a path segment.
+    pub fn new(ray: PathRay, hit: ClosestHit, blocks: BlockList) -> Self {
+        Self {
+            ray: PackedPathRay {
+                origin: ray.origin.into(),
+                direction: ray.direction.into(),
+                throughput: ray.throughput,
+                pixel: ray.pixel,
+                sample: ray.sample,
+                depth: ray.depth,
+            },
+            hit,
+            blocks,
+        }
+    }
+
+    /// Returns the path segment.
+    pub fn ray(&self) -> PathRay {
+        let r = &self.ray;
+        PathRay {
+            origin: r.origin.into(),
+            direction: r.direction.into(),
+            throughput: r.throughput,
+            pixel: r.pixel,
+            sample: r.sample,
+            depth: r.depth,
+        }
+    }
+
+    /// Returns the ray's origin and direction.
+    pub fn line(&self) -> (Vec3A, Vec3A) {
+        (self.ray.origin.into(), self.ray.direction.into())
+    }
+}
+
+/// A shadow ray waiting in the queue of the block at its place, packed as a
+/// [`RayWorkItem`] is.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowWorkItem {
-    /// The shadow ray.
-    pub ray: ShadowRay,
+    ray: PackedShadowRay,
     /// Its block list and place.
     pub blocks: BlockList,
+}
+
+/// A [`ShadowRay`] without the padding of its aligned vectors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PackedShadowRay {
+    origin: Vec3,
+    direction: Vec3,
+    tmax: f32,
+    contribution: Vec3,
+    pixel: u32,
+    depth: u32,
+}
+
+impl ShadowWorkItem {
+    /// Returns the work item of a shadow ray.
+    pub fn new(ray: ShadowRay, blocks: BlockList) -> Self {
+        Self {
+            ray: PackedShadowRay {
+                origin: ray.origin.into(),
+                direction: ray.direction.into(),
+                tmax: ray.tmax,
+                contribution: ray.contribution,
+                pixel: ray.pixel,
+                depth: ray.depth,
+            },
+            blocks,
+        }
+    }
+
+    /// Returns the shadow ray.
+    pub fn ray(&self) -> ShadowRay {
+        let r = &self.ray;
+        ShadowRay {
+            origin: r.origin.into(),
+            direction: r.direction.into(),
+            tmax: r.tmax,
+            contribution: r.contribution,
+            pixel: r.pixel,
+            depth: r.depth,
+        }
+    }
 }
 
 /// Work items waiting for one block.
@@ -240,9 +328,36 @@ mod tests {
     use super::*;
 
     #[test]
+    fn packed_rays_are_the_rays() {
+        let ray = PathRay {
+            origin: Vec3A::new(1.0, -2.0, 3.5),
+            direction: Vec3A::new(0.0, -0.6, 0.8),
+            throughput: Vec3::new(0.5, 0.25, 1.0),
+            pixel: 7,
+            sample: 3,
+            depth: 2,
+        };
+        let blocks = BlockList::new(&[BlockPlace {
+            entry: 0.0,
+            block: BlockId(4),
+        }])
+        .unwrap();
+        assert_eq!(RayWorkItem::new(ray, ClosestHit::NONE, blocks).ray(), ray);
+        let shadow = ShadowRay {
+            origin: ray.origin,
+            direction: ray.direction,
+            tmax: 9.0,
+            contribution: ray.throughput,
+            pixel: 7,
+            depth: 2,
+        };
+        assert_eq!(ShadowWorkItem::new(shadow, blocks).ray(), shadow);
+    }
+
+    #[test]
     fn work_items_stay_small() {
         // Every visit of a block copies a work item: size matters.
-        assert_eq!(size_of::<RayWorkItem>(), 112);
-        assert_eq!(size_of::<ShadowWorkItem>(), 112);
+        assert_eq!(size_of::<RayWorkItem>(), 96);
+        assert_eq!(size_of::<ShadowWorkItem>(), 84);
     }
 }

@@ -422,6 +422,29 @@ mod tests {
     }
 
     #[test]
+    fn lists_of_any_length_are_sorted_by_entry_then_id() {
+        for n in 0..40u32 {
+            let mut places: Vec<BlockPlace> = (0..n)
+                .map(|i| BlockPlace {
+                    entry: ((i * 7919) % 13) as f32 * 0.5,
+                    block: BlockId((i * 31) % 97),
+                })
+                .collect();
+            if n > 2 {
+                places[1].entry = -0.0;
+            }
+            let mut expected = places.clone();
+            expected.sort_by(|a, b| {
+                (a.entry, a.block.0)
+                    .partial_cmp(&(b.entry, b.block.0))
+                    .unwrap()
+            });
+            sort_places(&mut places);
+            assert_eq!(places, expected, "{n} places");
+        }
+    }
+
+    #[test]
     fn a_ray_starting_inside_enters_at_zero() {
         let top = TopLevel::new(vec![unit_box(0.0)]);
         let places = top.blocks_along(Vec3A::splat(0.5), Vec3A::Y, f32::INFINITY);
