@@ -23,7 +23,12 @@ pub struct TopLevel {
     bounds: Vec<Aabb>,
     /// The BVH; the root is `nodes[0]`.
     nodes: Vec<WideNode>,
+    /// With few blocks, every block four at a time, in id order (tested without the BVH).
+    groups: Vec<WideNode>,
 }
+
+/// Most blocks tested one by one, four at a time, rather than through the BVH.
+const FLAT_BLOCKS: usize = 64;
 
 /// A node of the top-level BVH: up to four children, each a block or another node, with
 /// their bounds laid out lane by lane so that one ray meets all four at once.
@@ -35,6 +40,50 @@ struct WideNode {
     children: [u32; 4],
     /// Bit `i` set when lane `i` holds a child.
     lanes: u32,
+}
+
+impl WideNode {
+    /// Returns which lanes the ray meets (bit `i` for lane `i`) and the distances at which it
+    /// enters them: the intervals `interval` gives one box at a time.
+    #[inline]
+    fn meets(&self, ray: &Lanes) -> (u32, [f32; 4]) {
+        let (o, i) = (&ray.origin, &ray.inverse);
+        let t1x = (self.min[0] - o[0]) * i[0];
+        let t2x = (self.max[0] - o[0]) * i[0];
+        let t1y = (self.min[1] - o[1]) * i[1];
+        let t2y = (self.max[1] - o[1]) * i[1];
+        let t1z = (self.min[2] - o[2]) * i[2];
+        let t2z = (self.max[2] - o[2]) * i[2];
+        let near = t1x
+            .min(t2x)
+            .max(t1y.min(t2y))
+            .max(t1z.min(t2z))
+            .max(Vec4::ZERO);
+        let far = t1x
+            .max(t2x)
+            .min(t1y.max(t2y))
+            .min(t1z.max(t2z))
+            .min(ray.tmax);
+        (near.cmple(far).bitmask() & self.lanes, near.to_array())
+    }
+}
+
+/// A ray in every lane.
+struct Lanes {
+    origin: [Vec4; 3],
+    inverse: [Vec4; 3],
+    tmax: Vec4,
+}
+
+impl Lanes {
+    fn new(origin: Vec3A, direction: Vec3A, tmax: f32) -> Self {
+        let inv = inverse(direction);
+        Self {
+            origin: [origin.x, origin.y, origin.z].map(Vec4::splat),
+            inverse: [inv.x, inv.y, inv.z].map(Vec4::splat),
+            tmax: Vec4::splat(tmax),
+        }
+    }
 }
 
 /// Marks a wide node's child as a block.
@@ -67,7 +116,38 @@ impl TopLevel {
         if !bounds.is_empty() {
             collapse(&bounds, &binary, &order, 0, &mut nodes);
         }
-        Self { bounds, nodes }
+        let groups = if bounds.len() <= FLAT_BLOCKS {
+            bounds
+                .chunks(4)
+                .enumerate()
+                .map(|(g, chunk)| {
+                    let (mut min, mut max) = ([[0.0f32; 4]; 3], [[0.0f32; 4]; 3]);
+                    let mut children = [0; 4];
+                    let mut lanes = 0;
+                    for (lane, b) in chunk.iter().enumerate() {
+                        for axis in 0..3 {
+                            min[axis][lane] = b.min[axis];
+                            max[axis][lane] = b.max[axis];
+                        }
+                        children[lane] = (g * 4 + lane) as u32 | BLOCK;
+                        lanes |= 1 << lane;
+                    }
+                    WideNode {
+                        min: min.map(Vec4::from_array),
+                        max: max.map(Vec4::from_array),
+                        children,
+                        lanes,
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        Self {
+            bounds,
+            nodes,
+            groups,
+        }
     }
 
     /// Returns the bytes of the top level (it is replicated on every memory).
@@ -96,33 +176,32 @@ impl TopLevel {
         if self.nodes.is_empty() {
             return;
         }
-        let inv = inverse(direction);
-        let o = [
-            Vec4::splat(origin.x),
-            Vec4::splat(origin.y),
-            Vec4::splat(origin.z),
-        ];
-        let i = [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)];
-        let (zero, tmax4) = (Vec4::ZERO, Vec4::splat(tmax));
+        let ray = Lanes::new(origin, direction, tmax);
+        if !self.groups.is_empty() {
+            // Few blocks: testing them all costs less than walking the BVH.
+            for node in &self.groups {
+                let (mut hit, near) = node.meets(&ray);
+                while hit != 0 {
+                    let lane = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    places.push(BlockPlace {
+                        entry: near[lane],
+                        block: BlockId(node.children[lane] & !BLOCK),
+                    });
+                }
+            }
+            sort_places(places);
+            return;
+        }
         let mut stack = [0u32; 64];
         let mut depth = 1;
         while depth > 0 {
             depth -= 1;
             let node = &self.nodes[stack[depth] as usize];
-            // The lanes' intervals, as `interval` computes them one box at a time.
-            let t1x = (node.min[0] - o[0]) * i[0];
-            let t2x = (node.max[0] - o[0]) * i[0];
-            let t1y = (node.min[1] - o[1]) * i[1];
-            let t2y = (node.max[1] - o[1]) * i[1];
-            let t1z = (node.min[2] - o[2]) * i[2];
-            let t2z = (node.max[2] - o[2]) * i[2];
-            let near = t1x.min(t2x).max(t1y.min(t2y)).max(t1z.min(t2z)).max(zero);
-            let far = t1x.max(t2x).min(t1y.max(t2y)).min(t1z.max(t2z)).min(tmax4);
-            let mut hit = near.cmple(far).bitmask() & node.lanes;
+            let (mut hit, near) = node.meets(&ray);
             if hit == 0 {
                 continue;
             }
-            let near = near.to_array();
             while hit != 0 {
                 let lane = hit.trailing_zeros() as usize;
                 hit &= hit - 1;
@@ -365,10 +444,17 @@ mod tests {
     }
 
     #[test]
-    fn the_bvh_gives_the_order_of_a_full_scan() {
+    fn the_bvh_and_the_flat_test_give_the_order_of_a_full_scan() {
+        // 75 blocks go through the BVH, 48 are tested one by one.
+        for count in [75, 48] {
+            full_scan(count);
+        }
+    }
+
+    fn full_scan(count: usize) {
         // A 5 x 5 x 3 lattice of overlapping boxes, and rays from a spread of origins.
         let mut boxes = Vec::new();
-        for i in 0..75 {
+        for i in 0..count {
             let c = Vec3A::new((i % 5) as f32, ((i / 5) % 5) as f32, (i / 25) as f32) * 0.8;
             boxes.push(Aabb::new(c, c + Vec3A::splat(1.0 + (i % 3) as f32 * 0.2)));
         }
