@@ -3,7 +3,7 @@
 //! routes to other queues, the radiance it adds to the framebuffer, and its counters. Jobs
 //! do not depend on where or when they run, which is what lets any schedule give the same image.
 
-use glam::Vec3;
+use glam::{Vec3, Vec3A};
 use kernels::{IntersectKernel, KernelError, KernelHit, KernelRay, WorkCounters};
 use rayon::prelude::*;
 use scenes::blocks::BlockPlace;
@@ -12,7 +12,9 @@ use scenes::{BlockId, BlockSet};
 use super::film::Deposit;
 use super::shading::ShadingContext;
 use super::stats::RayStats;
-use super::work_items::{BlockList, PathRay, RayWorkItem, ShadowRay, ShadowWorkItem, SurfaceHit};
+use super::work_items::{
+    BlockList, ClosestHit, PathRay, RayWorkItem, ShadowRay, ShadowWorkItem, SurfaceHit,
+};
 
 /// What every job reads.
 #[derive(Clone, Copy)]
@@ -25,13 +27,17 @@ pub struct JobContext<'a> {
     pub kernel: &'a dyn IntersectKernel,
 }
 
+/// Work items bound for one block: segments, in order, each produced by one parallel task.
+/// Handing segments on instead of one list saves copying every ray once more per visit.
+pub type Segments<T> = Vec<Vec<T>>;
+
 /// What a job produced.
 #[derive(Debug, Default)]
 pub struct JobOutput {
     /// Radiance rays to enqueue, grouped by the block they wait for (index: block id).
-    pub rays: Vec<Vec<RayWorkItem>>,
+    pub rays: Vec<Segments<RayWorkItem>>,
     /// Shadow rays to enqueue, grouped by the block they wait for (index: block id).
-    pub shadows: Vec<Vec<ShadowWorkItem>>,
+    pub shadows: Vec<Segments<ShadowWorkItem>>,
     /// Radiance for the framebuffer of the device that ran the job.
     pub deposits: Vec<Deposit>,
     /// Rays created, finished and tested.
@@ -41,14 +47,54 @@ pub struct JobOutput {
 }
 
 /// What one parallel task of a job produced, in ray order.
-#[derive(Default)]
 struct Part {
-    rays: Vec<RayWorkItem>,
-    shadows: Vec<ShadowWorkItem>,
+    /// Radiance rays by the block they wait for (index: block id).
+    rays: Vec<Pieces<RayWorkItem>>,
+    /// Shadow rays by the block they wait for (index: block id).
+    shadows: Vec<Pieces<ShadowWorkItem>>,
     deposits: Vec<Deposit>,
     stats: RayStats,
     /// A reused buffer for new rays' block lists.
     scratch: Vec<BlockPlace>,
+}
+
+/// Work items bound for one block, as segments that are filled and never grown: a full one
+/// is set aside and a larger one opened, so no item is copied on the way.
+struct Pieces<T> {
+    full: Vec<Vec<T>>,
+    open: Vec<T>,
+}
+
+/// Items in the first segment of a block's [`Pieces`], and the most in any.
+const PIECE_ITEMS: (usize, usize) = (32, 1024);
+
+impl<T> Pieces<T> {
+    fn new() -> Self {
+        Self {
+            full: Vec::new(),
+            open: Vec::new(),
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, item: T) {
+        if self.open.len() == self.open.capacity() {
+            let items = (self.open.capacity() * 2).clamp(PIECE_ITEMS.0, PIECE_ITEMS.1);
+            let full = std::mem::replace(&mut self.open, Vec::with_capacity(items));
+            if !full.is_empty() {
+                self.full.push(full);
+            }
+        }
+        self.open.push(item);
+    }
+
+    /// Moves the segments, in order, to the end of `segments`.
+    fn append_to(self, segments: &mut Segments<T>) {
+        segments.extend(self.full);
+        if !self.open.is_empty() {
+            segments.push(self.open);
+        }
+    }
 }
 
 /// Rays handled by one parallel task. Fixed, so that outputs are merged in the same order on
@@ -56,8 +102,28 @@ struct Part {
 const RAYS_PER_TASK: usize = 2048;
 
 impl Part {
+    fn new(blocks: usize) -> Self {
+        Self {
+            rays: (0..blocks).map(|_| Pieces::new()).collect(),
+            shadows: (0..blocks).map(|_| Pieces::new()).collect(),
+            deposits: Vec::new(),
+            stats: RayStats::default(),
+            scratch: Vec::new(),
+        }
+    }
+
     fn deposit(&mut self, pixel: u32, radiance: Vec3) {
         self.deposits.extend(Deposit::new(pixel, radiance));
+    }
+
+    /// Queues a radiance ray at the block it waits for.
+    fn push_ray(&mut self, item: RayWorkItem) {
+        self.rays[item.blocks.block().index()].push(item);
+    }
+
+    /// Queues a shadow ray at the block it waits for.
+    fn push_shadow(&mut self, item: ShadowWorkItem) {
+        self.shadows[item.blocks.block().index()].push(item);
     }
 
     /// Creates a radiance ray: queued at the first block on its list, or finished in the sky.
@@ -70,11 +136,7 @@ impl Part {
             &mut self.scratch,
         );
         match BlockList::new(&self.scratch) {
-            Some(blocks) => self.rays.push(RayWorkItem {
-                ray,
-                hit: None,
-                blocks,
-            }),
+            Some(blocks) => self.push_ray(RayWorkItem::new(ray, ClosestHit::NONE, blocks)),
             None => {
                 self.stats.radiance_finished += 1;
                 self.deposit(ray.pixel, ctx.shading.escape(&ray));
@@ -92,7 +154,7 @@ impl Part {
             &mut self.scratch,
         );
         match BlockList::new(&self.scratch) {
-            Some(blocks) => self.shadows.push(ShadowWorkItem { ray, blocks }),
+            Some(blocks) => self.push_shadow(ShadowWorkItem::new(ray, blocks)),
             None => {
                 self.stats.shadow_finished += 1;
                 self.deposit(ray.pixel, ray.contribution);
@@ -118,42 +180,77 @@ impl Part {
     }
 }
 
+/// Segments as one sequence: where each segment starts in it.
+struct Flat<'s, T> {
+    segments: &'s [Vec<T>],
+    /// `starts[s]`: the index of segment `s`'s first item; the last entry is the length.
+    starts: Vec<usize>,
+}
+
+impl<'s, T> Flat<'s, T> {
+    fn new(segments: &'s [Vec<T>]) -> Self {
+        let mut starts = Vec::with_capacity(segments.len() + 1);
+        let mut n = 0;
+        starts.push(0);
+        for segment in segments {
+            n += segment.len();
+            starts.push(n);
+        }
+        Self { segments, starts }
+    }
+
+    fn len(&self) -> usize {
+        *self.starts.last().expect("one start at least")
+    }
+
+    /// Returns the items from index `start` on, in order.
+    fn from(&self, start: usize) -> impl Iterator<Item = &'s T> + use<'s, T> {
+        let segments = self.segments;
+        // The last segment starting at or before `start` (empty ones share their start).
+        let s = self.starts.partition_point(|&o| o <= start) - 1;
+        let (head, rest) = match segments.get(s) {
+            Some(segment) => (&segment[start - self.starts[s]..], &segments[s + 1..]),
+            None => (&[][..], &[][..]),
+        };
+        head.iter().chain(rest.iter().flatten())
+    }
+}
+
 impl JobOutput {
-    /// Runs `step` over each slice of `inputs` in fixed-size tasks in parallel, then groups
-    /// the tasks' rays by block in input order, so the result does not depend on the thread
-    /// count. `step` gets the item's index over all slices.
-    fn par_steps<T: Sync, F>(ctx: &JobContext, inputs: &[&[T]], step: F) -> JobOutput
+    /// Runs `step` over the items of `inputs` (segments in order) in fixed-size tasks in
+    /// parallel, then groups the tasks' rays by block in input order, so the result does not
+    /// depend on the thread count. `step` gets the item's index over all segments.
+    fn par_steps<T: Sync, F>(ctx: &JobContext, inputs: &[Vec<T>], step: F) -> JobOutput
     where
         F: Fn(&mut Part, usize, &T) + Sync,
     {
-        let flat: Vec<&T> = inputs.iter().flat_map(|items| items.iter()).collect();
-        let parts: Vec<Part> = flat
-            .par_chunks(RAYS_PER_TASK)
-            .enumerate()
-            .map(|(chunk, items)| {
-                let mut part = Part::default();
-                for (i, item) in items.iter().enumerate() {
-                    step(&mut part, chunk * RAYS_PER_TASK + i, item);
+        let blocks = ctx.blocks.blocks.len();
+        let flat = Flat::new(inputs);
+        let tasks = flat.len().div_ceil(RAYS_PER_TASK);
+        let parts: Vec<Part> = (0..tasks)
+            .into_par_iter()
+            .map(|task| {
+                let mut part = Part::new(blocks);
+                let start = task * RAYS_PER_TASK;
+                for (i, item) in flat.from(start).take(RAYS_PER_TASK).enumerate() {
+                    step(&mut part, start + i, item);
                 }
                 part
             })
             .collect();
-        let blocks = ctx.blocks.blocks.len();
         let mut output = JobOutput {
-            rays: group(blocks, &parts, |p| &p.rays),
-            shadows: group(blocks, &parts, |p| &p.shadows),
+            rays: (0..blocks).map(|_| Vec::new()).collect(),
+            shadows: (0..blocks).map(|_| Vec::new()).collect(),
             ..JobOutput::default()
         };
         for part in parts {
             output.deposits.extend(part.deposits);
             output.stats.add(&part.stats);
-            for item in part.rays {
-                let b = item.blocks.block().index();
-                output.rays[b].push(item);
+            for (pieces, segments) in part.rays.into_iter().zip(&mut output.rays) {
+                pieces.append_to(segments);
             }
-            for item in part.shadows {
-                let b = item.blocks.block().index();
-                output.shadows[b].push(item);
+            for (pieces, segments) in part.shadows.into_iter().zip(&mut output.shadows) {
+                pieces.append_to(segments);
             }
         }
         output
@@ -169,36 +266,18 @@ impl JobOutput {
     }
 }
 
-/// Returns one empty list per block, each with room for the parts' items bound for it.
-fn group<T: Routed>(
-    blocks: usize,
-    parts: &[Part],
-    items: impl Fn(&Part) -> &Vec<T>,
-) -> Vec<Vec<T>> {
-    let mut counts = vec![0usize; blocks];
-    for part in parts {
-        for item in items(part) {
-            counts[item.block().index()] += 1;
-        }
-    }
-    counts.into_iter().map(Vec::with_capacity).collect()
-}
-
-/// A work item that waits for a block.
-trait Routed {
-    fn block(&self) -> BlockId;
-}
-
-impl Routed for RayWorkItem {
-    fn block(&self) -> BlockId {
-        self.blocks.block()
-    }
-}
-
-impl Routed for ShadowWorkItem {
-    fn block(&self) -> BlockId {
-        self.blocks.block()
-    }
+/// Returns the kernel rays of a job's items, in order, built in parallel.
+fn kernel_rays<T: Sync>(inputs: &[Vec<T>], ray: impl Fn(&T) -> KernelRay + Sync) -> Vec<KernelRay> {
+    let flat = Flat::new(inputs);
+    let mut rays = vec![KernelRay::new(Vec3A::ZERO, Vec3A::ZERO, 0.0); flat.len()];
+    rays.par_chunks_mut(RAYS_PER_TASK)
+        .enumerate()
+        .for_each(|(task, out)| {
+            for (slot, item) in out.iter_mut().zip(flat.from(task * RAYS_PER_TASK)) {
+                *slot = ray(item);
+            }
+        });
+    rays
 }
 
 /// Creates the camera rays of one sample pass over every pixel.
@@ -206,7 +285,7 @@ pub fn camera_rays(ctx: &JobContext, sample: u32) -> JobOutput {
     let settings = ctx.shading.settings;
     let frame = ctx.shading.camera.frame(settings.width, settings.height);
     let pixels: Vec<u32> = (0..settings.width * settings.height).collect();
-    JobOutput::par_steps(ctx, &[&pixels], |output, _, &pixel| {
+    JobOutput::par_steps(ctx, std::slice::from_ref(&pixels), |output, _, &pixel| {
         output.spawn_ray(ctx, ctx.shading.camera_ray(&frame, pixel, sample))
     })
 }
@@ -220,42 +299,37 @@ pub fn ray_intersect(
     chunks: &[Vec<RayWorkItem>],
 ) -> Result<JobOutput, KernelError> {
     let scene_block = ctx.blocks.block(block);
-    let rays: Vec<KernelRay> = chunks
-        .iter()
-        .flatten()
-        .map(|item| {
-            KernelRay::new(
-                item.ray.origin,
-                item.ray.direction,
-                item.hit.map_or(f32::INFINITY, |h| h.t),
-            )
-        })
-        .collect();
+    let rays = kernel_rays(chunks, |item: &RayWorkItem| {
+        let (origin, direction) = item.line();
+        KernelRay::new(origin, direction, item.hit.t)
+    });
     let mut hits = vec![KernelHit::MISS; rays.len()];
     let kernel_start = std::time::Instant::now();
     ctx.kernel.closest_hit(scene_block, &rays, &mut hits)?;
     let kernel_s = kernel_start.elapsed().as_secs_f64();
-    let inputs: Vec<&[RayWorkItem]> = chunks.iter().map(Vec::as_slice).collect();
-    let output = JobOutput::par_steps(ctx, &inputs, |output, i, item| {
+    let output = JobOutput::par_steps(ctx, chunks, |output, i, item| {
         let kernel_hit = &hits[i];
         debug_assert_eq!(item.blocks.block(), block, "ray queued at the wrong block");
         let mut hit = item.hit;
-        if kernel_hit.is_hit() && hit.is_none_or(|h| kernel_hit.t < h.t) {
-            hit = Some(SurfaceHit {
+        if kernel_hit.is_hit() && (!hit.is_hit() || kernel_hit.t < hit.t) {
+            hit = ClosestHit {
                 t: kernel_hit.t,
                 block,
                 triangle: kernel_hit.triangle,
-                normal: Vec3::from(scene_block.normal(kernel_hit.triangle)),
-                material: scene_block.material_ids[kernel_hit.triangle as usize],
-            });
+            };
         }
-        match item.blocks.next(hit.map_or(f32::INFINITY, |h| h.t)) {
-            Some(blocks) => output.rays.push(RayWorkItem {
-                ray: item.ray,
-                hit,
-                blocks,
-            }),
-            None => output.finish_ray(ctx, &item.ray, hit.as_ref()),
+        let mut next = *item;
+        next.hit = hit;
+        let (origin, direction) = item.line();
+        let ray = (origin, direction, f32::INFINITY);
+        if next
+            .blocks
+            .advance(&ctx.blocks.top_level, ray, hit.t, &mut output.scratch)
+        {
+            output.push_ray(next);
+        } else {
+            let surface = hit.surface(ctx.blocks);
+            output.finish_ray(ctx, &item.ray(), surface.as_ref());
         }
     });
     Ok(output.with_work(&hits, kernel_s))
@@ -269,30 +343,33 @@ pub fn shadow_ray_intersect(
     chunks: &[Vec<ShadowWorkItem>],
 ) -> Result<JobOutput, KernelError> {
     let scene_block = ctx.blocks.block(block);
-    let rays: Vec<KernelRay> = chunks
-        .iter()
-        .flatten()
-        .map(|item| KernelRay::new(item.ray.origin, item.ray.direction, item.ray.tmax))
-        .collect();
+    let rays = kernel_rays(chunks, |item: &ShadowWorkItem| {
+        let ray = item.ray();
+        KernelRay::new(ray.origin, ray.direction, ray.tmax)
+    });
     let mut hits = vec![KernelHit::MISS; rays.len()];
     let kernel_start = std::time::Instant::now();
     ctx.kernel.any_hit(scene_block, &rays, &mut hits)?;
     let kernel_s = kernel_start.elapsed().as_secs_f64();
-    let inputs: Vec<&[ShadowWorkItem]> = chunks.iter().map(Vec::as_slice).collect();
-    let output = JobOutput::par_steps(ctx, &inputs, |output, i, item| {
+    let output = JobOutput::par_steps(ctx, chunks, |output, i, item| {
         if hits[i].is_hit() {
             output.stats.shadow_finished += 1;
             return;
         }
-        match item.blocks.next(item.ray.tmax) {
-            Some(blocks) => output.shadows.push(ShadowWorkItem {
-                ray: item.ray,
-                blocks,
-            }),
-            None => {
-                output.stats.shadow_finished += 1;
-                output.deposit(item.ray.pixel, item.ray.contribution);
-            }
+        // Its list was made within its tmax, so it enters every block left on it in time.
+        let mut next = *item;
+        let shadow = item.ray();
+        let ray = (shadow.origin, shadow.direction, shadow.tmax);
+        if next.blocks.advance(
+            &ctx.blocks.top_level,
+            ray,
+            f32::INFINITY,
+            &mut output.scratch,
+        ) {
+            output.push_shadow(next);
+        } else {
+            output.stats.shadow_finished += 1;
+            output.deposit(shadow.pixel, shadow.contribution);
         }
     });
     Ok(output.with_work(&hits, kernel_s))

@@ -1,10 +1,9 @@
 //! The rays of the path tracer as work items, and the per-block queues that hold them.
 
-use std::sync::Arc;
-
 use glam::{Vec3, Vec3A};
-use scenes::BlockId;
-use scenes::blocks::BlockPlace;
+use kernels::NO_HIT;
+use scenes::blocks::{BlockPlace, TopLevel};
+use scenes::{BlockId, BlockSet};
 
 /// One segment of a path, before it is traced.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -56,26 +55,51 @@ pub struct SurfaceHit {
     pub material: u32,
 }
 
-/// A ray's blocks in the order it meets them (computed once, when the ray is created, from
-/// the replicated top level), and its place among them: the block it waits for.
-#[derive(Clone, Debug, PartialEq)]
+/// Blocks a work item keeps inline after the one it waits for. A ray that meets more blocks
+/// gets the rest of its list from the top level again once these are used up.
+const AHEAD: usize = 14;
+
+/// A ray's blocks in the order it meets them (computed from the replicated top level when the
+/// ray is created), and its place among them: the block it waits for. The list is kept inline
+/// (block ids only, up to [`AHEAD`] after the current one), so that a work item is plain
+/// data: moving a ray on to its next queue copies it and touches nothing else. Entry
+/// distances are not kept: the top level gives the same one again when it is needed.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BlockList {
-    places: Arc<[BlockPlace]>,
-    position: u32,
-    /// The block at `position`, kept inline: queues read it for every ray, and the shared
-    /// list is elsewhere in memory.
+    /// The block the ray waits for.
     block: BlockId,
+    /// The blocks after it; `ahead[position..len]` are still to come.
+    ahead: [u16; AHEAD],
+    position: u8,
+    len: u8,
+    /// True when the ray's list goes on after `ahead[len - 1]`.
+    truncated: bool,
 }
 
 impl BlockList {
     /// Returns the list placed at its first block, or `None` when it is empty.
     pub fn new(places: &[BlockPlace]) -> Option<Self> {
-        let first = places.first()?;
-        Some(Self {
+        let (first, rest) = places.split_first()?;
+        let mut list = Self {
             block: first.block,
-            places: places.into(),
+            ahead: [0; AHEAD],
             position: 0,
-        })
+            len: 0,
+            truncated: false,
+        };
+        for place in rest {
+            match u16::try_from(place.block.0) {
+                Ok(id) if usize::from(list.len) < AHEAD => {
+                    list.ahead[usize::from(list.len)] = id;
+                    list.len += 1;
+                }
+                _ => {
+                    list.truncated = true;
+                    break;
+                }
+            }
+        }
+        Some(list)
     }
 
     /// Returns the block the ray waits for.
@@ -83,36 +107,181 @@ impl BlockList {
         self.block
     }
 
-    /// Returns the list placed at the next block, if the ray enters it within `tmax`.
-    pub fn next(&self, tmax: f32) -> Option<Self> {
-        let position = self.position + 1;
-        let next = self.places.get(position as usize)?;
-        (next.entry <= tmax).then(|| Self {
-            places: Arc::clone(&self.places),
-            position,
-            block: next.block,
+    /// Places the list at the next block and returns true if the ray enters it within
+    /// `within`; returns false (the list is then of no further use) otherwise. `origin`,
+    /// `direction` and `tmax` are the ray's, as its list was made from them; `scratch` is a
+    /// buffer for a list that has to be made again.
+    #[inline]
+    pub fn advance(
+        &mut self,
+        top: &TopLevel,
+        (origin, direction, tmax): (Vec3A, Vec3A, f32),
+        within: f32,
+        scratch: &mut Vec<BlockPlace>,
+    ) -> bool {
+        if self.position < self.len {
+            self.block = BlockId(u32::from(self.ahead[usize::from(self.position)]));
+            self.position += 1;
+        } else if self.truncated {
+            top.blocks_after_into(origin, direction, tmax, self.block, scratch);
+            match Self::new(scratch) {
+                Some(rest) => *self = rest,
+                None => return false,
+            }
+        } else {
+            return false;
+        }
+        // Every entry is at most infinity: the test needs no entry then.
+        within == f32::INFINITY || top.entry(self.block, origin, direction) <= within
+    }
+}
+
+/// The closest hit so far of a radiance ray as its work item carries it: the triangle and
+/// its distance. The rest of a [`SurfaceHit`] is read from the block when the ray is shaded.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClosestHit {
+    /// Distance along the ray (infinite when there is no hit).
+    pub t: f32,
+    /// The block holding the triangle.
+    pub block: BlockId,
+    /// Block-local triangle index, or [`NO_HIT`].
+    pub triangle: u32,
+}
+
+impl ClosestHit {
+    /// No hit yet.
+    pub const NONE: Self = Self {
+        t: f32::INFINITY,
+        block: BlockId(0),
+        triangle: NO_HIT,
+    };
+
+    /// Returns true when there is a hit.
+    pub fn is_hit(&self) -> bool {
+        self.triangle != NO_HIT
+    }
+
+    /// Returns the hit with what shading needs from the block it lies in, if there is one.
+    pub fn surface(&self, blocks: &BlockSet) -> Option<SurfaceHit> {
+        self.is_hit().then(|| {
+            let block = blocks.block(self.block);
+            SurfaceHit {
+                t: self.t,
+                block: self.block,
+                triangle: self.triangle,
+                normal: Vec3::from(block.normal(self.triangle)),
+                material: block.material_ids[self.triangle as usize],
+            }
         })
     }
 }
 
-/// A radiance ray waiting in the queue of the block at its place.
-#[derive(Clone, Debug, PartialEq)]
+/// A radiance ray waiting in the queue of the block at its place. Every visit of a block
+/// copies it, so it is packed: vectors as three floats.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RayWorkItem {
-    /// The path segment.
-    pub ray: PathRay,
+    ray: PackedPathRay,
     /// The closest hit so far.
-    pub hit: Option<SurfaceHit>,
+    pub hit: ClosestHit,
     /// Its block list and place.
     pub blocks: BlockList,
 }
 
-/// A shadow ray waiting in the queue of the block at its place.
-#[derive(Clone, Debug, PartialEq)]
+/// A [`PathRay`] without the padding of its aligned vectors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PackedPathRay {
+    origin: Vec3,
+    direction: Vec3,
+    throughput: Vec3,
+    pixel: u32,
+    sample: u32,
+    depth: u32,
+}
+
+impl RayWorkItem {
+    /// Returns the work item of a path segment.
+    pub fn new(ray: PathRay, hit: ClosestHit, blocks: BlockList) -> Self {
+        Self {
+            ray: PackedPathRay {
+                origin: ray.origin.into(),
+                direction: ray.direction.into(),
+                throughput: ray.throughput,
+                pixel: ray.pixel,
+                sample: ray.sample,
+                depth: ray.depth,
+            },
+            hit,
+            blocks,
+        }
+    }
+
+    /// Returns the path segment.
+    pub fn ray(&self) -> PathRay {
+        let r = &self.ray;
+        PathRay {
+            origin: r.origin.into(),
+            direction: r.direction.into(),
+            throughput: r.throughput,
+            pixel: r.pixel,
+            sample: r.sample,
+            depth: r.depth,
+        }
+    }
+
+    /// Returns the ray's origin and direction.
+    pub fn line(&self) -> (Vec3A, Vec3A) {
+        (self.ray.origin.into(), self.ray.direction.into())
+    }
+}
+
+/// A shadow ray waiting in the queue of the block at its place, packed as a
+/// [`RayWorkItem`] is.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ShadowWorkItem {
-    /// The shadow ray.
-    pub ray: ShadowRay,
+    ray: PackedShadowRay,
     /// Its block list and place.
     pub blocks: BlockList,
+}
+
+/// A [`ShadowRay`] without the padding of its aligned vectors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PackedShadowRay {
+    origin: Vec3,
+    direction: Vec3,
+    tmax: f32,
+    contribution: Vec3,
+    pixel: u32,
+    depth: u32,
+}
+
+impl ShadowWorkItem {
+    /// Returns the work item of a shadow ray.
+    pub fn new(ray: ShadowRay, blocks: BlockList) -> Self {
+        Self {
+            ray: PackedShadowRay {
+                origin: ray.origin.into(),
+                direction: ray.direction.into(),
+                tmax: ray.tmax,
+                contribution: ray.contribution,
+                pixel: ray.pixel,
+                depth: ray.depth,
+            },
+            blocks,
+        }
+    }
+
+    /// Returns the shadow ray.
+    pub fn ray(&self) -> ShadowRay {
+        let r = &self.ray;
+        ShadowRay {
+            origin: r.origin.into(),
+            direction: r.direction.into(),
+            tmax: r.tmax,
+            contribution: r.contribution,
+            pixel: r.pixel,
+            depth: r.depth,
+        }
+    }
 }
 
 /// Work items waiting for one block.
@@ -151,5 +320,44 @@ impl<T> WorkQueue<T> {
     /// Removes and returns every waiting item, oldest first.
     pub fn take(&mut self) -> Vec<T> {
         std::mem::take(&mut self.items)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn packed_rays_are_the_rays() {
+        let ray = PathRay {
+            origin: Vec3A::new(1.0, -2.0, 3.5),
+            direction: Vec3A::new(0.0, -0.6, 0.8),
+            throughput: Vec3::new(0.5, 0.25, 1.0),
+            pixel: 7,
+            sample: 3,
+            depth: 2,
+        };
+        let blocks = BlockList::new(&[BlockPlace {
+            entry: 0.0,
+            block: BlockId(4),
+        }])
+        .unwrap();
+        assert_eq!(RayWorkItem::new(ray, ClosestHit::NONE, blocks).ray(), ray);
+        let shadow = ShadowRay {
+            origin: ray.origin,
+            direction: ray.direction,
+            tmax: 9.0,
+            contribution: ray.throughput,
+            pixel: 7,
+            depth: 2,
+        };
+        assert_eq!(ShadowWorkItem::new(shadow, blocks).ray(), shadow);
+    }
+
+    #[test]
+    fn work_items_stay_small() {
+        // Every visit of a block copies a work item: size matters.
+        assert_eq!(size_of::<RayWorkItem>(), 96);
+        assert_eq!(size_of::<ShadowWorkItem>(), 84);
     }
 }
