@@ -9,7 +9,7 @@ use schedulers::JobKind;
 
 use crate::error::HarnessError;
 use crate::tracer::jobs::{
-    JobContext, JobOutput, camera_rays, ray_intersect, shadow_ray_intersect,
+    JobContext, JobOutput, Segments, camera_rays, ray_intersect, shadow_ray_intersect,
 };
 use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
 
@@ -91,10 +91,10 @@ pub fn queues(ctx: &JobContext, samples: u32, count: usize) -> Result<Vec<Queues
         .collect())
 }
 
-/// Appends a job's output queues, by block, to `into`.
-fn absorb<T>(into: &mut [Vec<T>], output: Vec<Vec<T>>) {
-    for (queue, more) in into.iter_mut().zip(output) {
-        queue.extend(more);
+/// Appends a job's output queues (segments by block) to `into`, by block.
+fn absorb<T>(into: &mut [Vec<T>], output: Vec<Segments<T>>) {
+    for (queue, segments) in into.iter_mut().zip(output) {
+        queue.extend(segments.into_iter().flatten());
     }
 }
 

@@ -1,4 +1,4 @@
-//! The rays of the path tracer as work items, and the per-block queues that hold them.
+//! The rays of the path tracer as work items.
 
 use glam::{Vec3, Vec3A};
 use kernels::NO_HIT;
@@ -281,45 +281,6 @@ impl ShadowWorkItem {
             pixel: r.pixel,
             depth: r.depth,
         }
-    }
-}
-
-/// Work items waiting for one block.
-#[derive(Clone, Debug)]
-pub struct WorkQueue<T> {
-    items: Vec<T>,
-}
-
-impl<T> Default for WorkQueue<T> {
-    fn default() -> Self {
-        Self { items: Vec::new() }
-    }
-}
-
-/// Radiance rays waiting for one block.
-pub type RayQueue = WorkQueue<RayWorkItem>;
-/// Shadow rays waiting for one block.
-pub type ShadowQueue = WorkQueue<ShadowWorkItem>;
-
-impl<T> WorkQueue<T> {
-    /// Returns the number of waiting items.
-    pub fn len(&self) -> usize {
-        self.items.len()
-    }
-
-    /// Returns true when nothing waits.
-    pub fn is_empty(&self) -> bool {
-        self.items.is_empty()
-    }
-
-    /// Adds an item.
-    pub fn push(&mut self, item: T) {
-        self.items.push(item);
-    }
-
-    /// Removes and returns every waiting item, oldest first.
-    pub fn take(&mut self) -> Vec<T> {
-        std::mem::take(&mut self.items)
     }
 }
 

@@ -44,6 +44,18 @@ impl Dcg {
         target: MemoryId,
         relax: impl Fn(ChannelId, K) -> K,
     ) -> Option<(Path, K)> {
+        self.earliest_path_within(sources, target, None, relax)
+    }
+
+    /// [`Dcg::earliest_path`], giving up (`None`) as soon as every key left exceeds `limit`:
+    /// the target cannot be reached by then.
+    pub fn earliest_path_within<K: Ord + Copy>(
+        &self,
+        sources: &[(MemoryId, K)],
+        target: MemoryId,
+        limit: Option<K>,
+        relax: impl Fn(ChannelId, K) -> K,
+    ) -> Option<(Path, K)> {
         let n = self.memories.len();
         let mut best: Vec<Option<K>> = vec![None; n];
         let mut previous: Vec<Option<ChannelId>> = vec![None; n];
@@ -57,6 +69,9 @@ impl Dcg {
         while let Some(Reverse((k, m))) = heap.pop() {
             if best[m as usize].is_some_and(|b| k > b) {
                 continue;
+            }
+            if limit.is_some_and(|l| k > l) {
+                return None;
             }
             if m == target.0 {
                 let mut path = Vec::new();

@@ -265,12 +265,14 @@ impl<'v> Planner<'v> {
     }
 
     /// FindPath: the earliest way to bring the block to `target`, from every memory that holds
-    /// it or will (the super source's edges), over the channels' timelines.
-    pub fn find_path(
+    /// it or will (the super source's edges), over the channels' timelines; `None` when it
+    /// cannot be there by `limit`.
+    fn find_path(
         &self,
         target: MemoryId,
         block: BlockId,
-    ) -> (Vec<ChannelId>, MemoryId, SimTime) {
+        limit: SimTime,
+    ) -> Option<(Vec<ChannelId>, MemoryId, SimTime)> {
         let dcg = self.view.dcg;
         let mut sources: Vec<(MemoryId, SimTime)> = self
             .view
@@ -289,15 +291,15 @@ impl<'v> Planner<'v> {
         let bytes = self.view.residency.block_bytes(block);
         // A memory the block is already on its way to gets it no earlier by another route:
         // the engine waits for the copy in flight.
-        let (path, arrival) = dcg
-            .earliest_path(&sources, target, |c, t| {
-                let landed = self.hop(c, t, bytes);
-                self.block_there(dcg.channel(c).to, block)
-                    .map_or(landed, |there| landed.max(there))
-            })
-            .expect("every device reaches a disk, and disks hold every block");
+        // Every device reaches a disk, and disks hold every block: with no limit there is
+        // always a path.
+        let (path, arrival) = dcg.earliest_path_within(&sources, target, Some(limit), |c, t| {
+            let landed = self.hop(c, t, bytes);
+            self.block_there(dcg.channel(c).to, block)
+                .map_or(landed, |there| landed.max(there))
+        })?;
         let source = path.first().map_or(target, |&c| dcg.channel(c).from);
-        (path, source, arrival)
+        Some((path, source, arrival))
     }
 
     /// Returns the earliest path of `bytes` leaving `from` at `t` to `target`.
@@ -308,10 +310,24 @@ impl<'v> Planner<'v> {
         target: MemoryId,
         bytes: u64,
     ) -> (Vec<ChannelId>, SimTime) {
+        self.path_within(from, t, target, bytes, SimTime::NEVER)
+            .expect("memories are connected")
+    }
+
+    /// [`Planner::path_from`], or `None` when the bytes cannot be there by `limit`.
+    fn path_within(
+        &self,
+        from: MemoryId,
+        t: SimTime,
+        target: MemoryId,
+        bytes: u64,
+        limit: SimTime,
+    ) -> Option<(Vec<ChannelId>, SimTime)> {
         self.view
             .dcg
-            .earliest_path(&[(from, t)], target, |c, at| self.hop(c, at, bytes))
-            .expect("memories are connected")
+            .earliest_path_within(&[(from, t)], target, Some(limit), |c, at| {
+                self.hop(c, at, bytes)
+            })
     }
 
     /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`:
@@ -361,20 +377,22 @@ impl<'v> Planner<'v> {
         &self,
         c: &Candidate,
         target: MemoryId,
-        cache: &mut BTreeMap<BlockId, (Vec<ChannelId>, MemoryId, SimTime)>,
+        cache: &mut BTreeMap<BlockId, Option<(Vec<ChannelId>, MemoryId, SimTime)>>,
         limit: SimTime,
     ) -> Option<Fetch> {
+        // Limits only fall from one candidate to the next, so a block that could not make an
+        // earlier limit cannot make this one.
         let (block, block_source, block_at) = cache
             .entry(c.block)
-            .or_insert_with(|| self.find_path(target, c.block))
-            .clone();
+            .or_insert_with(|| self.find_path(target, c.block, limit))
+            .clone()?;
         let mut ready = c.ready.max(block_at);
         for &(memory, bytes, from) in &c.rays_from {
             if ready > limit {
                 return None;
             }
             if memory != target {
-                ready = ready.max(self.path_from(memory, from, target, bytes).1);
+                ready = ready.max(self.path_within(memory, from, target, bytes, limit)?.1);
             }
         }
         (ready <= limit).then_some(Fetch {
