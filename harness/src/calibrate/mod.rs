@@ -196,7 +196,7 @@ pub fn calibrate(scene: &Scene, request: &CalibrateRequest) -> Result<Calibratio
         ));
         upload = Some(links::upload(&gpu, &blocks, request.repeats)?);
     }
-    if let Some(d) = devices.iter().find(|d| !(d.work.slope > 0.0)) {
+    if let Some(d) = devices.iter().find(|d| d.work.slope.is_nan() || d.work.slope <= 0.0) {
         return Err(HarnessError::Argument {
             name: "sizes".into(),
             message: format!(

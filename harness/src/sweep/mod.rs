@@ -162,7 +162,7 @@ fn prepare(
 
 /// Seed of the reference images: none of the runs' seeds, so that the reference's noise is
 /// not the runs' own.
-const REFERENCE_SEED: u64 = 0x5eed_0f_5eed;
+const REFERENCE_SEED: u64 = 0x005e_ed0f_5eed;
 
 /// Renders the reference a run's image is measured against: in core, `spp` samples, the
 /// run's size and depth, its own seed.

@@ -89,13 +89,13 @@ impl DeviceModel {
         if !(self.setup_us >= 0.0 && self.setup_us.is_finite()) {
             return Err(field("setup_us", "must be non-negative"));
         }
-        if self.kind == "gpu" && self.memory_gb.is_none_or(|g| !(g > 0.0)) {
+        if self.kind == "gpu" && !self.memory_gb.is_some_and(|g| g > 0.0) {
             return Err(field(
                 "memory_gb",
                 "a GPU model needs a positive memory size",
             ));
         }
-        if self.kind == "gpu" && self.pcie_gb_s.is_none_or(|g| !(g > 0.0)) {
+        if self.kind == "gpu" && !self.pcie_gb_s.is_some_and(|g| g > 0.0) {
             return Err(field("pcie_gb_s", "a GPU model needs a positive link rate"));
         }
         Ok(())

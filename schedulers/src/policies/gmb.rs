@@ -106,6 +106,9 @@ pub(crate) struct Fetch {
     block_source: MemoryId,
 }
 
+/// A block's way to a memory: its hops, the memory they start from, and its arrival.
+type BlockFetch = (Vec<ChannelId>, MemoryId, SimTime);
+
 /// NextJob's answer: the candidate, how its data come, and the candidates whose data could
 /// be there at the same instant (the choice among them fell to the TExec tie-break).
 #[derive(Clone, Debug)]
@@ -272,7 +275,7 @@ impl<'v> Planner<'v> {
         target: MemoryId,
         block: BlockId,
         limit: SimTime,
-    ) -> Option<(Vec<ChannelId>, MemoryId, SimTime)> {
+    ) -> Option<BlockFetch> {
         let dcg = self.view.dcg;
         let mut sources: Vec<(MemoryId, SimTime)> = self
             .view
@@ -377,7 +380,7 @@ impl<'v> Planner<'v> {
         &self,
         c: &Candidate,
         target: MemoryId,
-        cache: &mut BTreeMap<BlockId, Option<(Vec<ChannelId>, MemoryId, SimTime)>>,
+        cache: &mut BTreeMap<BlockId, Option<BlockFetch>>,
         limit: SimTime,
     ) -> Option<Fetch> {
         // Limits only fall from one candidate to the next, so a block that could not make an
