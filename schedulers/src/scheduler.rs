@@ -88,7 +88,9 @@ pub struct SchedulerView<'a> {
     pub residency: &'a Residency,
     /// Each device, by id.
     pub devices: &'a [DeviceState],
-    /// When each medium's queued transfers are believed to end, by medium id.
+    /// When the transfer on each medium now ends, by medium id (`now` or earlier when it is
+    /// free). Hops of plans that have not started are not counted: a planning policy adds them
+    /// itself.
     pub media_busy_until: &'a [SimTime],
     /// Jobs not assigned to any device (assigned, unstarted jobs are in `planned_jobs`).
     pub pending: &'a [PendingJob],
