@@ -155,4 +155,13 @@ fn unknown_names_are_refused_before_any_run() {
         &TINY.replacen("y = \"throughput_rays_per_s\"", "y = \"throughput\"", 1),
         &["plot[0].y", "throughput", "throughput_rays_per_s"],
     );
+    assert_refused(
+        dir,
+        &TINY.replacen(
+            "where = { platform = \"workstation\" }",
+            "where = { depth = \"3.0\" }",
+            1,
+        ),
+        &["plot[0].where", "depth = \"3.0\"", "its values: 3"],
+    );
 }

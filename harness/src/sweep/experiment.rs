@@ -321,6 +321,7 @@ impl Experiment {
         for (i, plot) in self.plots.iter().enumerate() {
             self.check_plot(source, i, plot)?;
         }
+        self.check_filters(source)?;
         Ok(())
     }
 
@@ -367,6 +368,38 @@ impl Experiment {
         }
         if plot.fit && plot.kind != "points" {
             return Err(field("fit", "a fit needs kind = \"points\"".into()));
+        }
+        Ok(())
+    }
+
+    /// Checks that every plot's `where` on a parameter column names a value some run has
+    /// (values are matched as the CSV writes them: `2.0`, not `2`), so that no plot comes out
+    /// empty for a typo.
+    fn check_filters(&self, source: &str) -> Result<(), HarnessError> {
+        let parameters = &super::record::COLUMNS[..super::record::PARAMETERS];
+        let runs: Vec<super::record::RunRecord> = super::grid::runs(self)?
+            .iter()
+            .map(|spec| super::record::RunRecord::new(&self.name, spec, Err(String::new()), None))
+            .collect();
+        for (i, plot) in self.plots.iter().enumerate() {
+            for (column, value) in &plot.filter {
+                if !parameters.contains(&column.as_str()) {
+                    continue;
+                }
+                let mut values: Vec<String> = runs.iter().filter_map(|r| r.text(column)).collect();
+                if values.contains(value) {
+                    continue;
+                }
+                values.sort();
+                values.dedup();
+                return Err(bad(
+                    source,
+                    format!(
+                        "field `plot[{i}].where`: no run has {column} = \"{value}\"; its values: {}",
+                        values.join(", ")
+                    ),
+                ));
+            }
         }
         Ok(())
     }
