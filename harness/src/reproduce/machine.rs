@@ -59,7 +59,9 @@ pub fn measure(out: &Path) -> Result<Machine, HarnessError> {
                 .map(|j| (j.rays as f64, j.seconds * 1e3))
                 .collect();
             if !points.is_empty() {
-                series.push((format!("{} {}", d.kind, kind.label()), points));
+                let short = kind.label().trim_end_matches("RayIntersect");
+                let short = if short.is_empty() { "Ray" } else { short };
+                series.push((format!("{} {short}", d.kind), points));
             }
         }
         for j in &d.jobs {
@@ -81,7 +83,7 @@ pub fn measure(out: &Path) -> Result<Machine, HarnessError> {
     write_atomically(&out.join(table), csv.as_bytes())?;
     files.push(table.to_owned());
     let chart = LineChart {
-        title: "Real jobs on this machine (kitchen)".into(),
+        title: "Real jobs here (kitchen)".into(),
         x_label: "rays in the job (queue size)".into(),
         y_label: "wall time of the job (ms)".into(),
         x: Axis::Numeric { log: false },
