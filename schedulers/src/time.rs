@@ -84,7 +84,7 @@ mod tests {
         ];
         let mut x = 0.123_456_789_f64;
         for _ in 0..100_000 {
-            x = (x * 9.869_604_401 + 0.318_309_886).fract();
+            x = (x * 9.869_604_401 + 0.337_1).fract();
             values.push(x * 1e6);
             values.push((x * 1e6).floor() + 0.5);
         }

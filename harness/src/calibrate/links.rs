@@ -1,12 +1,12 @@
 //! Measuring this machine's channels: reads of files that are not in the page cache (the
-//! disk -> main memory channel), and block uploads to the wgpu adapter (main -> GPU).
+//! disk -> main memory channel), and uploads of buffers to the wgpu adapter (main -> GPU),
+//! each at sizes from 1 to 64 MiB.
 
 use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
 use kernels::WgpuKernel;
-use scenes::BlockSet;
 
 use crate::error::HarnessError;
 use crate::sweep::fit::fit;
@@ -51,8 +51,8 @@ impl LinkFit {
     }
 }
 
-/// File sizes read by the disk probe, bytes.
-const FILE_SIZES: [usize; 4] = [1 << 20, 4 << 20, 16 << 20, 64 << 20];
+/// Sizes the probes move, bytes.
+const SIZES: [usize; 4] = [1 << 20, 4 << 20, 16 << 20, 64 << 20];
 
 /// Reads files of several sizes written in `dir`, each after asking the kernel to drop its
 /// pages from the cache, `repeats` times per size (the fastest kept); removes them after.
@@ -63,15 +63,11 @@ pub fn disk(dir: &Path, repeats: usize) -> Result<LinkFit, HarnessError> {
     };
     let mut samples = Vec::new();
     let mut trusted = true;
-    for (i, &size) in FILE_SIZES.iter().enumerate() {
+    for (i, &size) in SIZES.iter().enumerate() {
         let path = dir.join(format!(".harness-calibrate-{}-{i}.bin", std::process::id()));
         let result = (|| {
             let mut file = std::fs::File::create(&path)?;
-            // Bytes that do not compress, so that no layer below makes the read cheaper.
-            let bytes: Vec<u8> = (0..size as u64)
-                .map(|k| (k.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as u8)
-                .collect();
-            file.write_all(&bytes)?;
+            file.write_all(&probe_bytes(size))?;
             file.sync_all()?;
             let mut best = f64::INFINITY;
             for _ in 0..repeats.max(1) {
@@ -103,21 +99,24 @@ fn drop_cached(_file: &std::fs::File) -> bool {
     false
 }
 
-/// Uploads each block to the adapter `repeats` times (the fastest kept) and fits the times.
-pub fn upload(
-    kernel: &WgpuKernel,
-    blocks: &BlockSet,
-    repeats: usize,
-) -> Result<LinkFit, HarnessError> {
+/// Uploads buffers of the probe's sizes to the adapter, `repeats` times each (the fastest
+/// kept), and fits the times.
+pub fn upload(kernel: &WgpuKernel, repeats: usize) -> Result<LinkFit, HarnessError> {
     let mut samples = Vec::new();
-    for block in &blocks.blocks {
-        let mut best = (0, f64::INFINITY);
+    for &size in &SIZES {
+        let data = probe_bytes(size);
+        let mut best = f64::INFINITY;
         for _ in 0..repeats.max(1) {
-            let (bytes, seconds) = kernel.timed_upload(block)?;
-            best = (bytes, best.1.min(seconds));
+            best = best.min(kernel.timed_upload(&data)?);
         }
-        kernel.evict(block.uid);
-        samples.push((best.0 as f64, best.1));
+        samples.push((size as f64, best));
     }
     Ok(LinkFit::of(&samples, true))
+}
+
+/// Bytes that do not compress, so that no layer below makes a transfer cheaper.
+fn probe_bytes(size: usize) -> Vec<u8> {
+    (0..size as u64)
+        .map(|k| (k.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as u8)
+        .collect()
 }

@@ -1,7 +1,7 @@
 //! `harness calibrate`: this machine's devices measured, as a platform file the simulator can
 //! run. Real E-jobs of growing size (queues of real rays from a frame of the scene) run on one
 //! CPU core and on the wgpu adapter and are timed by the wall clock; file reads that miss the
-//! page cache measure the disk, and block uploads the link to the adapter.
+//! page cache measure the disk, and buffer uploads the link to the adapter.
 //!
 //! Two fits per device:
 //! - the timing model's line, `TExec = TSetup + n * c`, per job kind, with R^2 (the paper's
@@ -194,9 +194,12 @@ pub fn calibrate(scene: &Scene, request: &CalibrateRequest) -> Result<Calibratio
             GPU_MODEL,
             gpu_jobs,
         ));
-        upload = Some(links::upload(&gpu, &blocks, request.repeats)?);
+        upload = Some(links::upload(&gpu, request.repeats)?);
     }
-    if let Some(d) = devices.iter().find(|d| d.work.slope.is_nan() || d.work.slope <= 0.0) {
+    if let Some(d) = devices
+        .iter()
+        .find(|d| d.work.slope.is_nan() || d.work.slope <= 0.0)
+    {
         return Err(HarnessError::Argument {
             name: "sizes".into(),
             message: format!(
@@ -320,7 +323,7 @@ impl Calibration {
             {
                 let _ = writeln!(
                     t,
-                    "memory_gb = 2.0\n# uploads of {} blocks fitted, R2 {:.3}, latency {:.1} us\npcie_gb_s = {:?}",
+                    "memory_gb = 2.0\n# {} uploads fitted, R2 {:.3}, latency {:.1} us\npcie_gb_s = {:?}",
                     link.samples,
                     link.r2,
                     link.latency_s * 1e6,

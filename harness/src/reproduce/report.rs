@@ -147,8 +147,7 @@ fn this_machine(md: &mut String, machine: &Machine) {
     if let Some(u) = &c.upload {
         let _ = writeln!(
             md,
-            "- uploads to the adapter: {:.0} MB/s, latency {:.0} us (R2 {:.3}: the kitchen's \
-             blocks are small, so latency and noise dominate).",
+            "- uploads to the adapter (1 to 64 MiB): {:.0} MB/s, latency {:.0} us (R2 {:.3}).",
             u.bandwidth_b_s / 1e6,
             u.latency_s * 1e6,
             u.r2

@@ -56,15 +56,16 @@ impl WgpuKernel {
         self.resident(block).map(drop)
     }
 
-    /// Uploads the block's nodes and triangles afresh (dropping a resident copy first) and
-    /// waits until the device has them: what a block's copy to this GPU costs. Returns the
-    /// bytes and the wall seconds.
-    pub fn timed_upload(&self, block: &SceneBlock) -> Result<(u64, f64), KernelError> {
-        self.evict(block.uid);
+    /// Uploads `data` into a fresh storage buffer and waits until the device has it: what
+    /// moving that many bytes to this GPU costs. Returns the wall seconds; the buffer is
+    /// dropped after.
+    pub fn timed_upload(&self, data: &[u8]) -> Result<f64, KernelError> {
         let start = std::time::Instant::now();
-        let resident = self.resident(block)?;
+        let buffer = self.gpu.storage_buffer("link probe", data)?;
         self.gpu.finish()?;
-        Ok((resident.bytes(), start.elapsed().as_secs_f64()))
+        let seconds = start.elapsed().as_secs_f64();
+        drop(buffer);
+        Ok(seconds)
     }
 
     /// Returns the bytes of GPU buffers that resident blocks hold (what GPU memory residency

@@ -47,7 +47,7 @@ impl ResidentBlock {
     }
 
     /// Returns the bytes of the block's buffers.
-    pub(crate) fn bytes(&self) -> u64 {
+    fn bytes(&self) -> u64 {
         self.nodes.size() + self.triangles.size()
     }
 }
