@@ -235,12 +235,17 @@ fn io_bound(instance: &PlatformInstance, used_bytes: u64) -> f64 {
 
 /// Returns the mean relative error of the jobs' predicted durations (0 without jobs).
 fn timing_model_error(samples: &[JobSample]) -> f64 {
-    let errors: Vec<f64> = samples
-        .iter()
-        .filter(|s| s.seconds > 0.0)
-        .map(|s| (s.predicted_seconds - s.seconds).abs() / s.seconds)
-        .collect();
-    errors.iter().sum::<f64>() / errors.len().max(1) as f64
+    let (sum, jobs) =
+        samples
+            .iter()
+            .filter(|s| s.seconds > 0.0)
+            .fold((0.0, 0usize), |(sum, n), s| {
+                (
+                    sum + (s.predicted_seconds - s.seconds).abs() / s.seconds,
+                    n + 1,
+                )
+            });
+    sum / jobs.max(1) as f64
 }
 
 /// Returns the bytes each block occupies and moves: its own, or with `pages` the largest

@@ -125,43 +125,44 @@ fn assert_refused(dir: &Path, body: &str, needles: &[&str]) {
 fn unknown_names_are_refused_before_any_run() {
     let dir = tempfile::tempdir().unwrap();
     let dir = dir.path();
-    assert_refused(
-        dir,
-        &TINY.replacen("\"cornell\"", "\"kichen\"", 1),
-        &["grid[0].scenes", "kichen", "kitchen"],
-    );
-    assert_refused(
-        dir,
-        &TINY.replacen("\"workstation\"", "\"workstatoin\"", 1),
-        &["grid[0].platforms", "workstatoin", "workstation"],
-    );
-    assert_refused(
-        dir,
-        &TINY.replacen("\"2cpu+1gpu\"", "\"2cpu+9gpu\"", 1),
-        &["grid[0].compositions", "2cpu+9gpu", "2cpu+4gpu"],
-    );
-    assert_refused(
-        dir,
-        &TINY.replacen("\"gmb\"", "\"gbm\"", 1),
-        &["grid[0].schedulers", "gbm", "gmb-predict"],
-    );
-    assert_refused(
-        dir,
-        &TINY.replacen("depths = [3]", "depths = [3]\nbandwith = [1.0]", 1),
-        &["line 16", "bandwith", "lan_mb_s"],
-    );
-    assert_refused(
-        dir,
-        &TINY.replacen("y = \"throughput_rays_per_s\"", "y = \"throughput\"", 1),
-        &["plot[0].y", "throughput", "throughput_rays_per_s"],
-    );
-    assert_refused(
-        dir,
-        &TINY.replacen(
+    let cases: [(&str, &str, &[&str]); 7] = [
+        (
+            "\"cornell\"",
+            "\"kichen\"",
+            &["grid[0].scenes", "kichen", "kitchen"],
+        ),
+        (
+            "\"workstation\"",
+            "\"workstatoin\"",
+            &["grid[0].platforms", "workstatoin", "workstation"],
+        ),
+        (
+            "\"2cpu+1gpu\"",
+            "\"2cpu+9gpu\"",
+            &["grid[0].compositions", "2cpu+9gpu", "2cpu+4gpu"],
+        ),
+        (
+            "\"gmb\"",
+            "\"gbm\"",
+            &["grid[0].schedulers", "gbm", "gmb-predict"],
+        ),
+        (
+            "depths = [3]",
+            "depths = [3]\nbandwith = [1.0]",
+            &["line 16", "bandwith", "lan_mb_s"],
+        ),
+        (
+            "y = \"throughput_rays_per_s\"",
+            "y = \"throughput\"",
+            &["plot[0].y", "throughput", "throughput_rays_per_s"],
+        ),
+        (
             "where = { platform = \"workstation\" }",
             "where = { depth = \"3.0\" }",
-            1,
+            &["plot[0].where", "depth = \"3.0\"", "its values: 3"],
         ),
-        &["plot[0].where", "depth = \"3.0\"", "its values: 3"],
-    );
+    ];
+    for (from, to, needles) in cases {
+        assert_refused(dir, &TINY.replacen(from, to, 1), needles);
+    }
 }

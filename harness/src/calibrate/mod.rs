@@ -48,8 +48,6 @@ pub struct CalibrateRequest {
     pub queues: usize,
     /// Runs of each job, transfer and read (the median job and the fastest transfer kept).
     pub repeats: usize,
-    /// Whether to measure the wgpu adapter.
-    pub gpu: bool,
     /// Where the disk probe writes its files (removed after).
     pub scratch: PathBuf,
 }
@@ -119,9 +117,9 @@ impl DeviceCalibration {
         }
     }
 
-    /// The measured sustained rate, FLOP per second of weighted work.
-    fn rate(&self) -> f64 {
-        1.0 / self.work.slope
+    /// The measured sustained rate of weighted work, GFLOPS.
+    pub fn gflops(&self) -> f64 {
+        1e-9 / self.work.slope
     }
 }
 
@@ -149,8 +147,12 @@ pub struct Calibration {
 const CPU_MODEL: &str = "local-core-calibrated";
 const GPU_MODEL: &str = "local-gpu-calibrated";
 
-/// Measures this machine on `scene`.
-pub fn calibrate(scene: &Scene, request: &CalibrateRequest) -> Result<Calibration, HarnessError> {
+/// Measures this machine on `scene`: one CPU core, and the wgpu adapter `gpu` if given.
+pub fn calibrate(
+    scene: &Scene,
+    request: &CalibrateRequest,
+    gpu: Option<&WgpuKernel>,
+) -> Result<Calibration, HarnessError> {
     let blocks = BlockSet::build(scene, request.blocks, request.subdivision)?;
     let lights = LightSet::new(scene);
     let shading = ShadingContext::new(scene, &lights, request.settings);
@@ -172,13 +174,9 @@ pub fn calibrate(scene: &Scene, request: &CalibrateRequest) -> Result<Calibratio
         cpu_jobs,
     )];
     let mut upload = None;
-    if request.gpu {
-        let gpu = WgpuKernel::new().map_err(|e| HarnessError::Argument {
-            name: "gpu".into(),
-            message: format!("{e} (pass --no-gpu to measure the CPU alone)"),
-        })?;
+    if let Some(gpu) = gpu {
         let gpu_ctx = JobContext {
-            kernel: &gpu as &dyn IntersectKernel,
+            kernel: gpu as &dyn IntersectKernel,
             ..cpu_ctx
         };
         for q in &queues {
@@ -194,7 +192,7 @@ pub fn calibrate(scene: &Scene, request: &CalibrateRequest) -> Result<Calibratio
             GPU_MODEL,
             gpu_jobs,
         ));
-        upload = Some(links::upload(&gpu, request.repeats)?);
+        upload = Some(links::upload(gpu, request.repeats)?);
     }
     if let Some(d) = devices
         .iter()
@@ -305,7 +303,7 @@ impl Calibration {
                 d.device,
                 d.jobs.len(),
                 d.work.setup_s * 1e6,
-                d.rate() / 1e9,
+                d.gflops(),
                 d.work.r2,
                 per_ray.join(", ")
             );
@@ -315,7 +313,7 @@ impl Calibration {
                 d.model,
                 d.kind,
                 spec,
-                d.rate() / 1e9,
+                d.gflops(),
                 (d.work.setup_s * 1e6).max(0.0)
             );
             if d.kind == "gpu"

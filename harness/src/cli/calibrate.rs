@@ -3,6 +3,7 @@
 use std::path::PathBuf;
 
 use clap::Args;
+use kernels::WgpuKernel;
 use scenes::Subdivision;
 use scenes::catalog::{SceneOptions, load_scene};
 
@@ -96,17 +97,24 @@ pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
         sizes: args.sizes.clone(),
         queues: args.queues as usize,
         repeats: args.repeats as usize,
-        gpu: !args.no_gpu,
         scratch: args.scratch.clone().unwrap_or_else(std::env::temp_dir),
     };
-    let calibration = calibrate(&scene, &request)?;
+    let gpu = if args.no_gpu {
+        None
+    } else {
+        Some(WgpuKernel::new().map_err(|e| HarnessError::Argument {
+            name: "gpu".into(),
+            message: format!("{e} (pass --no-gpu to measure the CPU alone)"),
+        })?)
+    };
+    let calibration = calibrate(&scene, &request, gpu.as_ref())?;
     for d in &calibration.devices {
         eprintln!(
             "{} ({}): setup {:.1} us, {:.3} GFLOPS of weighted work, R2 {:.3}",
             d.kind,
             d.device,
             d.work.setup_s * 1e6,
-            1e-9 / d.work.slope,
+            d.gflops(),
             d.work.r2
         );
         for (kind, line) in &d.per_ray {
@@ -119,8 +127,10 @@ pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
             );
         }
     }
-    let links = std::iter::once(("disk reads", Some(&calibration.disk)))
-        .chain(std::iter::once(("uploads", calibration.upload.as_ref())));
+    let links = [
+        ("disk reads", Some(&calibration.disk)),
+        ("uploads", calibration.upload.as_ref()),
+    ];
     for (name, link) in links {
         if let Some(l) = link {
             eprintln!(

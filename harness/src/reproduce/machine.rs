@@ -2,7 +2,6 @@
 //! devices, every timed job's wall time against its rays with each device's and kind's
 //! least-squares line, and the platform file of the measured machine.
 
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use scenes::Subdivision;
@@ -13,6 +12,7 @@ use crate::error::HarnessError;
 use crate::output::write_atomically;
 use crate::plot::{Axis, LineChart, write_line_chart};
 use crate::sweep::plots::{Scatter, scatter_chart};
+use crate::sweep::write_rows;
 use crate::tracer::shading::RenderSettings;
 
 /// What the step produced.
@@ -40,15 +40,15 @@ pub fn measure(out: &Path) -> Result<Machine, HarnessError> {
         sizes: vec![256, 512, 1024, 2048, 4096, 8192, 16384],
         queues: 4,
         repeats: 3,
-        gpu: kernels::WgpuKernel::new().is_ok(),
         scratch: out.to_owned(),
     };
-    let calibration = calibrate(&scene, &request)?;
+    // The adapter is measured where there is one.
+    let gpu = kernels::WgpuKernel::new().ok();
+    let calibration = calibrate(&scene, &request, gpu.as_ref())?;
     let mut files = Vec::new();
     let platform = Path::new("local-calibrated.toml");
     write_atomically(&out.join(platform), calibration.platform_toml().as_bytes())?;
     files.push(platform.to_owned());
-    let mut csv = String::from("kind,device,job_kind,block,rays,nodes,triangles,seconds\n");
     let mut series = Vec::new();
     for d in &calibration.devices {
         for kind in schedulers::JobKind::ALL {
@@ -64,23 +64,35 @@ pub fn measure(out: &Path) -> Result<Machine, HarnessError> {
                 series.push((format!("{} {short}", d.kind), points));
             }
         }
-        for j in &d.jobs {
-            let _ = writeln!(
-                csv,
-                "{},{:?},{},{},{},{},{},{}",
-                d.kind,
-                d.device,
-                j.kind.label(),
-                j.block,
-                j.rays,
-                j.nodes,
-                j.triangles,
-                j.seconds
-            );
-        }
     }
     let table = Path::new("machine-jobs.csv");
-    write_atomically(&out.join(table), csv.as_bytes())?;
+    write_rows(&out.join(table), |w| {
+        w.write_record([
+            "kind",
+            "device",
+            "job_kind",
+            "block",
+            "rays",
+            "nodes",
+            "triangles",
+            "seconds",
+        ])?;
+        for d in &calibration.devices {
+            for j in &d.jobs {
+                w.write_record([
+                    d.kind.clone(),
+                    d.device.clone(),
+                    j.kind.label().to_owned(),
+                    j.block.to_string(),
+                    j.rays.to_string(),
+                    j.nodes.to_string(),
+                    j.triangles.to_string(),
+                    j.seconds.to_string(),
+                ])?;
+            }
+        }
+        Ok(())
+    })?;
     files.push(table.to_owned());
     let chart = LineChart {
         title: "Real jobs here (kitchen)".into(),

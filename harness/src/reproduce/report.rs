@@ -127,7 +127,7 @@ fn this_machine(md: &mut String, machine: &Machine) {
             "- {}: {:.2} GFLOPS of weighted work measured (R2 {:.3}), against the {:.2} that \
              the catalog's `{assumed}` assumes.",
             d.device,
-            1e-9 / d.work.slope,
+            d.gflops(),
             d.work.r2,
             model.gflops * model.efficiency
         );

@@ -259,7 +259,7 @@ fn write_table(path: &Path, kind: TableKind, rows: &[DetailRow]) -> Result<(), H
 }
 
 /// Writes what `fill` writes to a CSV writer to `path`, replacing the file only once whole.
-fn write_rows(
+pub(crate) fn write_rows(
     path: &Path,
     fill: impl FnOnce(&mut csv::Writer<Vec<u8>>) -> csv::Result<()>,
 ) -> Result<(), HarnessError> {

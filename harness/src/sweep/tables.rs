@@ -159,7 +159,11 @@ impl DetailRow {
 
     /// Returns a column's value as text, or `None` for a column the table lacks.
     pub fn text(&self, column: &str) -> Option<String> {
-        let i = self.kind.columns().iter().position(|c| *c == column)?;
+        let parameters = &COLUMNS[..PARAMETERS];
+        let i = match parameters.iter().position(|c| *c == column) {
+            Some(i) => i,
+            None => PARAMETERS + self.kind.own_columns().iter().position(|c| *c == column)?,
+        };
         Some(self.cells[i].clone())
     }
 

@@ -150,11 +150,6 @@ impl TopLevel {
         }
     }
 
-    /// Returns the bytes of the top level (it is replicated on every memory).
-    pub fn byte_size(&self) -> u64 {
-        (self.bounds.len() * size_of::<Aabb>() + self.nodes.len() * size_of::<WideNode>()) as u64
-    }
-
     /// Returns the ray's block list: every block it meets within `[0, tmax]`, ordered by
     /// entry distance, ties by block id.
     pub fn blocks_along(&self, origin: Vec3A, direction: Vec3A, tmax: f32) -> Vec<BlockPlace> {

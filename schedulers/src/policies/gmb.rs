@@ -270,12 +270,7 @@ impl<'v> Planner<'v> {
     /// FindPath: the earliest way to bring the block to `target`, from every memory that holds
     /// it or will (the super source's edges), over the channels' timelines; `None` when it
     /// cannot be there by `limit`.
-    fn find_path(
-        &self,
-        target: MemoryId,
-        block: BlockId,
-        limit: SimTime,
-    ) -> Option<BlockFetch> {
+    fn find_path(&self, target: MemoryId, block: BlockId, limit: SimTime) -> Option<BlockFetch> {
         let dcg = self.view.dcg;
         let mut sources: Vec<(MemoryId, SimTime)> = self
             .view
