@@ -68,7 +68,11 @@ pub fn queues(ctx: &JobContext, samples: u32, count: usize) -> Result<Vec<Queues
         let mut next: Vec<Vec<RayWorkItem>> = vec![Vec::new(); blocks];
         for (b, queue) in wave.iter().enumerate() {
             if !queue.is_empty() {
-                let output = ray_intersect(ctx, BlockId(b as u32), std::slice::from_ref(queue))?;
+                let output = ray_intersect(
+                    ctx,
+                    ctx.blocks.block(BlockId(b as u32)),
+                    std::slice::from_ref(queue),
+                )?;
                 absorb(&mut next, output.rays);
                 absorb(&mut shadows, output.shadows);
             }
@@ -118,7 +122,7 @@ pub fn time_jobs(
             if !q.rays.is_empty() {
                 let chunk = [take_round(&q.rays, n)];
                 timings.push(median_of(repeats, JobKind::RayIntersect, q.block, || {
-                    ray_intersect(ctx, q.block, &chunk)
+                    ray_intersect(ctx, ctx.blocks.block(q.block), &chunk)
                 })?);
             }
             if !q.shadows.is_empty() {
@@ -127,7 +131,7 @@ pub fn time_jobs(
                     repeats,
                     JobKind::ShadowRayIntersect,
                     q.block,
-                    || shadow_ray_intersect(ctx, q.block, &chunk),
+                    || shadow_ray_intersect(ctx, ctx.blocks.block(q.block), &chunk),
                 )?);
             }
         }

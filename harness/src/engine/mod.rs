@@ -1090,7 +1090,7 @@ impl<'a> Engine<'a> {
         }
         self.promote(d);
         let view = planned.job.view();
-        let block = scenes::BlockId(planned.job.block.0);
+        let block = self.ctx.blocks.block(scenes::BlockId(planned.job.block.0));
         let (rays, shadows) = planned.job.take_items();
         let start = Instant::now();
         let output = match view.kind {

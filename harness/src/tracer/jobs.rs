@@ -7,7 +7,7 @@ use glam::{Vec3, Vec3A};
 use kernels::{IntersectKernel, KernelError, KernelHit, KernelRay, WorkCounters};
 use rayon::prelude::*;
 use scenes::blocks::BlockPlace;
-use scenes::{BlockId, BlockSet};
+use scenes::{BlockSet, SceneBlock};
 
 use super::film::Deposit;
 use super::shading::ShadingContext;
@@ -292,13 +292,14 @@ pub fn camera_rays(ctx: &JobContext, sample: u32) -> JobOutput {
 
 /// RayIntersect(block, rays): intersects the rays with the block; each ray either moves on
 /// to the next block on its list or, when its best hit is closer than that block's entry (or
-/// no block is left), finishes: shaded at its hit, or gone to the sky.
+/// no block is left), finishes: shaded at its hit, or gone to the sky. The block's geometry
+/// is `scene_block`, wherever the caller holds it (the block set's, or a copy read from disk).
 pub fn ray_intersect(
     ctx: &JobContext,
-    block: BlockId,
+    scene_block: &SceneBlock,
     chunks: &[Vec<RayWorkItem>],
 ) -> Result<JobOutput, KernelError> {
-    let scene_block = ctx.blocks.block(block);
+    let block = scene_block.id;
     let rays = kernel_rays(chunks, |item: &RayWorkItem| {
         let (origin, direction) = item.line();
         KernelRay::new(origin, direction, item.hit.t)
@@ -337,12 +338,12 @@ pub fn ray_intersect(
 
 /// ShadowRayIntersect(block, rays): an occluded shadow ray dies; an unoccluded one moves on
 /// to its next block, or, leaving its last block, adds its contribution to the framebuffer.
+/// The block's geometry is `scene_block`, as for [`ray_intersect`].
 pub fn shadow_ray_intersect(
     ctx: &JobContext,
-    block: BlockId,
+    scene_block: &SceneBlock,
     chunks: &[Vec<ShadowWorkItem>],
 ) -> Result<JobOutput, KernelError> {
-    let scene_block = ctx.blocks.block(block);
     let rays = kernel_rays(chunks, |item: &ShadowWorkItem| {
         let ray = item.ray();
         KernelRay::new(ray.origin, ray.direction, ray.tmax)

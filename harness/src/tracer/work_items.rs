@@ -137,7 +137,8 @@ impl BlockList {
 }
 
 /// The closest hit so far of a radiance ray as its work item carries it: the triangle and
-/// its distance. The rest of a [`SurfaceHit`] is read from the block when the ray is shaded.
+/// its distance. The rest of a [`SurfaceHit`] is read from the replicated surface table when the ray is
+/// shaded.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ClosestHit {
     /// Distance along the ray (infinite when there is no hit).
@@ -161,16 +162,16 @@ impl ClosestHit {
         self.triangle != NO_HIT
     }
 
-    /// Returns the hit with what shading needs from the block it lies in, if there is one.
+    /// Returns the hit with what shading needs of its triangle, if there is one.
     pub fn surface(&self, blocks: &BlockSet) -> Option<SurfaceHit> {
         self.is_hit().then(|| {
-            let block = blocks.block(self.block);
+            let surface = blocks.surfaces.get(self.block, self.triangle);
             SurfaceHit {
                 t: self.t,
                 block: self.block,
                 triangle: self.triangle,
-                normal: Vec3::from(block.normal(self.triangle)),
-                material: block.material_ids[self.triangle as usize],
+                normal: surface.normal,
+                material: surface.material,
             }
         })
     }

@@ -3,10 +3,12 @@
 
 mod block;
 mod partition;
+mod surfaces;
 mod top_level;
 
 pub use block::SceneBlock;
 pub use partition::Subdivision;
+pub use surfaces::{Surface, SurfaceTable};
 pub use top_level::{BlockPlace, TopLevel};
 
 use crate::error::SceneError;
@@ -36,6 +38,8 @@ pub struct BlockSet {
     pub blocks: Vec<SceneBlock>,
     /// The replicated top level.
     pub top_level: TopLevel,
+    /// The replicated shading data of every block's triangles.
+    pub surfaces: SurfaceTable,
 }
 
 impl BlockSet {
@@ -58,7 +62,12 @@ impl BlockSet {
             .map(|(i, indices)| SceneBlock::build(BlockId(i as u32), scene, indices))
             .collect();
         let top_level = TopLevel::new(blocks.iter().map(|b| b.bounds).collect());
-        Ok(Self { blocks, top_level })
+        let surfaces = SurfaceTable::new(&blocks);
+        Ok(Self {
+            blocks,
+            top_level,
+            surfaces,
+        })
     }
 
     /// Returns the block with the given id.
