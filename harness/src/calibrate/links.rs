@@ -7,6 +7,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use kernels::WgpuKernel;
+use scenes::blocks::store::drop_cached_pages;
 
 use crate::error::HarnessError;
 use crate::sweep::fit::fit;
@@ -71,7 +72,7 @@ pub fn disk(dir: &Path, repeats: usize) -> Result<LinkFit, HarnessError> {
             file.sync_all()?;
             let mut best = f64::INFINITY;
             for _ in 0..repeats.max(1) {
-                trusted &= drop_cached(&file);
+                trusted &= drop_cached_pages(&file);
                 let start = Instant::now();
                 let read = std::fs::read(&path)?;
                 best = best.min(start.elapsed().as_secs_f64());
@@ -83,20 +84,6 @@ pub fn disk(dir: &Path, repeats: usize) -> Result<LinkFit, HarnessError> {
         samples.push((size as f64, result.map_err(|e| fail(&path, e))?));
     }
     Ok(LinkFit::of(&samples, trusted))
-}
-
-/// Asks the kernel to drop a synced file's pages from the page cache; returns whether it could.
-#[cfg(target_os = "linux")]
-fn drop_cached(file: &std::fs::File) -> bool {
-    use std::os::fd::AsRawFd;
-    // SAFETY: posix_fadvise reads only its arguments; the descriptor is open for the call.
-    unsafe { libc::posix_fadvise(file.as_raw_fd(), 0, 0, libc::POSIX_FADV_DONTNEED) == 0 }
-}
-
-/// No portable way elsewhere: the read may come from the cache.
-#[cfg(not(target_os = "linux"))]
-fn drop_cached(_file: &std::fs::File) -> bool {
-    false
 }
 
 /// Uploads buffers of the probe's sizes to the adapter, `repeats` times each (the fastest

@@ -3,10 +3,12 @@
 
 mod block;
 mod partition;
+pub mod store;
 mod top_level;
 
 pub use block::SceneBlock;
 pub use partition::Subdivision;
+pub use store::{BlockStore, StoreReport};
 pub use top_level::{BlockPlace, TopLevel};
 
 use crate::error::SceneError;
