@@ -3,11 +3,13 @@
 
 mod block;
 mod partition;
+pub mod store;
 mod surfaces;
 mod top_level;
 
 pub use block::SceneBlock;
 pub use partition::Subdivision;
+pub use store::{BlockStore, StoreReport};
 pub use surfaces::{Surface, SurfaceTable};
 pub use top_level::{BlockPlace, TopLevel};
 
