@@ -35,6 +35,8 @@ fn bench(c: &mut Criterion) {
         record_spans: false,
         pages: false,
         progressive: false,
+        mode: Default::default(),
+        block_dir: None,
     };
     let blocks = BlockSet::build(&scene, request.blocks, request.subdivision).unwrap();
     let run = || run_with_blocks(&scene, &blocks, &request, 0.0).unwrap();

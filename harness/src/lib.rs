@@ -7,6 +7,7 @@ pub mod cli;
 pub mod engine;
 pub mod error;
 pub mod kernel_choice;
+pub mod mode;
 pub mod output;
 pub mod plot;
 pub mod render;

@@ -109,6 +109,8 @@ pub fn render_scene(
                     record_spans: false,
                     pages: false,
                     progressive: false,
+                    mode: Default::default(),
+                    block_dir: None,
                 },
             )?;
             let s = &run.summary;

@@ -1,15 +1,17 @@
-//! A run of the engine: one scene, one platform composition, one scheduler, simulated.
+//! A run of the engine: one scene, one platform composition, one scheduler, simulated or live.
 
 use std::collections::BTreeMap;
+use std::path::PathBuf;
 use std::time::Instant;
 
 use scenes::{BlockSet, LightSet, Scene, Subdivision};
 use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 use serde::Serialize;
 
-use crate::engine::{EngineRun, EngineSetup, JobSample, simulate};
+use crate::engine::{EngineRun, EngineSetup, JobSample, LiveSetup, run_live, simulate};
 use crate::error::HarnessError;
 use crate::kernel_choice::KernelChoice;
+use crate::mode::{Mode, default_block_dir};
 use crate::tracer::jobs::JobContext;
 use crate::tracer::shading::{RenderSettings, ShadingContext};
 use crate::tracer::stats::RayStats;
@@ -43,6 +45,10 @@ pub struct RunRequest {
     pub pages: bool,
     /// Progressive passes of one sample each, the next started when the last ends.
     pub progressive: bool,
+    /// Simulated, or live on this machine's devices.
+    pub mode: Mode,
+    /// Live runs: where block files are kept ([`default_block_dir`] when `None`).
+    pub block_dir: Option<PathBuf>,
 }
 
 /// A finished run.
@@ -90,9 +96,11 @@ pub struct RunSummary {
     pub noise: f64,
     /// Progressive passes of one sample each.
     pub progressive: bool,
-    /// The intersection kernel (`cpu`, `wgpu`).
+    /// The intersection kernel (`cpu`, `wgpu`; live runs: `cpu`, or `cpu+wgpu` with a GPU).
     pub kernel: String,
-    /// Simulated frame time in seconds, AdditiveCompose included.
+    /// `simulate`, or `live`: then times are wall-clock seconds on this machine.
+    pub mode: String,
+    /// Frame time in seconds, AdditiveCompose included: simulated, or measured live.
     pub frame_time_s: f64,
     /// Simulated seconds of AdditiveCompose.
     pub compose_s: f64,
@@ -120,8 +128,14 @@ pub struct RunSummary {
     pub fetch_stall_s: f64,
     /// Share of the frame each device spent running jobs.
     pub utilisation: BTreeMap<String, f64>,
-    /// Most bytes of blocks each memory held.
+    /// Most bytes of blocks each memory held, as the residency the policies see counts them
+    /// (a load counts from its start).
     pub peak_resident_bytes: BTreeMap<String, u64>,
+    /// Each memory's capacity in bytes of blocks: the run's budget.
+    pub budget_bytes: BTreeMap<String, u64>,
+    /// Live runs: bytes of blocks the main-memory cache (`main`) and the adapter (`gpu`)
+    /// really held at most; empty for simulated runs.
+    pub measured_peak_bytes: BTreeMap<String, u64>,
     /// Blocks evicted.
     pub evictions: u64,
     /// Bytes moved by the policy's prefetches whose block no job used where it landed.
@@ -248,6 +262,41 @@ fn timing_model_error(samples: &[JobSample]) -> f64 {
     sum / jobs.max(1) as f64
 }
 
+/// Runs a frame live: the blocks stored as files (written once, kept across runs), and the
+/// adapter opened afresh when the platform has a GPU device, so that what it holds is this
+/// run's. Returns the run and the kernels' name.
+fn live(
+    setup: EngineSetup,
+    blocks: &BlockSet,
+    request: &RunRequest,
+) -> Result<(EngineRun, String), HarnessError> {
+    let root = request.block_dir.clone().unwrap_or_else(default_block_dir);
+    let (store, _) = scenes::blocks::store::BlockStore::open(&root, blocks)?;
+    let has_gpu = setup
+        .platform
+        .dcg
+        .devices
+        .iter()
+        .any(|d| d.kind == schedulers::dcg::DeviceKind::Gpu);
+    let gpu = has_gpu
+        .then(|| {
+            kernels::WgpuKernel::new().map_err(|e| HarnessError::Argument {
+                name: "platform".into(),
+                message: format!("its GPU device runs on the wgpu adapter: {e}"),
+            })
+        })
+        .transpose()?;
+    let name = if has_gpu { "cpu+wgpu" } else { "cpu" };
+    let run = run_live(
+        setup,
+        LiveSetup {
+            store: &store,
+            gpu: gpu.as_ref(),
+        },
+    )?;
+    Ok((run, name.to_owned()))
+}
+
 /// Returns the bytes each block occupies and moves: its own, or with `pages` the largest
 /// block's (fixed-size pages, as a paging system would store them).
 pub fn wire_bytes(blocks: &BlockSet, pages: bool) -> Vec<u64> {
@@ -285,8 +334,7 @@ pub fn run_with_blocks(
         shading,
         kernel: kernel.as_ref(),
     };
-    let start = Instant::now();
-    let run = simulate(EngineSetup {
+    let setup = EngineSetup {
         ctx,
         platform: &instance,
         scheduler,
@@ -295,7 +343,12 @@ pub fn run_with_blocks(
         record_spans: request.record_spans,
         block_bytes,
         progressive: request.progressive,
-    })?;
+    };
+    let start = Instant::now();
+    let (run, kernel_name) = match request.mode {
+        Mode::Simulate => (simulate(setup)?, kernel.name().to_owned()),
+        Mode::Live => live(setup, blocks, request)?,
+    };
     let wall_s = start.elapsed().as_secs_f64();
     let stats = &run.stats;
     let frame_time_s = run.frame_time.secs();
@@ -318,7 +371,8 @@ pub fn run_with_blocks(
         height: settings.height,
         noise: request.noise,
         progressive: request.progressive,
-        kernel: kernel.name().to_owned(),
+        kernel: kernel_name,
+        mode: request.mode.label().into(),
         frame_time_s,
         compose_s: run.compose_s,
         radiance_rays: stats.radiance_created,
@@ -338,6 +392,17 @@ pub fn run_with_blocks(
         fetch_stall_s: run.fetch_stall_s,
         utilisation: run.utilisation.iter().cloned().collect(),
         peak_resident_bytes: run.peak_resident.iter().cloned().collect(),
+        budget_bytes: instance
+            .dcg
+            .memories
+            .iter()
+            .filter(|m| m.kind != schedulers::dcg::MemoryKind::Disk)
+            .map(|m| (m.name.clone(), m.capacity))
+            .collect(),
+        measured_peak_bytes: run
+            .measured_peak
+            .map(|p| BTreeMap::from([("main".to_owned(), p.main), ("gpu".to_owned(), p.gpu)]))
+            .unwrap_or_default(),
         evictions: run.evictions,
         wasted_prefetch_bytes: run.wasted_prefetch_bytes,
         job_transfer_s: run.job_transfer_s,

@@ -98,6 +98,8 @@ fn check_policies_on(scene: &Scene) {
                 record_spans: false,
                 pages: false,
                 progressive: false,
+                mode: Default::default(),
+                block_dir: None,
             };
             let what = format!("{} on {} with {label}", policy.name, scene.name);
             match harness::run::in_pool(Some(2), || run_with_blocks(scene, &blocks, &request, 0.0))

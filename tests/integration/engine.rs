@@ -34,6 +34,8 @@ fn request(platform: &str, composition: Option<String>, overrides: Overrides) ->
         record_spans: false,
         pages: false,
         progressive: false,
+        mode: Default::default(),
+        block_dir: None,
     }
 }
 

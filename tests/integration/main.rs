@@ -5,6 +5,7 @@ mod common;
 mod conformance;
 mod determinism;
 mod engine;
+mod live;
 mod prediction;
 mod wgpu_image;
 mod white_furnace;

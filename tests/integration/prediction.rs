@@ -33,6 +33,8 @@ fn gmb_predict_reports_its_misses_and_its_prefetches() {
         record_spans: false,
         pages: false,
         progressive: false,
+        mode: Default::default(),
+        block_dir: None,
     };
     let run = harness::run::in_pool(Some(2), || run_with_blocks(&atrium, &blocks, &request, 0.0))
         .unwrap()

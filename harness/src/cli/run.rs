@@ -1,4 +1,4 @@
-//! `harness run`: one scheduler on one platform composition, simulated.
+//! `harness run`: one scheduler on one platform composition, simulated or live.
 
 use std::path::PathBuf;
 
@@ -8,6 +8,7 @@ use schedulers::platform::{Capacity, Overrides};
 use super::args::{ImageArgs, SceneArgs, check_png};
 use crate::engine::trace::chrome_trace;
 use crate::error::HarnessError;
+use crate::mode::Mode;
 use crate::output::image::write_images;
 use crate::output::write_atomically;
 use crate::run::{RunRequest, run_scene};
@@ -50,6 +51,15 @@ pub struct RunArgs {
     /// Relative standard deviation of seeded noise on job durations (0: exact).
     #[arg(long, default_value_t = 0.0)]
     noise: f64,
+    /// `simulate` (device models, virtual time) or `live`: this machine's CPU cores and wgpu
+    /// adapter on the wall clock, blocks read from files under --block-dir, memories held to
+    /// the platform's capacities (--main-memory-blocks, --gpu-memory-blocks set budgets).
+    #[arg(long, value_enum, default_value_t = Mode::Simulate)]
+    mode: Mode,
+    /// Live runs: where the block files are kept (each block set in a subdirectory; files are
+    /// written once and checked before they are trusted).
+    #[arg(long)]
+    block_dir: Option<PathBuf>,
     /// A JSON summary to write.
     #[arg(long)]
     summary: Option<PathBuf>,
@@ -105,16 +115,22 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         record_spans: args.trace.is_some(),
         pages: args.pages,
         progressive: args.progressive,
+        mode: args.mode,
+        block_dir: args.block_dir.clone(),
     };
     let result = run_scene(&scene, &request)?;
     let s = &result.summary;
     eprintln!(
-        "{} on {}/{} with {}: frame {:.4} s simulated, {:.2} M rays/s; {} jobs, {:.1} MB moved, stall {:.4} s; wall {:.2} s; image {}",
+        "{} on {}/{} with {}: frame {:.4} s {}, {:.2} M rays/s; {} jobs, {:.1} MB moved, stall {:.4} s; wall {:.2} s; image {}",
         s.scene,
         s.platform,
         s.composition,
         s.scheduler,
         s.frame_time_s,
+        match args.mode {
+            Mode::Simulate => "simulated",
+            Mode::Live => "live",
+        },
         s.throughput_rays_per_s / 1e6,
         s.jobs,
         s.bytes_moved as f64 / 1e6,

@@ -13,6 +13,7 @@
 //! nothing to do while jobs wait or when new jobs have arrived.
 
 mod events;
+mod live;
 mod passes;
 mod prefetch;
 pub mod state;
@@ -31,9 +32,11 @@ use schedulers::{
 
 use crate::error::HarnessError;
 use crate::tracer::film::Film;
-use crate::tracer::jobs::{JobContext, JobOutput, ray_intersect, shadow_ray_intersect};
+use crate::tracer::jobs::{JobContext, JobOutput, Segments, ray_intersect, shadow_ray_intersect};
 use crate::tracer::stats::RayStats;
+use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
 use events::{Event, EventQueue};
+pub use live::{LiveSetup, run_live};
 pub use passes::PassSample;
 use state::{Chunk, DeviceRuntime, FilmTransfer, Items, Job, Planned, Running, Transfer};
 use trace::Span;
@@ -114,6 +117,18 @@ pub struct EngineRun {
     pub tracks: Vec<String>,
     /// Spans, if recorded.
     pub spans: Vec<Span>,
+    /// Live runs: the bytes of blocks the main-memory cache and the adapter really held at
+    /// most; `None` for simulated runs.
+    pub measured_peak: Option<MeasuredPeak>,
+}
+
+/// What a live run's memories really held at most, in bytes of blocks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct MeasuredPeak {
+    /// The main-memory cache: blocks read from their files.
+    pub main: u64,
+    /// The adapter: resident blocks' buffers.
+    pub gpu: u64,
 }
 
 /// One job as it ran.
@@ -181,6 +196,8 @@ struct Engine<'a> {
     job_wall_s: f64,
     tracks: Vec<String>,
     spans: Vec<Span>,
+    /// Live mode's threads, clock and cache; `None` when simulating.
+    live: Option<live::Live<'a>>,
 }
 
 impl<'a> Engine<'a> {
@@ -243,6 +260,7 @@ impl<'a> Engine<'a> {
             job_wall_s: 0.0,
             tracks,
             spans: Vec::new(),
+            live: None,
         }
     }
 
@@ -407,10 +425,15 @@ impl<'a> Engine<'a> {
                 self.start_compose();
                 self.advance()?;
             }
+            if self.live.as_ref().is_some_and(|l| l.waiting()) && self.events.next_time().is_none()
+            {
+                self.await_completions()?;
+            }
             let Some(time) = self.events.next_time() else {
                 break;
             };
-            self.now = time;
+            // Live events are queued when they happen, so the clock is at or past them.
+            self.now = self.now.max(time);
             while let Some(event) = self.events.pop_at(time) {
                 self.handle(event)?;
             }
@@ -770,15 +793,15 @@ impl<'a> Engine<'a> {
                 progressed |= self.try_start_job(d)?;
                 for p in 0..self.devices[d].plan.len() {
                     for t in 0..self.devices[d].plan[p].transfers.len() {
-                        progressed |= self.try_hop(d, p, t);
+                        progressed |= self.try_hop(d, p, t)?;
                     }
                 }
             }
             for d in 0..self.devices.len() {
-                progressed |= self.try_prefetch_hops(d);
+                progressed |= self.try_prefetch_hops(d)?;
             }
             for f in 0..self.films.len() {
-                progressed |= self.try_film_hop(f);
+                progressed |= self.try_film_hop(f)?;
             }
             if !progressed {
                 break;
@@ -809,26 +832,42 @@ impl<'a> Engine<'a> {
         }
     }
 
-    /// Occupies a channel for `bytes` from now; returns the end.
+    /// Occupies a channel with a hop of `bytes` from now; `event` is handled when it lands.
+    /// Simulated, the hop lasts the channel's transfer time. Live, a block's hop is handed to
+    /// the medium's thread and lands when it is done; rays and framebuffers stay in host
+    /// memory and land at once.
     fn occupy(
         &mut self,
         channel: schedulers::ChannelId,
         bytes: u64,
+        cargo: Cargo,
+        event: Event,
         name: impl FnOnce() -> String,
         category: &str,
-    ) -> SimTime {
+    ) -> Result<(), HarnessError> {
         let dcg = &self.platform.dcg;
         let c = dcg.channel(channel);
-        let end = self.now.after(c.transfer_time(bytes));
-        self.media_busy_until[c.medium.0 as usize] = end;
-        *self.bytes_moved.entry(c.kind).or_default() += bytes;
+        let (medium, kind) = (c.medium.0 as usize, c.kind);
+        let end = match (&self.live, cargo) {
+            (None, _) => self.now.after(c.transfer_time(bytes)),
+            (Some(_), Cargo::Block(block)) => {
+                self.dispatch_move(channel, block, event)?;
+                SimTime::NEVER
+            }
+            (Some(_), Cargo::Rays) => self.now,
+        };
+        if self.live.is_none() || end == self.now {
+            self.events.push(end, event);
+        }
+        self.media_busy_until[medium] = end;
+        *self.bytes_moved.entry(kind).or_default() += bytes;
         if let Some(gpu) = dcg.blocking_device(channel) {
             self.devices[gpu.0 as usize].copy_busy_until = end;
             self.span(gpu.0 as usize, || "dummy".into(), "dummy", end);
         }
-        let track = dcg.devices.len() + c.medium.0 as usize;
+        let track = dcg.devices.len() + medium;
         self.span(track, name, category, end);
-        end
+        Ok(())
     }
 
     /// Records a span from now to `end` on a track (devices, then media), if spans are kept.
@@ -845,10 +884,10 @@ impl<'a> Engine<'a> {
     }
 
     /// Starts the next hop of transfer `t` of planned job `p` on device `d` if it can.
-    fn try_hop(&mut self, d: usize, p: usize, t: usize) -> bool {
+    fn try_hop(&mut self, d: usize, p: usize, t: usize) -> Result<bool, HarnessError> {
         let transfer = &self.devices[d].plan[p].transfers[t];
         if transfer.in_flight || transfer.hop == transfer.plan.path.len() {
-            return false;
+            return Ok(false);
         }
         let channel = transfer.plan.path[transfer.hop];
         let datum = transfer.plan.datum;
@@ -869,33 +908,33 @@ impl<'a> Engine<'a> {
                     // transfer: the rest of this one is moot once it is there.
                     if self.residency.holds(end, b) {
                         self.skip_to_arrival(d, p, t, end, b);
-                        return true;
+                        return Ok(true);
                     }
-                    return false;
+                    return Ok(false);
                 }
                 if self.residency.holds(to, b) {
                     // Another transfer brought it meanwhile: this hop is done without moving.
                     self.finish_block_hop(d, p, t, from, to, b);
-                    return true;
+                    return Ok(true);
                 }
                 if !self.residency.holds(from, b) {
                     // The copy a head's transfer would start from was evicted: fetch it again
                     // from where the block is now.
                     if self.devices[d].plan[p].promoted && transfer.hop == 0 {
                         self.reroute(d, p, t, b);
-                        return true;
+                        return Ok(true);
                     }
-                    return false;
+                    return Ok(false);
                 }
                 if self.residency.arriving(to, b).is_some() || !self.channel_ready(channel) {
-                    return false;
+                    return Ok(false);
                 }
                 // A later plan prefetches into free room only: it never evicts what the head
                 // or another device may need.
                 if !self.devices[d].plan[p].promoted
                     && self.residency.free(to) < self.residency.block_bytes(b)
                 {
-                    return false;
+                    return Ok(false);
                 }
                 let arrival = self.now.after(
                     self.platform
@@ -905,13 +944,13 @@ impl<'a> Engine<'a> {
                 );
                 match self.residency.reserve(to, b, arrival) {
                     Ok(evicted) => self.note_evicted(to, &evicted),
-                    Err(_) => return false,
+                    Err(_) => return Ok(false),
                 }
                 self.residency.block_bytes(b)
             }
             Datum::RayChunk(id) => {
                 if !self.channel_ready(channel) {
-                    return false;
+                    return Ok(false);
                 }
                 let chunk = self.devices[d].plan[p]
                     .job
@@ -920,37 +959,45 @@ impl<'a> Engine<'a> {
                     .find(|c| c.id == id)
                     .expect("validated");
                 if chunk.memory != from {
-                    return false;
+                    return Ok(false);
                 }
                 chunk.bytes()
             }
         };
-        let seconds = self.platform.dcg.channel(channel).transfer_time(bytes);
-        self.job_transfer_s += seconds;
-        // The part of the hop during which the device that needs it computes.
-        if let Some(running) = &self.devices[d].running {
-            self.hidden_transfer_s += seconds.min((running.end - self.now).secs());
+        // Live runs measure the hop when it lands.
+        if self.live.is_none() {
+            let seconds = self.platform.dcg.channel(channel).transfer_time(bytes);
+            self.job_transfer_s += seconds;
+            // The part of the hop during which the device that needs it computes.
+            if let Some(running) = &self.devices[d].running {
+                self.hidden_transfer_s += seconds.min((running.end - self.now).secs());
+            }
         }
-        let end = match datum {
-            Datum::Block(b) => self.occupy(channel, bytes, || format!("block b{}", b.0), "block"),
+        let event = Event::TransferHop {
+            device: DeviceId(d as u32),
+            job: job_id,
+            transfer: t,
+        };
+        match datum {
+            Datum::Block(b) => self.occupy(
+                channel,
+                bytes,
+                Cargo::Block(b),
+                event,
+                || format!("block b{}", b.0),
+                "block",
+            ),
             Datum::RayChunk(_) => self.occupy(
                 channel,
                 bytes,
+                Cargo::Rays,
+                event,
                 || format!("rays of job {}", job_id.0),
                 "rays",
             ),
-        };
-        let transfer = &mut self.devices[d].plan[p].transfers[t];
-        transfer.in_flight = true;
-        self.events.push(
-            end,
-            Event::TransferHop {
-                device: DeviceId(d as u32),
-                job: job_id,
-                transfer: t,
-            },
-        );
-        true
+        }?;
+        self.devices[d].plan[p].transfers[t].in_flight = true;
+        Ok(true)
     }
 
     /// Completes block transfer `t` of plan `p` on device `d` without moving: the block is
@@ -1090,19 +1137,16 @@ impl<'a> Engine<'a> {
         }
         self.promote(d);
         let view = planned.job.view();
-        let block = self.ctx.blocks.block(scenes::BlockId(planned.job.block.0));
         let (rays, shadows) = planned.job.take_items();
-        let start = Instant::now();
-        let output = match view.kind {
-            JobKind::RayIntersect => ray_intersect(&self.ctx, block, &rays)?,
-            JobKind::ShadowRayIntersect => shadow_ray_intersect(&self.ctx, block, &shadows)?,
+        let predicted = self
+            .timing
+            .exec(device.id, view.kind, view.block, view.rays);
+        let (output, end) = if self.live.is_some() {
+            self.dispatch_job(d, view.kind, view.block, rays, shadows)?;
+            (JobOutput::default(), self.now.after(predicted))
+        } else {
+            self.run_job_now(d, &view, &rays, &shadows)?
         };
-        self.job_wall_s += start.elapsed().as_secs_f64();
-        self.kernel_wall_s += output.kernel_s;
-        let work = &output.stats.work;
-        let truth = self.platform.costs[d].duration(view.rays, work.nodes, work.triangles)
-            * self.noise_factor(view.id);
-        let end = self.now.after(truth);
         self.residency.touch(device.memory, view.block);
         self.used_blocks[view.block.0 as usize] = true;
         self.prefetches.used(device.memory, view.block);
@@ -1110,9 +1154,6 @@ impl<'a> Engine<'a> {
         if let Some(since) = rt.waiting_since.take() {
             rt.stall_s += (self.now - since).secs();
         }
-        let predicted = self
-            .timing
-            .exec(device.id, view.kind, view.block, view.rays);
         rt.estimated_end = self.now.after(predicted);
         self.span(
             d,
@@ -1128,14 +1169,43 @@ impl<'a> Engine<'a> {
             predicted,
             pins: std::mem::take(&mut planned.pins),
         });
-        self.events.push(end, Event::JobEnd(device.id));
+        if self.live.is_none() {
+            self.events.push(end, Event::JobEnd(device.id));
+        }
         self.jobs_run += 1;
         Ok(true)
+    }
+
+    /// Runs a job here and now (simulate mode); returns its output and its simulated end:
+    /// the device's model applied to the work the kernel counted, with the seeded noise.
+    fn run_job_now(
+        &mut self,
+        d: usize,
+        view: &PendingJob,
+        rays: &Segments<RayWorkItem>,
+        shadows: &Segments<ShadowWorkItem>,
+    ) -> Result<(JobOutput, SimTime), HarnessError> {
+        let block = self.ctx.blocks.block(scenes::BlockId(view.block.0));
+        let start = Instant::now();
+        let output = match view.kind {
+            JobKind::RayIntersect => ray_intersect(&self.ctx, block, rays)?,
+            JobKind::ShadowRayIntersect => shadow_ray_intersect(&self.ctx, block, shadows)?,
+        };
+        self.job_wall_s += start.elapsed().as_secs_f64();
+        self.kernel_wall_s += output.kernel_s;
+        let work = &output.stats.work;
+        let truth = self.platform.costs[d].duration(view.rays, work.nodes, work.triangles)
+            * self.noise_factor(view.id);
+        Ok((output, self.now.after(truth)))
     }
 
     /// Delivers a finished job's rays and deposits, refines the timing model, tells the policy.
     fn finish_job(&mut self, d: usize) {
         let running = self.devices[d].running.take().expect("a job runs");
+        if self.live.is_some() {
+            self.job_wall_s += (self.now - running.start).secs();
+            self.kernel_wall_s += running.output.kernel_s;
+        }
         let platform = self.platform;
         let device = &platform.dcg.devices[d];
         let seconds = (self.now - running.start).secs();
@@ -1206,23 +1276,24 @@ impl<'a> Engine<'a> {
         }
     }
 
-    fn try_film_hop(&mut self, f: usize) -> bool {
+    fn try_film_hop(&mut self, f: usize) -> Result<bool, HarnessError> {
         let (device, film) = &self.films[f];
         if film.in_flight || film.hop == film.path.len() || !self.channel_ready(film.path[film.hop])
         {
-            return false;
+            return Ok(false);
         }
         let (device, channel) = (*device, film.path[film.hop]);
         let bytes = film_bytes(&self.client_film);
-        let end = self.occupy(
+        self.occupy(
             channel,
             bytes,
+            Cargo::Rays,
+            Event::FilmHop(device),
             || format!("framebuffer of {}", self.platform.dcg.device(device).name),
             "framebuffer",
-        );
+        )?;
         self.films[f].1.in_flight = true;
-        self.events.push(end, Event::FilmHop(device));
-        true
+        Ok(true)
     }
 
     fn finish(mut self) -> Result<EngineRun, HarnessError> {
@@ -1267,8 +1338,20 @@ impl<'a> Engine<'a> {
             stats: self.stats,
             tracks: self.tracks,
             spans: self.spans,
+            measured_peak: self.live.as_ref().map(|live| {
+                let (main, gpu) = live.measured_peaks();
+                MeasuredPeak { main, gpu }
+            }),
         })
     }
+}
+
+/// What a hop moves: a block, or data that lives in host memory in live runs (ray chunks,
+/// framebuffers).
+#[derive(Clone, Copy)]
+enum Cargo {
+    Block(BlockId),
+    Rays,
 }
 
 /// Bytes of a framebuffer on the wire: three 64-bit fixed-point sums per pixel.

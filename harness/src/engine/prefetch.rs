@@ -7,9 +7,9 @@ use std::collections::BTreeMap;
 use schedulers::dcg::ComputeDevice;
 use schedulers::{BlockId, Datum, DeviceId, MemoryId, TransferPlan};
 
-use super::Engine;
 use super::events::Event;
 use super::state::{Prefetch, Transfer};
+use super::{Cargo, Engine};
 use crate::error::HarnessError;
 
 /// What became of prefetched blocks.
@@ -96,7 +96,7 @@ impl Engine<'_> {
 
     /// Starts every hop of the device's prefetches that can start now; returns true if one
     /// did (or one was dropped or found done).
-    pub(super) fn try_prefetch_hops(&mut self, d: usize) -> bool {
+    pub(super) fn try_prefetch_hops(&mut self, d: usize) -> Result<bool, HarnessError> {
         let mut progressed = false;
         let mut i = 0;
         while i < self.devices[d].prefetch.len() {
@@ -153,27 +153,25 @@ impl Engine<'_> {
                 .reserve(to, block, arrival)
                 .expect("free room was checked");
             self.note_evicted(to, &evicted);
-            let end = self.occupy(
+            let event = Event::PrefetchHop {
+                device: DeviceId(d as u32),
+                id: self.devices[d].prefetch[i].id,
+            };
+            self.occupy(
                 channel,
                 bytes,
+                Cargo::Block(block),
+                event,
                 || format!("prefetch b{}", block.0),
                 "prefetch",
-            );
+            )?;
             let prefetch = &mut self.devices[d].prefetch[i];
             prefetch.transfer.in_flight = true;
             prefetch.moved += bytes;
-            let id = prefetch.id;
-            self.events.push(
-                end,
-                Event::PrefetchHop {
-                    device: DeviceId(d as u32),
-                    id,
-                },
-            );
             progressed = true;
             i += 1;
         }
-        progressed
+        Ok(progressed)
     }
 
     /// Lands a hop of a prefetch; one that has reached the device's memory is done.
@@ -206,6 +204,9 @@ impl Engine<'_> {
     /// Counts blocks evicted from a memory.
     pub(super) fn note_evicted(&mut self, memory: MemoryId, evicted: &[BlockId]) {
         self.evictions += evicted.len() as u64;
+        if let Some(live) = &mut self.live {
+            live.evicted(memory, evicted, self.platform.dcg.memory(memory).kind);
+        }
         for &block in evicted {
             self.prefetches.evicted(memory, block);
         }

@@ -23,6 +23,9 @@ pub struct Machine {
     pub files: Vec<PathBuf>,
 }
 
+/// The measured machine's platform file, in the output directory.
+pub const PLATFORM: &str = "local-calibrated.toml";
+
 /// Calibrates this machine on the kitchen (the adapter too, if there is one) and writes
 /// `local-calibrated.toml`, `machine-jobs.csv` and the `machine-jobs` plot into `out`.
 pub fn measure(out: &Path) -> Result<Machine, HarnessError> {
@@ -46,7 +49,7 @@ pub fn measure(out: &Path) -> Result<Machine, HarnessError> {
     let gpu = kernels::WgpuKernel::new().ok();
     let calibration = calibrate(&scene, &request, gpu.as_ref())?;
     let mut files = Vec::new();
-    let platform = Path::new("local-calibrated.toml");
+    let platform = Path::new(PLATFORM);
     write_atomically(&out.join(platform), calibration.platform_toml().as_bytes())?;
     files.push(platform.to_owned());
     let mut series = Vec::new();

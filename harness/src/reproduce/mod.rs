@@ -44,6 +44,10 @@ pub fn reproduce(
     quick: bool,
     options: SweepOptions,
 ) -> Result<Vec<PathBuf>, HarnessError> {
+    // This machine is measured first, while nothing else runs, so that experiments on the
+    // measured machine can use its platform file.
+    let machine = machine::measure(out)?;
+    let measured = out.join(machine::PLATFORM);
     let mut finished = Vec::new();
     for (name, _) in SHIPPED {
         let shipped = Experiment::load(name)?;
@@ -52,6 +56,7 @@ pub fn reproduce(
         } else {
             shipped.at_full_size()
         };
+        let experiment = experiment.on_measured_machine(&measured.to_string_lossy());
         let start = Instant::now();
         let outcome = run_experiment(&experiment, out, options)?;
         finished.push(Finished {
@@ -70,7 +75,6 @@ pub fn reproduce(
     let showcase = Showcase::new()?;
     let mut timeline_files = timelines::draw(&showcase, out, options)?;
     let timelines_wall_s = start.elapsed().as_secs_f64();
-    let machine = machine::measure(out)?;
     let report = report::write(
         &finished,
         &timeline_files,
@@ -130,6 +134,8 @@ impl Showcase {
             record_spans,
             pages: false,
             progressive: false,
+            mode: Default::default(),
+            block_dir: None,
         };
         in_pool(options.threads, || {
             run_with_blocks(&self.scene, &self.blocks, &request, 0.0)

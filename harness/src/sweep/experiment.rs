@@ -12,9 +12,10 @@ use serde::Deserialize;
 
 use super::tables::TableKind;
 use crate::error::HarnessError;
+use crate::mode::Mode;
 
 /// The experiments shipped with the harness, with their files.
-pub const SHIPPED: [(&str, &str); 9] = [
+pub const SHIPPED: [(&str, &str); 10] = [
     (
         "fig1-workstation",
         include_str!("../../experiments/fig1-workstation.toml"),
@@ -48,6 +49,10 @@ pub const SHIPPED: [(&str, &str); 9] = [
         "speed-accuracy",
         include_str!("../../experiments/speed-accuracy.toml"),
     ),
+    (
+        "sim-vs-live",
+        include_str!("../../experiments/sim-vs-live.toml"),
+    ),
 ];
 
 /// An experiment file.
@@ -75,6 +80,10 @@ pub struct Experiment {
     /// every grid's seeds that it names.
     #[serde(default)]
     pub full: FullSize,
+    /// Runs on this machine as measured: `harness reproduce` puts the platform file its
+    /// calibration step wrote in place of `local` (a plain sweep keeps the catalog's `local`).
+    #[serde(default)]
+    pub calibrated: bool,
 }
 
 /// What the full size of an experiment changes.
@@ -163,6 +172,15 @@ pub struct Grid {
     /// sample's rays at once.
     #[serde(default = "exact_sizes")]
     pub progressive: Vec<bool>,
+    /// Engine modes: `simulate`, `live` (run one at a time, after the simulated runs, with
+    /// nothing else on the machine).
+    #[serde(default = "simulated")]
+    pub modes: Vec<Mode>,
+}
+
+/// `["simulate"]`: runs are simulated unless a grid says otherwise.
+fn simulated() -> Vec<Mode> {
+    vec![Mode::Simulate]
 }
 
 /// `[false]`: the default of a switch.
@@ -427,6 +445,22 @@ impl Experiment {
         full
     }
 
+    /// Returns the experiment with platform `local` replaced by `platform` (a platform file
+    /// of this machine as measured) in every grid, if it is [`Experiment::calibrated`].
+    pub fn on_measured_machine(&self, platform: &str) -> Self {
+        let mut measured = self.clone();
+        if self.calibrated {
+            for grid in &mut measured.grids {
+                for p in &mut grid.platforms {
+                    if p == "local" {
+                        *p = platform.to_owned();
+                    }
+                }
+            }
+        }
+        measured
+    }
+
     /// Returns the subdivision the file names.
     pub fn subdivision(&self) -> Option<Subdivision> {
         match self.render.subdivision.as_str() {
@@ -487,6 +521,7 @@ fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessErro
         ("grid.noise", grid.noise.is_empty()),
         ("grid.pages", grid.pages.is_empty()),
         ("grid.progressive", grid.progressive.is_empty()),
+        ("grid.modes", grid.modes.is_empty()),
     ];
     if let Some((name, _)) = empty.iter().find(|(_, e)| *e) {
         return Err(field(name, "needs at least one value".into()));

@@ -5,6 +5,7 @@ use schedulers::registry::POLICIES;
 
 use super::experiment::{Experiment, Grid};
 use crate::error::HarnessError;
+use crate::mode::Mode;
 use crate::tracer::shading::RenderSettings;
 
 /// One run of a sweep.
@@ -34,6 +35,8 @@ pub struct RunSpec {
     pub pages: bool,
     /// Progressive passes of one sample each.
     pub progressive: bool,
+    /// Simulated or live.
+    pub mode: Mode,
 }
 
 impl RunSpec {
@@ -84,7 +87,7 @@ pub fn runs(experiment: &Experiment) -> Result<Vec<RunSpec>, HarnessError> {
 }
 
 /// Returns the runs of one grid, scene by scene, then platform, composition, scheduler,
-/// depth, seed, GPU memory, main memory, LAN, noise, pages and progressive passes.
+/// depth, seed, GPU memory, main memory, LAN, noise, pages, progressive passes and mode.
 fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, HarnessError> {
     let r = &experiment.render;
     let base = RunSpec {
@@ -106,6 +109,7 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         noise: 0.0,
         pages: false,
         progressive: false,
+        mode: Mode::Simulate,
     };
     let schedulers: Vec<String> = if grid.schedulers.iter().any(|s| s == "all") {
         POLICIES.iter().map(|p| p.name.to_owned()).collect()
@@ -149,9 +153,10 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
     )?;
     let runs = expand(runs, |_| Ok(grid.noise.clone()), |r, v| r.noise = v)?;
     let runs = expand(runs, |_| Ok(grid.pages.clone()), |r, v| r.pages = v)?;
-    expand(
+    let runs = expand(
         runs,
         |_| Ok(grid.progressive.clone()),
         |r, v| r.progressive = v,
-    )
+    )?;
+    expand(runs, |_| Ok(grid.modes.clone()), |r, v| r.mode = v)
 }

@@ -1,9 +1,9 @@
 //! `harness sweep`: an experiment's grid of runs, in parallel, as one tidy CSV row per run and
 //! the experiment's plots.
 //!
-//! Scenes are loaded and cut into blocks once; runs share a pool of worker threads (each run's
-//! jobs use the same pool), and rows come out in the grid's order whatever the number of
-//! workers. A run that fails (a policy that stalls, a platform that cannot hold a block) is a
+//! Scenes are loaded and cut into blocks once; simulated runs share a pool of worker threads
+//! (each run's jobs use the same pool), live runs follow one at a time, and rows come out in
+//! the grid's order whatever the number of workers. A run that fails (a policy that stalls, a platform that cannot hold a block) is a
 //! row with its `status`, not the end of the sweep: stability experiments look for those.
 
 pub mod experiment;
@@ -24,6 +24,7 @@ use scenes::catalog::{SceneOptions, load_scene};
 use scenes::{BlockSet, Scene};
 
 use crate::error::HarnessError;
+use crate::mode::Mode;
 use crate::output::write_atomically;
 use crate::run::{RunRequest, run_with_blocks};
 use experiment::Experiment;
@@ -80,16 +81,27 @@ pub fn run_experiment(
     let ran = crate::run::in_pool(options.threads, || -> Result<_, HarnessError> {
         let prepared = prepare(experiment, &specs)?;
         let bar = progress_bar(&experiment.name, specs.len(), options.progress);
-        let ran: Vec<Ran> = specs
+        let run = |spec: &RunSpec| {
+            let ran = run_one(experiment, &prepared[&spec.scene], spec);
+            bar.inc(1);
+            ran
+        };
+        // Simulated runs share the machine; live runs measure it, so they go one at a time
+        // once the simulated ones are done.
+        let mut ran: Vec<Option<Ran>> = specs
             .par_iter()
-            .map(|spec| {
-                let ran = run_one(experiment, &prepared[&spec.scene], spec);
-                bar.inc(1);
-                ran
-            })
+            .map(|spec| (spec.mode == Mode::Simulate).then(|| run(spec)))
             .collect();
+        for (slot, spec) in ran.iter_mut().zip(&specs) {
+            if slot.is_none() {
+                *slot = Some(run(spec));
+            }
+        }
         bar.finish_and_clear();
-        Ok(ran)
+        Ok(ran
+            .into_iter()
+            .map(|r| r.expect("every run ran"))
+            .collect::<Vec<Ran>>())
     })??;
     let kinds = experiment.table_kinds();
     let mut tables: BTreeMap<String, Vec<DetailRow>> = BTreeMap::new();
@@ -195,6 +207,8 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran 
         record_spans: false,
         pages: spec.pages,
         progressive: spec.progressive,
+        mode: spec.mode,
+        block_dir: None,
     };
     let result = run_with_blocks(
         &prepared.scene,

@@ -1,10 +1,12 @@
 //! One tidy CSV row per run: the run's parameters, then its measurements; units in the column
-//! names. Wall-clock columns end in `wall_s`; every other column is the same when an
-//! experiment is rerun with the same seeds.
+//! names. Wall-clock columns end in `wall_s`; in simulated rows every other column is the same
+//! when an experiment is rerun with the same seeds. Live rows (`mode` = `live`) measure this
+//! machine: their times change from run to run, their image hash does not.
 
 use serde::Serialize;
 
 use super::grid::RunSpec;
+use crate::mode::Mode;
 use crate::run::RunSummary;
 
 /// One run of a sweep.
@@ -44,11 +46,13 @@ pub struct RunRecord {
     pub pages: bool,
     /// Progressive passes of one sample each.
     pub progressive: bool,
+    /// `simulate`, or `live` on this machine's devices.
+    pub mode: Mode,
     /// `ok`, or why the run failed.
     pub status: String,
-    /// Simulated frame time, seconds.
+    /// Frame time, seconds (simulated, or measured in live runs).
     pub frame_time_s: Option<f64>,
-    /// Rays shot per simulated second.
+    /// Rays shot per second of frame time.
     pub throughput_rays_per_s: Option<f64>,
     /// Rays shot (radiance and shadow).
     pub rays: Option<u64>,
@@ -70,6 +74,15 @@ pub struct RunRecord {
     pub mean_utilisation: Option<f64>,
     /// Blocks evicted.
     pub evictions: Option<u64>,
+    /// The main memory's budget: its capacity in bytes of blocks (the first node's).
+    pub main_memory_budget_bytes: Option<u64>,
+    /// Most bytes of blocks the main memory held, as the residency counts them (the first
+    /// node's).
+    pub main_memory_peak_bytes: Option<u64>,
+    /// Live runs: most bytes of blocks the main-memory cache really held.
+    pub measured_main_peak_bytes: Option<u64>,
+    /// Live runs: most bytes of block buffers the adapter really held.
+    pub measured_gpu_peak_bytes: Option<u64>,
     /// E-jobs run.
     pub jobs: Option<u64>,
     /// Bytes of prefetches no job used.
@@ -103,10 +116,10 @@ pub struct RunRecord {
 }
 
 /// The columns that say what ran (the rest say what it measured); detail tables repeat them.
-pub const PARAMETERS: usize = 17;
+pub const PARAMETERS: usize = 18;
 
 /// Every column, in order (plots and filters name these).
-pub const COLUMNS: [&str; 45] = [
+pub const COLUMNS: [&str; 50] = [
     "experiment",
     "scene",
     "platform",
@@ -124,6 +137,7 @@ pub const COLUMNS: [&str; 45] = [
     "noise",
     "pages",
     "progressive",
+    "mode",
     "status",
     "frame_time_s",
     "throughput_rays_per_s",
@@ -137,6 +151,10 @@ pub const COLUMNS: [&str; 45] = [
     "fetch_stall_s",
     "mean_utilisation",
     "evictions",
+    "main_memory_budget_bytes",
+    "main_memory_peak_bytes",
+    "measured_main_peak_bytes",
+    "measured_gpu_peak_bytes",
     "jobs",
     "wasted_prefetch_bytes",
     "job_transfer_s",
@@ -185,6 +203,7 @@ impl RunRecord {
             noise: spec.noise,
             pages: spec.pages,
             progressive: spec.progressive,
+            mode: spec.mode,
             status: match &outcome {
                 Ok(_) => "ok".into(),
                 Err(why) => why.clone(),
@@ -202,6 +221,12 @@ impl RunRecord {
             mean_utilisation: summary
                 .map(|s| s.utilisation.values().sum::<f64>() / s.utilisation.len().max(1) as f64),
             evictions: summary.map(|s| s.evictions),
+            main_memory_budget_bytes: summary.and_then(|s| main_memory(&s.budget_bytes)),
+            main_memory_peak_bytes: summary.and_then(|s| main_memory(&s.peak_resident_bytes)),
+            measured_main_peak_bytes: summary
+                .and_then(|s| s.measured_peak_bytes.get("main").copied()),
+            measured_gpu_peak_bytes: summary
+                .and_then(|s| s.measured_peak_bytes.get("gpu").copied()),
             jobs: summary.map(|s| s.jobs),
             wasted_prefetch_bytes: summary.map(|s| s.wasted_prefetch_bytes),
             job_transfer_s: summary.map(|s| s.job_transfer_s),
@@ -236,6 +261,15 @@ impl RunRecord {
     }
 }
 
+/// Returns the first main memory's figure of a per-memory map (memories are named
+/// `<node>/main`, in node order).
+fn main_memory(by_memory: &std::collections::BTreeMap<String, u64>) -> Option<u64> {
+    by_memory
+        .iter()
+        .find(|(name, _)| name.ends_with("/main"))
+        .map(|(_, &bytes)| bytes)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,6 +296,7 @@ mod tests {
             noise: 0.0,
             pages: false,
             progressive: false,
+            mode: Mode::Simulate,
         };
         let record = RunRecord::new("test", &spec, Err("failed".into()), None);
         let mut writer = csv::Writer::from_writer(Vec::new());
@@ -269,7 +304,7 @@ mod tests {
         let text = String::from_utf8(writer.into_inner().unwrap()).unwrap();
         let header = text.lines().next().unwrap();
         assert_eq!(header, COLUMNS.join(","));
-        assert_eq!(COLUMNS[PARAMETERS - 1], "progressive");
+        assert_eq!(COLUMNS[PARAMETERS - 1], "mode");
         assert_eq!(COLUMNS[PARAMETERS], "status");
         assert_eq!(record.text("status").as_deref(), Some("failed"));
         assert_eq!(record.text("frame_time_s").as_deref(), Some(""));

@@ -74,6 +74,11 @@ impl WgpuKernel {
         self.blocks().bytes()
     }
 
+    /// Returns whether the block with process-unique id `uid` has its buffers on the GPU.
+    pub fn is_resident(&self, uid: u64) -> bool {
+        self.blocks().contains(uid)
+    }
+
     /// Drops the block's GPU buffers (a batch running on it keeps them until it ends); returns
     /// whether the block was resident.
     pub fn evict(&self, uid: u64) -> bool {

@@ -78,6 +78,11 @@ impl ResidentBlocks {
         self.blocks.values().map(ResidentBlock::bytes).sum()
     }
 
+    /// Returns whether the block is resident.
+    pub(crate) fn contains(&self, uid: u64) -> bool {
+        self.blocks.contains_key(&uid)
+    }
+
     /// Drops the block's buffers; returns whether it was resident.
     pub(crate) fn evict(&mut self, uid: u64) -> bool {
         self.blocks.remove(&uid).is_some()

@@ -1,0 +1,161 @@
+//! The threads of a live run: one per compute device, running its jobs one at a time, and one
+//! per medium, moving its blocks one at a time. Each reports to the engine on one channel.
+
+use std::sync::Arc;
+use std::sync::mpsc::{Receiver, Sender};
+use std::time::Instant;
+
+use kernels::WgpuKernel;
+use scenes::SceneBlock;
+use scenes::blocks::store::BlockStore;
+use schedulers::{BlockId, ChannelId, DeviceId, JobKind};
+
+use crate::engine::events::Event;
+use crate::error::HarnessError;
+use crate::tracer::jobs::{JobContext, JobOutput, Segments, ray_intersect, shadow_ray_intersect};
+use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
+
+/// Where a job's block geometry comes from.
+pub(super) enum Source<'a> {
+    /// Read from its file into main memory (a CPU device's job).
+    Loaded(Arc<SceneBlock>),
+    /// On the adapter: the block set's block names it (by uid); its host copy is not read.
+    Resident(&'a SceneBlock),
+}
+
+/// A job for a device's thread.
+pub(super) struct JobTask<'a> {
+    /// RayIntersect or ShadowRayIntersect.
+    pub kind: JobKind,
+    /// The block.
+    pub geometry: Source<'a>,
+    /// Radiance rays (RayIntersect).
+    pub rays: Segments<RayWorkItem>,
+    /// Shadow rays (ShadowRayIntersect).
+    pub shadows: Segments<ShadowWorkItem>,
+}
+
+/// What a medium moves.
+pub(super) enum Move {
+    /// Reads a block's file into main memory.
+    Read {
+        /// The block.
+        block: BlockId,
+        /// The uid the read block carries.
+        uid: u64,
+    },
+    /// Uploads a cached block to the adapter.
+    Upload(Arc<SceneBlock>),
+}
+
+/// A hop for a medium's thread.
+pub(super) struct MoveTask {
+    /// The channel it crosses.
+    pub channel: ChannelId,
+    /// What it moves.
+    pub work: Move,
+    /// The engine's event for its landing.
+    pub event: Event,
+    /// When the engine handed it over (the medium may still be finishing the one before:
+    /// it is not, since the engine waits for a medium to be free).
+    pub started: Instant,
+}
+
+/// What a thread reports.
+pub(super) enum Completion {
+    /// A job ended.
+    Job {
+        /// Its device.
+        device: DeviceId,
+        /// What it produced.
+        output: Result<JobOutput, HarnessError>,
+    },
+    /// A hop landed.
+    Moved {
+        /// The channel it crossed.
+        channel: ChannelId,
+        /// The block read into main memory (`None` for an upload).
+        loaded: Result<Option<SceneBlock>, HarnessError>,
+        /// The engine's event for it.
+        event: Event,
+        /// When it was handed over.
+        started: Instant,
+    },
+}
+
+/// Runs a device's jobs in its pool until the engine hangs up.
+pub(super) fn device(
+    id: DeviceId,
+    ctx: JobContext,
+    pool: rayon::ThreadPool,
+    gpu: Option<&WgpuKernel>,
+    tasks: Receiver<JobTask>,
+    done: Sender<Completion>,
+) {
+    // The loop runs on the pool's one thread, so a job's parallel steps need no hand-over.
+    pool.install(|| {
+        for task in tasks {
+            let output = run_job(&ctx, gpu, &task);
+            if done.send(Completion::Job { device: id, output }).is_err() {
+                return;
+            }
+        }
+    });
+}
+
+fn run_job(
+    ctx: &JobContext,
+    gpu: Option<&WgpuKernel>,
+    task: &JobTask,
+) -> Result<JobOutput, HarnessError> {
+    let block: &SceneBlock = match &task.geometry {
+        Source::Loaded(block) => block,
+        Source::Resident(block) => {
+            // The kernel would upload a block it does not hold: in a live run that would be a
+            // transfer nobody scheduled, so it is an error.
+            if gpu.is_some_and(|g| !g.is_resident(block.uid)) && !block.bvh.nodes.is_empty() {
+                return Err(HarnessError::Engine(format!(
+                    "live: a job on block {} starts on the GPU, which does not hold it",
+                    block.id.0
+                )));
+            }
+            block
+        }
+    };
+    Ok(match task.kind {
+        JobKind::RayIntersect => ray_intersect(ctx, block, &task.rays)?,
+        JobKind::ShadowRayIntersect => shadow_ray_intersect(ctx, block, &task.shadows)?,
+    })
+}
+
+/// Moves a medium's blocks until the engine hangs up.
+pub(super) fn medium(
+    store: &BlockStore,
+    gpu: Option<&WgpuKernel>,
+    tasks: Receiver<MoveTask>,
+    done: Sender<Completion>,
+) {
+    for task in tasks {
+        let loaded = match task.work {
+            Move::Read { block, uid } => store
+                .read(scenes::BlockId(block.0), uid)
+                .map(Some)
+                .map_err(HarnessError::from),
+            Move::Upload(block) => match gpu {
+                Some(gpu) => gpu.make_resident(&block).map(|()| None).map_err(Into::into),
+                None => Err(HarnessError::Engine(
+                    "live: an upload with no adapter".into(),
+                )),
+            },
+        };
+        let completion = Completion::Moved {
+            channel: task.channel,
+            loaded,
+            event: task.event,
+            started: task.started,
+        };
+        if done.send(completion).is_err() {
+            return;
+        }
+    }
+}
