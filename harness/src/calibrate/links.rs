@@ -31,7 +31,7 @@ pub struct LinkFit {
 impl LinkFit {
     /// Fits (bytes, seconds) samples. A slope that noise makes non-positive falls back to the
     /// mean rate of the largest transfer.
-    fn of(samples: &[(f64, f64)], trusted: bool) -> Self {
+    pub(super) fn of(samples: &[(f64, f64)], trusted: bool) -> Self {
         let line = fit(samples);
         let largest = samples
             .iter()
@@ -48,6 +48,27 @@ impl LinkFit {
             r2: line.r2,
             samples: samples.len(),
             trusted,
+        }
+    }
+}
+
+impl LinkFit {
+    /// Fits the latency of `samples` (bytes, seconds) at a bandwidth measured elsewhere:
+    /// the mean of each transfer's time less its bytes at that bandwidth (at least zero).
+    /// Blocks are all of a size, so their own line cannot tell latency from bandwidth; the
+    /// probe's large transfers can.
+    pub(super) fn latency_at(samples: &[(f64, f64)], bandwidth_b_s: f64) -> Self {
+        let excess: f64 = samples
+            .iter()
+            .map(|&(bytes, seconds)| seconds - bytes / bandwidth_b_s)
+            .sum::<f64>()
+            / samples.len().max(1) as f64;
+        Self {
+            latency_s: excess.max(0.0),
+            bandwidth_b_s,
+            r2: crate::sweep::fit::r2_of_line(samples, excess.max(0.0), 1.0 / bandwidth_b_s),
+            samples: samples.len(),
+            trusted: true,
         }
     }
 }

@@ -11,6 +11,7 @@
 //!   ([`RAY_FLOP`], [`NODE_FLOP`], [`TRIANGLE_FLOP`]). Its setup and rate become the device
 //!   model the platform file defines (`gflops` the measured rate, `efficiency` 1).
 
+mod in_frame;
 mod jobs;
 mod links;
 
@@ -23,6 +24,7 @@ use schedulers::JobKind;
 use schedulers::platform::catalog::{NODE_FLOP, RAY_FLOP, TRIANGLE_FLOP};
 use serde::Serialize;
 
+pub use in_frame::InFrame;
 pub use jobs::JobTiming;
 pub use links::LinkFit;
 
@@ -50,6 +52,8 @@ pub struct CalibrateRequest {
     pub repeats: usize,
     /// Where the disk probe writes its files (removed after).
     pub scratch: PathBuf,
+    /// Where the live frame keeps its block files; no live frame when `None`.
+    pub live_frame: Option<PathBuf>,
 }
 
 /// A fitted line, as reported.
@@ -125,7 +129,12 @@ impl DeviceCalibration {
 
 /// A job's work weighted as the catalog weighs it, FLOP.
 fn work_flop(j: &JobTiming) -> f64 {
-    j.rays as f64 * RAY_FLOP + j.nodes as f64 * NODE_FLOP + j.triangles as f64 * TRIANGLE_FLOP
+    weighted(j.rays, j.nodes, j.triangles)
+}
+
+/// Rays, nodes and triangles weighted by the catalog's FLOP per unit.
+fn weighted(rays: u64, nodes: u64, triangles: u64) -> f64 {
+    rays as f64 * RAY_FLOP + nodes as f64 * NODE_FLOP + triangles as f64 * TRIANGLE_FLOP
 }
 
 /// Everything measured.
@@ -141,6 +150,9 @@ pub struct Calibration {
     pub disk: LinkFit,
     /// Uploads to the adapter, if measured.
     pub upload: Option<LinkFit>,
+    /// The devices and channels measured in a live frame, if one ran: what the platform
+    /// file's models take.
+    pub in_frame: Option<InFrame>,
 }
 
 /// The model names the platform file defines.
@@ -207,20 +219,63 @@ pub fn calibrate(
             ),
         });
     }
-    Ok(Calibration {
+    let mut calibration = Calibration {
         scene: scene.name.clone(),
         cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
         devices,
         disk: links::disk(&request.scratch, request.repeats)?,
         upload,
-    })
+        in_frame: None,
+    };
+    if let Some(block_dir) = &request.live_frame {
+        // The isolated figures steer the frame's policy; the frame's own measures replace them.
+        let interim = request
+            .scratch
+            .join(format!(".harness-calibrate-{}.toml", std::process::id()));
+        crate::output::write_atomically(&interim, calibration.platform_toml().as_bytes())?;
+        let probes = (&calibration.disk, calibration.upload.as_ref());
+        let measured = in_frame::measure(scene, &interim, probes, block_dir);
+        let _ = std::fs::remove_file(&interim);
+        calibration.in_frame = Some(measured?);
+    }
+    Ok(calibration)
 }
 
 impl Calibration {
+    /// Returns the disk figures the platform file takes: the live frame's block reads if it
+    /// ran, else the file probe's.
+    pub fn disk_fit(&self) -> &LinkFit {
+        self.in_frame.as_ref().map_or(&self.disk, |f| &f.disk)
+    }
+
+    /// Returns the link figures the platform file takes, as for [`Calibration::disk_fit`].
+    pub fn upload_fit(&self) -> Option<&LinkFit> {
+        match &self.in_frame {
+            Some(InFrame {
+                upload: Some(u), ..
+            }) => Some(u),
+            _ => self.upload.as_ref(),
+        }
+    }
+
+    /// Returns the work line a device's model takes: the live frame's, if it ran and its
+    /// jobs' times grew with their work, else the isolated jobs'.
+    pub fn work_fit(&self, device: &DeviceCalibration) -> Line {
+        let in_frame = self
+            .in_frame
+            .as_ref()
+            .and_then(|f| match device.kind.as_str() {
+                "gpu" => f.gpu,
+                _ => Some(f.cpu),
+            });
+        in_frame.filter(|l| l.slope > 0.0).unwrap_or(device.work)
+    }
+
     /// Returns the platform file of this machine as measured: one CPU device per core, the
     /// adapter as a GPU if it was measured, the disk and link figures, and the device models.
     pub fn platform_toml(&self) -> String {
         let mut t = String::new();
+        let disk = self.disk_fit();
         let _ = writeln!(
             t,
             "# This machine as `harness calibrate` measured it on the {} scene: one CPU device\n\
@@ -248,17 +303,22 @@ impl Calibration {
         let _ = writeln!(
             t,
             "[[node]]\nname = \"local\"\nmain_memory = {{ gb = 16.0 }}\n\
-             # {} reads fitted, R2 {:.3}{}\n\
+             # {} {} fitted, R2 {:.3}{}\n\
              disk = {{ bandwidth_mb_s = {:?}, latency_ms = {:?} }}\n",
-            self.disk.samples,
-            self.disk.r2,
-            if self.disk.trusted {
+            disk.samples,
+            if self.in_frame.is_some() {
+                "block reads of a live frame"
+            } else {
+                "file reads"
+            },
+            disk.r2,
+            if disk.trusted {
                 ""
             } else {
                 "; the page cache could not be emptied, so this is memory's speed"
             },
-            self.disk.bandwidth_b_s / 1e6,
-            self.disk.latency_s * 1e3
+            disk.bandwidth_b_s / 1e6,
+            disk.latency_s * 1e3
         );
         let cpus: Vec<String> = (0..self.cores).map(|i| format!("cpu{i}")).collect();
         for cpu in &cpus {
@@ -297,14 +357,21 @@ impl Calibration {
                     )
                 })
                 .collect();
+            let work = self.work_fit(d);
+            let gflops = 1e-9 / work.slope;
             let spec = format!(
-                "{}, measured by harness calibrate: {} jobs, setup {:.1} us and {:.3} GFLOPS of \
-                 weighted work (R2 {:.3}); timing-model lines {}",
+                "{}, measured by harness calibrate: {} {}, setup {:.1} us and {:.3} GFLOPS of \
+                 weighted work (R2 {:.3}); isolated jobs' timing-model lines {}",
                 d.device,
-                d.jobs.len(),
-                d.work.setup_s * 1e6,
-                d.gflops(),
-                d.work.r2,
+                work.jobs,
+                if work == d.work {
+                    "isolated jobs"
+                } else {
+                    "jobs of a live frame"
+                },
+                work.setup_s * 1e6,
+                gflops,
+                work.r2,
                 per_ray.join(", ")
             );
             let _ = writeln!(
@@ -313,11 +380,11 @@ impl Calibration {
                 d.model,
                 d.kind,
                 spec,
-                d.gflops(),
-                (d.work.setup_s * 1e6).max(0.0)
+                gflops,
+                (work.setup_s * 1e6).max(0.0)
             );
             if d.kind == "gpu"
-                && let Some(link) = &self.upload
+                && let Some(link) = self.upload_fit()
             {
                 let _ = writeln!(
                     t,

@@ -9,6 +9,7 @@ use scenes::catalog::{SceneOptions, load_scene};
 
 use crate::calibrate::{CalibrateRequest, calibrate};
 use crate::error::HarnessError;
+use crate::mode::default_block_dir;
 use crate::output::write_atomically;
 use crate::tracer::shading::RenderSettings;
 
@@ -49,6 +50,14 @@ pub struct CalibrateArgs {
     /// Directory for the disk probe's files (removed after).
     #[arg(long)]
     scratch: Option<PathBuf>,
+    /// Skip the live frame (jobs, reads and uploads measured while every device works, out of
+    /// core); the platform file then takes the isolated measures.
+    #[arg(long)]
+    no_live_frame: bool,
+    /// Where the live frame keeps its block files (default: harness-blocks in the temporary
+    /// directory).
+    #[arg(long)]
+    block_dir: Option<PathBuf>,
     /// The platform file to write.
     #[arg(long, default_value = "local-calibrated.toml")]
     out: PathBuf,
@@ -98,6 +107,8 @@ pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
         queues: args.queues as usize,
         repeats: args.repeats as usize,
         scratch: args.scratch.clone().unwrap_or_else(std::env::temp_dir),
+        live_frame: (!args.no_live_frame)
+            .then(|| args.block_dir.clone().unwrap_or_else(default_block_dir)),
     };
     let gpu = if args.no_gpu {
         None
@@ -127,9 +138,33 @@ pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
             );
         }
     }
+    if let Some(f) = &calibration.in_frame {
+        let frames: Vec<String> = f.frame_s.iter().map(|s| format!("{s:.3} s")).collect();
+        eprintln!(
+            "live frames ({}; work-queue, out of core):",
+            frames.join(", ")
+        );
+        for (kind, line) in [("cpu", Some(f.cpu)), ("gpu", f.gpu)] {
+            if let Some(l) = line {
+                eprintln!(
+                    "  {kind} jobs: setup {:.1} us, {:.3} GFLOPS of weighted work, R2 {:.3} ({} jobs)",
+                    l.setup_s * 1e6,
+                    1e-9 / l.slope,
+                    l.r2,
+                    l.jobs
+                );
+            }
+        }
+    }
+    let in_frame = calibration.in_frame.as_ref();
     let links = [
         ("disk reads", Some(&calibration.disk)),
         ("uploads", calibration.upload.as_ref()),
+        ("block reads in the frame", in_frame.map(|f| &f.disk)),
+        (
+            "block uploads in the frame",
+            in_frame.and_then(|f| f.upload.as_ref()),
+        ),
     ];
     for (name, link) in links {
         if let Some(l) = link {

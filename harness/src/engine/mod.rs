@@ -120,6 +120,8 @@ pub struct EngineRun {
     /// Live runs: the bytes of blocks the main-memory cache and the adapter really held at
     /// most; `None` for simulated runs.
     pub measured_peak: Option<MeasuredPeak>,
+    /// Live runs: every block hop as measured; empty for simulated runs.
+    pub transfer_samples: Vec<TransferSample>,
 }
 
 /// What a live run's memories really held at most, in bytes of blocks.
@@ -144,6 +146,21 @@ pub struct JobSample {
     pub seconds: f64,
     /// The duration the timing model predicted when the job started, in seconds.
     pub predicted_seconds: f64,
+    /// BVH nodes the kernel visited.
+    pub nodes: u64,
+    /// Triangles it tested.
+    pub triangles: u64,
+}
+
+/// One block hop of a live run, as measured: what the channel's model must predict.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TransferSample {
+    /// The channel's kind (disk reads, uploads).
+    pub kind: ChannelKind,
+    /// Bytes of the block.
+    pub bytes: u64,
+    /// Wall seconds from the hand-over to the landing.
+    pub seconds: f64,
 }
 
 /// Runs one frame.
@@ -198,6 +215,8 @@ struct Engine<'a> {
     spans: Vec<Span>,
     /// Live mode's threads, clock and cache; `None` when simulating.
     live: Option<live::Live<'a>>,
+    /// Live mode's measured block hops.
+    transfer_samples: Vec<TransferSample>,
 }
 
 impl<'a> Engine<'a> {
@@ -261,6 +280,7 @@ impl<'a> Engine<'a> {
             tracks,
             spans: Vec::new(),
             live: None,
+            transfer_samples: Vec::new(),
         }
     }
 
@@ -1216,6 +1236,8 @@ impl<'a> Engine<'a> {
             rays: running.view.rays,
             seconds,
             predicted_seconds: running.predicted,
+            nodes: running.output.stats.work.nodes,
+            triangles: running.output.stats.work.triangles,
         });
         self.timing.observe(
             device.id,
@@ -1338,6 +1360,7 @@ impl<'a> Engine<'a> {
             stats: self.stats,
             tracks: self.tracks,
             spans: self.spans,
+            transfer_samples: std::mem::take(&mut self.transfer_samples),
             measured_peak: self.live.as_ref().map(|live| {
                 let (main, gpu) = live.measured_peaks();
                 MeasuredPeak { main, gpu }

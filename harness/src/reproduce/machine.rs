@@ -44,6 +44,7 @@ pub fn measure(out: &Path) -> Result<Machine, HarnessError> {
         queues: 4,
         repeats: 3,
         scratch: out.to_owned(),
+        live_frame: Some(crate::mode::default_block_dir()),
     };
     // The adapter is measured where there is one.
     let gpu = kernels::WgpuKernel::new().ok();

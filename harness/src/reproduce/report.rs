@@ -29,7 +29,9 @@ pub fn write(
         "Written by `harness reproduce{}` in {:.0} s of wall time. Every number below is \
          simulated time on the shipped platforms (device models from published \
          specifications), with the real path tracer and kernels producing the real rays; \
-         throughput is rays shot per simulated second. Our scenes are tens of megabytes, \
+         throughput is rays shot per simulated second. The exceptions are measured on this \
+         machine, by the wall clock: the live runs of sim-vs-live and the section on this \
+         machine. Our scenes are tens of megabytes, \
          not the paper's tens of gigabytes, so memories are the paper's share of its scene \
          and ray queues are far smaller than the paper's.\n",
         if quick { " --quick" } else { "" },
@@ -72,12 +74,6 @@ pub fn write(
         let _ = writeln!(md, "![{}]({})\n", file.display(), file.display());
     }
     this_machine(&mut md, machine);
-    let _ = writeln!(md, "## Not measured yet\n");
-    let _ = writeln!(
-        md,
-        "The simulator's error against live runs on this machine waits for live mode; it is \
-         stated here rather than left out."
-    );
     md
 }
 
@@ -153,6 +149,41 @@ fn this_machine(md: &mut String, machine: &Machine) {
             u.r2
         );
     }
+    if let Some(f) = &c.in_frame {
+        let _ = writeln!(
+            md,
+            "\n**Inside live frames** (the kitchen in 16 blocks, work-queue, main memory 4 \
+             blocks, GPU memory 2; the CPU devices alone, then every device), what the platform \
+             file's models take: jobs handed to device threads while the other devices work, \
+             blocks read from their files and uploaded while jobs run.\n"
+        );
+        for (kind, line) in [("CPU device", Some(f.cpu)), ("GPU device", f.gpu)] {
+            if let Some(l) = line {
+                let _ = writeln!(
+                    md,
+                    "- {kind} jobs: setup {:.0} us and {:.2} GFLOPS of weighted work (R2 {:.3}, {} jobs).",
+                    l.setup_s * 1e6,
+                    1e-9 / l.slope,
+                    l.r2,
+                    l.jobs
+                );
+            }
+        }
+        let _ = writeln!(
+            md,
+            "- block reads: {:.2} ms each beyond the probe's bandwidth ({} reads).",
+            f.disk.latency_s * 1e3,
+            f.disk.samples
+        );
+        if let Some(u) = &f.upload {
+            let _ = writeln!(
+                md,
+                "- block uploads: {:.2} ms each beyond the probe's bandwidth ({} uploads).",
+                u.latency_s * 1e3,
+                u.samples
+            );
+        }
+    }
     let _ = writeln!(md);
 }
 
@@ -191,6 +222,7 @@ fn section(md: &mut String, f: &Finished) {
         "efficiency" => efficiency(md, &ok),
         "calibration" => calibration(md, table(f, "jobs")),
         "speed-accuracy" => speed_accuracy(md, &ok, table(f, "passes")),
+        "sim-vs-live" => sim_vs_live(md, &ok, f.records.len() - ok.len()),
         _ => {}
     }
 }
@@ -522,6 +554,142 @@ fn prediction(md: &mut String, rows: &[&RunRecord]) {
         );
     }
     let _ = writeln!(md);
+}
+
+/// The simulator against live runs: each configuration's frame-time error, the policies'
+/// order in both modes, and the live runs' budgets and images.
+fn sim_vs_live(md: &mut String, rows: &[&RunRecord], failed: usize) {
+    let _ = writeln!(
+        md,
+        "**Goal:** a frame-time error |sim - live| / live of 10% or less on this machine, and \
+         the policies ranked alike. **Ours:** the platform this run's calibration step \
+         measured (jobs, block reads and uploads timed inside live frames), simulated, against \
+         live runs on the same devices; means over the seeds. Live figures are wall-clock \
+         times on a shared machine: a rerun gives other numbers.\n"
+    );
+    let _ = writeln!(
+        md,
+        "| composition | policy | simulated (s) | live (s) | error | jobs sim / live | evictions sim / live |\n|---|---|---|---|---|---|---|"
+    );
+    let mut errors = Vec::new();
+    let mut orders = Vec::new();
+    for composition in distinct(rows, "composition") {
+        let mut pairs = Vec::new();
+        for policy in distinct(rows, "scheduler") {
+            let of = |mode: &str, column: &str| {
+                mean(
+                    rows,
+                    |r| {
+                        r.composition == composition
+                            && r.scheduler == policy
+                            && r.mode.label() == mode
+                    },
+                    column,
+                )
+            };
+            let (Some(sim), Some(live)) =
+                (of("simulate", "frame_time_s"), of("live", "frame_time_s"))
+            else {
+                continue;
+            };
+            let error = (sim - live).abs() / live;
+            errors.push(error);
+            pairs.push((policy.clone(), sim, live));
+            let count = |mode, column| of(mode, column).map_or("-".into(), |v| format!("{v:.0}"));
+            let _ = writeln!(
+                md,
+                "| {composition} | {policy} | {sim:.3} | {live:.3} | {:.1}% | {} / {} | {} / {} |",
+                error * 100.0,
+                count("simulate", "jobs"),
+                count("live", "jobs"),
+                count("simulate", "evictions"),
+                count("live", "evictions"),
+            );
+        }
+        orders.push((composition, pairs));
+    }
+    let _ = writeln!(md);
+    if !errors.is_empty() {
+        let within = errors.iter().filter(|&&e| e <= 0.10).count();
+        let _ = writeln!(
+            md,
+            "- Frame-time error: mean {:.1}%, largest {:.1}%; {within} of {} configurations within 10%.",
+            errors.iter().sum::<f64>() / errors.len() as f64 * 100.0,
+            errors.iter().copied().fold(0.0, f64::max) * 100.0,
+            errors.len()
+        );
+    }
+    for (composition, pairs) in &orders {
+        let order = |i: usize| {
+            let mut sorted: Vec<&(String, f64, f64)> = pairs.iter().collect();
+            sorted.sort_by(|a, b| [a.1, a.2][i].total_cmp(&[b.1, b.2][i]));
+            sorted.iter().map(|p| p.0.as_str()).collect::<Vec<_>>()
+        };
+        let (sim, live) = (order(0), order(1));
+        let (mut agree, mut total) = (0, 0);
+        for (i, a) in pairs.iter().enumerate() {
+            for b in &pairs[i + 1..] {
+                total += 1;
+                agree += usize::from((a.1 < b.1) == (a.2 < b.2));
+            }
+        }
+        let _ = writeln!(
+            md,
+            "- {composition}: fastest first, simulated {}; live {}. {} ({agree} of {total} pairs in the same order).",
+            sim.join(" < "),
+            live.join(" < "),
+            if sim == live {
+                "The same order"
+            } else {
+                "The order differs"
+            }
+        );
+    }
+    let live: Vec<&&RunRecord> = rows.iter().filter(|r| r.mode.label() == "live").collect();
+    let kept = live.iter().all(|r| {
+        matches!(
+            (r.measured_main_peak_bytes, r.main_memory_budget_bytes),
+            (Some(peak), Some(budget)) if peak <= budget
+        )
+    });
+    let peak = live
+        .iter()
+        .filter_map(|r| {
+            Some(r.measured_main_peak_bytes? as f64 / r.main_memory_budget_bytes? as f64)
+        })
+        .fold(0.0, f64::max);
+    let same_images = rows.iter().all(|r| {
+        rows.iter()
+            .filter(|o| o.scene == r.scene && o.seed == r.seed && o.depth == r.depth)
+            .all(|o| o.image_hash == r.image_hash)
+    });
+    let _ = writeln!(
+        md,
+        "- Budgets: main memory holds {} of the scene's {} blocks (in largest blocks). {} live \
+         runs; {}: the cache's measured peak reached {:.1}% of the budget at most.\n\
+         - Images: {}.{}\n",
+        live.first()
+            .and_then(|r| r.main_memory_blocks)
+            .map_or("-".into(), |b| format!("{b}")),
+        live.first().map_or(0, |r| r.blocks),
+        live.len(),
+        if kept {
+            "every one kept its budget"
+        } else {
+            "SOME WENT OVER THEIR BUDGET"
+        },
+        peak * 100.0,
+        if same_images {
+            "every run, simulated or live, rendered the same image (one hash per seed)"
+        } else {
+            "IMAGES DIFFER between runs"
+        },
+        if failed > 0 {
+            format!(" {failed} runs failed (see the CSV's status column).")
+        } else {
+            String::new()
+        }
+    );
 }
 
 fn latency(md: &mut String, rows: &[&RunRecord]) {

@@ -25,16 +25,28 @@ pub fn fit(points: &[(f64, f64)]) -> Fit {
     let syy: f64 = points.iter().map(|&(_, y)| (y - my).powi(2)).sum();
     let slope = if sxx > 0.0 { sxy / sxx } else { 0.0 };
     let intercept = my - slope * mx;
-    let residual: f64 = points
-        .iter()
-        .map(|&(x, y)| (y - intercept - slope * x).powi(2))
-        .sum();
     Fit {
         intercept,
         slope,
-        r2: if syy > 0.0 { 1.0 - residual / syy } else { 1.0 },
+        r2: r2_of(points, |x| intercept + slope * x, syy),
         points: points.len(),
     }
+}
+
+/// Returns the coefficient of determination of `line` on the (x, y) points whose y have the
+/// summed squared deviation `syy` from their mean.
+fn r2_of(points: &[(f64, f64)], line: impl Fn(f64) -> f64, syy: f64) -> f64 {
+    let residual: f64 = points.iter().map(|&(x, y)| (y - line(x)).powi(2)).sum();
+    if syy > 0.0 { 1.0 - residual / syy } else { 1.0 }
+}
+
+/// Returns the coefficient of determination of the line `intercept + slope * x` (fitted
+/// elsewhere) on the (x, y) points.
+pub fn r2_of_line(points: &[(f64, f64)], intercept: f64, slope: f64) -> f64 {
+    let n = points.len().max(1) as f64;
+    let my = points.iter().map(|&(_, y)| y).sum::<f64>() / n;
+    let syy: f64 = points.iter().map(|&(_, y)| (y - my).powi(2)).sum();
+    r2_of(points, |x| intercept + slope * x, syy)
 }
 
 #[cfg(test)]

@@ -31,7 +31,7 @@ use schedulers::platform::PlatformInstance;
 use schedulers::{BlockId, ChannelId, JobKind, MemoryId, SimTime};
 
 use super::events::Event;
-use super::{Engine, EngineRun, EngineSetup};
+use super::{Engine, EngineRun, EngineSetup, TransferSample};
 use crate::error::HarnessError;
 use crate::tracer::jobs::{JobContext, Segments};
 use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
@@ -290,7 +290,7 @@ impl Engine<'_> {
         let work = match dcg.memory(c.to).kind {
             // A copy back from the adapter is read from the block's file instead: the adapter
             // holds the geometry, not the shading data the file carries too.
-            MemoryKind::Main => threads::Move::Read { block, uid },
+            MemoryKind::Main => threads::Move::Read { uid },
             MemoryKind::Gpu => {
                 threads::Move::Upload(live.cache[block.0 as usize].clone().ok_or_else(|| {
                     HarnessError::Engine(format!(
@@ -304,6 +304,7 @@ impl Engine<'_> {
         live.moves[c.medium.0 as usize]
             .send(MoveTask {
                 channel,
+                block,
                 work,
                 event,
                 started: Instant::now(),
@@ -345,6 +346,7 @@ impl Engine<'_> {
             }
             Completion::Moved {
                 channel,
+                block,
                 loaded,
                 event,
                 started,
@@ -357,6 +359,11 @@ impl Engine<'_> {
                     self.devices[gpu.0 as usize].copy_busy_until = self.now;
                 }
                 let seconds = started.elapsed().as_secs_f64();
+                self.transfer_samples.push(TransferSample {
+                    kind: c.kind,
+                    bytes: self.residency.block_bytes(block),
+                    seconds,
+                });
                 if let Event::TransferHop { device, .. } = event {
                     self.job_transfer_s += seconds;
                     if let Some(running) = &self.devices[device.0 as usize].running {
@@ -366,9 +373,9 @@ impl Engine<'_> {
                 }
                 let live = self.live.as_mut().expect("live mode");
                 match loaded {
-                    Some(block) => {
-                        let b = block.id.0 as usize;
-                        if let Some(old) = live.cache[b].replace(Arc::new(block)) {
+                    Some(read) => {
+                        let b = read.id.0 as usize;
+                        if let Some(old) = live.cache[b].replace(Arc::new(read)) {
                             live.cache_bytes -= old.byte_size();
                         }
                         live.cache_bytes += live.cache[b].as_ref().expect("just put").byte_size();

@@ -39,8 +39,6 @@ pub(super) struct JobTask<'a> {
 pub(super) enum Move {
     /// Reads a block's file into main memory.
     Read {
-        /// The block.
-        block: BlockId,
         /// The uid the read block carries.
         uid: u64,
     },
@@ -52,12 +50,13 @@ pub(super) enum Move {
 pub(super) struct MoveTask {
     /// The channel it crosses.
     pub channel: ChannelId,
+    /// The block it moves.
+    pub block: BlockId,
     /// What it moves.
     pub work: Move,
     /// The engine's event for its landing.
     pub event: Event,
-    /// When the engine handed it over (the medium may still be finishing the one before:
-    /// it is not, since the engine waits for a medium to be free).
+    /// When the engine handed it over (the medium is free then: the engine waits for it).
     pub started: Instant,
 }
 
@@ -74,6 +73,8 @@ pub(super) enum Completion {
     Moved {
         /// The channel it crossed.
         channel: ChannelId,
+        /// The block it moved.
+        block: BlockId,
         /// The block read into main memory (`None` for an upload).
         loaded: Result<Option<SceneBlock>, HarnessError>,
         /// The engine's event for it.
@@ -137,8 +138,8 @@ pub(super) fn medium(
 ) {
     for task in tasks {
         let loaded = match task.work {
-            Move::Read { block, uid } => store
-                .read(scenes::BlockId(block.0), uid)
+            Move::Read { uid } => store
+                .read(scenes::BlockId(task.block.0), uid)
                 .map(Some)
                 .map_err(HarnessError::from),
             Move::Upload(block) => match gpu {
@@ -150,6 +151,7 @@ pub(super) fn medium(
         };
         let completion = Completion::Moved {
             channel: task.channel,
+            block: task.block,
             loaded,
             event: task.event,
             started: task.started,
