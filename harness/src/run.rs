@@ -4,6 +4,7 @@ use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::time::Instant;
 
+use scenes::blocks::{BlockStore, StoreReport};
 use scenes::{BlockSet, LightSet, Scene, Subdivision};
 use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 use serde::Serialize;
@@ -136,6 +137,9 @@ pub struct RunSummary {
     /// Live runs: bytes of blocks the main-memory cache (`main`) and the adapter (`gpu`)
     /// really held at most; empty for simulated runs.
     pub measured_peak_bytes: BTreeMap<String, u64>,
+    /// Live runs: what opening the block files found (kept, written, replaced because they
+    /// did not validate, stale temporaries removed); `None` for simulated runs.
+    pub block_files: Option<scenes::blocks::StoreReport>,
     /// Blocks evicted.
     pub evictions: u64,
     /// Bytes moved by the policy's prefetches whose block no job used where it landed.
@@ -264,14 +268,14 @@ fn timing_model_error(samples: &[JobSample]) -> f64 {
 
 /// Runs a frame live: the blocks stored as files (written once, kept across runs), and the
 /// adapter opened afresh when the platform has a GPU device, so that what it holds is this
-/// run's. Returns the run and the kernels' name.
+/// run's. Returns the run, the kernels' name and what opening the block files found.
 fn live(
     setup: EngineSetup,
     blocks: &BlockSet,
     request: &RunRequest,
-) -> Result<(EngineRun, String), HarnessError> {
+) -> Result<(EngineRun, String, Option<StoreReport>), HarnessError> {
     let root = request.block_dir.clone().unwrap_or_else(default_block_dir);
-    let (store, _) = scenes::blocks::store::BlockStore::open(&root, blocks)?;
+    let (store, report) = BlockStore::open(&root, blocks)?;
     let has_gpu = setup
         .platform
         .dcg
@@ -294,7 +298,7 @@ fn live(
             gpu: gpu.as_ref(),
         },
     )?;
-    Ok((run, name.to_owned()))
+    Ok((run, name.to_owned(), Some(report)))
 }
 
 /// Returns the bytes each block occupies and moves: its own, or with `pages` the largest
@@ -345,8 +349,8 @@ pub fn run_with_blocks(
         progressive: request.progressive,
     };
     let start = Instant::now();
-    let (run, kernel_name) = match request.mode {
-        Mode::Simulate => (simulate(setup)?, kernel.name().to_owned()),
+    let (run, kernel_name, block_files) = match request.mode {
+        Mode::Simulate => (simulate(setup)?, kernel.name().to_owned(), None),
         Mode::Live => live(setup, blocks, request)?,
     };
     let wall_s = start.elapsed().as_secs_f64();
@@ -372,6 +376,7 @@ pub fn run_with_blocks(
         noise: request.noise,
         progressive: request.progressive,
         kernel: kernel_name,
+        block_files,
         mode: request.mode.label().into(),
         frame_time_s,
         compose_s: run.compose_s,

@@ -32,7 +32,8 @@ fn calibrate(dir: &Path, overrides: &[(&str, &str)]) -> Output {
         ("--out", out.to_str().unwrap()),
         ("--summary", summary.to_str().unwrap()),
     ];
-    let mut args = vec!["calibrate"];
+    let blocks = dir.join("blocks");
+    let mut args = vec!["calibrate", "--block-dir", blocks.to_str().unwrap()];
     for (flag, value) in defaults {
         let value = overrides
             .iter()
@@ -85,7 +86,10 @@ fn calibration_writes_a_platform_the_simulator_runs() {
     let platform = dir.path().join("local-calibrated.toml");
     let loaded = schedulers::platform::Platform::load(platform.to_str().unwrap()).unwrap();
     let compositions = loaded.compositions();
-    assert_eq!(compositions.len(), if gpu_flag().is_some() { 1 } else { 2 });
+    // One CPU device, every core as one (where there are several), and every core with the GPU.
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let expected = 1 + usize::from(cores > 1) + usize::from(gpu_flag().is_none());
+    assert_eq!(compositions.len(), expected, "{compositions:?}");
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("calibration.json")).unwrap(),
     )
@@ -99,6 +103,18 @@ fn calibration_writes_a_platform_the_simulator_runs() {
         assert!(device["jobs"].as_array().unwrap().len() >= 3);
     }
     assert!(summary["disk"]["bandwidth_b_s"].as_f64().unwrap() > 0.0);
+    // The live frames measured the CPU devices' jobs and the block reads.
+    let in_frame = &summary["in_frame"];
+    assert!(in_frame["cpu"]["jobs"].as_u64().unwrap() > 0, "{in_frame}");
+    assert!(
+        in_frame["disk"]["samples"].as_u64().unwrap() > 0,
+        "{in_frame}"
+    );
+    assert_eq!(
+        in_frame["gpu"].is_null(),
+        gpu_flag().is_some(),
+        "the adapter is measured in a frame where it is measured alone"
+    );
     // No probe file is left behind.
     let left: Vec<_> = std::fs::read_dir(dir.path())
         .unwrap()

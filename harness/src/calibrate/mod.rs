@@ -331,13 +331,20 @@ impl Calibration {
             let _ = writeln!(t, "[[node.gpu]]\nname = \"gpu\"\nmodel = \"{GPU_MODEL}\"\n");
         }
         let quoted: Vec<String> = cpus.iter().map(|c| format!("\"{c}\"")).collect();
-        let n = self.cores;
-        let _ = writeln!(
-            t,
-            "[[composition]]\nname = \"{n}cpu\"\ndevices = [{}]\n",
-            quoted.join(", ")
-        );
+        // One CPU device alone leaves the other cores to the engine and its I/O; then all.
+        let mut counts = vec![1];
+        if self.cores > 1 {
+            counts.push(self.cores);
+        }
+        for n in counts {
+            let _ = writeln!(
+                t,
+                "[[composition]]\nname = \"{n}cpu\"\ndevices = [{}]\n",
+                quoted[..n].join(", ")
+            );
+        }
         if self.upload.is_some() {
+            let n = self.cores;
             let _ = writeln!(
                 t,
                 "[[composition]]\nname = \"{n}cpu+gpu\"\ndevices = [{}, \"gpu\"]\n",

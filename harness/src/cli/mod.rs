@@ -25,7 +25,7 @@ struct Cli {
 enum Command {
     /// Renders a scene, in core or as SceneData block queues, and writes PNG, PFM and a summary.
     Render(render::RenderArgs),
-    /// Runs one scheduler on one platform composition in the simulated engine.
+    /// Runs one scheduler on one platform composition: simulated, or live on this machine's devices.
     Run(run::RunArgs),
     /// Runs every shipped experiment and writes results/: CSVs, plots, timelines, REPORT.md.
     Reproduce(reproduce::ReproduceArgs),

@@ -87,7 +87,7 @@ pub struct BlockStore {
 }
 
 /// What opening a store did.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct StoreReport {
     /// Block files that were there and valid, kept as they were.
     pub kept: usize,
@@ -96,7 +96,7 @@ pub struct StoreReport {
     /// Block files that were there but did not validate (truncated, corrupt, another format
     /// version), written anew.
     pub replaced: usize,
-    /// Temporary files left by killed writers, removed.
+    /// Temporary files left by writers that are gone (killed), removed.
     pub stale_temporaries: usize,
 }
 
@@ -111,8 +111,9 @@ impl BlockStore {
     /// an old valid file, or a new whole file. Temporaries left by killed runs are removed
     /// (counted in [`StoreReport::stale_temporaries`]).
     ///
-    /// One process at a time may open a given store: opening removes every temporary in the
-    /// directory, including one another process is writing.
+    /// Temporaries whose writer (named by the pid in the file name) still runs are left alone
+    /// (on Linux, where that can be asked), so runs that share a store do not break each other's
+    /// writes; two writers of one block rename whole, equal files.
     pub fn open(root: &Path, set: &BlockSet) -> Result<(Self, StoreReport), SceneError> {
         let digests: Vec<Digest16> = set.blocks.iter().map(block_digest).collect();
         let bytes: Vec<u64> = set.blocks.iter().map(file_len).collect();
@@ -455,7 +456,8 @@ fn remove_temporaries(dir: &Path) -> Result<usize, SceneError> {
     let mut removed = 0;
     for entry in std::fs::read_dir(dir).map_err(|e| io(dir, e))? {
         let entry = entry.map_err(|e| io(dir, e))?;
-        if is_temporary(&entry.file_name()) {
+        let name = entry.file_name();
+        if is_temporary(&name) && !writer_alive(&name) {
             let path = entry.path();
             match std::fs::remove_file(&path) {
                 Ok(()) => removed += 1,
@@ -465,6 +467,43 @@ fn remove_temporaries(dir: &Path) -> Result<usize, SceneError> {
         }
     }
     Ok(removed)
+}
+
+/// Whether the process that names a temporary (`b3.blk.<pid>.tmp`) still runs, and so may be
+/// writing it: another live run on the same store. This process is not writing while it opens
+/// the store, so its own temporaries are stale.
+fn writer_alive(name: &std::ffi::OsStr) -> bool {
+    let pid = name.to_str().and_then(|n| {
+        n.strip_suffix(TEMPORARY_SUFFIX)?
+            .rsplit('.')
+            .next()?
+            .parse::<u32>()
+            .ok()
+    });
+    match pid {
+        Some(pid) if pid != std::process::id() => process_alive(pid),
+        _ => false,
+    }
+}
+
+/// Whether process `pid` exists (signal 0 checks without sending).
+#[cfg(target_os = "linux")]
+fn process_alive(pid: u32) -> bool {
+    let Ok(pid) = libc::pid_t::try_from(pid) else {
+        return false;
+    };
+    if pid <= 0 {
+        return false;
+    }
+    // SAFETY: kill with signal 0 sends nothing; it only checks that the process exists.
+    let result = unsafe { libc::kill(pid, 0) };
+    result == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+}
+
+/// Elsewhere no writer is known to be alive: a temporary is taken as stale.
+#[cfg(not(target_os = "linux"))]
+fn process_alive(_pid: u32) -> bool {
+    false
 }
 
 /// Writes `bytes` to a synced temporary next to `path` and renames it over `path` (the caller
@@ -664,7 +703,8 @@ mod tests {
 
         // A killed writer (another process) leaves its temporary, half written, next to the
         // final name.
-        let stale = temporary_path_of(store.path(BlockId(3)), std::process::id() ^ 1);
+        // A pid above Linux's largest: no process can have it, so its writer is gone.
+        let stale = temporary_path_of(store.path(BlockId(3)), 0x7fff_fff0);
         std::fs::write(&stale, &encode(&set.blocks[3])[..100]).unwrap();
 
         let message = malformed_message(store.read(truncated, 0));
