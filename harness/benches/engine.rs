@@ -8,35 +8,22 @@
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use harness::run::{RunRequest, run_with_blocks};
 use harness::tracer::shading::RenderSettings;
+use scenes::BlockSet;
 use scenes::catalog::{SceneOptions, load_scene};
-use scenes::{BlockSet, Subdivision};
-use schedulers::platform::Overrides;
 
 fn bench(c: &mut Criterion) {
     let scene = load_scene("kitchen", &SceneOptions::default())
         .expect("the kitchen is in the cargo registry");
+    let settings = RenderSettings {
+        width: 96,
+        height: 96,
+        spp: 1,
+        max_depth: 5,
+        seed: 1,
+    };
     let request = RunRequest {
-        settings: RenderSettings {
-            width: 96,
-            height: 96,
-            spp: 1,
-            max_depth: 5,
-            seed: 1,
-        },
-        blocks: 64,
-        subdivision: Subdivision::KdTree,
-        platform: "workstation".into(),
         composition: Some("2cpu+4gpu".into()),
-        scheduler: "work-queue".into(),
-        overrides: Overrides::default(),
-        noise: 0.0,
-        threads: None,
-        kernel: Default::default(),
-        record_spans: false,
-        pages: false,
-        progressive: false,
-        mode: Default::default(),
-        block_dir: None,
+        ..RunRequest::new(settings, 64, "workstation", "work-queue")
     };
     let blocks = BlockSet::build(&scene, request.blocks, request.subdivision).unwrap();
     let run = || run_with_blocks(&scene, &blocks, &request, 0.0).unwrap();

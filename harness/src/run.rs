@@ -52,6 +52,31 @@ pub struct RunRequest {
     pub block_dir: Option<PathBuf>,
 }
 
+impl RunRequest {
+    /// Returns a simulated request of `scheduler` on the whole of `platform`: `blocks` k-d tree
+    /// blocks, the platform's own figures, no noise, all cores, the CPU kernel, no spans,
+    /// exact block sizes, every sample at once. Change what differs with struct update syntax.
+    pub fn new(settings: RenderSettings, blocks: usize, platform: &str, scheduler: &str) -> Self {
+        Self {
+            settings,
+            blocks,
+            subdivision: Subdivision::KdTree,
+            platform: platform.into(),
+            composition: None,
+            scheduler: scheduler.into(),
+            overrides: Overrides::default(),
+            noise: 0.0,
+            threads: None,
+            kernel: KernelChoice::default(),
+            record_spans: false,
+            pages: false,
+            progressive: false,
+            mode: Mode::Simulate,
+            block_dir: None,
+        }
+    }
+}
+
 /// A finished run.
 #[derive(Debug)]
 pub struct RunResult {

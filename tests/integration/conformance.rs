@@ -85,21 +85,10 @@ fn check_policies_on(scene: &Scene) {
     for policy in POLICIES {
         for (platform, composition, overrides, label) in configurations() {
             let request = RunRequest {
-                settings: SETTINGS,
-                blocks: BLOCKS,
-                subdivision: Subdivision::KdTree,
-                platform: platform.into(),
                 composition: Some(composition),
-                scheduler: policy.name.into(),
                 overrides,
-                noise: 0.0,
                 threads: Some(2),
-                kernel: Default::default(),
-                record_spans: false,
-                pages: false,
-                progressive: false,
-                mode: Default::default(),
-                block_dir: None,
+                ..RunRequest::new(SETTINGS, BLOCKS, platform, policy.name)
             };
             let what = format!("{} on {} with {label}", policy.name, scene.name);
             match harness::run::in_pool(Some(2), || run_with_blocks(scene, &blocks, &request, 0.0))

@@ -21,21 +21,10 @@ const BLOCKS: usize = 12;
 
 fn request(platform: &str, composition: Option<String>, overrides: Overrides) -> RunRequest {
     RunRequest {
-        settings: SETTINGS,
-        blocks: BLOCKS,
-        subdivision: Subdivision::KdTree,
-        platform: platform.into(),
         composition,
-        scheduler: "work-queue".into(),
         overrides,
-        noise: 0.0,
         threads: Some(2),
-        kernel: Default::default(),
-        record_spans: false,
-        pages: false,
-        progressive: false,
-        mode: Default::default(),
-        block_dir: None,
+        ..RunRequest::new(SETTINGS, BLOCKS, platform, "work-queue")
     }
 }
 

@@ -8,7 +8,6 @@
 use harness::mode::Mode;
 use harness::run::{RunRequest, RunResult, run_scene};
 use harness::tracer::shading::RenderSettings;
-use scenes::Subdivision;
 use schedulers::platform::{Capacity, Overrides};
 
 use crate::common::scene;
@@ -26,25 +25,16 @@ const MAIN_BLOCKS: f64 = 3.0;
 
 fn request(composition: &str, scheduler: &str, mode: Mode, dir: &std::path::Path) -> RunRequest {
     RunRequest {
-        settings: SETTINGS,
-        blocks: BLOCKS,
-        subdivision: Subdivision::KdTree,
-        platform: "local".into(),
         composition: Some(composition.into()),
-        scheduler: scheduler.into(),
         overrides: Overrides {
             gpu_memory: Some(Capacity::blocks(2.0)),
             main_memory: Some(Capacity::blocks(MAIN_BLOCKS)),
             lan_bandwidth_mb_s: None,
         },
-        noise: 0.0,
         threads: Some(2),
-        kernel: Default::default(),
-        record_spans: false,
-        pages: false,
-        progressive: false,
         mode,
         block_dir: Some(dir.to_owned()),
+        ..RunRequest::new(SETTINGS, BLOCKS, "local", scheduler)
     }
 }
 

@@ -5,7 +5,6 @@
 use harness::run::{RunRequest, run_with_blocks};
 use harness::tracer::shading::RenderSettings;
 use scenes::{BlockSet, Subdivision};
-use schedulers::platform::Overrides;
 
 use crate::common::scene;
 
@@ -13,28 +12,17 @@ use crate::common::scene;
 fn gmb_predict_reports_its_misses_and_its_prefetches() {
     let atrium = scene("atrium", 10_000);
     let blocks = BlockSet::build(&atrium, 16, Subdivision::KdTree).unwrap();
+    let settings = RenderSettings {
+        width: 32,
+        height: 32,
+        spp: 2,
+        max_depth: 4,
+        seed: 5,
+    };
     let request = RunRequest {
-        settings: RenderSettings {
-            width: 32,
-            height: 32,
-            spp: 2,
-            max_depth: 4,
-            seed: 5,
-        },
-        blocks: 16,
-        subdivision: Subdivision::KdTree,
-        platform: "cluster4a".into(),
         composition: Some("4node".into()),
-        scheduler: "gmb-predict".into(),
-        overrides: Overrides::default(),
-        noise: 0.0,
         threads: Some(2),
-        kernel: Default::default(),
-        record_spans: false,
-        pages: false,
-        progressive: false,
-        mode: Default::default(),
-        block_dir: None,
+        ..RunRequest::new(settings, 16, "cluster4a", "gmb-predict")
     };
     let run = harness::run::in_pool(Some(2), || run_with_blocks(&atrium, &blocks, &request, 0.0))
         .unwrap()

@@ -91,32 +91,23 @@ fn frame(
     composition: &str,
     block_dir: &Path,
 ) -> Result<RunResult, HarnessError> {
+    let settings = RenderSettings {
+        width: 128,
+        height: 128,
+        spp: 2,
+        max_depth: 5,
+        seed: 7,
+    };
     let request = RunRequest {
-        settings: RenderSettings {
-            width: 128,
-            height: 128,
-            spp: 2,
-            max_depth: 5,
-            seed: 7,
-        },
-        blocks: BLOCKS,
-        subdivision: Subdivision::KdTree,
-        platform: platform.to_string_lossy().into_owned(),
         composition: Some(composition.into()),
-        scheduler: "work-queue".into(),
         overrides: Overrides {
             gpu_memory: Some(Capacity::blocks(GPU_BLOCKS)),
             main_memory: Some(Capacity::blocks(MAIN_BLOCKS)),
             lan_bandwidth_mb_s: None,
         },
-        noise: 0.0,
-        threads: None,
-        kernel: Default::default(),
-        record_spans: false,
-        pages: false,
-        progressive: false,
         mode: Mode::Live,
         block_dir: Some(block_dir.to_owned()),
+        ..RunRequest::new(settings, BLOCKS, &platform.to_string_lossy(), "work-queue")
     };
     run_with_blocks(scene, blocks, &request, 0.0)
 }

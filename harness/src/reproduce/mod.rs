@@ -12,7 +12,6 @@ use std::time::Instant;
 
 use scenes::catalog::{SceneOptions, load_scene};
 use scenes::{BlockSet, Scene, Subdivision};
-use schedulers::platform::Overrides;
 
 use crate::error::HarnessError;
 use crate::output::write_atomically;
@@ -121,21 +120,10 @@ impl Showcase {
         options: SweepOptions,
     ) -> Result<RunResult, HarnessError> {
         let request = RunRequest {
-            settings,
-            blocks: Self::BLOCKS,
-            subdivision: Subdivision::KdTree,
-            platform: "workstation".into(),
             composition: Some("2cpu+4gpu".into()),
-            scheduler: scheduler.into(),
-            overrides: Overrides::default(),
-            noise: 0.0,
             threads: options.threads,
-            kernel: Default::default(),
             record_spans,
-            pages: false,
-            progressive: false,
-            mode: Default::default(),
-            block_dir: None,
+            ..RunRequest::new(settings, Self::BLOCKS, "workstation", scheduler)
         };
         in_pool(options.threads, || {
             run_with_blocks(&self.scene, &self.blocks, &request, 0.0)
