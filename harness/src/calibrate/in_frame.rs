@@ -43,6 +43,8 @@ pub struct InFrame {
 
 /// Blocks of the frame's scene, main memory's share and the GPU's, in blocks.
 const BLOCKS: usize = 16;
+/// Frames of each composition: this machine's speed wanders, and more jobs average it.
+const FRAMES: usize = 2;
 const MAIN_BLOCKS: f64 = 4.0;
 const GPU_BLOCKS: f64 = 2.0;
 
@@ -58,25 +60,26 @@ pub fn measure(
 ) -> Result<InFrame, HarnessError> {
     let blocks = BlockSet::build(scene, BLOCKS, Subdivision::KdTree)?;
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let cpus = frame(scene, &blocks, platform, &format!("{cores}cpu"), block_dir)?;
+    let frames = |composition: &str| -> Result<Vec<RunResult>, HarnessError> {
+        (0..FRAMES)
+            .map(|_| frame(scene, &blocks, platform, composition, block_dir))
+            .collect()
+    };
+    let cpus = frames(&format!("{cores}cpu"))?;
     let disk = link(&cpus, ChannelKind::Disk, probes.0)
         .ok_or_else(|| HarnessError::Engine("calibrate: the live frame read no block".into()))?;
     let mut measured = InFrame {
-        frame_s: vec![cpus.run.frame_time.secs()],
+        frame_s: cpus.iter().map(|r| r.run.frame_time.secs()).collect(),
         cpu: work(&cpus, DeviceKind::Cpu),
         gpu: None,
         disk,
         upload: None,
     };
     if let Some(probe) = probes.1 {
-        let all = frame(
-            scene,
-            &blocks,
-            platform,
-            &format!("{cores}cpu+gpu"),
-            block_dir,
-        )?;
-        measured.frame_s.push(all.run.frame_time.secs());
+        let all = frames(&format!("{cores}cpu+gpu"))?;
+        measured
+            .frame_s
+            .extend(all.iter().map(|r| r.run.frame_time.secs()));
         measured.gpu = Some(work(&all, DeviceKind::Gpu));
         measured.upload = link(&all, ChannelKind::HostToDevice, probe);
     }
@@ -112,25 +115,28 @@ fn frame(
     run_with_blocks(scene, blocks, &request, 0.0)
 }
 
-/// Fits seconds against weighted work over the jobs of one kind of device.
-fn work(result: &RunResult, kind: DeviceKind) -> Line {
-    let is_gpu = |d: usize| result.devices[d].1 == super::GPU_MODEL;
-    let points: Vec<(f64, f64)> = result
-        .run
-        .job_samples
+/// Fits seconds against weighted work over the frames' jobs of one kind of device.
+fn work(results: &[RunResult], kind: DeviceKind) -> Line {
+    let points: Vec<(f64, f64)> = results
         .iter()
-        .filter(|j| is_gpu(j.device) == (kind == DeviceKind::Gpu))
+        .flat_map(|result| {
+            let is_gpu = |d: usize| result.devices[d].1 == super::GPU_MODEL;
+            result
+                .run
+                .job_samples
+                .iter()
+                .filter(move |j| is_gpu(j.device) == (kind == DeviceKind::Gpu))
+        })
         .map(|j| (super::weighted(j.rays, j.nodes, j.triangles), j.seconds))
         .collect();
     fit(&points).into()
 }
 
-/// Fits the latency of a channel kind's block hops at the probe's bandwidth.
-fn link(result: &RunResult, kind: ChannelKind, probe: &LinkFit) -> Option<LinkFit> {
-    let samples: Vec<(f64, f64)> = result
-        .run
-        .transfer_samples
+/// Fits the latency of a channel kind's block hops over the frames at the probe's bandwidth.
+fn link(results: &[RunResult], kind: ChannelKind, probe: &LinkFit) -> Option<LinkFit> {
+    let samples: Vec<(f64, f64)> = results
         .iter()
+        .flat_map(|r| &r.run.transfer_samples)
         .filter(|t| t.kind == kind)
         .map(|t| (t.bytes as f64, t.seconds))
         .collect();

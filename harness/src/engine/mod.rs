@@ -188,6 +188,9 @@ struct Engine<'a> {
     next_chunk: u64,
     devices: Vec<DeviceRuntime>,
     media_busy_until: Vec<SimTime>,
+    /// Live runs: whether a medium's thread is moving a block now (its end is not known, so
+    /// `media_busy_until` holds the model's estimate, as the policies see it).
+    media_moving: Vec<bool>,
     client_film: Film,
     films: Vec<(DeviceId, FilmTransfer)>,
     compose_started: Option<SimTime>,
@@ -257,6 +260,7 @@ impl<'a> Engine<'a> {
                 })
                 .collect(),
             media_busy_until: vec![SimTime::ZERO; dcg.media as usize],
+            media_moving: vec![false; dcg.media as usize],
             client_film: Film::new(settings.width, settings.height),
             films: Vec::new(),
             compose_started: None,
@@ -840,7 +844,7 @@ impl<'a> Engine<'a> {
     fn channel_ready(&self, channel: schedulers::ChannelId) -> bool {
         let dcg = &self.platform.dcg;
         let medium = dcg.channel(channel).medium.0 as usize;
-        if self.media_busy_until[medium] > self.now {
+        if self.media_busy_until[medium] > self.now || self.media_moving[medium] {
             return false;
         }
         match dcg.blocking_device(channel) {
@@ -868,21 +872,24 @@ impl<'a> Engine<'a> {
         let dcg = &self.platform.dcg;
         let c = dcg.channel(channel);
         let (medium, kind) = (c.medium.0 as usize, c.kind);
-        let end = match (&self.live, cargo) {
-            (None, _) => self.now.after(c.transfer_time(bytes)),
+        let modelled = self.now.after(c.transfer_time(bytes));
+        // The medium's end as the policies see it, and when this engine may use it again.
+        let (end, free) = match (&self.live, cargo) {
+            (None, _) => (modelled, modelled),
             (Some(_), Cargo::Block(block)) => {
                 self.dispatch_move(channel, block, event)?;
-                SimTime::NEVER
+                self.media_moving[medium] = true;
+                (modelled, SimTime::NEVER)
             }
-            (Some(_), Cargo::Rays) => self.now,
+            (Some(_), Cargo::Rays) => (self.now, self.now),
         };
-        if self.live.is_none() || end == self.now {
+        if free != SimTime::NEVER {
             self.events.push(end, event);
         }
         self.media_busy_until[medium] = end;
         *self.bytes_moved.entry(kind).or_default() += bytes;
         if let Some(gpu) = dcg.blocking_device(channel) {
-            self.devices[gpu.0 as usize].copy_busy_until = end;
+            self.devices[gpu.0 as usize].copy_busy_until = free;
             self.span(gpu.0 as usize, || "dummy".into(), "dummy", end);
         }
         let track = dcg.devices.len() + medium;

@@ -43,9 +43,9 @@ pub fn reproduce(
     quick: bool,
     options: SweepOptions,
 ) -> Result<Vec<PathBuf>, HarnessError> {
-    // This machine is measured first, while nothing else runs, so that experiments on the
-    // measured machine can use its platform file.
-    let machine = machine::measure(out)?;
+    // This machine is measured just before the first experiment that runs on it (this
+    // machine's speed drifts from minute to minute), or at the end if none does.
+    let mut machine = None;
     let measured = out.join(machine::PLATFORM);
     let mut finished = Vec::new();
     for (name, _) in SHIPPED {
@@ -55,6 +55,9 @@ pub fn reproduce(
         } else {
             shipped.at_full_size()
         };
+        if experiment.calibrated && machine.is_none() {
+            machine = Some(machine::measure(out)?);
+        }
         let experiment = experiment.on_measured_machine(&measured.to_string_lossy());
         let start = Instant::now();
         let outcome = run_experiment(&experiment, out, options)?;
@@ -74,6 +77,10 @@ pub fn reproduce(
     let showcase = Showcase::new()?;
     let mut timeline_files = timelines::draw(&showcase, out, options)?;
     let timelines_wall_s = start.elapsed().as_secs_f64();
+    let machine = match machine {
+        Some(m) => m,
+        None => machine::measure(out)?,
+    };
     let report = report::write(
         &finished,
         &timeline_files,

@@ -355,6 +355,7 @@ impl Engine<'_> {
                 let dcg = &self.platform.dcg;
                 let c = dcg.channel(channel);
                 self.media_busy_until[c.medium.0 as usize] = self.now;
+                self.media_moving[c.medium.0 as usize] = false;
                 if let Some(gpu) = dcg.blocking_device(channel) {
                     self.devices[gpu.0 as usize].copy_busy_until = self.now;
                 }
