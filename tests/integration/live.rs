@@ -119,3 +119,91 @@ fn live_mode_refuses_what_this_machine_is_not() {
     let e = run_scene(&cornell, &noisy).unwrap_err();
     assert!(e.to_string().contains("--noise"), "{e}");
 }
+
+/// Wraps a policy and records every view it is shown that a simulated run could not show:
+/// time going back, or an end the model would never give (a medium or device busy forever).
+struct Watch {
+    inner: Box<dyn schedulers::Scheduler>,
+    last: schedulers::SimTime,
+    odd: std::sync::Arc<std::sync::Mutex<Vec<String>>>,
+}
+
+impl schedulers::Scheduler for Watch {
+    fn schedule(&mut self, view: &schedulers::SchedulerView) -> Vec<schedulers::DevicePlan> {
+        let never = schedulers::SimTime::NEVER;
+        let mut odd = self.odd.lock().unwrap();
+        if view.now < self.last {
+            odd.push(format!("time went back from {} to {}", self.last, view.now));
+        }
+        self.last = view.now;
+        if view.media_busy_until.contains(&never) {
+            odd.push(format!("a medium is busy forever at {}", view.now));
+        }
+        if view
+            .devices
+            .iter()
+            .any(|d| d.running_until == never || d.busy_until == never)
+        {
+            odd.push(format!("a device is busy forever at {}", view.now));
+        }
+        drop(odd);
+        self.inner.schedule(view)
+    }
+
+    fn job_finished(
+        &mut self,
+        job: &schedulers::PendingJob,
+        device: schedulers::DeviceId,
+        outputs: &[(schedulers::JobKind, schedulers::BlockId, u64)],
+    ) {
+        self.inner.job_finished(job, device, outputs);
+    }
+}
+
+#[test]
+fn a_policy_sees_the_same_kind_of_view_live() {
+    use harness::engine::{EngineSetup, LiveSetup, run_live};
+    let atrium = scene("atrium", 6_000);
+    let dir = tempfile::tempdir().unwrap();
+    let blocks = scenes::BlockSet::build(&atrium, BLOCKS, scenes::Subdivision::KdTree).unwrap();
+    let bytes = harness::run::wire_bytes(&blocks, false);
+    let size = schedulers::platform::SceneSize {
+        total_bytes: bytes.iter().sum(),
+        largest_block: bytes.iter().copied().max().unwrap(),
+    };
+    let request = request("2cpu", "gmb", Mode::Live, dir.path());
+    let instance = schedulers::platform::Platform::load("local")
+        .unwrap()
+        .instantiate(Some("2cpu"), size, &request.overrides)
+        .unwrap();
+    let lights = scenes::LightSet::new(&atrium);
+    let shading = harness::tracer::shading::ShadingContext::new(&atrium, &lights, SETTINGS);
+    let (store, _) = scenes::blocks::BlockStore::open(dir.path(), &blocks).unwrap();
+    let odd = std::sync::Arc::default();
+    let setup = EngineSetup {
+        ctx: harness::tracer::jobs::JobContext {
+            blocks: &blocks,
+            shading,
+            kernel: &kernels::CpuKernel,
+        },
+        platform: &instance,
+        scheduler: Box::new(Watch {
+            inner: schedulers::registry::build("gmb").unwrap(),
+            last: schedulers::SimTime::ZERO,
+            odd: std::sync::Arc::clone(&odd),
+        }),
+        noise: 0.0,
+        noise_seed: 0,
+        record_spans: false,
+        block_bytes: bytes,
+        progressive: false,
+    };
+    let live = LiveSetup {
+        store: &store,
+        gpu: None,
+    };
+    let run = run_live(setup, live).expect("live run");
+    assert!(run.evictions > 0, "the run was out of core");
+    let odd = odd.lock().unwrap();
+    assert!(odd.is_empty(), "views a simulated run never shows: {odd:?}");
+}
