@@ -9,7 +9,9 @@ use scenes::{BlockSet, LightSet, Scene, Subdivision};
 use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 use serde::Serialize;
 
-use crate::engine::{EngineRun, EngineSetup, JobSample, LiveSetup, run_live, simulate};
+use crate::engine::{
+    EngineRun, EngineSetup, JobSample, LiveSetup, check_live, gpu_devices, run_live, simulate,
+};
 use crate::error::HarnessError;
 use crate::kernel_choice::KernelChoice;
 use crate::mode::{Mode, default_block_dir};
@@ -299,14 +301,10 @@ fn live(
     blocks: &BlockSet,
     request: &RunRequest,
 ) -> Result<(EngineRun, String, Option<StoreReport>), HarnessError> {
+    check_live(setup.platform, setup.noise, setup.record_spans)?;
     let root = request.block_dir.clone().unwrap_or_else(default_block_dir);
     let (store, report) = BlockStore::open(&root, blocks)?;
-    let has_gpu = setup
-        .platform
-        .dcg
-        .devices
-        .iter()
-        .any(|d| d.kind == schedulers::dcg::DeviceKind::Gpu);
+    let has_gpu = gpu_devices(setup.platform) > 0;
     let gpu = has_gpu
         .then(|| {
             kernels::WgpuKernel::new().map_err(|e| HarnessError::Argument {
@@ -357,7 +355,11 @@ pub fn run_with_blocks(
         platform.instantiate(request.composition.as_deref(), size, &request.overrides)?;
     let lights = LightSet::new(scene);
     let shading = ShadingContext::new(scene, &lights, request.settings);
-    let kernel = request.kernel.open()?;
+    // Live runs pick each device's kernel (the CPU's, the adapter's) themselves.
+    let kernel = match request.mode {
+        Mode::Simulate => request.kernel.open()?,
+        Mode::Live => KernelChoice::Cpu.open()?,
+    };
     let ctx = JobContext {
         blocks,
         shading,

@@ -86,10 +86,25 @@ fn calibration_writes_a_platform_the_simulator_runs() {
     let platform = dir.path().join("local-calibrated.toml");
     let loaded = schedulers::platform::Platform::load(platform.to_str().unwrap()).unwrap();
     let compositions = loaded.compositions();
-    // One CPU device, every core as one (where there are several), and every core with the GPU.
+    // One CPU device, two (local's), every core; the same with the GPU beside them.
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let expected = 1 + usize::from(cores > 1) + usize::from(gpu_flag().is_none());
-    assert_eq!(compositions.len(), expected, "{compositions:?}");
+    let mut expected = vec!["1cpu".to_owned()];
+    if cores > 1 {
+        expected.push("2cpu".into());
+    }
+    if gpu_flag().is_none() {
+        expected.push(format!("{}cpu+gpu", cores.min(2)));
+    }
+    for name in &expected {
+        assert!(
+            compositions.contains(name),
+            "{name} not in {compositions:?}"
+        );
+    }
+    assert!(
+        compositions.contains(&format!("{cores}cpu")),
+        "{compositions:?}"
+    );
     let summary: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string(dir.path().join("calibration.json")).unwrap(),
     )

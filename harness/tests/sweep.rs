@@ -125,7 +125,7 @@ fn assert_refused(dir: &Path, body: &str, needles: &[&str]) {
 fn unknown_names_are_refused_before_any_run() {
     let dir = tempfile::tempdir().unwrap();
     let dir = dir.path();
-    let cases: [(&str, &str, &[&str]); 7] = [
+    let cases: [(&str, &str, &[&str]); 8] = [
         (
             "\"cornell\"",
             "\"kichen\"",
@@ -160,6 +160,11 @@ fn unknown_names_are_refused_before_any_run() {
             "where = { platform = \"workstation\" }",
             "where = { depth = \"3.0\" }",
             &["plot[0].where", "depth = \"3.0\"", "its values: 3"],
+        ),
+        (
+            "depths = [3]",
+            "depths = [3]\nmodes = [\"live\"]\nnoise = [0.1]",
+            &["grid[0].noise", "live", "clock"],
         ),
     ];
     for (from, to, needles) in cases {

@@ -172,6 +172,14 @@ impl Residency {
         Ok(evicted)
     }
 
+    /// Moves an arriving block's expected arrival to `at` if it was expected earlier: a load
+    /// running late on real devices is still on its way.
+    pub fn postpone(&mut self, memory: MemoryId, block: BlockId, at: SimTime) {
+        if let Slot::Arriving(t) = &mut self.slots[memory.0 as usize][block.0 as usize] {
+            *t = (*t).max(at);
+        }
+    }
+
     /// Turns an arriving block into a resident one.
     pub fn land(&mut self, memory: MemoryId, block: BlockId) {
         let slot = &mut self.slots[memory.0 as usize][block.0 as usize];

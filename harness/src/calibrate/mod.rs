@@ -331,12 +331,12 @@ impl Calibration {
             let _ = writeln!(t, "[[node.gpu]]\nname = \"gpu\"\nmodel = \"{GPU_MODEL}\"\n");
         }
         let quoted: Vec<String> = cpus.iter().map(|c| format!("\"{c}\"")).collect();
-        // One CPU device alone leaves the other cores to the engine and its I/O; then all.
-        let mut counts = vec![1];
-        if self.cores > 1 {
-            counts.push(self.cores);
-        }
-        for n in counts {
+        // One CPU device alone leaves the other cores to the engine and its I/O; two are what
+        // `local` has; then all. The same with the adapter beside them.
+        let mut counts = vec![1, 2, self.cores];
+        counts.retain(|&n| n <= self.cores);
+        counts.dedup();
+        for &n in &counts {
             let _ = writeln!(
                 t,
                 "[[composition]]\nname = \"{n}cpu\"\ndevices = [{}]\n",
@@ -344,12 +344,13 @@ impl Calibration {
             );
         }
         if self.upload.is_some() {
-            let n = self.cores;
-            let _ = writeln!(
-                t,
-                "[[composition]]\nname = \"{n}cpu+gpu\"\ndevices = [{}, \"gpu\"]\n",
-                quoted.join(", ")
-            );
+            for &n in counts.iter().filter(|&&n| n > 1 || self.cores == 1) {
+                let _ = writeln!(
+                    t,
+                    "[[composition]]\nname = \"{n}cpu+gpu\"\ndevices = [{}, \"gpu\"]\n",
+                    quoted[..n].join(", ")
+                );
+            }
         }
         for d in &self.devices {
             let per_ray: Vec<String> = d

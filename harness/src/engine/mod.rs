@@ -1,4 +1,5 @@
-//! The engine, simulate mode: virtual time, discrete events, deterministic.
+//! The engine: simulate mode here (virtual time, discrete events, deterministic), and live
+//! mode in [`live`]'s hooks (the same loop on the wall clock with this machine's devices).
 //!
 //! The kernels really run, on this machine, to produce the real rays; time comes from the
 //! device models applied to the kernels' work counters. Each compute device runs one job at a
@@ -36,7 +37,7 @@ use crate::tracer::jobs::{JobContext, JobOutput, Segments, ray_intersect, shadow
 use crate::tracer::stats::RayStats;
 use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
 use events::{Event, EventQueue};
-pub use live::{LiveSetup, run_live};
+pub use live::{LiveSetup, check_live, gpu_devices, run_live};
 pub use passes::PassSample;
 use state::{Chunk, DeviceRuntime, FilmTransfer, Items, Job, Planned, Running, Transfer};
 use trace::Span;

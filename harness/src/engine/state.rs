@@ -209,11 +209,11 @@ pub struct Prefetch {
 pub struct Running {
     /// The job's id, kind, block and ray count.
     pub view: PendingJob,
-    /// What it produced.
+    /// What it produced (live runs: empty until its completion arrives).
     pub output: JobOutput,
     /// When it started.
     pub start: SimTime,
-    /// When it ends.
+    /// When it ends (live runs: the timing model's estimate; the completion says when).
     pub end: SimTime,
     /// The duration the timing model predicted at its start, seconds.
     pub predicted: f64,

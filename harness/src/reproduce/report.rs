@@ -222,7 +222,7 @@ fn section(md: &mut String, f: &Finished) {
         "efficiency" => efficiency(md, &ok),
         "calibration" => calibration(md, table(f, "jobs")),
         "speed-accuracy" => speed_accuracy(md, &ok, table(f, "passes")),
-        "sim-vs-live" => sim_vs_live(md, &ok, f.records.len() - ok.len()),
+        "sim-vs-live" => sim_vs_live(md, &ok, &f.records),
         _ => {}
     }
 }
@@ -558,7 +558,8 @@ fn prediction(md: &mut String, rows: &[&RunRecord]) {
 
 /// The simulator against live runs: each configuration's frame-time error, the policies'
 /// order in both modes, and the live runs' budgets and images.
-fn sim_vs_live(md: &mut String, rows: &[&RunRecord], failed: usize) {
+fn sim_vs_live(md: &mut String, rows: &[&RunRecord], all: &[RunRecord]) {
+    let failed = all.iter().filter(|r| r.status != "ok").count();
     let _ = writeln!(
         md,
         "**Goal:** a frame-time error |sim - live| / live of 10% or less on this machine, and \
@@ -646,18 +647,29 @@ fn sim_vs_live(md: &mut String, rows: &[&RunRecord], failed: usize) {
         );
     }
     let live: Vec<&&RunRecord> = rows.iter().filter(|r| r.mode.label() == "live").collect();
-    let kept = live.iter().all(|r| {
-        matches!(
-            (r.measured_main_peak_bytes, r.main_memory_budget_bytes),
-            (Some(peak), Some(budget)) if peak <= budget
-        )
-    });
+    // A live run whose cache or adapter went over its budget fails, naming the budget.
+    let over = all
+        .iter()
+        .filter(|r| r.mode.label() == "live" && r.status.contains("budget"))
+        .count();
+    let kept = over == 0
+        && live.iter().all(|r| {
+            matches!(
+                (r.measured_main_peak_bytes, r.main_memory_budget_bytes),
+                (Some(peak), Some(budget)) if peak <= budget
+            )
+        });
     let peak = live
         .iter()
         .filter_map(|r| {
             Some(r.measured_main_peak_bytes? as f64 / r.main_memory_budget_bytes? as f64)
         })
         .fold(0.0, f64::max);
+    let gpu_peak = live
+        .iter()
+        .filter_map(|r| r.measured_gpu_peak_bytes)
+        .max()
+        .unwrap_or(0);
     let same_images = rows.iter().all(|r| {
         rows.iter()
             .filter(|o| o.scene == r.scene && o.seed == r.seed && o.depth == r.depth)
@@ -665,20 +677,27 @@ fn sim_vs_live(md: &mut String, rows: &[&RunRecord], failed: usize) {
     });
     let _ = writeln!(
         md,
-        "- Budgets: main memory holds {} of the scene's {} blocks (in largest blocks). {} live \
-         runs; {}: the cache's measured peak reached {:.1}% of the budget at most.\n\
+        "- Budgets: main memory holds {} of the scene's {} blocks (in largest blocks), GPU memory \
+         {}. {} live runs; {}: the cache's measured peak reached {:.1}% of the budget at most, \
+         the adapter held {:.2} MB of blocks at most.\n\
          - Images: {}.{}\n",
         live.first()
             .and_then(|r| r.main_memory_blocks)
             .map_or("-".into(), |b| format!("{b}")),
         live.first().map_or(0, |r| r.blocks),
+        live.first()
+            .and_then(|r| r.gpu_memory_blocks)
+            .map_or("-".into(), |b| format!("{b}")),
         live.len(),
-        if kept {
+        if live.is_empty() {
+            "none ran"
+        } else if kept {
             "every one kept its budget"
         } else {
             "SOME WENT OVER THEIR BUDGET"
         },
         peak * 100.0,
+        gpu_peak as f64 / 1e6,
         if same_images {
             "every run, simulated or live, rendered the same image (one hash per seed)"
         } else {

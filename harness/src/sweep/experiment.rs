@@ -526,6 +526,14 @@ fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessErro
     if let Some((name, _)) = empty.iter().find(|(_, e)| *e) {
         return Err(field(name, "needs at least one value".into()));
     }
+    if grid.modes.contains(&Mode::Live) && grid.noise.iter().any(|&n| n != 0.0) {
+        return Err(field(
+            "grid.noise",
+            "live runs take their durations from the clock: a grid with `live` in its modes \
+             has noise 0 only"
+                .into(),
+        ));
+    }
     let positive = [
         ("grid.gpu_memory_blocks", &grid.gpu_memory_blocks),
         ("grid.main_memory_blocks", &grid.main_memory_blocks),

@@ -115,6 +115,10 @@ impl BlockStore {
     /// (on Linux, where that can be asked), so runs that share a store do not break each other's
     /// writes; two writers of one block rename whole, equal files.
     pub fn open(root: &Path, set: &BlockSet) -> Result<(Self, StoreReport), SceneError> {
+        // One opening at a time in this process: its own temporaries are then stale.
+        let _one = OPENING
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let digests: Vec<Digest16> = set.blocks.iter().map(block_digest).collect();
         let bytes: Vec<u64> = set.blocks.iter().map(file_len).collect();
         let dir = root.join(format!("set-{}", hex(&set_digest(&bytes, &digests))));
@@ -469,9 +473,12 @@ fn remove_temporaries(dir: &Path) -> Result<usize, SceneError> {
     Ok(removed)
 }
 
+/// Held while a store opens: threads of one process share its pid in temporaries' names.
+static OPENING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
 /// Whether the process that names a temporary (`b3.blk.<pid>.tmp`) still runs, and so may be
-/// writing it: another live run on the same store. This process is not writing while it opens
-/// the store, so its own temporaries are stale.
+/// writing it: another live run on the same store. No thread of this process writes while one
+/// opens a store ([`OPENING`]), so its own temporaries are stale.
 fn writer_alive(name: &std::ffi::OsStr) -> bool {
     let pid = name.to_str().and_then(|n| {
         n.strip_suffix(TEMPORARY_SUFFIX)?

@@ -43,9 +43,4 @@ impl SurfaceTable {
     pub fn get(&self, block: BlockId, triangle: u32) -> Surface {
         self.blocks[block.index()][triangle as usize]
     }
-
-    /// Returns the bytes the table holds.
-    pub fn byte_size(&self) -> u64 {
-        self.blocks.iter().map(|b| b.len()).sum::<usize>() as u64 * size_of::<Surface>() as u64
-    }
 }

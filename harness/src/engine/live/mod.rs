@@ -15,7 +15,13 @@
 //!   traces inside its job, so their hops take no time here.
 //!
 //! The policies cannot tell the modes apart: they see the same view, with `now` the wall
-//! clock since the frame began.
+//! clock since the frame began as of the last completion the engine took in; a move running
+//! past its modelled end is shown ending now, as a simulated run would show it.
+//!
+//! A job's duration runs from the engine instant that started it to the instant it handled its
+//! end, so it includes the engine's own delay around the job (taking in completions, the
+//! policy's call): `harness calibrate` folds that into the device's setup, which is how the
+//! simulator, whose engine costs nothing, accounts for it.
 
 mod threads;
 
@@ -49,17 +55,11 @@ pub struct LiveSetup<'a> {
 /// Runs one frame live. The platform must be this machine's shape: one disk, one main memory,
 /// at most one GPU device (the adapter), no network.
 pub fn run_live(setup: EngineSetup, live: LiveSetup) -> Result<EngineRun, HarnessError> {
-    check_platform(setup.platform, live.gpu.is_some())?;
-    if setup.noise != 0.0 {
+    check_live(setup.platform, setup.noise, setup.record_spans)?;
+    if live.gpu.is_none() && gpu_devices(setup.platform) > 0 {
         return Err(argument(
-            "noise",
-            "live runs take their durations from the clock",
-        ));
-    }
-    if setup.record_spans {
-        return Err(argument(
-            "trace",
-            "timelines are drawn from simulated runs (live spans are not recorded)",
+            "platform",
+            "it has a GPU device and no wgpu adapter was opened",
         ));
     }
     std::thread::scope(|scope| {
@@ -78,37 +78,57 @@ fn argument(name: &str, message: &str) -> HarnessError {
     }
 }
 
-/// Refuses platforms this machine cannot be: several nodes or main memories, several GPUs, or
-/// a GPU without an adapter.
-fn check_platform(platform: &PlatformInstance, adapter: bool) -> Result<(), HarnessError> {
+/// Refuses, before anything is written or opened, what a live run cannot be: a platform of
+/// several nodes or main memories or GPUs (this machine has one adapter), noise on durations
+/// (the clock gives them), or a trace.
+pub fn check_live(
+    platform: &PlatformInstance,
+    noise: f64,
+    record_spans: bool,
+) -> Result<(), HarnessError> {
     let dcg = &platform.dcg;
     let count = |kind| dcg.memories.iter().filter(|m| m.kind == kind).count();
-    let gpus = dcg
-        .devices
-        .iter()
-        .filter(|d| d.kind == DeviceKind::Gpu)
-        .count();
     let refuse = |why: String| {
-        Err(HarnessError::Argument {
-            name: "platform".into(),
-            message: format!(
+        Err(argument(
+            "platform",
+            &format!(
                 "{} cannot run live on this machine: {why}",
                 platform.platform
             ),
-        })
+        ))
     };
     if count(MemoryKind::Disk) != 1 || count(MemoryKind::Main) != 1 {
         return refuse("live mode runs on one node (one disk, one main memory)".into());
     }
+    let gpus = gpu_devices(platform);
     if gpus > 1 {
         return refuse(format!(
             "{gpus} GPU devices, and this machine has one adapter"
         ));
     }
-    if gpus == 1 && !adapter {
-        return refuse("it has a GPU device and no wgpu adapter was opened".into());
+    if noise != 0.0 {
+        return Err(argument(
+            "noise",
+            "live runs take their durations from the clock",
+        ));
+    }
+    if record_spans {
+        return Err(argument(
+            "trace",
+            "timelines are drawn from simulated runs (live spans are not recorded)",
+        ));
     }
     Ok(())
+}
+
+/// Returns the platform's GPU devices.
+pub fn gpu_devices(platform: &PlatformInstance) -> usize {
+    platform
+        .dcg
+        .devices
+        .iter()
+        .filter(|d| d.kind == DeviceKind::Gpu)
+        .count()
 }
 
 /// The live machinery of a run: the device and medium threads, the completion channel, the
@@ -120,6 +140,8 @@ pub(super) struct Live<'a> {
     done: Receiver<Completion>,
     /// Tasks sent and not yet completed.
     in_flight: usize,
+    /// The block each medium moves now, and where to.
+    moving: Vec<Option<(MemoryId, BlockId)>>,
     gpu: Option<&'a WgpuKernel>,
     main: MemoryId,
     main_budget: u64,
@@ -184,6 +206,7 @@ impl<'a> Live<'a> {
             moves,
             done,
             in_flight: 0,
+            moving: vec![None; dcg.media as usize],
             gpu: live.gpu,
             main: main.id,
             main_budget: main.capacity,
@@ -285,7 +308,20 @@ impl Engine<'_> {
     ) -> Result<(), HarnessError> {
         let dcg = &self.platform.dcg;
         let c = dcg.channel(channel);
+        let busy_before = match event {
+            Event::TransferHop { device, .. } => {
+                let d = device.0 as usize;
+                Some((d, self.busy_so_far(d)))
+            }
+            _ => None,
+        };
+        let upload = dcg.memory(c.to).kind == MemoryKind::Gpu;
+        if upload {
+            // The upload reads the cached copy until it is done: it may not be evicted.
+            self.residency.pin(c.from, block);
+        }
         let live = self.live.as_mut().expect("live mode");
+        live.moving[c.medium.0 as usize] = Some((c.to, block));
         let uid = live.blocks[block.0 as usize].uid;
         let work = match dcg.memory(c.to).kind {
             // A copy back from the adapter is read from the block's file instead: the adapter
@@ -308,6 +344,7 @@ impl Engine<'_> {
                 work,
                 event,
                 started: Instant::now(),
+                busy_before,
             })
             .map_err(|_| HarnessError::Engine("live: a medium's thread is gone".into()))?;
         live.in_flight += 1;
@@ -329,7 +366,30 @@ impl Engine<'_> {
         for completion in completions {
             self.arrive(completion)?;
         }
+        self.hold_overdue_moves();
         Ok(())
+    }
+
+    /// Moves still out past their modelled end are shown ending now, not in the past, as a
+    /// simulated run would never show them: the medium busy, the block on its way.
+    fn hold_overdue_moves(&mut self) {
+        let live = self.live.as_ref().expect("live mode");
+        for (m, moving) in live.moving.iter().enumerate() {
+            if let Some((to, block)) = *moving {
+                self.media_busy_until[m] = self.media_busy_until[m].max(self.now);
+                self.residency.postpone(to, block, self.now);
+            }
+        }
+    }
+
+    /// Returns the seconds device `d` has spent running jobs so far, the running one's
+    /// share included.
+    fn busy_so_far(&self, d: usize) -> f64 {
+        let rt = &self.devices[d];
+        rt.busy_s
+            + rt.running
+                .as_ref()
+                .map_or(0.0, |r| (self.now - r.start).secs())
     }
 
     /// Applies one completion: a job's output, or a block landed (cached, or on the adapter).
@@ -350,12 +410,17 @@ impl Engine<'_> {
                 loaded,
                 event,
                 started,
+                busy_before,
             } => {
                 let loaded = loaded?;
                 let dcg = &self.platform.dcg;
                 let c = dcg.channel(channel);
                 self.media_busy_until[c.medium.0 as usize] = self.now;
                 self.media_moving[c.medium.0 as usize] = false;
+                if dcg.memory(c.to).kind == MemoryKind::Gpu {
+                    self.residency.unpin(c.from, block);
+                }
+                self.live.as_mut().expect("live mode").moving[c.medium.0 as usize] = None;
                 if let Some(gpu) = dcg.blocking_device(channel) {
                     self.devices[gpu.0 as usize].copy_busy_until = self.now;
                 }
@@ -365,12 +430,10 @@ impl Engine<'_> {
                     bytes: self.residency.block_bytes(block),
                     seconds,
                 });
-                if let Event::TransferHop { device, .. } = event {
+                if let Some((d, before)) = busy_before {
+                    // The part of the hop during which the device that needs it computed.
                     self.job_transfer_s += seconds;
-                    if let Some(running) = &self.devices[device.0 as usize].running {
-                        let overlap = (self.now - running.start).secs().min(seconds);
-                        self.hidden_transfer_s += overlap;
-                    }
+                    self.hidden_transfer_s += (self.busy_so_far(d) - before).clamp(0.0, seconds);
                 }
                 let live = self.live.as_mut().expect("live mode");
                 match loaded {

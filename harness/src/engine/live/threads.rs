@@ -58,6 +58,8 @@ pub(super) struct MoveTask {
     pub event: Event,
     /// When the engine handed it over (the medium is free then: the engine waits for it).
     pub started: Instant,
+    /// For a job's hop: the device, and the seconds it had spent running jobs at hand-over.
+    pub busy_before: Option<(usize, f64)>,
 }
 
 /// What a thread reports.
@@ -81,6 +83,8 @@ pub(super) enum Completion {
         event: Event,
         /// When it was handed over.
         started: Instant,
+        /// The task's [`MoveTask::busy_before`].
+        busy_before: Option<(usize, f64)>,
     },
 }
 
@@ -96,12 +100,29 @@ pub(super) fn device(
     // The loop runs on the pool's one thread, so a job's parallel steps need no hand-over.
     pool.install(|| {
         for task in tasks {
-            let output = run_job(&ctx, gpu, &task);
+            let output = caught("a job", || run_job(&ctx, gpu, &task));
+            // The block goes before the engine hears of the end: it may evict it then.
+            drop(task);
             if done.send(Completion::Job { device: id, output }).is_err() {
                 return;
             }
         }
     });
+}
+
+/// Runs `f`, turning a panic into an error: a thread that died would leave the engine waiting
+/// for its completion forever.
+fn caught<T>(what: &str, f: impl FnOnce() -> Result<T, HarnessError>) -> Result<T, HarnessError> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).unwrap_or_else(|panic| {
+        let message = panic
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_owned())
+            .or_else(|| panic.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "no message".into());
+        Err(HarnessError::Engine(format!(
+            "live: {what} panicked: {message}"
+        )))
+    })
 }
 
 fn run_job(
@@ -137,7 +158,7 @@ pub(super) fn medium(
     done: Sender<Completion>,
 ) {
     for task in tasks {
-        let loaded = match task.work {
+        let loaded = caught("a block's move", || match task.work {
             Move::Read { uid } => store
                 .read(scenes::BlockId(task.block.0), uid)
                 .map(Some)
@@ -148,13 +169,14 @@ pub(super) fn medium(
                     "live: an upload with no adapter".into(),
                 )),
             },
-        };
+        });
         let completion = Completion::Moved {
             channel: task.channel,
             block: task.block,
             loaded,
             event: task.event,
             started: task.started,
+            busy_before: task.busy_before,
         };
         if done.send(completion).is_err() {
             return;
