@@ -189,9 +189,6 @@ struct Engine<'a> {
     next_chunk: u64,
     devices: Vec<DeviceRuntime>,
     media_busy_until: Vec<SimTime>,
-    /// Live runs: whether a medium's thread is moving a block now (its end is not known, so
-    /// `media_busy_until` holds the model's estimate, as the policies see it).
-    media_moving: Vec<bool>,
     client_film: Film,
     films: Vec<(DeviceId, FilmTransfer)>,
     compose_started: Option<SimTime>,
@@ -261,7 +258,6 @@ impl<'a> Engine<'a> {
                 })
                 .collect(),
             media_busy_until: vec![SimTime::ZERO; dcg.media as usize],
-            media_moving: vec![false; dcg.media as usize],
             client_film: Film::new(settings.width, settings.height),
             films: Vec::new(),
             compose_started: None,
@@ -845,7 +841,9 @@ impl<'a> Engine<'a> {
     fn channel_ready(&self, channel: schedulers::ChannelId) -> bool {
         let dcg = &self.platform.dcg;
         let medium = dcg.channel(channel).medium.0 as usize;
-        if self.media_busy_until[medium] > self.now || self.media_moving[medium] {
+        // Live, a medium whose move is out is busy whatever the model's end says.
+        let moving = self.live.as_ref().is_some_and(|l| l.is_moving(medium));
+        if self.media_busy_until[medium] > self.now || moving {
             return false;
         }
         match dcg.blocking_device(channel) {
@@ -879,7 +877,6 @@ impl<'a> Engine<'a> {
             (None, _) => (modelled, modelled),
             (Some(_), Cargo::Block(block)) => {
                 self.dispatch_move(channel, block, event)?;
-                self.media_moving[medium] = true;
                 (modelled, SimTime::NEVER)
             }
             (Some(_), Cargo::Rays) => (self.now, self.now),
@@ -1369,10 +1366,7 @@ impl<'a> Engine<'a> {
             tracks: self.tracks,
             spans: self.spans,
             transfer_samples: std::mem::take(&mut self.transfer_samples),
-            measured_peak: self.live.as_ref().map(|live| {
-                let (main, gpu) = live.measured_peaks();
-                MeasuredPeak { main, gpu }
-            }),
+            measured_peak: self.live.as_ref().map(live::Live::measured_peak),
         })
     }
 }

@@ -205,7 +205,7 @@ impl Engine<'_> {
     pub(super) fn note_evicted(&mut self, memory: MemoryId, evicted: &[BlockId]) {
         self.evictions += evicted.len() as u64;
         if let Some(live) = &mut self.live {
-            live.evicted(memory, evicted, self.platform.dcg.memory(memory).kind);
+            live.evicted(evicted, self.platform.dcg.memory(memory).kind);
         }
         for &block in evicted {
             self.prefetches.evicted(memory, block);

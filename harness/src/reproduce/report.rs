@@ -8,6 +8,7 @@ use std::collections::BTreeMap;
 
 use super::Finished;
 use super::machine::Machine;
+use crate::mode::Mode;
 use crate::sweep::fit::{Fit, fit};
 use crate::sweep::plots::mean_and_interval;
 use crate::sweep::record::RunRecord;
@@ -577,20 +578,17 @@ fn sim_vs_live(md: &mut String, rows: &[&RunRecord], all: &[RunRecord]) {
     for composition in distinct(rows, "composition") {
         let mut pairs = Vec::new();
         for policy in distinct(rows, "scheduler") {
-            let of = |mode: &str, column: &str| {
+            let of = |mode: Mode, column: &str| {
                 mean(
                     rows,
-                    |r| {
-                        r.composition == composition
-                            && r.scheduler == policy
-                            && r.mode.label() == mode
-                    },
+                    |r| r.composition == composition && r.scheduler == policy && r.mode == mode,
                     column,
                 )
             };
-            let (Some(sim), Some(live)) =
-                (of("simulate", "frame_time_s"), of("live", "frame_time_s"))
-            else {
+            let (Some(sim), Some(live)) = (
+                of(Mode::Simulate, "frame_time_s"),
+                of(Mode::Live, "frame_time_s"),
+            ) else {
                 continue;
             };
             let error = (sim - live).abs() / live;
@@ -601,10 +599,10 @@ fn sim_vs_live(md: &mut String, rows: &[&RunRecord], all: &[RunRecord]) {
                 md,
                 "| {composition} | {policy} | {sim:.3} | {live:.3} | {:.1}% | {} / {} | {} / {} |",
                 error * 100.0,
-                count("simulate", "jobs"),
-                count("live", "jobs"),
-                count("simulate", "evictions"),
-                count("live", "evictions"),
+                count(Mode::Simulate, "jobs"),
+                count(Mode::Live, "jobs"),
+                count(Mode::Simulate, "evictions"),
+                count(Mode::Live, "evictions"),
             );
         }
         orders.push((composition, pairs));
@@ -646,11 +644,11 @@ fn sim_vs_live(md: &mut String, rows: &[&RunRecord], all: &[RunRecord]) {
             }
         );
     }
-    let live: Vec<&&RunRecord> = rows.iter().filter(|r| r.mode.label() == "live").collect();
+    let live: Vec<&&RunRecord> = rows.iter().filter(|r| r.mode == Mode::Live).collect();
     // A live run whose cache or adapter went over its budget fails, naming the budget.
     let over = all
         .iter()
-        .filter(|r| r.mode.label() == "live" && r.status.contains("budget"))
+        .filter(|r| r.mode == Mode::Live && r.status.contains("budget"))
         .count();
     let kept = over == 0
         && live.iter().all(|r| {

@@ -37,7 +37,7 @@ use schedulers::platform::PlatformInstance;
 use schedulers::{BlockId, ChannelId, JobKind, MemoryId, SimTime};
 
 use super::events::Event;
-use super::{Engine, EngineRun, EngineSetup, TransferSample};
+use super::{Engine, EngineRun, EngineSetup, MeasuredPeak, TransferSample};
 use crate::error::HarnessError;
 use crate::tracer::jobs::{JobContext, Segments};
 use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
@@ -143,7 +143,6 @@ pub(super) struct Live<'a> {
     /// The block each medium moves now, and where to.
     moving: Vec<Option<(MemoryId, BlockId)>>,
     gpu: Option<&'a WgpuKernel>,
-    main: MemoryId,
     main_budget: u64,
     /// Blocks in main memory, read from their files, by block id.
     cache: Vec<Option<Arc<SceneBlock>>>,
@@ -208,7 +207,6 @@ impl<'a> Live<'a> {
             in_flight: 0,
             moving: vec![None; dcg.media as usize],
             gpu: live.gpu,
-            main: main.id,
             main_budget: main.capacity,
             cache: vec![None; setup.ctx.blocks.blocks.len()],
             cache_bytes: 0,
@@ -230,11 +228,10 @@ impl<'a> Live<'a> {
     }
 
     /// Drops evicted blocks from the cache, or their buffers from the adapter.
-    pub(super) fn evicted(&mut self, memory: MemoryId, blocks: &[BlockId], kind: MemoryKind) {
+    pub(super) fn evicted(&mut self, blocks: &[BlockId], kind: MemoryKind) {
         for &b in blocks {
             match kind {
                 MemoryKind::Main => {
-                    debug_assert_eq!(memory, self.main, "one main memory");
                     if let Some(block) = self.cache[b.0 as usize].take() {
                         self.cache_bytes -= block.byte_size();
                     }
@@ -249,9 +246,18 @@ impl<'a> Live<'a> {
         }
     }
 
-    /// Returns what the cache and the adapter held at most: (memory, bytes).
-    pub(super) fn measured_peaks(&self) -> (u64, u64) {
-        (self.peak_cache_bytes, self.peak_gpu_bytes)
+    /// Returns what the cache and the adapter held at most.
+    pub(super) fn measured_peak(&self) -> MeasuredPeak {
+        MeasuredPeak {
+            main: self.peak_cache_bytes,
+            gpu: self.peak_gpu_bytes,
+        }
+    }
+
+    /// Returns whether medium `m`'s thread is moving a block now (its end is not known, so the
+    /// engine's `media_busy_until` holds the model's estimate, as the policies see it).
+    pub(super) fn is_moving(&self, m: usize) -> bool {
+        self.moving[m].is_some()
     }
 }
 
@@ -315,11 +321,6 @@ impl Engine<'_> {
             }
             _ => None,
         };
-        let upload = dcg.memory(c.to).kind == MemoryKind::Gpu;
-        if upload {
-            // The upload reads the cached copy until it is done: it may not be evicted.
-            self.residency.pin(c.from, block);
-        }
         let live = self.live.as_mut().expect("live mode");
         live.moving[c.medium.0 as usize] = Some((c.to, block));
         let uid = live.blocks[block.0 as usize].uid;
@@ -328,12 +329,15 @@ impl Engine<'_> {
             // holds the geometry, not the shading data the file carries too.
             MemoryKind::Main => threads::Move::Read { uid },
             MemoryKind::Gpu => {
-                threads::Move::Upload(live.cache[block.0 as usize].clone().ok_or_else(|| {
+                let cached = live.cache[block.0 as usize].clone().ok_or_else(|| {
                     HarnessError::Engine(format!(
                         "live: block {} leaves main memory for the GPU but is not cached",
                         block.0
                     ))
-                })?)
+                })?;
+                // The upload reads the cached copy until it is done: it may not be evicted.
+                self.residency.pin(c.from, block);
+                threads::Move::Upload(cached)
             }
             MemoryKind::Disk => unreachable!("blocks are never written back to disk"),
         };
@@ -416,7 +420,6 @@ impl Engine<'_> {
                 let dcg = &self.platform.dcg;
                 let c = dcg.channel(channel);
                 self.media_busy_until[c.medium.0 as usize] = self.now;
-                self.media_moving[c.medium.0 as usize] = false;
                 if dcg.memory(c.to).kind == MemoryKind::Gpu {
                     self.residency.unpin(c.from, block);
                 }
