@@ -148,6 +148,8 @@ pub struct Dcg {
     pub client: MemoryId,
     /// Channels leaving each memory.
     outgoing: Vec<Vec<ChannelId>>,
+    /// Per channel, the device whose compute timeline its transfers occupy.
+    blocking: Vec<Option<DeviceId>>,
 }
 
 impl Dcg {
@@ -163,6 +165,15 @@ impl Dcg {
             outgoing[c.from.0 as usize].push(c.id);
         }
         let media = channels.iter().map(|c| c.medium.0 + 1).max().unwrap_or(0);
+        let blocking = channels
+            .iter()
+            .map(|c| {
+                devices
+                    .iter()
+                    .find(|d| !d.overlaps_copies && (d.memory == c.from || d.memory == c.to))
+                    .map(|d| d.id)
+            })
+            .collect();
         Self {
             devices,
             memories,
@@ -170,6 +181,7 @@ impl Dcg {
             media,
             client,
             outgoing,
+            blocking,
         }
     }
 
@@ -204,10 +216,6 @@ impl Dcg {
     /// Returns the device whose compute timeline a transfer on `channel` also occupies: the GPU
     /// at either end that cannot overlap copies with kernels.
     pub fn blocking_device(&self, channel: ChannelId) -> Option<DeviceId> {
-        let c = self.channel(channel);
-        self.devices
-            .iter()
-            .find(|d| !d.overlaps_copies && (d.memory == c.from || d.memory == c.to))
-            .map(|d| d.id)
+        self.blocking[channel.0 as usize]
     }
 }

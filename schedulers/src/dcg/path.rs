@@ -44,24 +44,28 @@ impl Dcg {
         target: MemoryId,
         relax: impl Fn(ChannelId, K) -> K,
     ) -> Option<(Path, K)> {
-        self.earliest_path_within(sources, target, None, relax)
+        self.earliest_path_within(sources, target, None, relax, |_, _| true)
     }
 
     /// [`Dcg::earliest_path`], giving up (`None`) as soon as every key left exceeds `limit`:
-    /// the target cannot be reached by then.
+    /// the target cannot be reached by then. `hopeful(m, k)` may say that a datum on memory
+    /// `m` at key `k` cannot reach the target by `limit` at all (a lower bound on the rest of
+    /// its way says so); such memories are not searched from. A true bound changes nothing
+    /// but the cost: the path of a datum that makes the limit never passes through them.
     pub fn earliest_path_within<K: Ord + Copy>(
         &self,
         sources: &[(MemoryId, K)],
         target: MemoryId,
         limit: Option<K>,
         relax: impl Fn(ChannelId, K) -> K,
+        hopeful: impl Fn(MemoryId, K) -> bool,
     ) -> Option<(Path, K)> {
         let n = self.memories.len();
         let mut best: Vec<Option<K>> = vec![None; n];
         let mut previous: Vec<Option<ChannelId>> = vec![None; n];
         let mut heap = BinaryHeap::new();
         for &(s, k) in sources {
-            if best[s.0 as usize].is_none_or(|b| k < b) {
+            if best[s.0 as usize].is_none_or(|b| k < b) && hopeful(s, k) {
                 best[s.0 as usize] = Some(k);
                 heap.push(Reverse((k, s.0)));
             }
@@ -86,7 +90,8 @@ impl Dcg {
             for &c in self.outgoing(MemoryId(m)) {
                 let next = self.channel(c).to.0 as usize;
                 let arrival = relax(c, k);
-                if best[next].is_none_or(|b| arrival < b) {
+                if best[next].is_none_or(|b| arrival < b) && hopeful(MemoryId(next as u32), arrival)
+                {
                     best[next] = Some(arrival);
                     previous[next] = Some(c);
                     heap.push(Reverse((arrival, next as u32)));

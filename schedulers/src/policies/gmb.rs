@@ -27,6 +27,7 @@
 //! [`Prediction`].
 
 use std::collections::BTreeMap;
+use std::collections::btree_map::Entry;
 
 use crate::DeviceId;
 use crate::dcg::{ChannelId, MemoryId};
@@ -164,8 +165,8 @@ pub(crate) struct Planner<'v> {
     loads: BTreeMap<(MemoryId, BlockId), (SimTime, Vec<ChannelId>)>,
     /// Per memory, the least latency and the most bandwidth of the channels into it.
     inbound: Vec<(f64, f64)>,
-    /// Loads of each block on the timelines.
-    loads_of: Vec<u32>,
+    /// When each block is, or will be, on each memory.
+    arrivals: Arrivals,
     /// Static bounds on transfer times to each device's memory.
     reach: Reach,
     jobs: Vec<Vec<Assignment>>,
@@ -175,11 +176,11 @@ pub(crate) struct Planner<'v> {
 impl<'v> Planner<'v> {
     /// Starts the timelines where the engine's work is believed to end, with the horizon
     /// [`HORIZON_JOBS`] mean jobs ahead.
-    pub fn new(
-        view: &'v SchedulerView<'v>,
-        candidates: &[Candidate<'v>],
-        mut reach: Reach,
-    ) -> Self {
+    pub fn new(view: &'v SchedulerView<'v>, candidates: &[Candidate<'v>], tables: Tables) -> Self {
+        let Tables {
+            mut reach,
+            mut arrivals,
+        } = tables;
         let dcg = view.dcg;
         let devices = dcg.devices.len();
         let mut total = 0.0;
@@ -197,9 +198,10 @@ impl<'v> Planner<'v> {
         for device in &dcg.devices {
             reach.prepare(dcg, device.memory);
         }
-        Self {
+        arrivals.start(dcg.memories.len(), view.residency.blocks());
+        let mut planner = Self {
             view,
-            loads_of: vec![0; view.residency.blocks()],
+            arrivals,
             reach,
             horizon: view.now.after(HORIZON_JOBS * mean),
             device_end: view
@@ -216,7 +218,9 @@ impl<'v> Planner<'v> {
             inbound,
             jobs: vec![Vec::new(); devices],
             prefetch: vec![Vec::new(); devices],
-        }
+        };
+        planner.consider(candidates);
+        planner
     }
 
     /// Returns the device whose timeline ends first, if it ends before the horizon.
@@ -253,17 +257,13 @@ impl<'v> Planner<'v> {
     /// Returns when the block is on `memory` already or by a load in flight or on the
     /// timelines, if it is.
     fn block_there(&self, memory: MemoryId, block: BlockId) -> Option<SimTime> {
-        let residency = self.view.residency;
-        if residency.holds(memory, block) {
-            return Some(self.view.now);
-        }
-        let planned = (self.loads_of[block.0 as usize] > 0)
-            .then(|| self.loads.get(&(memory, block)).map(|&(t, _)| t))
-            .flatten();
-        match (residency.arriving(memory, block), planned) {
-            (Some(a), Some(p)) => Some(a.max(self.view.now).min(p)),
-            (Some(a), None) => Some(a.max(self.view.now)),
-            (None, p) => p,
+        self.arrivals.at(self.view, memory, block)
+    }
+
+    /// Fills the arrival table's rows of the candidates' blocks, which the search reads.
+    pub fn consider(&mut self, candidates: &[Candidate<'v>]) {
+        for c in candidates {
+            self.arrivals.fill(self.view, c.block);
         }
     }
 
@@ -271,31 +271,30 @@ impl<'v> Planner<'v> {
     /// it or will (the super source's edges), over the channels' timelines; `None` when it
     /// cannot be there by `limit`.
     fn find_path(&self, target: MemoryId, block: BlockId, limit: SimTime) -> Option<BlockFetch> {
-        let dcg = self.view.dcg;
-        let mut sources: Vec<(MemoryId, SimTime)> = self
-            .view
-            .residency
-            .holders(block)
-            .into_iter()
-            .map(|m| (m, self.view.now))
-            .collect();
-        for memory in &dcg.memories {
-            if !self.view.residency.holds(memory.id, block)
-                && let Some(t) = self.block_there(memory.id, block)
-            {
-                sources.push((memory.id, t));
-            }
+        if let Some(there) = self.block_there(target, block) {
+            // No route brings it earlier than the copy there or on its way (each hop into
+            // the target lands no earlier than that copy), so the search would end at its
+            // own start.
+            return (there <= limit).then(|| (Vec::new(), target, there));
         }
+        let dcg = self.view.dcg;
+        let sources = self.arrivals.sources(block);
         let bytes = self.view.residency.block_bytes(block);
         // A memory the block is already on its way to gets it no earlier by another route:
         // the engine waits for the copy in flight.
         // Every device reaches a disk, and disks hold every block: with no limit there is
         // always a path.
-        let (path, arrival) = dcg.earliest_path_within(&sources, target, Some(limit), |c, t| {
-            let landed = self.hop(c, t, bytes);
-            self.block_there(dcg.channel(c).to, block)
-                .map_or(landed, |there| landed.max(there))
-        })?;
+        let (path, arrival) = dcg.earliest_path_within(
+            sources,
+            target,
+            Some(limit),
+            |c, t| {
+                let landed = self.hop(c, t, bytes);
+                self.block_there(dcg.channel(c).to, block)
+                    .map_or(landed, |there| landed.max(there))
+            },
+            |m, t| self.within(m, t, target, bytes, limit),
+        )?;
         let source = path.first().map_or(target, |&c| dcg.channel(c).from);
         Some((path, source, arrival))
     }
@@ -321,11 +320,26 @@ impl<'v> Planner<'v> {
         bytes: u64,
         limit: SimTime,
     ) -> Option<(Vec<ChannelId>, SimTime)> {
-        self.view
-            .dcg
-            .earliest_path_within(&[(from, t)], target, Some(limit), |c, at| {
-                self.hop(c, at, bytes)
-            })
+        self.view.dcg.earliest_path_within(
+            &[(from, t)],
+            target,
+            Some(limit),
+            |c, at| self.hop(c, at, bytes),
+            |m, at| self.within(m, at, target, bytes, limit),
+        )
+    }
+
+    /// Returns false when `bytes` on `from` at `t` cannot be on `target` by `limit`, by
+    /// [`Planner::static_bound`].
+    fn within(
+        &self,
+        from: MemoryId,
+        t: SimTime,
+        target: MemoryId,
+        bytes: u64,
+        limit: SimTime,
+    ) -> bool {
+        limit == SimTime::NEVER || self.static_bound(from, t, target, bytes) <= limit
     }
 
     /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`:
@@ -345,14 +359,10 @@ impl<'v> Planner<'v> {
         let bytes = self.view.residency.block_bytes(c.block);
         let block = self.block_there(target, c.block).unwrap_or_else(|| {
             let reach = self
-                .view
-                .dcg
-                .memories
+                .arrivals
+                .sources(c.block)
                 .iter()
-                .filter_map(|m| {
-                    self.block_there(m.id, c.block)
-                        .map(|t| self.static_bound(m.id, t, target, bytes))
-                })
+                .map(|&(m, t)| self.static_bound(m, t, target, bytes))
                 .min()
                 .unwrap_or(SimTime::NEVER);
             reach.max(self.inbound_bound(target, self.view.now, bytes))
@@ -520,8 +530,10 @@ impl<'v> Planner<'v> {
             t = self.occupy(hop, t, bytes);
             path.push(hop);
             let to = self.view.dcg.channel(hop).to;
-            self.loads.entry((to, block)).or_insert((t, path.clone()));
-            self.loads_of[block.0 as usize] += 1;
+            if let Entry::Vacant(slot) = self.loads.entry((to, block)) {
+                slot.insert((t, path.clone()));
+                self.arrivals.plan(self.view, to, block, t);
+            }
         }
         let transfer = (!self.view.holds_or_awaits(target, block)).then_some(TransferPlan {
             datum: Datum::Block(block),
@@ -542,8 +554,8 @@ impl<'v> Planner<'v> {
         end
     }
 
-    /// Returns every device's new plan, and the reach table for the next call.
-    pub fn into_plans(self) -> (Vec<DevicePlan>, Reach) {
+    /// Returns every device's new plan, and the tables for the next call.
+    pub fn into_plans(self) -> (Vec<DevicePlan>, Tables) {
         let plans = self
             .jobs
             .into_iter()
@@ -555,7 +567,13 @@ impl<'v> Planner<'v> {
                 prefetch,
             })
             .collect();
-        (plans, self.reach)
+        (
+            plans,
+            Tables {
+                reach: self.reach,
+                arrivals: self.arrivals,
+            },
+        )
     }
 }
 
@@ -577,15 +595,15 @@ pub(crate) fn waiting<'v>(view: &'v SchedulerView<'v>) -> Vec<Candidate<'v>> {
         .collect()
 }
 
-/// Schedule (Algorithm 1) over `candidates`, with `prediction`'s extra candidates; `reach`
-/// is kept from call to call (the graph does not change).
+/// Schedule (Algorithm 1) over `candidates`, with `prediction`'s extra candidates; `tables`
+/// are kept from call to call (the graph does not change, and the room is reused).
 pub(crate) fn schedule<'v>(
     view: &'v SchedulerView<'v>,
     mut candidates: Vec<Candidate<'v>>,
     prediction: &mut impl Prediction<'v>,
-    reach: &mut Reach,
+    tables: &mut Tables,
 ) -> Vec<DevicePlan> {
-    let mut planner = Planner::new(view, &candidates, std::mem::take(reach));
+    let mut planner = Planner::new(view, &candidates, std::mem::take(tables));
     while !candidates.is_empty() {
         let Some(device) = planner.next_device() else {
             break;
@@ -597,10 +615,12 @@ pub(crate) fn schedule<'v>(
         prediction.chose(device, &candidates[choice.index], &tied);
         let chosen = candidates.remove(choice.index);
         let placed = planner.place(device, &chosen, choice.fetch);
-        candidates.extend(prediction.placed(&chosen, device, placed));
+        let predicted = prediction.placed(&chosen, device, placed);
+        planner.consider(&predicted);
+        candidates.extend(predicted);
     }
-    let (plans, table) = planner.into_plans();
-    *reach = table;
+    let (plans, kept) = planner.into_plans();
+    *tables = kept;
     plans
 }
 
@@ -609,39 +629,141 @@ pub(crate) fn schedule<'v>(
 /// search uses them to skip jobs whose data cannot arrive in time.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Reach {
-    to: BTreeMap<MemoryId, (Vec<f64>, Vec<f64>)>,
+    /// By target memory id: per source memory, (latency, seconds per byte).
+    to: Vec<Option<Vec<(f64, f64)>>>,
 }
 
 impl Reach {
     /// Computes the bounds to `target` if they are not there yet.
     fn prepare(&mut self, dcg: &crate::Dcg, target: MemoryId) {
-        self.to.entry(target).or_insert_with(|| {
-            (
-                dcg.costs_to(target, |c| dcg.channel(c).latency),
-                dcg.costs_to(target, |c| 1.0 / dcg.channel(c).bandwidth),
-            )
+        let t = target.0 as usize;
+        if self.to.len() <= t {
+            self.to.resize(t + 1, None);
+        }
+        self.to[t].get_or_insert_with(|| {
+            let latency = dcg.costs_to(target, |c| dcg.channel(c).latency);
+            let per_byte = dcg.costs_to(target, |c| 1.0 / dcg.channel(c).bandwidth);
+            latency.into_iter().zip(per_byte).collect()
         });
     }
 
     /// Returns (latency, seconds per byte) from `from` to `target` (prepared).
     fn to(&self, target: MemoryId, from: MemoryId) -> (f64, f64) {
-        let (latency, per_byte) = &self.to[&target];
-        (latency[from.0 as usize], per_byte[from.0 as usize])
+        self.to[target.0 as usize].as_ref().expect("prepared")[from.0 as usize]
+    }
+}
+
+/// What Schedule keeps from one call to the next: the reach table (the graph does not change)
+/// and the room of the arrival table.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Tables {
+    reach: Reach,
+    arrivals: Arrivals,
+}
+
+/// When each block is, or will be, on each memory, within one call of Schedule: now where
+/// the residency holds it, the arrival of a load in flight, or the first load Schedule put on
+/// the timelines (whichever is earlier). A block's row is filled from the residency the first
+/// time the call asks for it, and follows the loads planned after that.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Arrivals {
+    memories: usize,
+    /// The call the rows are for; a row filled in an earlier call is stale.
+    call: u64,
+    /// Per block, the call its row was last filled in.
+    filled: Vec<u64>,
+    /// Per block, then memory: when the block is there.
+    at: Vec<Option<SimTime>>,
+    /// Per block: the memories it is on or will be, with when, in the order they were found.
+    sources: Vec<Vec<(MemoryId, SimTime)>>,
+}
+
+impl Arrivals {
+    /// Starts a call of Schedule: every row is stale.
+    fn start(&mut self, memories: usize, blocks: usize) {
+        if self.memories != memories || self.filled.len() != blocks {
+            *self = Self {
+                memories,
+                filled: vec![0; blocks],
+                at: vec![None; memories * blocks],
+                sources: vec![Vec::new(); blocks],
+                call: 0,
+            };
+        }
+        self.call += 1;
+    }
+
+    /// Returns when the residency alone has the block on the memory.
+    fn resident_at(view: &SchedulerView, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+        if view.residency.holds(memory, block) {
+            return Some(view.now);
+        }
+        view.residency
+            .arriving(memory, block)
+            .map(|a| a.max(view.now))
+    }
+
+    /// Fills the block's row from the residency, if this call has not yet.
+    fn fill(&mut self, view: &SchedulerView, block: BlockId) {
+        let b = block.0 as usize;
+        if self.filled[b] == self.call {
+            return;
+        }
+        self.filled[b] = self.call;
+        let sources = &mut self.sources[b];
+        sources.clear();
+        for m in 0..self.memories {
+            let memory = MemoryId(m as u32);
+            let at = Self::resident_at(view, memory, block);
+            self.at[b * self.memories + m] = at;
+            sources.extend(at.map(|t| (memory, t)));
+        }
+    }
+
+    /// Returns when the block is on the memory, if it is or will be.
+    fn at(&self, view: &SchedulerView, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+        let b = block.0 as usize;
+        if self.filled[b] == self.call {
+            self.at[b * self.memories + memory.0 as usize]
+        } else {
+            // No load of it is planned yet: the residency says it all.
+            Self::resident_at(view, memory, block)
+        }
+    }
+
+    /// Returns the memories the block is on or will be, with when (the row must be filled).
+    fn sources(&self, block: BlockId) -> &[(MemoryId, SimTime)] {
+        debug_assert_eq!(self.filled[block.0 as usize], self.call, "row not filled");
+        &self.sources[block.0 as usize]
+    }
+
+    /// Records the first planned load of the block onto the memory, landing at `t`.
+    fn plan(&mut self, view: &SchedulerView, memory: MemoryId, block: BlockId, t: SimTime) {
+        self.fill(view, block);
+        let b = block.0 as usize;
+        let slot = &mut self.at[b * self.memories + memory.0 as usize];
+        let at = slot.map_or(t, |there| there.min(t));
+        *slot = Some(at);
+        let sources = &mut self.sources[b];
+        match sources.iter_mut().find(|(m, _)| *m == memory) {
+            Some(entry) => entry.1 = at,
+            None => sources.push((memory, at)),
+        }
     }
 }
 
 /// Seconds a static bound gives up, for the rounding of each hop to the nanosecond.
 const ROUNDING_ROOM_S: f64 = 1e-7;
 
-/// The gmb policy. Each call plans afresh; it keeps only the static reach table.
+/// The gmb policy. Each call plans afresh; it keeps only its [`Tables`].
 #[derive(Clone, Debug, Default)]
 pub struct Gmb {
-    reach: Reach,
+    tables: Tables,
 }
 
 impl Scheduler for Gmb {
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
-        schedule(view, waiting(view), &mut NoPrediction, &mut self.reach)
+        schedule(view, waiting(view), &mut NoPrediction, &mut self.tables)
     }
 }
 
@@ -658,6 +780,28 @@ mod tests {
     use crate::synthetic::{Fixture, mix};
 
     /// NextJob by the plain search: every candidate's data arrival, the best by [`better`].
+    /// A datum's arrival by the plain search: Dijkstra from every memory the datum is on (or
+    /// will be) over the timelines, with no shortcut, bound or limit.
+    fn plain_arrival(
+        planner: &Planner,
+        sources: &[(MemoryId, SimTime)],
+        target: MemoryId,
+        bytes: u64,
+        block: Option<BlockId>,
+    ) -> SimTime {
+        let dcg = planner.view.dcg;
+        let (_, arrival) = dcg
+            .earliest_path(sources, target, |c, t| {
+                let landed = planner.hop(c, t, bytes);
+                block
+                    .and_then(|b| planner.block_there(dcg.channel(c).to, b))
+                    .map_or(landed, |there| landed.max(there))
+            })
+            .expect("memories are connected");
+        arrival
+    }
+
+    /// NextJob by the plain search: every candidate's data arrival, the best by [`better`].
     fn plain_next_job(
         planner: &Planner,
         device: DeviceId,
@@ -668,10 +812,31 @@ mod tests {
             .iter()
             .enumerate()
             .map(|(i, c)| {
-                let fetch = planner
-                    .evaluate(c, target, &mut BTreeMap::new(), SimTime::NEVER)
-                    .expect("no limit");
-                (i, fetch.ready, planner.exec(device, c))
+                let sources: Vec<(MemoryId, SimTime)> = planner
+                    .view
+                    .dcg
+                    .memories
+                    .iter()
+                    .filter_map(|m| planner.block_there(m.id, c.block).map(|t| (m.id, t)))
+                    .collect();
+                let bytes = planner.view.residency.block_bytes(c.block);
+                let mut ready = c.ready.max(plain_arrival(
+                    planner,
+                    &sources,
+                    target,
+                    bytes,
+                    Some(c.block),
+                ));
+                for &(memory, bytes, from) in &c.rays_from {
+                    ready = ready.max(plain_arrival(
+                        planner,
+                        &[(memory, from)],
+                        target,
+                        bytes,
+                        None,
+                    ));
+                }
+                (i, ready, planner.exec(device, c))
             })
             .reduce(|a, b| {
                 if better((b.1, b.2, b.0), (a.1, a.2, a.0)) {
@@ -714,7 +879,7 @@ mod tests {
             }
             let view = fixture.view();
             let mut candidates = waiting(&view);
-            let mut planner = Planner::new(&view, &candidates, Reach::default());
+            let mut planner = Planner::new(&view, &candidates, Tables::default());
             let mut decisions = 0;
             while let Some(device) = planner.next_device() {
                 if candidates.is_empty() {

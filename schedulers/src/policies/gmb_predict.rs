@@ -71,8 +71,8 @@ pub struct GmbPredict {
     orderings: BTreeMap<Key, (f64, Vec<Side>)>,
     /// Predicted jobs that brought a block T-job.
     fetched: BTreeSet<Key>,
-    /// gmb's static reach table.
-    reach: gmb::Reach,
+    /// gmb's tables.
+    tables: gmb::Tables,
 }
 
 /// Prediction during one call of Schedule: the policy and the view its candidates borrow.
@@ -230,9 +230,9 @@ impl Scheduler for GmbPredict {
                 candidates.extend(calls.predicted_by(job, DeviceId(d as u32), state.running_until));
             }
         }
-        let mut reach = std::mem::take(&mut calls.policy.reach);
-        let plans = gmb::schedule(view, candidates, &mut calls, &mut reach);
-        self.reach = reach;
+        let mut tables = std::mem::take(&mut calls.policy.tables);
+        let plans = gmb::schedule(view, candidates, &mut calls, &mut tables);
+        self.tables = tables;
         plans
     }
 
