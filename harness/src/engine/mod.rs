@@ -23,7 +23,7 @@ pub mod trace;
 use std::collections::{BTreeMap, VecDeque};
 use std::time::Instant;
 
-use schedulers::dcg::{ChannelKind, MemoryKind};
+use schedulers::dcg::{ChannelKind, MediumId, MemoryKind};
 use schedulers::platform::PlatformInstance;
 use schedulers::scheduler::block_fetch_path;
 use schedulers::{
@@ -188,6 +188,8 @@ struct Engine<'a> {
     next_job: u64,
     next_chunk: u64,
     devices: Vec<DeviceRuntime>,
+    /// When each medium's last hop ends as modelled. Simulated, it never moves earlier: a hop
+    /// starts only on a medium that is free, and ends no earlier than it starts.
     media_busy_until: Vec<SimTime>,
     client_film: Film,
     films: Vec<(DeviceId, FilmTransfer)>,
@@ -412,7 +414,7 @@ impl<'a> Engine<'a> {
             let (path, _) = dcg
                 .fastest_path(&[chunk.memory], target, chunk.bytes())
                 .expect("memories are connected");
-            planned.transfers.push(Transfer {
+            planned.push_transfer(Transfer {
                 plan: schedulers::TransferPlan {
                     datum: Datum::RayChunk(chunk.id),
                     path,
@@ -638,12 +640,9 @@ impl<'a> Engine<'a> {
                         in_flight: false,
                     })
                     .collect();
-                self.devices[device.id.0 as usize].plan.push_back(Planned {
-                    job,
-                    transfers,
-                    pins: Vec::new(),
-                    promoted: false,
-                });
+                self.devices[device.id.0 as usize]
+                    .plan
+                    .push_back(Planned::new(job, transfers));
             }
             self.promote(plan.device.0 as usize);
         }
@@ -728,8 +727,11 @@ impl<'a> Engine<'a> {
                 .iter()
                 .position(|t| t.plan.datum == Datum::Block(block) && !t.in_flight)
             {
-                Some(i) => head.transfers[i] = transfer,
-                None => head.transfers.push(transfer),
+                Some(i) => {
+                    head.transfers[i] = transfer;
+                    head.wait(i);
+                }
+                None => head.push_transfer(transfer),
             }
         }
         head.pins.extend(pins);
@@ -804,7 +806,9 @@ impl<'a> Engine<'a> {
         Ok(())
     }
 
-    /// Starts every transfer hop and job that can start now, until nothing more can.
+    /// Starts every transfer hop and job that can start now, until nothing more can. Each pass
+    /// tries what could start in the order of a scan of every plan's every transfer, skipping
+    /// only what that scan would find unable to start (see [`Self::try_waiting_hops`]).
     fn advance(&mut self) -> Result<(), HarnessError> {
         loop {
             let mut progressed = false;
@@ -813,9 +817,7 @@ impl<'a> Engine<'a> {
                 // overlap copies would otherwise hold it back.
                 progressed |= self.try_start_job(d)?;
                 for p in 0..self.devices[d].plan.len() {
-                    for t in 0..self.devices[d].plan[p].transfers.len() {
-                        progressed |= self.try_hop(d, p, t)?;
-                    }
+                    progressed |= self.try_waiting_hops(d, p)?;
                 }
             }
             for d in 0..self.devices.len() {
@@ -836,14 +838,18 @@ impl<'a> Engine<'a> {
         Ok(())
     }
 
+    /// Returns true while a hop occupies the medium.
+    fn medium_busy(&self, medium: MediumId) -> bool {
+        let m = medium.0 as usize;
+        // Live, a medium whose move is out is busy whatever the model's end says.
+        self.media_busy_until[m] > self.now || self.live.as_ref().is_some_and(|l| l.is_moving(m))
+    }
+
     /// Returns true when the channel's medium is free and, for a GPU that cannot overlap
     /// copies, the GPU runs no job.
     fn channel_ready(&self, channel: schedulers::ChannelId) -> bool {
         let dcg = &self.platform.dcg;
-        let medium = dcg.channel(channel).medium.0 as usize;
-        // Live, a medium whose move is out is busy whatever the model's end says.
-        let moving = self.live.as_ref().is_some_and(|l| l.is_moving(medium));
-        if self.media_busy_until[medium] > self.now || moving {
+        if self.medium_busy(dcg.channel(channel).medium) {
             return false;
         }
         match dcg.blocking_device(channel) {
@@ -908,10 +914,81 @@ impl<'a> Engine<'a> {
         }
     }
 
+    /// Tries [`Self::try_hop`], in order, on each transfer of planned job `p` on device `d`
+    /// that may have a hop to start, except where it would do nothing: transfers not in the
+    /// plan's waiting list (on a channel or arrived), ray chunks whose hop's medium is busy
+    /// (their channel is not ready), and every transfer while the plan is blocked (each is such
+    /// a chunk). Drops from the list the transfers that now wait for no hop, and notes the
+    /// medium of each chunk's hop that could not start and until when the plan is blocked.
+    fn try_waiting_hops(&mut self, d: usize, p: usize) -> Result<bool, HarnessError> {
+        if self.devices[d].plan[p].blocked_until > self.now {
+            return Ok(false);
+        }
+        let mut progressed = false;
+        let mut i = 0;
+        while let Some(next) = self.next_to_try(d, p, i) {
+            i = next;
+            let waiting = self.devices[d].plan[p].waiting[i];
+            progressed |= self.try_hop(d, p, waiting.transfer)?;
+            let transfer = &self.devices[d].plan[p].transfers[waiting.transfer];
+            if transfer.waits() {
+                let medium = self.chunk_hop_medium(transfer);
+                self.devices[d].plan[p].waiting[i].medium = medium;
+                i += 1;
+            } else {
+                self.devices[d].plan[p].waiting.remove(i);
+            }
+        }
+        self.devices[d].plan[p].blocked_until = self.blocked_until(d, p);
+        Ok(progressed)
+    }
+
+    /// Returns until when no waiting transfer of plan `p` on device `d` can start a hop as
+    /// far as its noted media tell: the earliest end of theirs, `SimTime::ZERO` if a transfer
+    /// has none noted, and `SimTime::NEVER` if none waits. Live, a medium's end can move
+    /// earlier (a move lands before its modelled end): nothing is known (`SimTime::ZERO`).
+    fn blocked_until(&self, d: usize, p: usize) -> SimTime {
+        if self.live.is_some() {
+            return SimTime::ZERO;
+        }
+        self.devices[d].plan[p]
+            .waiting
+            .iter()
+            .map(|w| {
+                w.medium
+                    .map_or(SimTime::ZERO, |m| self.media_busy_until[m.0 as usize])
+            })
+            .min()
+            .unwrap_or(SimTime::NEVER)
+    }
+
+    /// Returns the medium of a ray chunk's next hop; `None` for a block, whose hop can
+    /// complete without its medium (the block is found where the hop leads).
+    fn chunk_hop_medium(&self, transfer: &Transfer) -> Option<MediumId> {
+        match transfer.plan.datum {
+            Datum::RayChunk(_) => Some(
+                self.platform
+                    .dcg
+                    .channel(transfer.plan.path[transfer.hop])
+                    .medium,
+            ),
+            Datum::Block(_) => None,
+        }
+    }
+
+    /// Returns the position, from `from` on, of the next entry of the waiting list of plan `p`
+    /// on device `d` that is not a ray chunk whose hop's medium is busy.
+    fn next_to_try(&self, d: usize, p: usize, from: usize) -> Option<usize> {
+        self.devices[d].plan[p].waiting[from..]
+            .iter()
+            .position(|w| !w.medium.is_some_and(|m| self.medium_busy(m)))
+            .map(|i| from + i)
+    }
+
     /// Starts the next hop of transfer `t` of planned job `p` on device `d` if it can.
     fn try_hop(&mut self, d: usize, p: usize, t: usize) -> Result<bool, HarnessError> {
         let transfer = &self.devices[d].plan[p].transfers[t];
-        if transfer.in_flight || transfer.hop == transfer.plan.path.len() {
+        if !transfer.waits() {
             return Ok(false);
         }
         let channel = transfer.plan.path[transfer.hop];
@@ -1117,6 +1194,10 @@ impl<'a> Engine<'a> {
                         chunk.memory = to;
                     }
                 }
+                let planned = &mut self.devices[d].plan[p];
+                if planned.transfers[transfer].waits() {
+                    planned.wait(transfer);
+                }
             }
             Event::JobEnd(device) => self.finish_job(device.0 as usize),
             Event::PrefetchHop { device, id } => self.land_prefetch_hop(device.0 as usize, id),
@@ -1149,8 +1230,9 @@ impl<'a> Engine<'a> {
         let Some(head) = rt.plan.front() else {
             return Ok(false);
         };
-        let ready = head.transfers.iter().all(Transfer::arrived)
-            && self.residency.holds(device.memory, head.job.block)
+        // The cheapest test first: an idle device's head is tried in every pass.
+        let ready = self.residency.holds(device.memory, head.job.block)
+            && head.transfers.iter().all(Transfer::arrived)
             && head.job.chunks.iter().all(|c| c.memory == device.memory);
         if !ready {
             return Ok(false);

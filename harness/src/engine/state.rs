@@ -3,6 +3,7 @@
 
 use std::collections::VecDeque;
 
+use schedulers::dcg::MediumId;
 use schedulers::{
     BlockId, ChunkId, JobId, JobKind, MemoryId, PendingJob, RayChunk, SimTime, TransferPlan,
 };
@@ -169,6 +170,11 @@ impl Transfer {
     pub fn started(&self) -> bool {
         self.in_flight || self.hop > 0
     }
+
+    /// Returns true while a hop is left to start: it is neither on a channel nor arrived.
+    pub fn waits(&self) -> bool {
+        !self.in_flight && self.hop < self.plan.path.len()
+    }
 }
 
 /// A job assigned to a device and not yet running.
@@ -176,8 +182,16 @@ impl Transfer {
 pub struct Planned {
     /// The job.
     pub job: Job,
-    /// Its transfers.
+    /// Its transfers, added with [`Planned::push_transfer`] (events name them by index).
     pub transfers: Vec<Transfer>,
+    /// Its transfers that may have a hop to start, by ascending index: every transfer that
+    /// [`Transfer::waits`] is among them (others are dropped when next tried), so that the
+    /// engine tries these only.
+    pub waiting: Vec<Waiting>,
+    /// Simulated runs: until when none of the waiting transfers can start a hop, every one a
+    /// ray chunk whose hop's medium is busy until then at least (a simulated medium's end
+    /// never moves earlier); `SimTime::ZERO` when not known. Reset when the list changes.
+    pub blocked_until: SimTime,
     /// Pins this plan holds, released when it ends or is replaced: (memory, block). Only the
     /// head of a device's plan holds pins; later plans prefetch into free room only, and
     /// what they bring may be evicted (the head fetches it again).
@@ -187,9 +201,58 @@ pub struct Planned {
 }
 
 impl Planned {
+    /// Returns a job's plan with its transfers, none started, and no pins.
+    pub fn new(job: Job, transfers: Vec<Transfer>) -> Self {
+        Self {
+            job,
+            waiting: (0..transfers.len()).map(Waiting::new).collect(),
+            transfers,
+            blocked_until: SimTime::ZERO,
+            pins: Vec::new(),
+            promoted: false,
+        }
+    }
+
+    /// Adds a transfer that has not started.
+    pub fn push_transfer(&mut self, transfer: Transfer) {
+        self.blocked_until = SimTime::ZERO;
+        self.waiting.push(Waiting::new(self.transfers.len()));
+        self.transfers.push(transfer);
+    }
+
+    /// Counts transfer `t` among those that may have a hop to start (it has one again, or a
+    /// new one), with nothing known of that hop.
+    pub fn wait(&mut self, t: usize) {
+        self.blocked_until = SimTime::ZERO;
+        match self.waiting.binary_search_by_key(&t, |w| w.transfer) {
+            Ok(i) => self.waiting[i] = Waiting::new(t),
+            Err(i) => self.waiting.insert(i, Waiting::new(t)),
+        }
+    }
+
     /// Returns true once any of its transfers has left: it can no longer be replaced.
     pub fn started(&self) -> bool {
         self.transfers.iter().any(Transfer::started)
+    }
+}
+
+/// A transfer of a planned job that may have a hop to start.
+#[derive(Clone, Copy, Debug)]
+pub struct Waiting {
+    /// Its index in the plan's transfers.
+    pub transfer: usize,
+    /// For a ray chunk whose hop could not start, the medium of that hop: the hop cannot start
+    /// while the medium is busy. A chunk's next hop changes only once it has left.
+    pub medium: Option<MediumId>,
+}
+
+impl Waiting {
+    /// Returns transfer `t`, nothing known of its next hop.
+    pub fn new(t: usize) -> Self {
+        Self {
+            transfer: t,
+            medium: None,
+        }
     }
 }
 
