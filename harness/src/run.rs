@@ -202,6 +202,8 @@ pub struct RunSummary {
     pub job_wall_s: f64,
     /// Wall seconds inside the scheduler.
     pub scheduler_wall_s: f64,
+    /// Calls of the scheduler (its wall seconds over these: the cost of one decision).
+    pub scheduler_calls: u64,
     /// Wall seconds to subdivide the scene and build its BVHs.
     pub build_wall_s: f64,
 }
@@ -455,6 +457,7 @@ pub fn run_with_blocks(
         kernel_wall_s: run.kernel_wall_s,
         job_wall_s: run.job_wall_s,
         scheduler_wall_s: run.scheduler_wall_s,
+        scheduler_calls: run.scheduler_calls,
         build_wall_s,
     };
     let devices = instance

@@ -106,6 +106,8 @@ pub struct EngineRun {
     pub events: u64,
     /// Wall seconds inside the scheduler.
     pub scheduler_wall_s: f64,
+    /// Calls of the scheduler.
+    pub scheduler_calls: u64,
     /// Wall seconds inside the intersection kernels.
     pub kernel_wall_s: f64,
     /// Wall seconds inside the jobs (kernels plus the shading and routing they feed).
@@ -212,6 +214,7 @@ struct Engine<'a> {
     passes: Vec<PassSample>,
     jobs_run: u64,
     scheduler_wall_s: f64,
+    scheduler_calls: u64,
     kernel_wall_s: f64,
     job_wall_s: f64,
     tracks: Vec<String>,
@@ -278,6 +281,7 @@ impl<'a> Engine<'a> {
             passes: Vec::new(),
             jobs_run: 0,
             scheduler_wall_s: 0.0,
+            scheduler_calls: 0,
             kernel_wall_s: 0.0,
             job_wall_s: 0.0,
             tracks,
@@ -597,6 +601,7 @@ impl<'a> Engine<'a> {
         let start = Instant::now();
         let plans = self.view_and_schedule();
         self.scheduler_wall_s += start.elapsed().as_secs_f64();
+        self.scheduler_calls += 1;
         self.apply(plans)
     }
 
@@ -1439,6 +1444,7 @@ impl<'a> Engine<'a> {
             jobs: self.jobs_run,
             events: self.events.handled(),
             scheduler_wall_s: self.scheduler_wall_s,
+            scheduler_calls: self.scheduler_calls,
             kernel_wall_s: self.kernel_wall_s,
             job_wall_s: self.job_wall_s,
             job_samples: self.job_samples,

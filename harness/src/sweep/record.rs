@@ -113,13 +113,15 @@ pub struct RunRecord {
     pub wall_s: Option<f64>,
     /// Wall seconds inside the scheduler.
     pub scheduler_wall_s: Option<f64>,
+    /// Calls of the scheduler.
+    pub scheduler_calls: Option<u64>,
 }
 
 /// The columns that say what ran (the rest say what it measured); detail tables repeat them.
 pub const PARAMETERS: usize = 18;
 
 /// Every column, in order (plots and filters name these).
-pub const COLUMNS: [&str; 50] = [
+pub const COLUMNS: [&str; 51] = [
     "experiment",
     "scene",
     "platform",
@@ -170,6 +172,7 @@ pub const COLUMNS: [&str; 50] = [
     "image_hash",
     "wall_s",
     "scheduler_wall_s",
+    "scheduler_calls",
 ];
 
 impl RunRecord {
@@ -242,6 +245,7 @@ impl RunRecord {
             image_hash: summary.map(|s| s.image_hash.clone()).unwrap_or_default(),
             wall_s: summary.map(|s| s.wall_s),
             scheduler_wall_s: summary.map(|s| s.scheduler_wall_s),
+            scheduler_calls: summary.map(|s| s.scheduler_calls),
         }
     }
 
