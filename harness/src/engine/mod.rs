@@ -215,6 +215,8 @@ struct Engine<'a> {
     jobs_run: u64,
     scheduler_wall_s: f64,
     scheduler_calls: u64,
+    /// The scheduler's view, kept for its room.
+    views: state::ViewBuffers,
     kernel_wall_s: f64,
     job_wall_s: f64,
     tracks: Vec<String>,
@@ -282,6 +284,7 @@ impl<'a> Engine<'a> {
             jobs_run: 0,
             scheduler_wall_s: 0.0,
             scheduler_calls: 0,
+            views: state::ViewBuffers::default(),
             kernel_wall_s: 0.0,
             job_wall_s: 0.0,
             tracks,
@@ -548,60 +551,68 @@ impl<'a> Engine<'a> {
         ))
     }
 
+    /// Builds the scheduler's view (in the buffers kept from the last call) and calls it;
+    /// the policy's own wall time is counted, the view's building is the engine's.
     fn view_and_schedule(&mut self) -> Vec<DevicePlan> {
-        let pending: Vec<PendingJob> = self.pending.values().map(Job::view).collect();
-        let planned_jobs: Vec<PendingJob> = self
+        let mut views = std::mem::take(&mut self.views);
+        state::refill(&mut views.pending, self.pending.values());
+        state::refill(
+            &mut views.planned,
+            self.devices
+                .iter()
+                .flat_map(|d| d.plan.iter().filter(|p| !p.started()).map(|p| &p.job)),
+        );
+        views
             .devices
-            .iter()
-            .flat_map(|d| d.plan.iter().filter(|p| !p.started()).map(|p| p.job.view()))
-            .collect();
-        let devices: Vec<DeviceState> = self
+            .resize_with(self.devices.len(), DeviceState::default);
+        for ((device, d), state) in self
             .platform
             .dcg
             .devices
             .iter()
             .zip(&self.devices)
-            .map(|(device, d)| {
-                let free_at = if d.running.is_some() {
-                    d.estimated_end.max(self.now)
-                } else {
-                    self.now
-                };
-                let committed: f64 = d
-                    .plan
-                    .iter()
-                    .filter(|p| p.started())
-                    .map(|p| {
-                        self.timing
-                            .exec(device.id, p.job.kind, p.job.block, p.job.rays())
-                    })
-                    .sum();
-                DeviceState {
-                    running: d.running.as_ref().map(|r| r.view.clone()),
-                    running_until: free_at,
-                    busy_until: free_at.after(committed),
-                    planned: d.plan.iter().map(|p| p.job.id).collect(),
-                }
-            })
-            .collect();
+            .zip(&mut views.devices)
+        {
+            let free_at = if d.running.is_some() {
+                d.estimated_end.max(self.now)
+            } else {
+                self.now
+            };
+            let committed: f64 = d
+                .plan
+                .iter()
+                .filter(|p| p.started())
+                .map(|p| {
+                    self.timing
+                        .exec(device.id, p.job.kind, p.job.block, p.job.rays())
+                })
+                .sum();
+            state.running = d.running.as_ref().map(|r| r.view.clone());
+            state.running_until = free_at;
+            state.busy_until = free_at.after(committed);
+            state.planned.clear();
+            state.planned.extend(d.plan.iter().map(|p| p.job.id));
+        }
         let view = SchedulerView {
             now: self.now,
             dcg: &self.platform.dcg,
             timing: &self.timing,
             residency: &self.residency,
-            devices: &devices,
+            devices: &views.devices,
             media_busy_until: &self.media_busy_until,
-            pending: &pending,
-            planned_jobs: &planned_jobs,
+            pending: &views.pending,
+            planned_jobs: &views.planned,
         };
-        self.scheduler.schedule(&view)
+        let start = Instant::now();
+        let plans = self.scheduler.schedule(&view);
+        self.scheduler_wall_s += start.elapsed().as_secs_f64();
+        self.scheduler_calls += 1;
+        self.views = views;
+        plans
     }
 
     fn call_scheduler(&mut self) -> Result<(), HarnessError> {
-        let start = Instant::now();
         let plans = self.view_and_schedule();
-        self.scheduler_wall_s += start.elapsed().as_secs_f64();
-        self.scheduler_calls += 1;
         self.apply(plans)
     }
 

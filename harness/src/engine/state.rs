@@ -5,7 +5,8 @@ use std::collections::VecDeque;
 
 use schedulers::dcg::MediumId;
 use schedulers::{
-    BlockId, ChunkId, JobId, JobKind, MemoryId, PendingJob, RayChunk, SimTime, TransferPlan,
+    BlockId, ChunkId, DeviceState, JobId, JobKind, MemoryId, PendingJob, RayChunk, SimTime,
+    TransferPlan,
 };
 
 use crate::tracer::film::Film;
@@ -116,23 +117,32 @@ impl Job {
 
     /// Returns the job as schedulers see it.
     pub fn view(&self) -> PendingJob {
-        PendingJob {
+        let mut view = PendingJob {
             id: self.id,
             kind: self.kind,
             block: self.block,
-            rays: self.rays(),
-            chunks: self
-                .chunks
-                .iter()
-                .map(|c| RayChunk {
-                    id: c.id,
-                    memory: c.memory,
-                    rays: c.rays(),
-                    bytes: c.bytes(),
-                })
-                .collect(),
+            rays: 0,
+            chunks: Vec::new(),
             created: self.created,
-        }
+        };
+        self.view_into(&mut view);
+        view
+    }
+
+    /// Writes the job as schedulers see it over `view`, reusing its room.
+    pub fn view_into(&self, view: &mut PendingJob) {
+        view.id = self.id;
+        view.kind = self.kind;
+        view.block = self.block;
+        view.rays = self.rays();
+        view.created = self.created;
+        view.chunks.clear();
+        view.chunks.extend(self.chunks.iter().map(|c| RayChunk {
+            id: c.id,
+            memory: c.memory,
+            rays: c.rays(),
+            bytes: c.bytes(),
+        }));
     }
 
     /// Takes the chunks' rays, chunk by chunk (each as its segments), split by kind.
@@ -316,4 +326,29 @@ pub struct FilmTransfer {
     pub hop: usize,
     /// True while a hop is on its channel.
     pub in_flight: bool,
+}
+
+/// The jobs and devices of the scheduler's view, kept from call to call so that building the
+/// next view reuses their room.
+#[derive(Debug, Default)]
+pub struct ViewBuffers {
+    /// Jobs not assigned to any device.
+    pub pending: Vec<PendingJob>,
+    /// Jobs assigned and not started.
+    pub planned: Vec<PendingJob>,
+    /// Each device's state.
+    pub devices: Vec<DeviceState>,
+}
+
+/// Writes the views of `jobs` over `views`, reusing the room of those there.
+pub fn refill<'j>(views: &mut Vec<PendingJob>, jobs: impl Iterator<Item = &'j Job>) {
+    let mut n = 0;
+    for job in jobs {
+        match views.get_mut(n) {
+            Some(view) => job.view_into(view),
+            None => views.push(job.view()),
+        }
+        n += 1;
+    }
+    views.truncate(n);
 }

@@ -61,6 +61,7 @@ pub fn write(
     for f in finished {
         section(&mut md, f);
     }
+    policy_cost(&mut md, finished);
     let _ = writeln!(md, "## Timelines\n");
     let _ = writeln!(
         md,
@@ -76,6 +77,46 @@ pub fn write(
     }
     this_machine(&mut md, machine);
     md
+}
+
+/// The policies' own cost over every simulated run above: wall seconds per decision, and
+/// their share of the runs' wall time, on every platform and on the clusters alone.
+fn policy_cost(md: &mut String, finished: &[Finished]) {
+    let rows: Vec<&RunRecord> = finished
+        .iter()
+        .flat_map(|f| &f.records)
+        .filter(|r| r.status == "ok" && r.mode == Mode::Simulate)
+        .collect();
+    let _ = writeln!(
+        md,
+        "## The policies' own cost\n\nWall time inside each policy over every simulated run \
+         above (runs share the machine's cores, so wall times are inflated alike): the \
+         time of one decision (one call; a planning policy places several jobs per call) \
+         and its share of the runs' wall time, over all platforms and over the clusters \
+         (`cluster4a`, `cluster8h`) alone, where jobs are smallest.\n\n\
+         | policy | decisions | jobs run | µs per decision | share of wall | share on clusters |\n\
+         |---|---|---|---|---|---|"
+    );
+    let sum = |keep: &dyn Fn(&RunRecord) -> bool, column: &str| -> f64 {
+        rows.iter()
+            .filter(|r| keep(r))
+            .filter_map(|r| r.number(column))
+            .sum()
+    };
+    for p in distinct(&rows, "scheduler") {
+        let all = |r: &RunRecord| r.scheduler == p;
+        let clusters = |r: &RunRecord| r.scheduler == p && r.platform.starts_with("cluster");
+        let calls = sum(&all, "scheduler_calls");
+        let _ = writeln!(
+            md,
+            "| {p} | {calls:.0} | {:.0} | {:.1} | {:.1}% | {:.1}% |",
+            sum(&all, "jobs"),
+            sum(&all, "scheduler_wall_s") / calls.max(1.0) * 1e6,
+            100.0 * sum(&all, "scheduler_wall_s") / sum(&all, "wall_s"),
+            100.0 * sum(&clusters, "scheduler_wall_s") / sum(&clusters, "wall_s"),
+        );
+    }
+    let _ = writeln!(md);
 }
 
 /// The paper's Fig. 2 on this machine's real devices, and the measured platform.
