@@ -293,7 +293,7 @@ impl<'v> Planner<'v> {
                 self.block_there(dcg.channel(c).to, block)
                     .map_or(landed, |there| landed.max(there))
             },
-            |m, t| self.within(m, t, target, bytes, limit),
+            self.hopeful(target, bytes, limit),
         )?;
         let source = path.first().map_or(target, |&c| dcg.channel(c).from);
         Some((path, source, arrival))
@@ -325,21 +325,19 @@ impl<'v> Planner<'v> {
             target,
             Some(limit),
             |c, at| self.hop(c, at, bytes),
-            |m, at| self.within(m, at, target, bytes, limit),
+            self.hopeful(target, bytes, limit),
         )
     }
 
-    /// Returns false when `bytes` on `from` at `t` cannot be on `target` by `limit`, by
-    /// [`Planner::static_bound`].
-    fn within(
+    /// Returns the test a search for `bytes` to `target` by `limit` prunes with: false for a
+    /// memory and time from which [`Planner::static_bound`] says they cannot make it.
+    fn hopeful(
         &self,
-        from: MemoryId,
-        t: SimTime,
         target: MemoryId,
         bytes: u64,
         limit: SimTime,
-    ) -> bool {
-        limit == SimTime::NEVER || self.static_bound(from, t, target, bytes) <= limit
+    ) -> impl Fn(MemoryId, SimTime) -> bool + '_ {
+        move |from, t| limit == SimTime::NEVER || self.static_bound(from, t, target, bytes) <= limit
     }
 
     /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`:
