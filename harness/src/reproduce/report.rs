@@ -107,13 +107,21 @@ fn policy_cost(md: &mut String, finished: &[Finished]) {
         let all = |r: &RunRecord| r.scheduler == p;
         let clusters = |r: &RunRecord| r.scheduler == p && r.platform.starts_with("cluster");
         let calls = sum(&all, "scheduler_calls");
+        let share = |keep: &dyn Fn(&RunRecord) -> bool| {
+            let wall = sum(keep, "wall_s");
+            if wall > 0.0 {
+                format!("{:.1}%", 100.0 * sum(keep, "scheduler_wall_s") / wall)
+            } else {
+                "-".to_owned()
+            }
+        };
         let _ = writeln!(
             md,
-            "| {p} | {calls:.0} | {:.0} | {:.1} | {:.1}% | {:.1}% |",
+            "| {p} | {calls:.0} | {:.0} | {:.1} | {} | {} |",
             sum(&all, "jobs"),
             sum(&all, "scheduler_wall_s") / calls.max(1.0) * 1e6,
-            100.0 * sum(&all, "scheduler_wall_s") / sum(&all, "wall_s"),
-            100.0 * sum(&clusters, "scheduler_wall_s") / sum(&clusters, "wall_s"),
+            share(&all),
+            share(&clusters),
         );
     }
     let _ = writeln!(md);

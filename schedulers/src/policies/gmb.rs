@@ -160,7 +160,8 @@ pub(crate) struct Planner<'v> {
     device_end: Vec<SimTime>,
     /// EndTime of each medium's timeline (channels sharing a medium share it).
     medium_end: Vec<SimTime>,
-    /// Block loads on the timelines: (memory, block) -> arrival, and the full path from a
+    /// Block loads on the timelines: (memory, block) -> arrival (what [`Arrivals`] records;
+    /// the tests check the table against it), and the full path from a
     /// memory that holds or awaits the block.
     loads: BTreeMap<(MemoryId, BlockId), (SimTime, Vec<ChannelId>)>,
     /// Per memory, the least latency and the most bandwidth of the channels into it.
@@ -665,6 +666,7 @@ pub(crate) struct Tables {
 /// time the call asks for it, and follows the loads planned after that.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Arrivals {
+    /// Memories in the graph (the length of a row).
     memories: usize,
     /// The call the rows are for; a row filled in an earlier call is stale.
     call: u64,
@@ -731,7 +733,7 @@ impl Arrivals {
 
     /// Returns the memories the block is on or will be, with when (the row must be filled).
     fn sources(&self, block: BlockId) -> &[(MemoryId, SimTime)] {
-        debug_assert_eq!(self.filled[block.0 as usize], self.call, "row not filled");
+        assert_eq!(self.filled[block.0 as usize], self.call, "row not filled");
         &self.sources[block.0 as usize]
     }
 
@@ -777,36 +779,49 @@ mod tests {
     use super::*;
     use crate::synthetic::{Fixture, mix};
 
-    /// NextJob by the plain search: every candidate's data arrival, the best by [`better`].
-    /// A datum's arrival by the plain search: Dijkstra from every memory the datum is on (or
-    /// will be) over the timelines, with no shortcut, bound or limit.
-    fn plain_arrival(
+    /// When the block is on the memory by the residency and the loads planned so far,
+    /// worked out afresh (the arrival table must agree).
+    fn plain_block_there(planner: &Planner, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+        let (residency, now) = (planner.view.residency, planner.view.now);
+        if residency.holds(memory, block) {
+            return Some(now);
+        }
+        let planned = planner.loads.get(&(memory, block)).map(|&(t, _)| t);
+        match (residency.arriving(memory, block), planned) {
+            (Some(a), Some(p)) => Some(a.max(now).min(p)),
+            (Some(a), None) => Some(a.max(now)),
+            (None, p) => p,
+        }
+    }
+
+    /// A datum's way and arrival by the plain search: Dijkstra from every memory the datum is
+    /// on (or will be) over the timelines, with no shortcut, bound or limit.
+    fn plain_path(
         planner: &Planner,
         sources: &[(MemoryId, SimTime)],
         target: MemoryId,
         bytes: u64,
         block: Option<BlockId>,
-    ) -> SimTime {
+    ) -> (Vec<ChannelId>, SimTime) {
         let dcg = planner.view.dcg;
-        let (_, arrival) = dcg
-            .earliest_path(sources, target, |c, t| {
-                let landed = planner.hop(c, t, bytes);
-                block
-                    .and_then(|b| planner.block_there(dcg.channel(c).to, b))
-                    .map_or(landed, |there| landed.max(there))
-            })
-            .expect("memories are connected");
-        arrival
+        dcg.earliest_path(sources, target, |c, t| {
+            let landed = planner.hop(c, t, bytes);
+            block
+                .and_then(|b| plain_block_there(planner, dcg.channel(c).to, b))
+                .map_or(landed, |there| landed.max(there))
+        })
+        .expect("memories are connected")
     }
 
-    /// NextJob by the plain search: every candidate's data arrival, the best by [`better`].
+    /// NextJob by the plain search: every candidate's data arrival, the best by [`better`];
+    /// returns its index, arrival and block path.
     fn plain_next_job(
         planner: &Planner,
         device: DeviceId,
         candidates: &[Candidate],
-    ) -> (usize, SimTime) {
+    ) -> (usize, SimTime, Vec<ChannelId>) {
         let target = planner.view.dcg.device(device).memory;
-        let (index, ready, _) = candidates
+        let (index, ready, _, path) = candidates
             .iter()
             .enumerate()
             .map(|(i, c)| {
@@ -815,26 +830,16 @@ mod tests {
                     .dcg
                     .memories
                     .iter()
-                    .filter_map(|m| planner.block_there(m.id, c.block).map(|t| (m.id, t)))
+                    .filter_map(|m| plain_block_there(planner, m.id, c.block).map(|t| (m.id, t)))
                     .collect();
                 let bytes = planner.view.residency.block_bytes(c.block);
-                let mut ready = c.ready.max(plain_arrival(
-                    planner,
-                    &sources,
-                    target,
-                    bytes,
-                    Some(c.block),
-                ));
+                let (path, block_at) = plain_path(planner, &sources, target, bytes, Some(c.block));
+                let mut ready = c.ready.max(block_at);
                 for &(memory, bytes, from) in &c.rays_from {
-                    ready = ready.max(plain_arrival(
-                        planner,
-                        &[(memory, from)],
-                        target,
-                        bytes,
-                        None,
-                    ));
+                    ready =
+                        ready.max(plain_path(planner, &[(memory, from)], target, bytes, None).1);
                 }
-                (i, ready, planner.exec(device, c))
+                (i, ready, planner.exec(device, c), path)
             })
             .reduce(|a, b| {
                 if better((b.1, b.2, b.0), (a.1, a.2, a.0)) {
@@ -844,7 +849,7 @@ mod tests {
                 }
             })
             .expect("candidates");
-        (index, ready)
+        (index, ready, path)
     }
 
     #[test]
@@ -876,28 +881,34 @@ mod tests {
                 }
             }
             let view = fixture.view();
-            let mut candidates = waiting(&view);
-            let mut planner = Planner::new(&view, &candidates, Tables::default());
-            let mut decisions = 0;
-            while let Some(device) = planner.next_device() {
-                if candidates.is_empty() {
-                    break;
+            // Two calls on one view, the second with the first's tables: what the first
+            // planned must not leak into the second.
+            let mut tables = Tables::default();
+            for call in 0..2 {
+                let mut candidates = waiting(&view);
+                let mut planner = Planner::new(&view, &candidates, std::mem::take(&mut tables));
+                let mut decisions = 0;
+                while let Some(device) = planner.next_device() {
+                    if candidates.is_empty() {
+                        break;
+                    }
+                    let choice = planner.next_job(device, &candidates).expect("candidates");
+                    let plain = plain_next_job(&planner, device, &candidates);
+                    assert_eq!(
+                        (choice.index, choice.fetch.ready, choice.fetch.block.clone()),
+                        plain,
+                        "call {call}, decision {decisions}"
+                    );
+                    let chosen = candidates.remove(choice.index);
+                    planner.place(device, &chosen, choice.fetch);
+                    decisions += 1;
                 }
-                let choice = planner.next_job(device, &candidates).expect("candidates");
-                let plain = plain_next_job(&planner, device, &candidates);
-                assert_eq!(
-                    (choice.index, choice.fetch.ready),
-                    plain,
-                    "decision {decisions}"
+                assert!(
+                    decisions >= devices,
+                    "{decisions} decisions on {devices} devices"
                 );
-                let chosen = candidates.remove(choice.index);
-                planner.place(device, &chosen, choice.fetch);
-                decisions += 1;
+                tables = planner.into_plans().1;
             }
-            assert!(
-                decisions >= devices,
-                "{decisions} decisions on {devices} devices"
-            );
         }
     }
 }
