@@ -258,7 +258,7 @@ impl<'v> Planner<'v> {
     /// Returns when the block is on `memory` already or by a load in flight or on the
     /// timelines, if it is.
     fn block_there(&self, memory: MemoryId, block: BlockId) -> Option<SimTime> {
-        self.arrivals.at(self.view, memory, block)
+        self.arrivals.at(memory, block)
     }
 
     /// Fills the arrival table's rows of the candidates' blocks, which the search reads.
@@ -662,8 +662,9 @@ pub(crate) struct Tables {
 
 /// When each block is, or will be, on each memory, within one call of Schedule: now where
 /// the residency holds it, the arrival of a load in flight, or the first load Schedule put on
-/// the timelines (whichever is earlier). A block's row is filled from the residency the first
-/// time the call asks for it, and follows the loads planned after that.
+/// the timelines (whichever is earlier). A block's row is filled from the residency when the
+/// planner takes in a candidate that needs it (every block the search reads is such a one),
+/// and follows the loads planned after that.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Arrivals {
     /// Memories in the graph (the length of a row).
@@ -720,21 +721,21 @@ impl Arrivals {
         }
     }
 
-    /// Returns when the block is on the memory, if it is or will be.
-    fn at(&self, view: &SchedulerView, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+    /// Returns the block's index, after checking that this call filled its row.
+    fn filled_row(&self, block: BlockId) -> usize {
         let b = block.0 as usize;
-        if self.filled[b] == self.call {
-            self.at[b * self.memories + memory.0 as usize]
-        } else {
-            // No load of it is planned yet: the residency says it all.
-            Self::resident_at(view, memory, block)
-        }
+        assert_eq!(self.filled[b], self.call, "row not filled");
+        b
     }
 
-    /// Returns the memories the block is on or will be, with when (the row must be filled).
+    /// Returns when the block is on the memory, if it is or will be.
+    fn at(&self, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+        self.at[self.filled_row(block) * self.memories + memory.0 as usize]
+    }
+
+    /// Returns the memories the block is on or will be, with when.
     fn sources(&self, block: BlockId) -> &[(MemoryId, SimTime)] {
-        assert_eq!(self.filled[block.0 as usize], self.call, "row not filled");
-        &self.sources[block.0 as usize]
+        &self.sources[self.filled_row(block)]
     }
 
     /// Records the first planned load of the block onto the memory, landing at `t`.
