@@ -4,10 +4,11 @@
 
 pub mod calibrate;
 pub mod cli;
-pub mod engine;
 pub mod error;
 pub mod kernel_choice;
+pub mod live;
 pub mod mode;
+pub mod noise;
 pub mod output;
 pub mod plot;
 pub mod render;

@@ -9,15 +9,17 @@ use scenes::{BlockSet, LightSet, Scene, Subdivision};
 use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 use serde::Serialize;
 
-use crate::engine::{
-    EngineRun, EngineSetup, JobSample, LiveSetup, check_live, gpu_devices, run_live, simulate,
-};
+use engine::{EngineSetup, JobSample};
+
 use crate::error::HarnessError;
 use crate::kernel_choice::KernelChoice;
+use crate::live::{LiveSetup, check_live, gpu_devices, run_live};
 use crate::mode::{Mode, default_block_dir};
+use crate::noise::duration_factor;
 use crate::tracer::jobs::JobContext;
 use crate::tracer::shading::{RenderSettings, ShadingContext};
 use crate::tracer::stats::RayStats;
+use crate::tracer::workload::FrameRun;
 
 /// What to run.
 #[derive(Clone, Debug, PartialEq)]
@@ -83,7 +85,7 @@ impl RunRequest {
 #[derive(Debug)]
 pub struct RunResult {
     /// What the engine measured, the image included.
-    pub run: EngineRun,
+    pub run: FrameRun,
     /// The summary written with `--summary`.
     pub summary: RunSummary,
     /// Each compute device's name and device model, by device index.
@@ -299,11 +301,11 @@ fn timing_model_error(samples: &[JobSample]) -> f64 {
 /// adapter opened afresh when the platform has a GPU device, so that what it holds is this
 /// run's. Returns the run, the kernels' name and what opening the block files found.
 fn live(
-    setup: EngineSetup,
+    setup: EngineSetup<JobContext>,
     blocks: &BlockSet,
     request: &RunRequest,
-) -> Result<(EngineRun, String, Option<StoreReport>), HarnessError> {
-    check_live(setup.platform, setup.noise, setup.record_spans)?;
+) -> Result<(FrameRun, String, Option<StoreReport>), HarnessError> {
+    check_live(setup.platform, request.noise, setup.record_spans)?;
     let root = request.block_dir.clone().unwrap_or_else(default_block_dir);
     let (store, report) = BlockStore::open(&root, blocks)?;
     let has_gpu = gpu_devices(setup.platform) > 0;
@@ -368,18 +370,21 @@ pub fn run_with_blocks(
         kernel: kernel.as_ref(),
     };
     let setup = EngineSetup {
-        ctx,
+        workload: &ctx,
         platform: &instance,
         scheduler,
-        noise: request.noise,
-        noise_seed: request.settings.seed,
         record_spans: request.record_spans,
         block_bytes,
         progressive: request.progressive,
     };
+    let noise = |job| duration_factor(request.noise, request.settings.seed, job);
     let start = Instant::now();
     let (run, kernel_name, block_files) = match request.mode {
-        Mode::Simulate => (simulate(setup)?, kernel.name().to_owned(), None),
+        Mode::Simulate => (
+            engine::simulate(setup, &noise)?,
+            kernel.name().to_owned(),
+            None,
+        ),
         Mode::Live => live(setup, blocks, request)?,
     };
     let wall_s = start.elapsed().as_secs_f64();
@@ -387,6 +392,7 @@ pub fn run_with_blocks(
     let frame_time_s = run.frame_time.secs();
     let lower_bound_s =
         compute_bound(&instance, stats).max(io_bound(&instance, run.used_block_bytes));
+    let metrics = &run.metrics;
     let settings = request.settings;
     let summary = RunSummary {
         scene: scene.name.clone(),
@@ -417,8 +423,8 @@ pub fn run_with_blocks(
         rays_created: stats.radiance_created + stats.shadow_created,
         rays_finished: stats.radiance_finished + stats.shadow_finished,
         image_hash: run.film.hash(),
-        bytes_moved: run.bytes_moved.values().sum(),
-        bytes_moved_by_kind: run
+        bytes_moved: metrics.bytes_moved.values().sum(),
+        bytes_moved_by_kind: metrics
             .bytes_moved
             .iter()
             .map(|(k, v)| (k.label().to_owned(), *v))
@@ -437,27 +443,27 @@ pub fn run_with_blocks(
             .measured_peak
             .map(|p| BTreeMap::from([("main".to_owned(), p.main), ("gpu".to_owned(), p.gpu)]))
             .unwrap_or_default(),
-        evictions: run.evictions,
+        evictions: metrics.evictions,
         wasted_prefetch_bytes: run.wasted_prefetch_bytes,
-        job_transfer_s: run.job_transfer_s,
-        hidden_transfer_share: (run.job_transfer_s > 0.0)
-            .then(|| run.hidden_transfer_s / run.job_transfer_s),
+        job_transfer_s: metrics.job_transfer_s,
+        hidden_transfer_share: (metrics.job_transfer_s > 0.0)
+            .then(|| metrics.hidden_transfer_s / metrics.job_transfer_s),
         lower_bound_s,
         efficiency: lower_bound_s / frame_time_s.max(1e-12),
-        timing_model_error: timing_model_error(&run.job_samples),
+        timing_model_error: timing_model_error(&metrics.job_samples),
         pass_end_s: run.passes.iter().map(|p| p.time_s).collect(),
         scheduler_figures: run
             .scheduler_figures
             .iter()
             .map(|&(name, value)| (name.to_owned(), value))
             .collect(),
-        jobs: run.jobs,
+        jobs: metrics.jobs,
         events: run.events,
         wall_s,
-        kernel_wall_s: run.kernel_wall_s,
-        job_wall_s: run.job_wall_s,
-        scheduler_wall_s: run.scheduler_wall_s,
-        scheduler_calls: run.scheduler_calls,
+        kernel_wall_s: metrics.kernel_wall_s,
+        job_wall_s: metrics.job_wall_s,
+        scheduler_wall_s: metrics.scheduler_wall_s,
+        scheduler_calls: metrics.scheduler_calls,
         build_wall_s,
     };
     let devices = instance

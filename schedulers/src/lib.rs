@@ -9,6 +9,7 @@
 //! Every policy is one file under [`policies`] and one line in [`registry`].
 #![warn(missing_docs)]
 
+pub mod contract;
 pub mod dcg;
 pub mod job;
 pub mod platform;

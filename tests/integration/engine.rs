@@ -138,7 +138,7 @@ fn simulate_policy(
     composition: &str,
     overrides: &Overrides,
     policy: Box<dyn schedulers::Scheduler>,
-) -> Result<harness::engine::EngineRun, harness::HarnessError> {
+) -> Result<harness::tracer::workload::FrameRun, harness::HarnessError> {
     let blocks = scenes::BlockSet::build(scene, blocks, Subdivision::KdTree).unwrap();
     let size = schedulers::platform::SceneSize {
         total_bytes: blocks.total_bytes(),
@@ -155,19 +155,20 @@ fn simulate_policy(
         shading,
         kernel: &kernels::CpuKernel,
     };
-    harness::engine::simulate(harness::engine::EngineSetup {
-        ctx,
+    let setup = engine::EngineSetup {
+        workload: &ctx,
         platform: &instance,
         scheduler: policy,
-        noise: 0.0,
-        noise_seed: 0,
         record_spans: false,
         block_bytes: harness::run::wire_bytes(&blocks, false),
         progressive: false,
-    })
+    };
+    Ok(engine::simulate(setup, &|_| 1.0)?)
 }
 
-fn simulate_with(policy: Broken) -> Result<harness::engine::EngineRun, harness::HarnessError> {
+fn simulate_with(
+    policy: Broken,
+) -> Result<harness::tracer::workload::FrameRun, harness::HarnessError> {
     simulate_policy(
         &scene("cornell", 0),
         4,
@@ -245,6 +246,6 @@ fn plans_of_several_jobs_per_device_survive_memories_of_one_block() {
         )
         .unwrap();
         assert_eq!(run.film.hash(), expected, "{gpu_blocks} GPU blocks");
-        assert!(run.evictions > 0);
+        assert!(run.metrics.evictions > 0);
     }
 }

@@ -162,7 +162,8 @@ impl schedulers::Scheduler for Watch {
 
 #[test]
 fn a_policy_sees_the_same_kind_of_view_live() {
-    use harness::engine::{EngineSetup, LiveSetup, run_live};
+    use engine::EngineSetup;
+    use harness::live::{LiveSetup, run_live};
     let atrium = scene("atrium", 6_000);
     let dir = tempfile::tempdir().unwrap();
     let blocks = scenes::BlockSet::build(&atrium, BLOCKS, scenes::Subdivision::KdTree).unwrap();
@@ -180,20 +181,19 @@ fn a_policy_sees_the_same_kind_of_view_live() {
     let shading = harness::tracer::shading::ShadingContext::new(&atrium, &lights, SETTINGS);
     let (store, _) = scenes::blocks::BlockStore::open(dir.path(), &blocks).unwrap();
     let odd = std::sync::Arc::default();
+    let ctx = harness::tracer::jobs::JobContext {
+        blocks: &blocks,
+        shading,
+        kernel: &kernels::CpuKernel,
+    };
     let setup = EngineSetup {
-        ctx: harness::tracer::jobs::JobContext {
-            blocks: &blocks,
-            shading,
-            kernel: &kernels::CpuKernel,
-        },
+        workload: &ctx,
         platform: &instance,
         scheduler: Box::new(Watch {
             inner: schedulers::registry::build("gmb").unwrap(),
             last: schedulers::SimTime::ZERO,
             odd: std::sync::Arc::clone(&odd),
         }),
-        noise: 0.0,
-        noise_seed: 0,
         record_spans: false,
         block_bytes: bytes,
         progressive: false,
@@ -203,7 +203,7 @@ fn a_policy_sees_the_same_kind_of_view_live() {
         gpu: None,
     };
     let run = run_live(setup, live).expect("live run");
-    assert!(run.evictions > 0, "the run was out of core");
+    assert!(run.metrics.evictions > 0, "the run was out of core");
     let odd = odd.lock().unwrap();
     assert!(odd.is_empty(), "views a simulated run never shows: {odd:?}");
 }

@@ -123,6 +123,7 @@ fn work(results: &[RunResult], kind: DeviceKind) -> Line {
             let is_gpu = |d: usize| result.devices[d].1 == super::GPU_MODEL;
             result
                 .run
+                .metrics
                 .job_samples
                 .iter()
                 .filter(move |j| is_gpu(j.device) == (kind == DeviceKind::Gpu))
@@ -136,7 +137,7 @@ fn work(results: &[RunResult], kind: DeviceKind) -> Line {
 fn link(results: &[RunResult], kind: ChannelKind, probe: &LinkFit) -> Option<LinkFit> {
     let samples: Vec<(f64, f64)> = results
         .iter()
-        .flat_map(|r| &r.run.transfer_samples)
+        .flat_map(|r| &r.run.metrics.transfer_samples)
         .filter(|t| t.kind == kind)
         .map(|t| (t.bytes as f64, t.seconds))
         .collect();

@@ -8,8 +8,10 @@ use scenes::BlockId;
 use schedulers::JobKind;
 
 use crate::error::HarnessError;
+use engine::RayQueue;
+
 use crate::tracer::jobs::{
-    JobContext, JobOutput, Segments, camera_rays, ray_intersect, shadow_ray_intersect,
+    JobContext, JobOutput, camera_rays, ray_intersect, shadow_ray_intersect,
 };
 use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
 
@@ -55,30 +57,26 @@ const ROUNDS: usize = 64;
 /// it in any round; shadow rays are gathered, not traced).
 pub fn queues(ctx: &JobContext, samples: u32, count: usize) -> Result<Vec<Queues>, HarnessError> {
     let blocks = ctx.blocks.blocks.len();
-    let mut wave: Vec<Vec<RayWorkItem>> = vec![Vec::new(); blocks];
+    let mut wave: Vec<RayQueue<RayWorkItem>> = (0..blocks).map(|_| RayQueue::new()).collect();
     for sample in 0..samples {
         absorb(&mut wave, camera_rays(ctx, sample).rays);
     }
     let mut rays: Vec<Vec<RayWorkItem>> = vec![Vec::new(); blocks];
-    let mut shadows: Vec<Vec<ShadowWorkItem>> = vec![Vec::new(); blocks];
+    let mut shadows: Vec<RayQueue<ShadowWorkItem>> = (0..blocks).map(|_| RayQueue::new()).collect();
     for _ in 0..ROUNDS {
-        if wave.iter().all(Vec::is_empty) {
+        if wave.iter().all(RayQueue::is_empty) {
             break;
         }
-        let mut next: Vec<Vec<RayWorkItem>> = vec![Vec::new(); blocks];
+        let mut next: Vec<RayQueue<RayWorkItem>> = (0..blocks).map(|_| RayQueue::new()).collect();
         for (b, queue) in wave.iter().enumerate() {
             if !queue.is_empty() {
-                let output = ray_intersect(
-                    ctx,
-                    ctx.blocks.block(BlockId(b as u32)),
-                    std::slice::from_ref(queue),
-                )?;
+                let output = ray_intersect(ctx, ctx.blocks.block(BlockId(b as u32)), queue)?;
                 absorb(&mut next, output.rays);
                 absorb(&mut shadows, output.shadows);
             }
         }
         for (kept, queue) in rays.iter_mut().zip(&wave) {
-            kept.extend_from_slice(queue);
+            kept.extend(queue.iter().copied());
         }
         wave = next;
     }
@@ -90,15 +88,15 @@ pub fn queues(ctx: &JobContext, samples: u32, count: usize) -> Result<Vec<Queues
         .map(|b| Queues {
             block: BlockId(b as u32),
             rays: std::mem::take(&mut rays[b]),
-            shadows: std::mem::take(&mut shadows[b]),
+            shadows: shadows[b].iter().copied().collect(),
         })
         .collect())
 }
 
-/// Appends a job's output queues (segments by block) to `into`, by block.
-fn absorb<T>(into: &mut [Vec<T>], output: Vec<Segments<T>>) {
-    for (queue, segments) in into.iter_mut().zip(output) {
-        queue.extend(segments.into_iter().flatten());
+/// Appends a job's output queues to `into`, by block.
+fn absorb<T>(into: &mut [RayQueue<T>], output: Vec<RayQueue<T>>) {
+    for (queue, rays) in into.iter_mut().zip(output) {
+        queue.append(rays);
     }
 }
 
@@ -120,13 +118,13 @@ pub fn time_jobs(
     for q in queues {
         for &n in sizes {
             if !q.rays.is_empty() {
-                let chunk = [take_round(&q.rays, n)];
+                let chunk = RayQueue::from_vec(take_round(&q.rays, n));
                 timings.push(median_of(repeats, JobKind::RayIntersect, q.block, || {
                     ray_intersect(ctx, ctx.blocks.block(q.block), &chunk)
                 })?);
             }
             if !q.shadows.is_empty() {
-                let chunk = [take_round(&q.shadows, n)];
+                let chunk = RayQueue::from_vec(take_round(&q.shadows, n));
                 timings.push(median_of(
                     repeats,
                     JobKind::ShadowRayIntersect,
@@ -140,11 +138,11 @@ pub fn time_jobs(
 }
 
 /// Runs a job `repeats` times and returns its timing with the median wall time.
-fn median_of(
+fn median_of<'a>(
     repeats: usize,
     kind: JobKind,
     block: BlockId,
-    job: impl Fn() -> Result<JobOutput, kernels::KernelError>,
+    job: impl Fn() -> Result<JobOutput<'a>, kernels::KernelError>,
 ) -> Result<JobTiming, HarnessError> {
     let mut seconds = Vec::with_capacity(repeats);
     let mut output = None;

@@ -6,12 +6,12 @@ use clap::Args;
 use schedulers::platform::{Capacity, Overrides};
 
 use super::args::{ImageArgs, SceneArgs, check_png};
-use crate::engine::trace::chrome_trace;
 use crate::error::HarnessError;
 use crate::mode::Mode;
 use crate::output::image::write_images;
 use crate::output::write_atomically;
 use crate::run::{RunRequest, run_scene};
+use engine::chrome_trace;
 
 /// Arguments of `harness run`.
 #[derive(Args, Debug)]

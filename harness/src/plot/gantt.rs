@@ -17,8 +17,8 @@ use super::legend::{Entry, Glyph, Legend};
 use super::render::{Figure, write_figure};
 use super::style::{DESC_SIZE, GRID, TICK_SIZE, TITLE_SIZE, colour, text, text_size};
 use super::ticks::{self, Linear, Ticked};
-use crate::engine::trace::Span;
 use crate::error::HarnessError;
+use engine::Span;
 
 /// Width of a Gantt chart in pixels.
 const WIDTH: u32 = 1200;

@@ -83,6 +83,7 @@ impl TableKind {
         match self {
             TableKind::Jobs => result
                 .run
+                .metrics
                 .job_samples
                 .iter()
                 .map(|s| {

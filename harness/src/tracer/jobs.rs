@@ -3,6 +3,7 @@
 //! routes to other queues, the radiance it adds to the framebuffer, and its counters. Jobs
 //! do not depend on where or when they run, which is what lets any schedule give the same image.
 
+use engine::RayQueue;
 use glam::{Vec3, Vec3A};
 use kernels::{IntersectKernel, KernelError, KernelHit, KernelRay, WorkCounters};
 use rayon::prelude::*;
@@ -27,85 +28,31 @@ pub struct JobContext<'a> {
     pub kernel: &'a dyn IntersectKernel,
 }
 
-/// Work items bound for one block: segments, in order, each produced by one parallel task.
-/// Handing segments on instead of one list saves copying every ray once more per visit.
-pub type Segments<T> = Vec<Vec<T>>;
-
-/// What a job produced.
-#[derive(Debug, Default)]
-pub struct JobOutput {
-    /// Radiance rays to enqueue, grouped by the block they wait for (index: block id).
-    pub rays: Vec<Segments<RayWorkItem>>,
-    /// Shadow rays to enqueue, grouped by the block they wait for (index: block id).
-    pub shadows: Vec<Segments<ShadowWorkItem>>,
-    /// Radiance for the framebuffer of the device that ran the job.
-    pub deposits: Vec<Deposit>,
-    /// Rays created, finished and tested.
-    pub stats: RayStats,
-    /// Wall seconds spent inside the intersection kernel.
-    pub kernel_s: f64,
-}
+/// What a job produced: rays by the block they wait for, radiance for the framebuffer of the
+/// device that ran it, its counters and its kernel's wall time.
+pub type JobOutput<'a> = engine::JobOutput<JobContext<'a>>;
 
 /// What one parallel task of a job produced, in ray order.
-struct Part {
+struct TaskOutput {
     /// Radiance rays by the block they wait for (index: block id).
-    rays: Vec<Pieces<RayWorkItem>>,
+    rays: Vec<RayQueue<RayWorkItem>>,
     /// Shadow rays by the block they wait for (index: block id).
-    shadows: Vec<Pieces<ShadowWorkItem>>,
+    shadows: Vec<RayQueue<ShadowWorkItem>>,
     deposits: Vec<Deposit>,
     stats: RayStats,
     /// A reused buffer for new rays' block lists.
     scratch: Vec<BlockPlace>,
 }
 
-/// Work items bound for one block, as segments that are filled and never grown: a full one
-/// is set aside and a larger one opened, so no item is copied on the way.
-struct Pieces<T> {
-    full: Vec<Vec<T>>,
-    open: Vec<T>,
-}
-
-/// Items in the first segment of a block's [`Pieces`], and the most in any.
-const PIECE_ITEMS: (usize, usize) = (32, 1024);
-
-impl<T> Pieces<T> {
-    fn new() -> Self {
-        Self {
-            full: Vec::new(),
-            open: Vec::new(),
-        }
-    }
-
-    #[inline]
-    fn push(&mut self, item: T) {
-        if self.open.len() == self.open.capacity() {
-            let items = (self.open.capacity() * 2).clamp(PIECE_ITEMS.0, PIECE_ITEMS.1);
-            let full = std::mem::replace(&mut self.open, Vec::with_capacity(items));
-            if !full.is_empty() {
-                self.full.push(full);
-            }
-        }
-        self.open.push(item);
-    }
-
-    /// Moves the segments, in order, to the end of `segments`.
-    fn append_to(self, segments: &mut Segments<T>) {
-        segments.extend(self.full);
-        if !self.open.is_empty() {
-            segments.push(self.open);
-        }
-    }
-}
-
 /// Rays handled by one parallel task. Fixed, so that outputs are merged in the same order on
 /// any number of threads.
 const RAYS_PER_TASK: usize = 2048;
 
-impl Part {
+impl TaskOutput {
     fn new(blocks: usize) -> Self {
         Self {
-            rays: (0..blocks).map(|_| Pieces::new()).collect(),
-            shadows: (0..blocks).map(|_| Pieces::new()).collect(),
+            rays: (0..blocks).map(|_| RayQueue::new()).collect(),
+            shadows: (0..blocks).map(|_| RayQueue::new()).collect(),
             deposits: Vec::new(),
             stats: RayStats::default(),
             scratch: Vec::new(),
@@ -180,100 +127,63 @@ impl Part {
     }
 }
 
-/// Segments as one sequence: where each segment starts in it.
-struct Flat<'s, T> {
-    segments: &'s [Vec<T>],
-    /// `starts[s]`: the index of segment `s`'s first item; the last entry is the length.
-    starts: Vec<usize>,
+/// Runs `step` over the items of `inputs` in fixed-size tasks in parallel, then groups the
+/// tasks' rays by block in input order, so the result does not depend on the thread count.
+/// `step` gets the item's index in the queue.
+fn par_steps<'a, T: Sync, F>(ctx: &JobContext<'a>, inputs: &RayQueue<T>, step: F) -> JobOutput<'a>
+where
+    F: Fn(&mut TaskOutput, usize, &T) + Sync,
+{
+    let blocks = ctx.blocks.blocks.len();
+    let tasks = inputs.len().div_ceil(RAYS_PER_TASK);
+    let parts: Vec<TaskOutput> = (0..tasks)
+        .into_par_iter()
+        .map(|task| {
+            let mut part = TaskOutput::new(blocks);
+            let start = task * RAYS_PER_TASK;
+            for (i, item) in inputs.iter_from(start).take(RAYS_PER_TASK).enumerate() {
+                step(&mut part, start + i, item);
+            }
+            part
+        })
+        .collect();
+    let mut output = JobOutput {
+        rays: (0..blocks).map(|_| RayQueue::new()).collect(),
+        shadows: (0..blocks).map(|_| RayQueue::new()).collect(),
+        ..JobOutput::default()
+    };
+    for part in parts {
+        output.deposits.extend(part.deposits);
+        output.stats.add(&part.stats);
+        for (queue, into) in part.rays.into_iter().zip(&mut output.rays) {
+            into.append(queue);
+        }
+        for (queue, into) in part.shadows.into_iter().zip(&mut output.shadows) {
+            into.append(queue);
+        }
+    }
+    output
 }
 
-impl<'s, T> Flat<'s, T> {
-    fn new(segments: &'s [Vec<T>]) -> Self {
-        let mut starts = Vec::with_capacity(segments.len() + 1);
-        let mut n = 0;
-        starts.push(0);
-        for segment in segments {
-            n += segment.len();
-            starts.push(n);
-        }
-        Self { segments, starts }
-    }
-
-    fn len(&self) -> usize {
-        *self.starts.last().expect("one start at least")
-    }
-
-    /// Returns the items from index `start` on, in order.
-    fn from(&self, start: usize) -> impl Iterator<Item = &'s T> + use<'s, T> {
-        let segments = self.segments;
-        // The last segment starting at or before `start` (empty ones share their start).
-        let s = self.starts.partition_point(|&o| o <= start) - 1;
-        let (head, rest) = match segments.get(s) {
-            Some(segment) => (&segment[start - self.starts[s]..], &segments[s + 1..]),
-            None => (&[][..], &[][..]),
-        };
-        head.iter().chain(rest.iter().flatten())
-    }
-}
-
-impl JobOutput {
-    /// Runs `step` over the items of `inputs` (segments in order) in fixed-size tasks in
-    /// parallel, then groups the tasks' rays by block in input order, so the result does not
-    /// depend on the thread count. `step` gets the item's index over all segments.
-    fn par_steps<T: Sync, F>(ctx: &JobContext, inputs: &[Vec<T>], step: F) -> JobOutput
-    where
-        F: Fn(&mut Part, usize, &T) + Sync,
-    {
-        let blocks = ctx.blocks.blocks.len();
-        let flat = Flat::new(inputs);
-        let tasks = flat.len().div_ceil(RAYS_PER_TASK);
-        let parts: Vec<Part> = (0..tasks)
-            .into_par_iter()
-            .map(|task| {
-                let mut part = Part::new(blocks);
-                let start = task * RAYS_PER_TASK;
-                for (i, item) in flat.from(start).take(RAYS_PER_TASK).enumerate() {
-                    step(&mut part, start + i, item);
-                }
-                part
-            })
-            .collect();
-        let mut output = JobOutput {
-            rays: (0..blocks).map(|_| Vec::new()).collect(),
-            shadows: (0..blocks).map(|_| Vec::new()).collect(),
-            ..JobOutput::default()
-        };
-        for part in parts {
-            output.deposits.extend(part.deposits);
-            output.stats.add(&part.stats);
-            for (pieces, segments) in part.rays.into_iter().zip(&mut output.rays) {
-                pieces.append_to(segments);
-            }
-            for (pieces, segments) in part.shadows.into_iter().zip(&mut output.shadows) {
-                pieces.append_to(segments);
-            }
-        }
-        output
-    }
-
-    /// Records the kernel work of a job and the time it took.
-    fn with_work(mut self, hits: &[KernelHit], kernel_s: f64) -> Self {
-        self.kernel_s = kernel_s;
-        let work = WorkCounters::of(hits);
-        self.stats.ray_block_intersections += work.rays;
-        self.stats.work.add(&work);
-        self
-    }
+/// Records the kernel work of a job and the time it took.
+fn with_work<'a>(mut output: JobOutput<'a>, hits: &[KernelHit], kernel_s: f64) -> JobOutput<'a> {
+    output.kernel_s = kernel_s;
+    let work = WorkCounters::of(hits);
+    output.stats.ray_block_intersections += work.rays;
+    output.stats.work.add(&work);
+    output
 }
 
 /// Returns the kernel rays of a job's items, in order, built in parallel.
-fn kernel_rays<T: Sync>(inputs: &[Vec<T>], ray: impl Fn(&T) -> KernelRay + Sync) -> Vec<KernelRay> {
-    let flat = Flat::new(inputs);
-    let mut rays = vec![KernelRay::new(Vec3A::ZERO, Vec3A::ZERO, 0.0); flat.len()];
+fn kernel_rays<T: Sync>(
+    inputs: &RayQueue<T>,
+    ray: impl Fn(&T) -> KernelRay + Sync,
+) -> Vec<KernelRay> {
+    let mut rays = vec![KernelRay::new(Vec3A::ZERO, Vec3A::ZERO, 0.0); inputs.len()];
     rays.par_chunks_mut(RAYS_PER_TASK)
         .enumerate()
         .for_each(|(task, out)| {
-            for (slot, item) in out.iter_mut().zip(flat.from(task * RAYS_PER_TASK)) {
+            for (slot, item) in out.iter_mut().zip(inputs.iter_from(task * RAYS_PER_TASK)) {
                 *slot = ray(item);
             }
         });
@@ -281,11 +191,11 @@ fn kernel_rays<T: Sync>(inputs: &[Vec<T>], ray: impl Fn(&T) -> KernelRay + Sync)
 }
 
 /// Creates the camera rays of one sample pass over every pixel.
-pub fn camera_rays(ctx: &JobContext, sample: u32) -> JobOutput {
+pub fn camera_rays<'a>(ctx: &JobContext<'a>, sample: u32) -> JobOutput<'a> {
     let settings = ctx.shading.settings;
     let frame = ctx.shading.camera.frame(settings.width, settings.height);
-    let pixels: Vec<u32> = (0..settings.width * settings.height).collect();
-    JobOutput::par_steps(ctx, std::slice::from_ref(&pixels), |output, _, &pixel| {
+    let pixels = RayQueue::from_vec((0..settings.width * settings.height).collect());
+    par_steps(ctx, &pixels, |output, _, &pixel| {
         output.spawn_ray(ctx, ctx.shading.camera_ray(&frame, pixel, sample))
     })
 }
@@ -294,11 +204,11 @@ pub fn camera_rays(ctx: &JobContext, sample: u32) -> JobOutput {
 /// to the next block on its list or, when its best hit is closer than that block's entry (or
 /// no block is left), finishes: shaded at its hit, or gone to the sky. The block's geometry
 /// is `scene_block`, wherever the caller holds it (the block set's, or a copy read from disk).
-pub fn ray_intersect(
-    ctx: &JobContext,
+pub fn ray_intersect<'a>(
+    ctx: &JobContext<'a>,
     scene_block: &SceneBlock,
-    chunks: &[Vec<RayWorkItem>],
-) -> Result<JobOutput, KernelError> {
+    chunks: &RayQueue<RayWorkItem>,
+) -> Result<JobOutput<'a>, KernelError> {
     let block = scene_block.id;
     let rays = kernel_rays(chunks, |item: &RayWorkItem| {
         let (origin, direction) = item.line();
@@ -308,7 +218,7 @@ pub fn ray_intersect(
     let kernel_start = std::time::Instant::now();
     ctx.kernel.closest_hit(scene_block, &rays, &mut hits)?;
     let kernel_s = kernel_start.elapsed().as_secs_f64();
-    let output = JobOutput::par_steps(ctx, chunks, |output, i, item| {
+    let output = par_steps(ctx, chunks, |output, i, item| {
         let kernel_hit = &hits[i];
         debug_assert_eq!(item.blocks.block(), block, "ray queued at the wrong block");
         let mut hit = item.hit;
@@ -333,17 +243,17 @@ pub fn ray_intersect(
             output.finish_ray(ctx, &item.ray(), surface.as_ref());
         }
     });
-    Ok(output.with_work(&hits, kernel_s))
+    Ok(with_work(output, &hits, kernel_s))
 }
 
 /// ShadowRayIntersect(block, rays): an occluded shadow ray dies; an unoccluded one moves on
 /// to its next block, or, leaving its last block, adds its contribution to the framebuffer.
 /// The block's geometry is `scene_block`, as for [`ray_intersect`].
-pub fn shadow_ray_intersect(
-    ctx: &JobContext,
+pub fn shadow_ray_intersect<'a>(
+    ctx: &JobContext<'a>,
     scene_block: &SceneBlock,
-    chunks: &[Vec<ShadowWorkItem>],
-) -> Result<JobOutput, KernelError> {
+    chunks: &RayQueue<ShadowWorkItem>,
+) -> Result<JobOutput<'a>, KernelError> {
     let rays = kernel_rays(chunks, |item: &ShadowWorkItem| {
         let ray = item.ray();
         KernelRay::new(ray.origin, ray.direction, ray.tmax)
@@ -352,7 +262,7 @@ pub fn shadow_ray_intersect(
     let kernel_start = std::time::Instant::now();
     ctx.kernel.any_hit(scene_block, &rays, &mut hits)?;
     let kernel_s = kernel_start.elapsed().as_secs_f64();
-    let output = JobOutput::par_steps(ctx, chunks, |output, i, item| {
+    let output = par_steps(ctx, chunks, |output, i, item| {
         if hits[i].is_hit() {
             output.stats.shadow_finished += 1;
             return;
@@ -373,5 +283,5 @@ pub fn shadow_ray_intersect(
             output.deposit(shadow.pixel, shadow.contribution);
         }
     });
-    Ok(output.with_work(&hits, kernel_s))
+    Ok(with_work(output, &hits, kernel_s))
 }

@@ -14,3 +14,4 @@ pub mod sampling;
 pub mod shading;
 pub mod stats;
 pub mod work_items;
+pub mod workload;

@@ -1,7 +1,72 @@
 //! Timelines of a run: one span per job and per transfer hop, written as Chrome trace-event
 //! JSON (which Perfetto opens), one track per device and per medium.
 
+use schedulers::SimTime;
+use schedulers::platform::PlatformInstance;
 use serde::Serialize;
+
+/// The spans of a run as it goes, when they are kept: one track per device, then per medium.
+pub struct Trace {
+    record: bool,
+    /// Track names: devices, then media.
+    pub tracks: Vec<String>,
+    /// Spans recorded so far.
+    pub spans: Vec<Span>,
+}
+
+impl Trace {
+    /// Returns the tracks of `platform`; spans are kept when `record` is set.
+    pub fn new(platform: &PlatformInstance, record: bool) -> Self {
+        let dcg = &platform.dcg;
+        let mut tracks: Vec<String> = dcg.devices.iter().map(|d| d.name.clone()).collect();
+        tracks.extend((0..dcg.media).map(|m| medium_name(platform, m)));
+        Self {
+            record,
+            tracks,
+            spans: Vec::new(),
+        }
+    }
+
+    /// Records a span from `now` to `end` on a track (devices, then media), if spans are kept.
+    pub fn span(
+        &mut self,
+        now: SimTime,
+        track: usize,
+        name: impl FnOnce() -> String,
+        category: &str,
+        end: SimTime,
+    ) {
+        if self.record {
+            self.spans.push(Span {
+                track: self.tracks[track].clone(),
+                name: name(),
+                category: category.into(),
+                start_s: now.secs(),
+                end_s: end.secs(),
+            });
+        }
+    }
+}
+
+/// Returns a medium's track name: its channels' endpoints.
+fn medium_name(platform: &PlatformInstance, medium: u32) -> String {
+    let dcg = &platform.dcg;
+    let channels: Vec<String> = dcg
+        .channels
+        .iter()
+        .filter(|c| c.medium.0 == medium)
+        .map(|c| format!("{}->{}", dcg.memory(c.from).name, dcg.memory(c.to).name))
+        .collect();
+    if channels.len() == 1 {
+        channels[0].clone()
+    } else {
+        format!(
+            "{} (shared: {})",
+            channels[0].split("->").next().unwrap_or("medium"),
+            channels.len()
+        )
+    }
+}
 
 /// One span on a track.
 #[derive(Clone, Debug, PartialEq, Serialize)]

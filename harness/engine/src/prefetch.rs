@@ -7,10 +7,23 @@ use std::collections::BTreeMap;
 use schedulers::dcg::ComputeDevice;
 use schedulers::{BlockId, Datum, DeviceId, MemoryId, TransferPlan};
 
-use super::events::Event;
-use super::state::{Prefetch, Transfer};
-use super::{Cargo, Engine};
-use crate::error::HarnessError;
+use crate::EngineError;
+use crate::backend::{Backend, Cargo};
+use crate::engine::Engine;
+use crate::events::Event;
+use crate::plans::Transfer;
+use crate::workload::Workload;
+
+/// A block transfer to a device's memory for a job the policy expects.
+#[derive(Debug)]
+pub struct Prefetch {
+    /// Its id, unique in the run.
+    pub id: u64,
+    /// The block and its path.
+    pub transfer: Transfer,
+    /// Bytes its hops have moved so far.
+    pub moved: u64,
+}
 
 /// What became of prefetched blocks.
 #[derive(Debug, Default)]
@@ -43,42 +56,18 @@ impl PrefetchLedger {
     }
 }
 
-impl Engine<'_> {
-    /// Replaces the device's prefetches that have not left with `plans`, after checking that
-    /// each carries a block from a memory that holds it (or awaits it) to the device's memory.
-    /// A prefetch of a block already there, or on its way there, is dropped.
-    pub(super) fn replace_prefetches(
-        &mut self,
-        device: &ComputeDevice,
-        plans: Vec<TransferPlan>,
-    ) -> Result<(), HarnessError> {
+impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
+    /// Replaces the device's prefetches that have not left with `plans` (checked against the
+    /// contract). A prefetch of a block already there, or on its way there, is dropped.
+    pub(crate) fn replace_prefetches(&mut self, device: &ComputeDevice, plans: Vec<TransferPlan>) {
         let d = device.id.0 as usize;
         self.devices[d].prefetch.retain(|p| p.transfer.started());
-        let target = device.memory;
         for plan in plans {
             let Datum::Block(block) = plan.datum else {
-                return Err(HarnessError::Scheduler(format!(
-                    "prefetch for {} carries {:?}: only blocks are prefetched",
-                    device.name, plan.datum
-                )));
+                unreachable!("the contract was checked: only blocks are prefetched")
             };
-            if self.residency.holds_or_awaits(target, block) {
+            if self.residency.holds_or_awaits(device.memory, block) {
                 continue;
-            }
-            let dcg = &self.platform.dcg;
-            let source = plan
-                .path
-                .first()
-                .filter(|c| (c.0 as usize) < dcg.channels.len())
-                .map(|&c| dcg.channel(c).from);
-            let valid = source.is_some_and(|s| {
-                self.residency.holds_or_awaits(s, block) && dcg.is_path(&plan.path, s, target)
-            });
-            if !valid {
-                return Err(HarnessError::Scheduler(format!(
-                    "prefetch of block {} for {}: its path does not lead from a memory holding it to the device's memory",
-                    block.0, device.name
-                )));
             }
             let id = self.prefetches.next_id();
             self.devices[d].prefetch.push(Prefetch {
@@ -91,12 +80,11 @@ impl Engine<'_> {
                 moved: 0,
             });
         }
-        Ok(())
     }
 
     /// Starts every hop of the device's prefetches that can start now; returns true if one
     /// did (or one was dropped or found done).
-    pub(super) fn try_prefetch_hops(&mut self, d: usize) -> Result<bool, HarnessError> {
+    pub(crate) fn try_prefetch_hops(&mut self, d: usize) -> Result<bool, EngineError<W::Error>> {
         let mut progressed = false;
         let mut i = 0;
         while i < self.devices[d].prefetch.len() {
@@ -175,7 +163,7 @@ impl Engine<'_> {
     }
 
     /// Lands a hop of a prefetch; one that has reached the device's memory is done.
-    pub(super) fn land_prefetch_hop(&mut self, d: usize, id: u64) {
+    pub(crate) fn land_prefetch_hop(&mut self, d: usize, id: u64) {
         let i = self.devices[d]
             .prefetch
             .iter()
@@ -198,17 +186,6 @@ impl Engine<'_> {
             let moved = prefetch.moved;
             self.devices[d].prefetch.remove(i);
             self.prefetches.unused.insert((to, block), moved);
-        }
-    }
-
-    /// Counts blocks evicted from a memory.
-    pub(super) fn note_evicted(&mut self, memory: MemoryId, evicted: &[BlockId]) {
-        self.evictions += evicted.len() as u64;
-        if let Some(live) = &mut self.live {
-            live.evicted(evicted, self.platform.dcg.memory(memory).kind);
-        }
-        for &block in evicted {
-            self.prefetches.evicted(memory, block);
         }
     }
 }

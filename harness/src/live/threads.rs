@@ -5,14 +5,15 @@ use std::sync::Arc;
 use std::sync::mpsc::{Receiver, Sender};
 use std::time::Instant;
 
+use engine::RayQueue;
 use kernels::WgpuKernel;
 use scenes::SceneBlock;
 use scenes::blocks::store::BlockStore;
-use schedulers::{BlockId, ChannelId, DeviceId, JobKind};
+use schedulers::dcg::MediumId;
+use schedulers::{BlockId, DeviceId, JobKind};
 
-use crate::engine::events::Event;
 use crate::error::HarnessError;
-use crate::tracer::jobs::{JobContext, JobOutput, Segments, ray_intersect, shadow_ray_intersect};
+use crate::tracer::jobs::{JobContext, JobOutput, ray_intersect, shadow_ray_intersect};
 use crate::tracer::work_items::{RayWorkItem, ShadowWorkItem};
 
 /// Where a job's block geometry comes from.
@@ -30,9 +31,9 @@ pub(super) struct JobTask<'a> {
     /// The block.
     pub geometry: Source<'a>,
     /// Radiance rays (RayIntersect).
-    pub rays: Segments<RayWorkItem>,
+    pub rays: RayQueue<RayWorkItem>,
     /// Shadow rays (ShadowRayIntersect).
-    pub shadows: Segments<ShadowWorkItem>,
+    pub shadows: RayQueue<ShadowWorkItem>,
 }
 
 /// What a medium moves.
@@ -48,54 +49,44 @@ pub(super) enum Move {
 
 /// A hop for a medium's thread.
 pub(super) struct MoveTask {
-    /// The channel it crosses.
-    pub channel: ChannelId,
+    /// The medium it crosses.
+    pub medium: MediumId,
     /// The block it moves.
     pub block: BlockId,
     /// What it moves.
     pub work: Move,
-    /// The engine's event for its landing.
-    pub event: Event,
     /// When the engine handed it over (the medium is free then: the engine waits for it).
     pub started: Instant,
-    /// For a job's hop: the device, and the seconds it had spent running jobs at hand-over.
-    pub busy_before: Option<(usize, f64)>,
 }
 
 /// What a thread reports.
-pub(super) enum Completion {
+pub(super) enum Done<'a> {
     /// A job ended.
     Job {
         /// Its device.
         device: DeviceId,
         /// What it produced.
-        output: Result<JobOutput, HarnessError>,
+        output: Result<JobOutput<'a>, HarnessError>,
     },
     /// A hop landed.
     Moved {
-        /// The channel it crossed.
-        channel: ChannelId,
-        /// The block it moved.
-        block: BlockId,
+        /// The medium it crossed.
+        medium: MediumId,
         /// The block read into main memory (`None` for an upload).
         loaded: Result<Option<SceneBlock>, HarnessError>,
-        /// The engine's event for it.
-        event: Event,
         /// When it was handed over.
         started: Instant,
-        /// The task's [`MoveTask::busy_before`].
-        busy_before: Option<(usize, f64)>,
     },
 }
 
 /// Runs a device's jobs in its pool until the engine hangs up.
-pub(super) fn device(
+pub(super) fn device<'a>(
     id: DeviceId,
-    ctx: JobContext,
+    ctx: JobContext<'a>,
     pool: rayon::ThreadPool,
     gpu: Option<&WgpuKernel>,
     tasks: Receiver<JobTask>,
-    done: Sender<Completion>,
+    done: Sender<Done<'a>>,
 ) {
     // The loop runs on the pool's one thread, so a job's parallel steps need no hand-over.
     pool.install(|| {
@@ -103,7 +94,7 @@ pub(super) fn device(
             let output = caught("a job", || run_job(&ctx, gpu, &task));
             // The block goes before the engine hears of the end: it may evict it then.
             drop(task);
-            if done.send(Completion::Job { device: id, output }).is_err() {
+            if done.send(Done::Job { device: id, output }).is_err() {
                 return;
             }
         }
@@ -125,11 +116,11 @@ fn caught<T>(what: &str, f: impl FnOnce() -> Result<T, HarnessError>) -> Result<
     })
 }
 
-fn run_job(
-    ctx: &JobContext,
+fn run_job<'a>(
+    ctx: &JobContext<'a>,
     gpu: Option<&WgpuKernel>,
     task: &JobTask,
-) -> Result<JobOutput, HarnessError> {
+) -> Result<JobOutput<'a>, HarnessError> {
     let block: &SceneBlock = match &task.geometry {
         Source::Loaded(block) => block,
         Source::Resident(block) => {
@@ -155,7 +146,7 @@ pub(super) fn medium(
     store: &BlockStore,
     gpu: Option<&WgpuKernel>,
     tasks: Receiver<MoveTask>,
-    done: Sender<Completion>,
+    done: Sender<Done>,
 ) {
     for task in tasks {
         let loaded = caught("a block's move", || match task.work {
@@ -170,13 +161,10 @@ pub(super) fn medium(
                 )),
             },
         });
-        let completion = Completion::Moved {
-            channel: task.channel,
-            block: task.block,
+        let completion = Done::Moved {
+            medium: task.medium,
             loaded,
-            event: task.event,
             started: task.started,
-            busy_before: task.busy_before,
         };
         if done.send(completion).is_err() {
             return;

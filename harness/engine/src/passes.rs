@@ -1,28 +1,53 @@
 //! Sample passes: every sample's camera rays at time zero, or progressive passes of one
 //! sample each, the next created on the client when the last ray of the one before finished.
 
-use super::Engine;
-use crate::tracer::film::Film;
-use crate::tracer::jobs::camera_rays;
+use crate::backend::Backend;
+use crate::engine::Engine;
+use crate::workload::{Film, Workload};
+
+/// The sample passes of a frame: all at once, or progressive.
+pub struct Passes<F> {
+    /// Whether passes are progressive.
+    progressive: bool,
+    /// Samples whose camera rays have been created.
+    created: u32,
+    /// With progressive passes, each pass as it ended.
+    pub samples: Vec<PassSample<F>>,
+}
+
+impl<F> Passes<F> {
+    /// Returns a frame's passes, none created.
+    pub fn new(progressive: bool) -> Self {
+        Self {
+            progressive,
+            created: 0,
+            samples: Vec::new(),
+        }
+    }
+}
 
 /// A progressive pass as it ended.
 #[derive(Clone, Debug, PartialEq)]
-pub struct PassSample {
+pub struct PassSample<F> {
     /// Samples in the image so far (this pass's index plus one).
     pub samples: u32,
     /// Simulated seconds at which the pass's last ray finished (the AdditiveCompose that
     /// would show the image is not counted).
     pub time_s: f64,
     /// Every device's framebuffer summed: the image after this pass.
-    pub film: Film,
+    pub film: F,
 }
 
-impl Engine<'_> {
+impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     /// Creates the camera rays of the first pass, or of every sample when passes are not
     /// progressive.
-    pub(super) fn create_first_passes(&mut self) {
-        let spp = self.ctx.shading.settings.spp;
-        let first = if self.progressive { 1.min(spp) } else { spp };
+    pub(crate) fn create_first_passes(&mut self) {
+        let spp = self.workload.samples();
+        let first = if self.passes.progressive {
+            1.min(spp)
+        } else {
+            spp
+        };
         for _ in 0..first {
             self.create_pass();
         }
@@ -30,20 +55,20 @@ impl Engine<'_> {
 
     /// Called when no job waits, is planned or runs: records the pass that ended and creates
     /// the next. Returns false when every sample's rays are done.
-    pub(super) fn next_pass(&mut self) -> bool {
-        if !self.progressive {
+    pub(crate) fn next_pass(&mut self) -> bool {
+        if !self.passes.progressive {
             return false;
         }
-        let mut film = self.client_film.clone();
+        let mut film = self.compose.film.clone();
         for device in &self.devices {
             film.add_film(&device.film);
         }
-        self.passes.push(PassSample {
-            samples: self.passes_created,
+        self.passes.samples.push(PassSample {
+            samples: self.passes.created,
             time_s: self.now.secs(),
             film,
         });
-        if self.passes_created == self.ctx.shading.settings.spp {
+        if self.passes.created == self.workload.samples() {
             return false;
         }
         self.create_pass();
@@ -52,8 +77,8 @@ impl Engine<'_> {
 
     /// The client creates the camera rays of the next sample, now, on its memory.
     fn create_pass(&mut self) {
-        let output = camera_rays(&self.ctx, self.passes_created);
-        self.passes_created += 1;
+        let output = self.workload.camera_rays(self.passes.created);
+        self.passes.created += 1;
         let client = self.platform.dcg.client;
         self.deliver(output, client, None);
     }

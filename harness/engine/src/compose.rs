@@ -1,0 +1,119 @@
+//! AdditiveCompose: when no ray is left, every device's partial framebuffer travels to the
+//! client and is summed into the image; its transfers count in the frame's time.
+
+use schedulers::{DeviceId, SimTime};
+
+use crate::EngineError;
+use crate::backend::{Backend, Cargo};
+use crate::engine::Engine;
+use crate::events::Event;
+use crate::workload::{Film, Workload};
+
+/// The client's image and the framebuffers on their way to it.
+pub struct Compose<F> {
+    /// The client's framebuffer: the camera passes' deposits, then every device's summed in.
+    pub film: F,
+    /// Each device's framebuffer on its way to the client.
+    pub films: Vec<(DeviceId, FilmTransfer)>,
+    /// When the framebuffers set off.
+    pub started_at: Option<SimTime>,
+}
+
+/// A framebuffer on its way to the client.
+#[derive(Debug)]
+pub struct FilmTransfer {
+    /// The path.
+    pub path: Vec<schedulers::ChannelId>,
+    /// Index of the next hop.
+    pub hop: usize,
+    /// True while a hop is on its channel.
+    pub in_flight: bool,
+}
+
+impl<F> Compose<F> {
+    /// Returns the client's black image, nothing on its way.
+    pub fn new(film: F) -> Self {
+        Self {
+            film,
+            films: Vec::new(),
+            started_at: None,
+        }
+    }
+
+    /// Returns true once the framebuffers have set off.
+    pub fn started(&self) -> bool {
+        self.started_at.is_some()
+    }
+
+    /// Returns true while a framebuffer has not reached the client.
+    pub fn in_flight(&self) -> bool {
+        self.films.iter().any(|(_, f)| f.hop < f.path.len())
+    }
+}
+
+impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
+    /// AdditiveCompose: every device's framebuffer sets off for the client.
+    pub(crate) fn start_compose(&mut self) {
+        self.compose.started_at = Some(self.now);
+        let dcg = &self.platform.dcg;
+        let bytes = self.compose.film.wire_bytes();
+        for device in &dcg.devices {
+            if device.memory == dcg.client {
+                self.compose
+                    .film
+                    .add_film(&self.devices[device.id.0 as usize].film);
+            } else {
+                let (path, _) = dcg
+                    .fastest_path(&[device.memory], dcg.client, bytes)
+                    .expect("memories are connected");
+                self.compose.films.push((
+                    device.id,
+                    FilmTransfer {
+                        path,
+                        hop: 0,
+                        in_flight: false,
+                    },
+                ));
+            }
+        }
+    }
+
+    /// Starts the next hop of framebuffer transfer `f` if its channel is ready.
+    pub(crate) fn try_film_hop(&mut self, f: usize) -> Result<bool, EngineError<W::Error>> {
+        let (device, film) = &self.compose.films[f];
+        if film.in_flight || film.hop == film.path.len() || !self.channel_ready(film.path[film.hop])
+        {
+            return Ok(false);
+        }
+        let (device, channel) = (*device, film.path[film.hop]);
+        let bytes = self.compose.film.wire_bytes();
+        self.occupy(
+            channel,
+            bytes,
+            Cargo::Rays,
+            Event::FilmHop(device),
+            || format!("framebuffer of {}", self.platform.dcg.device(device).name),
+            "framebuffer",
+        )?;
+        self.compose.films[f].1.in_flight = true;
+        Ok(true)
+    }
+
+    /// Lands a hop of `device`'s framebuffer; at the client it is summed into the image.
+    pub(crate) fn land_film_hop(&mut self, device: DeviceId) {
+        let f = self
+            .compose
+            .films
+            .iter()
+            .position(|(d, _)| *d == device)
+            .expect("film in flight");
+        let film = &mut self.compose.films[f].1;
+        film.in_flight = false;
+        film.hop += 1;
+        if film.hop == film.path.len() {
+            self.compose
+                .film
+                .add_film(&self.devices[device.0 as usize].film);
+        }
+    }
+}

@@ -1,0 +1,209 @@
+//! The engine's state and its loop: events in time order, the scheduler called when a
+//! decision is due, and what can start started after each.
+
+use schedulers::dcg::MemoryKind;
+use schedulers::platform::PlatformInstance;
+use schedulers::{BlockId, Residency, Scheduler, SimTime, TimingModel};
+
+use crate::backend::Backend;
+use crate::compose::Compose;
+use crate::events::{Event, EventQueue};
+use crate::jobs::BlockQueues;
+use crate::metrics::Metrics;
+use crate::passes::Passes;
+use crate::prefetch::PrefetchLedger;
+use crate::resources::{DeviceRuntime, Media};
+use crate::trace::Trace;
+use crate::view::ViewBuffers;
+use crate::workload::Workload;
+use crate::{EngineError, EngineRun, EngineSetup, Run};
+
+/// Events after which a run is declared stuck.
+const MAX_EVENTS: u64 = 200_000_000;
+
+/// One frame's run: the workload's rays in their queues, the devices and media with what
+/// they run and move, the policy and the backend.
+pub(crate) struct Engine<'a, W: Workload, B: Backend<W>> {
+    pub(crate) workload: &'a W,
+    pub(crate) platform: &'a PlatformInstance,
+    pub(crate) scheduler: Box<dyn Scheduler>,
+    pub(crate) backend: B,
+    pub(crate) now: SimTime,
+    pub(crate) events: EventQueue,
+    pub(crate) timing: TimingModel,
+    pub(crate) residency: Residency,
+    pub(crate) queues: BlockQueues<W>,
+    pub(crate) devices: Vec<DeviceRuntime<W>>,
+    pub(crate) media: Media,
+    pub(crate) compose: Compose<W::Film>,
+    pub(crate) passes: Passes<W::Film>,
+    /// New jobs arrived since the scheduler's last call.
+    pub(crate) new_jobs: bool,
+    /// A device ran out of work since the scheduler's last call.
+    pub(crate) fell_idle: bool,
+    /// The jobs' counters, summed.
+    pub(crate) stats: W::Stats,
+    pub(crate) metrics: Metrics,
+    pub(crate) prefetches: PrefetchLedger,
+    /// Which blocks at least one job used.
+    pub(crate) used_blocks: Vec<bool>,
+    /// The scheduler's view, kept for its room.
+    pub(crate) views: ViewBuffers,
+    pub(crate) trace: Trace,
+    /// Jobs and moves handed to the backend that have not completed.
+    pub(crate) handed: usize,
+}
+
+impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
+    pub(crate) fn new(setup: EngineSetup<'a, W>, backend: B) -> Self {
+        let platform = setup.platform;
+        let dcg = &platform.dcg;
+        let blocks = setup.workload.blocks();
+        let workload = setup.workload;
+        Self {
+            workload,
+            platform,
+            scheduler: setup.scheduler,
+            backend,
+            now: SimTime::ZERO,
+            events: EventQueue::default(),
+            timing: TimingModel::new(&platform.costs, blocks),
+            residency: Residency::new(dcg, setup.block_bytes),
+            queues: BlockQueues::new(blocks),
+            devices: dcg
+                .devices
+                .iter()
+                .map(|_| DeviceRuntime::new(workload.film()))
+                .collect(),
+            media: Media::new(dcg.media as usize),
+            compose: Compose::new(workload.film()),
+            passes: Passes::new(setup.progressive),
+            new_jobs: false,
+            fell_idle: false,
+            stats: W::Stats::default(),
+            metrics: Metrics::default(),
+            prefetches: PrefetchLedger::default(),
+            used_blocks: vec![false; blocks],
+            views: ViewBuffers::default(),
+            trace: Trace::new(platform, setup.record_spans),
+            handed: 0,
+        }
+    }
+
+    pub(crate) fn run(&mut self) -> Result<(), EngineError<W::Error>> {
+        self.create_first_passes();
+        loop {
+            self.advance()?;
+            let idle = self
+                .devices
+                .iter()
+                .any(|d| d.running.is_none() && d.plan.is_empty());
+            if self.new_jobs || self.fell_idle || (idle && !self.queues.pending.is_empty()) {
+                self.new_jobs = false;
+                self.fell_idle = false;
+                self.call_scheduler()?;
+                self.advance()?;
+            }
+            if !self.compose.started() && self.drained() {
+                if self.next_pass() {
+                    continue;
+                }
+                self.start_compose();
+                self.advance()?;
+            }
+            if self.handed > 0 && self.events.next_time().is_none() {
+                self.await_completions()?;
+            }
+            let Some(time) = self.events.next_time() else {
+                break;
+            };
+            // Completions are queued when they happen, so the clock is at or past them.
+            self.now = self.now.max(time);
+            while let Some(event) = self.events.pop_at(time) {
+                self.handle(event);
+            }
+            if self.events.handled() > MAX_EVENTS {
+                return Err(self.stuck("the event bound was reached"));
+            }
+        }
+        if !self.drained() || self.compose.in_flight() {
+            return Err(self.stuck("no event is pending"));
+        }
+        Ok(())
+    }
+
+    /// Returns true when no job waits, is planned or runs.
+    pub(crate) fn drained(&self) -> bool {
+        self.queues.pending.is_empty()
+            && self
+                .devices
+                .iter()
+                .all(|d| d.running.is_none() && d.plan.is_empty())
+    }
+
+    fn handle(&mut self, event: Event) {
+        match event {
+            Event::TransferHop {
+                device,
+                job,
+                transfer,
+            } => self.land_transfer_hop(device.0 as usize, job, transfer),
+            Event::JobEnd(device) => self.finish_job(device.0 as usize),
+            Event::PrefetchHop { device, id } => self.land_prefetch_hop(device.0 as usize, id),
+            Event::FilmHop(device) => self.land_film_hop(device),
+        }
+    }
+
+    /// Counts blocks evicted from a memory.
+    pub(crate) fn note_evicted(&mut self, memory: schedulers::MemoryId, evicted: &[BlockId]) {
+        self.metrics.evictions += evicted.len() as u64;
+        self.backend
+            .evicted(evicted, self.platform.dcg.memory(memory).kind);
+        for &block in evicted {
+            self.prefetches.evicted(memory, block);
+        }
+    }
+
+    pub(crate) fn finish(mut self) -> Result<Run<W>, EngineError<W::Error>> {
+        self.workload
+            .check(&self.stats)
+            .map_err(EngineError::Workload)?;
+        let wasted_prefetch_bytes = self.prefetches.finish();
+        let frame = self.now.secs().max(1e-12);
+        let dcg = &self.platform.dcg;
+        Ok(EngineRun {
+            frame_time: self.now,
+            compose_s: self
+                .compose
+                .started_at
+                .map_or(0.0, |t| (self.now - t).secs()),
+            fetch_stall_s: self.devices.iter().map(|d| d.stall_s).sum(),
+            utilisation: dcg
+                .devices
+                .iter()
+                .zip(&self.devices)
+                .map(|(d, rt)| (d.name.clone(), rt.busy_s / frame))
+                .collect(),
+            peak_resident: dcg
+                .memories
+                .iter()
+                .filter(|m| m.kind != MemoryKind::Disk)
+                .map(|m| (m.name.clone(), self.residency.peak(m.id)))
+                .collect(),
+            wasted_prefetch_bytes,
+            used_block_bytes: (0..self.used_blocks.len())
+                .filter(|&b| self.used_blocks[b])
+                .map(|b| self.residency.block_bytes(BlockId(b as u32)))
+                .sum(),
+            scheduler_figures: self.scheduler.figures(),
+            events: self.events.handled(),
+            passes: self.passes.samples,
+            film: self.compose.film,
+            stats: self.stats,
+            tracks: self.trace.tracks,
+            spans: self.trace.spans,
+            measured_peak: self.backend.measured_peak(),
+            metrics: self.metrics,
+        })
+    }
+}

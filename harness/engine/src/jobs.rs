@@ -1,0 +1,199 @@
+//! E-jobs and the per-block ray queues they are made of: each (kind, block) has at most one
+//! open job, which new rays join until it starts, and every job no device has taken waits in
+//! [`BlockQueues`].
+
+use std::collections::BTreeMap;
+
+use schedulers::{BlockId, ChunkId, JobId, JobKind, MemoryId, PendingJob, RayChunk, SimTime};
+
+use crate::queue::RayQueue;
+use crate::workload::Workload;
+
+/// Rays of one kind waiting for one block: a RayIntersect job's or a ShadowRayIntersect job's.
+pub enum Rays<W: Workload + ?Sized> {
+    /// Radiance rays.
+    Radiance(RayQueue<W::Ray>),
+    /// Shadow rays.
+    Shadow(RayQueue<W::Shadow>),
+}
+
+impl<W: Workload + ?Sized> Rays<W> {
+    /// Returns the number of rays.
+    pub fn len(&self) -> usize {
+        match self {
+            Rays::Radiance(q) => q.len(),
+            Rays::Shadow(q) => q.len(),
+        }
+    }
+
+    /// Returns true when it holds no ray.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Moves `other`'s rays (of the same kind) to the end of these.
+    pub fn append(&mut self, other: Rays<W>) {
+        match (self, other) {
+            (Rays::Radiance(q), Rays::Radiance(o)) => q.append(o),
+            (Rays::Shadow(q), Rays::Shadow(o)) => q.append(o),
+            _ => unreachable!("a job's rays are of one kind"),
+        }
+    }
+
+    /// Returns the bytes a transfer of them moves.
+    pub fn bytes(&self) -> u64 {
+        match self {
+            Rays::Radiance(q) => q.len() as u64 * W::RAY_BYTES,
+            Rays::Shadow(q) => q.len() as u64 * W::SHADOW_RAY_BYTES,
+        }
+    }
+}
+
+/// Rays produced together on one memory, waiting for one block.
+pub struct Chunk<W: Workload + ?Sized> {
+    /// Its id.
+    pub id: ChunkId,
+    /// Where it lies now.
+    pub memory: MemoryId,
+    /// The rays.
+    pub rays: Rays<W>,
+}
+
+impl<W: Workload + ?Sized> Chunk<W> {
+    /// Returns the number of rays.
+    pub fn len(&self) -> u64 {
+        self.rays.len() as u64
+    }
+
+    /// Returns the bytes a transfer of it moves.
+    pub fn bytes(&self) -> u64 {
+        self.rays.bytes()
+    }
+}
+
+/// An E-job: a kind, a block and its rays, by where they lie.
+pub struct Job<W: Workload + ?Sized> {
+    /// Its id.
+    pub id: JobId,
+    /// RayIntersect or ShadowRayIntersect.
+    pub kind: JobKind,
+    /// The block.
+    pub block: BlockId,
+    /// Its rays, by where they lie.
+    pub chunks: Vec<Chunk<W>>,
+    /// When it was created.
+    pub created: SimTime,
+}
+
+impl<W: Workload + ?Sized> Job<W> {
+    /// Returns the number of rays.
+    pub fn rays(&self) -> u64 {
+        self.chunks.iter().map(Chunk::len).sum()
+    }
+
+    /// Returns the job as schedulers see it.
+    pub fn view(&self) -> PendingJob {
+        let mut view = PendingJob {
+            id: self.id,
+            kind: self.kind,
+            block: self.block,
+            rays: 0,
+            chunks: Vec::new(),
+            created: self.created,
+        };
+        self.view_into(&mut view);
+        view
+    }
+
+    /// Writes the job as schedulers see it over `view`, reusing its room.
+    pub fn view_into(&self, view: &mut PendingJob) {
+        view.id = self.id;
+        view.kind = self.kind;
+        view.block = self.block;
+        view.rays = self.rays();
+        view.created = self.created;
+        view.chunks.clear();
+        view.chunks.extend(self.chunks.iter().map(|c| RayChunk {
+            id: c.id,
+            memory: c.memory,
+            rays: c.len(),
+            bytes: c.bytes(),
+        }));
+    }
+
+    /// Takes the chunks' rays, chunk by chunk, as one queue of each kind.
+    pub fn take_rays(&mut self) -> (RayQueue<W::Ray>, RayQueue<W::Shadow>) {
+        let mut rays = RayQueue::new();
+        let mut shadows = RayQueue::new();
+        for chunk in self.chunks.drain(..) {
+            match chunk.rays {
+                Rays::Radiance(q) => rays.append(q),
+                Rays::Shadow(q) => shadows.append(q),
+            }
+        }
+        (rays, shadows)
+    }
+}
+
+/// The rays waiting for each block, by kind: every job no device has taken, and each (kind,
+/// block)'s open job, the one new rays join until it starts.
+pub struct BlockQueues<W: Workload + ?Sized> {
+    /// Jobs not assigned to any device, by id.
+    pub pending: BTreeMap<JobId, Job<W>>,
+    /// The open job of each kind (index: [`JobKind::index`]) and block.
+    open: [Vec<Option<JobId>>; 2],
+    next_job: u64,
+    next_chunk: u64,
+}
+
+impl<W: Workload + ?Sized> BlockQueues<W> {
+    /// Returns empty queues for `blocks` blocks.
+    pub fn new(blocks: usize) -> Self {
+        Self {
+            pending: BTreeMap::new(),
+            open: [vec![None; blocks], vec![None; blocks]],
+            next_job: 0,
+            next_chunk: 0,
+        }
+    }
+
+    /// Returns the open job of a kind and block, if there is one.
+    pub fn open(&self, kind: JobKind, block: BlockId) -> Option<JobId> {
+        self.open[kind.index()][block.0 as usize]
+    }
+
+    /// Opens a pending job of `chunk`'s rays.
+    pub fn open_job(&mut self, kind: JobKind, block: BlockId, chunk: Chunk<W>, now: SimTime) {
+        let id = JobId(self.next_job);
+        self.next_job += 1;
+        self.open[kind.index()][block.0 as usize] = Some(id);
+        self.pending.insert(
+            id,
+            Job {
+                id,
+                kind,
+                block,
+                chunks: vec![chunk],
+                created: now,
+            },
+        );
+    }
+
+    /// Closes job `id` to new rays: it starts.
+    pub fn close(&mut self, kind: JobKind, block: BlockId, id: JobId) {
+        let open = &mut self.open[kind.index()][block.0 as usize];
+        if *open == Some(id) {
+            *open = None;
+        }
+    }
+
+    /// Returns a new chunk of rays on a memory.
+    pub fn chunk(&mut self, memory: MemoryId, rays: Rays<W>) -> Chunk<W> {
+        self.next_chunk += 1;
+        Chunk {
+            id: ChunkId(self.next_chunk - 1),
+            memory,
+            rays,
+        }
+    }
+}

@@ -1,0 +1,55 @@
+//! The counters a run keeps as it goes, in one struct.
+
+use std::collections::BTreeMap;
+
+use schedulers::JobKind;
+use schedulers::dcg::ChannelKind;
+
+use crate::backend::TransferSample;
+
+/// What a run counted as it went.
+#[derive(Debug, Default)]
+pub struct Metrics {
+    /// Bytes moved per channel kind.
+    pub bytes_moved: BTreeMap<ChannelKind, u64>,
+    /// Blocks evicted.
+    pub evictions: u64,
+    /// Seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
+    pub job_transfer_s: f64,
+    /// The part of those seconds during which the device whose job needed the hop was
+    /// running another job: transfer time hidden behind computation.
+    pub hidden_transfer_s: f64,
+    /// E-jobs run.
+    pub jobs: u64,
+    /// Wall seconds inside the scheduler.
+    pub scheduler_wall_s: f64,
+    /// Calls of the scheduler.
+    pub scheduler_calls: u64,
+    /// Wall seconds inside the intersection kernels.
+    pub kernel_wall_s: f64,
+    /// Wall seconds inside the jobs (kernels plus the shading and routing they feed).
+    pub job_wall_s: f64,
+    /// Every job run: device index, kind, rays and duration (for calibration).
+    pub job_samples: Vec<JobSample>,
+    /// Live runs: every block hop as measured; empty for simulated runs.
+    pub transfer_samples: Vec<TransferSample>,
+}
+
+/// One job as it ran.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JobSample {
+    /// The device's index.
+    pub device: usize,
+    /// RayIntersect or ShadowRayIntersect.
+    pub kind: JobKind,
+    /// Its rays.
+    pub rays: u64,
+    /// Its duration in seconds (simulated, or measured live).
+    pub seconds: f64,
+    /// The duration the timing model predicted when the job started, in seconds.
+    pub predicted_seconds: f64,
+    /// BVH nodes the kernel visited.
+    pub nodes: u64,
+    /// Triangles it tested.
+    pub triangles: u64,
+}

@@ -1,0 +1,309 @@
+//! A policy's answer applied: each device's planned jobs with their transfers, unstarted
+//! plans replaced, the head of each device's list promoted (its block pinned), and rays that
+//! arrive for a planned job joining it.
+
+use schedulers::dcg::MediumId;
+use schedulers::scheduler::block_fetch_path;
+use schedulers::{BlockId, Datum, DevicePlan, JobId, MemoryId, SimTime, TransferPlan};
+
+use crate::backend::Backend;
+use crate::engine::Engine;
+use crate::jobs::{Chunk, Job, Rays};
+use crate::workload::Workload;
+
+/// A transfer of a planned job: the plan and how far along its path it is.
+#[derive(Debug)]
+pub struct Transfer {
+    /// The datum and its path.
+    pub plan: TransferPlan,
+    /// Index of the next hop to start (the path's length once it has arrived).
+    pub hop: usize,
+    /// True while a hop is on its channel.
+    pub in_flight: bool,
+}
+
+impl Transfer {
+    /// Returns true once the datum is on the device's memory.
+    pub fn arrived(&self) -> bool {
+        !self.in_flight && self.hop == self.plan.path.len()
+    }
+
+    /// Returns true once any hop has left.
+    pub fn started(&self) -> bool {
+        self.in_flight || self.hop > 0
+    }
+
+    /// Returns true while a hop is left to start: it is neither on a channel nor arrived.
+    pub fn waits(&self) -> bool {
+        !self.in_flight && self.hop < self.plan.path.len()
+    }
+}
+
+/// A job assigned to a device and not yet running.
+pub struct Planned<W: Workload> {
+    /// The job.
+    pub job: Job<W>,
+    /// Its transfers, added with [`Planned::push_transfer`] (events name them by index).
+    pub transfers: Vec<Transfer>,
+    /// Its transfers that may have a hop to start, by ascending index: every transfer that
+    /// [`Transfer::waits`] is among them (others are dropped when next tried), so that the
+    /// engine tries these only.
+    pub waiting: Vec<Waiting>,
+    /// Simulated runs: until when none of the waiting transfers can start a hop, every one a
+    /// ray chunk whose hop's medium is busy until then at least (a simulated medium's end
+    /// never moves earlier); `SimTime::ZERO` when not known. Reset when the list changes.
+    pub blocked_until: SimTime,
+    /// Pins this plan holds, released when it ends or is replaced: (memory, block). Only the
+    /// head of a device's plan holds pins; later plans prefetch into free room only, and
+    /// what they bring may be evicted (the head fetches it again).
+    pub pins: Vec<(MemoryId, BlockId)>,
+    /// True once it has been its device's head and taken its pins.
+    pub promoted: bool,
+}
+
+impl<W: Workload> Planned<W> {
+    /// Returns a job's plan with its transfers, none started, and no pins.
+    pub fn new(job: Job<W>, transfers: Vec<Transfer>) -> Self {
+        Self {
+            job,
+            waiting: (0..transfers.len()).map(Waiting::new).collect(),
+            transfers,
+            blocked_until: SimTime::ZERO,
+            pins: Vec::new(),
+            promoted: false,
+        }
+    }
+
+    /// Adds a transfer that has not started.
+    pub fn push_transfer(&mut self, transfer: Transfer) {
+        self.blocked_until = SimTime::ZERO;
+        self.waiting.push(Waiting::new(self.transfers.len()));
+        self.transfers.push(transfer);
+    }
+
+    /// Counts transfer `t` among those that may have a hop to start (it has one again, or a
+    /// new one), with nothing known of that hop.
+    pub fn wait(&mut self, t: usize) {
+        self.blocked_until = SimTime::ZERO;
+        match self.waiting.binary_search_by_key(&t, |w| w.transfer) {
+            Ok(i) => self.waiting[i] = Waiting::new(t),
+            Err(i) => self.waiting.insert(i, Waiting::new(t)),
+        }
+    }
+
+    /// Returns true once any of its transfers has left: it can no longer be replaced.
+    pub fn started(&self) -> bool {
+        self.transfers.iter().any(Transfer::started)
+    }
+}
+
+/// A transfer of a planned job that may have a hop to start.
+#[derive(Clone, Copy, Debug)]
+pub struct Waiting {
+    /// Its index in the plan's transfers.
+    pub transfer: usize,
+    /// For a ray chunk whose hop could not start, the medium of that hop: the hop cannot start
+    /// while the medium is busy. A chunk's next hop changes only once it has left.
+    pub medium: Option<MediumId>,
+}
+
+impl Waiting {
+    /// Returns transfer `t`, nothing known of its next hop.
+    pub fn new(t: usize) -> Self {
+        Self {
+            transfer: t,
+            medium: None,
+        }
+    }
+}
+
+impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
+    /// Replaces the unstarted plans of the devices named by an answer that keeps the
+    /// contract (checked against the view it answered).
+    pub(crate) fn apply(&mut self, plans: Vec<DevicePlan>) {
+        for plan in &plans {
+            let d = plan.device.0 as usize;
+            let old = std::mem::take(&mut self.devices[d].plan);
+            for planned in old {
+                if planned.started() {
+                    self.devices[d].plan.push_back(planned);
+                } else {
+                    for &(m, b) in &planned.pins {
+                        self.residency.unpin(m, b);
+                    }
+                    self.queues.pending.insert(planned.job.id, planned.job);
+                }
+            }
+        }
+        for plan in plans {
+            let platform = self.platform;
+            let device = platform.dcg.device(plan.device);
+            self.replace_prefetches(device, plan.prefetch);
+            for assignment in plan.jobs {
+                let mut job = self
+                    .queues
+                    .pending
+                    .remove(&assignment.job)
+                    .expect("the contract was checked: every job assigned waits");
+                job.chunks.sort_by_key(|c| c.id);
+                let transfers = assignment
+                    .transfers
+                    .into_iter()
+                    .map(|plan| Transfer {
+                        plan,
+                        hop: 0,
+                        in_flight: false,
+                    })
+                    .collect();
+                self.devices[device.id.0 as usize]
+                    .plan
+                    .push_back(Planned::new(job, transfers));
+            }
+            self.promote(plan.device.0 as usize);
+        }
+        // A device left with nothing to do no longer waits for data: it is idle.
+        for rt in &mut self.devices {
+            if rt.running.is_none()
+                && rt.plan.is_empty()
+                && let Some(since) = rt.waiting_since.take()
+            {
+                rt.stall_s += (self.now - since).secs();
+            }
+        }
+    }
+
+    /// Makes the device's first planned job its head: it pins its block on the device's memory
+    /// if it is there or on its way, or the copy its block transfer brought part way. A
+    /// transfer that cannot go on (what it brought was evicted while the job was not the
+    /// head) is replaced by a fetch over the statically fastest path.
+    pub(crate) fn promote(&mut self, d: usize) {
+        let target = self.platform.dcg.devices[d].memory;
+        let Some(head) = self.devices[d].plan.front() else {
+            return;
+        };
+        if head.promoted {
+            return;
+        }
+        let block = head.job.block;
+        let mut pins = Vec::new();
+        let mut transfers: Vec<Transfer> = Vec::new();
+        let mut refetch = false;
+        let there = self.residency.holds_or_awaits(target, block);
+        for transfer in &self.devices[d].plan[0].transfers {
+            if transfer.plan.datum != Datum::Block(block) {
+                continue;
+            }
+            if there || transfer.in_flight {
+                continue;
+            }
+            let next = transfer
+                .plan
+                .path
+                .get(transfer.hop)
+                .map(|&c| self.platform.dcg.channel(c).from);
+            match next {
+                // A copy this transfer brought part way is pinned for the next hop; the copy
+                // it starts from is not (a hop from it re-routes if it is evicted), so that no
+                // device's plan holds room in another device's memory.
+                Some(from) if self.residency.holds(from, block) => {
+                    if transfer.hop > 0 {
+                        pins.push((from, block));
+                    }
+                }
+                _ => refetch = true,
+            }
+        }
+        let has_block_transfer = self.devices[d].plan[0]
+            .transfers
+            .iter()
+            .any(|t| t.plan.datum == Datum::Block(block));
+        if there {
+            pins.push((target, block));
+        } else if refetch || !has_block_transfer {
+            let path = block_fetch_path(&self.platform.dcg, &self.residency, block, target);
+            transfers.push(Transfer {
+                plan: TransferPlan {
+                    datum: Datum::Block(block),
+                    path,
+                },
+                hop: 0,
+                in_flight: false,
+            });
+        }
+        for &(m, b) in &pins {
+            self.residency.pin(m, b);
+        }
+        let head = &mut self.devices[d].plan[0];
+        for transfer in transfers {
+            // Replaced in place: events name transfers by their index in the list.
+            match head
+                .transfers
+                .iter()
+                .position(|t| t.plan.datum == Datum::Block(block) && !t.in_flight)
+            {
+                Some(i) => {
+                    head.transfers[i] = transfer;
+                    head.wait(i);
+                }
+                None => head.push_transfer(transfer),
+            }
+        }
+        head.pins.extend(pins);
+        head.promoted = true;
+    }
+
+    /// Adds rays on `memory` to the planned job `id`: to its chunk there if that one is not
+    /// moving, or as a chunk with a transfer to the device's memory unless the job is its
+    /// device's head (the rays are handed back).
+    pub(crate) fn join_planned(
+        &mut self,
+        id: JobId,
+        memory: MemoryId,
+        rays: Rays<W>,
+    ) -> Option<Rays<W>> {
+        let (d, p) = self
+            .devices
+            .iter()
+            .enumerate()
+            .find_map(|(d, rt)| rt.plan.iter().position(|p| p.job.id == id).map(|p| (d, p)))
+            .expect("an open job that is not pending is planned");
+        let planned = &mut self.devices[d].plan[p];
+        let still = |chunk: &Chunk<W>| {
+            !planned
+                .transfers
+                .iter()
+                .any(|t| t.plan.datum == Datum::RayChunk(chunk.id) && t.started())
+        };
+        if let Some(i) = planned
+            .job
+            .chunks
+            .iter()
+            .position(|c| c.memory == memory && still(c))
+        {
+            planned.job.chunks[i].rays.append(rays);
+            return None;
+        }
+        let dcg = &self.platform.dcg;
+        let target = dcg.devices[d].memory;
+        if planned.promoted && memory != target {
+            return Some(rays);
+        }
+        let chunk = self.queues.chunk(memory, rays);
+        let planned = &mut self.devices[d].plan[p];
+        if chunk.memory != target {
+            let (path, _) = dcg
+                .fastest_path(&[chunk.memory], target, chunk.bytes())
+                .expect("memories are connected");
+            planned.push_transfer(Transfer {
+                plan: TransferPlan {
+                    datum: Datum::RayChunk(chunk.id),
+                    path,
+                },
+                hop: 0,
+                in_flight: false,
+            });
+        }
+        planned.job.chunks.push(chunk);
+        None
+    }
+}

@@ -1,0 +1,112 @@
+//! The scheduler's view of the engine, built in buffers kept from call to call, and the call
+//! itself: the policy's answer is checked against the view it answered before it is applied.
+
+use std::time::Instant;
+
+use schedulers::contract::check_answer;
+use schedulers::{DevicePlan, DeviceState, PendingJob, SchedulerView};
+
+use crate::EngineError;
+use crate::backend::Backend;
+use crate::engine::Engine;
+use crate::jobs::Job;
+use crate::workload::Workload;
+
+/// The jobs and devices of the scheduler's view, kept from call to call so that building the
+/// next view reuses their room.
+#[derive(Debug, Default)]
+pub(crate) struct ViewBuffers {
+    /// Jobs not assigned to any device.
+    pending: Vec<PendingJob>,
+    /// Jobs assigned and not started.
+    planned: Vec<PendingJob>,
+    /// Each device's state.
+    devices: Vec<DeviceState>,
+}
+
+/// Writes the views of `jobs` over `views`, reusing the room of those there.
+fn refill<'j, W: Workload + 'j>(
+    views: &mut Vec<PendingJob>,
+    jobs: impl Iterator<Item = &'j Job<W>>,
+) {
+    let mut n = 0;
+    for job in jobs {
+        match views.get_mut(n) {
+            Some(view) => job.view_into(view),
+            None => views.push(job.view()),
+        }
+        n += 1;
+    }
+    views.truncate(n);
+}
+
+impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
+    /// Calls the scheduler and applies its answer.
+    pub(crate) fn call_scheduler(&mut self) -> Result<(), EngineError<W::Error>> {
+        let plans = self.view_and_schedule()?;
+        self.apply(plans);
+        Ok(())
+    }
+
+    /// Builds the scheduler's view (in the buffers kept from the last call), calls it and
+    /// checks its answer against the view; the policy's own wall time is counted, the view's
+    /// building is the engine's.
+    fn view_and_schedule(&mut self) -> Result<Vec<DevicePlan>, EngineError<W::Error>> {
+        let mut views = std::mem::take(&mut self.views);
+        refill(&mut views.pending, self.queues.pending.values());
+        refill(
+            &mut views.planned,
+            self.devices
+                .iter()
+                .flat_map(|d| d.plan.iter().filter(|p| !p.started()).map(|p| &p.job)),
+        );
+        views
+            .devices
+            .resize_with(self.devices.len(), DeviceState::default);
+        for ((device, d), state) in self
+            .platform
+            .dcg
+            .devices
+            .iter()
+            .zip(&self.devices)
+            .zip(&mut views.devices)
+        {
+            let free_at = if d.running.is_some() {
+                d.estimated_end.max(self.now)
+            } else {
+                self.now
+            };
+            let committed: f64 = d
+                .plan
+                .iter()
+                .filter(|p| p.started())
+                .map(|p| {
+                    self.timing
+                        .exec(device.id, p.job.kind, p.job.block, p.job.rays())
+                })
+                .sum();
+            state.running = d.running.as_ref().map(|r| r.view.clone());
+            state.running_until = free_at;
+            state.busy_until = free_at.after(committed);
+            state.planned.clear();
+            state.planned.extend(d.plan.iter().map(|p| p.job.id));
+        }
+        let view = SchedulerView {
+            now: self.now,
+            dcg: &self.platform.dcg,
+            timing: &self.timing,
+            residency: &self.residency,
+            devices: &views.devices,
+            media_busy_until: &self.media.busy_until,
+            pending: &views.pending,
+            planned_jobs: &views.planned,
+        };
+        let start = Instant::now();
+        let plans = self.scheduler.schedule(&view);
+        self.metrics.scheduler_wall_s += start.elapsed().as_secs_f64();
+        self.metrics.scheduler_calls += 1;
+        let checked = check_answer(&view, &plans).map_err(EngineError::Contract);
+        self.views = views;
+        checked.map(|()| plans)
+    }
+}

@@ -1,0 +1,284 @@
+//! The engine driven by a synthetic workload, with no scene and no path tracer: rays that hop
+//! from block to block by a hash of their id, cast one shadow ray each, and deposit a known
+//! value when they end. Whatever the policy and the memories, every ray must finish once and
+//! the image must be the one the rays' rules give.
+
+use engine::{Counters, EngineSetup, Film, JobInput, JobOutput, RayQueue, Run, Workload};
+use schedulers::platform::{Capacity, Overrides, Platform, SceneSize};
+use schedulers::registry::POLICIES;
+use schedulers::{
+    Assignment, DeviceId, DevicePlan, JobKind, Scheduler, SchedulerView, scheduler::fetch_on_demand,
+};
+
+const BLOCKS: usize = 8;
+const BLOCK_BYTES: u64 = 1 << 16;
+const PIXELS: u32 = 64;
+
+/// A ray: which path it belongs to, and the hops left before it ends.
+#[derive(Clone, Copy, Debug)]
+struct Ray {
+    path: u32,
+    hops: u32,
+}
+
+/// Rays that walk `hops` blocks each, then end; each sends one shadow ray when it starts.
+struct Walk {
+    paths: u32,
+    hops: u32,
+}
+
+/// Returns the block a ray of `path` waits for with `hops` hops left.
+fn block_of(path: u32, hops: u32) -> usize {
+    let h = (u64::from(path) << 32 | u64::from(hops)).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    (h >> 59) as usize % BLOCKS
+}
+
+#[derive(Default)]
+struct Stats {
+    created: [u64; 2],
+    finished: [u64; 2],
+    tests: u64,
+}
+
+impl Counters for Stats {
+    fn add(&mut self, other: &Self) {
+        for k in 0..2 {
+            self.created[k] += other.created[k];
+            self.finished[k] += other.finished[k];
+        }
+        self.tests += other.tests;
+    }
+
+    fn work(&self) -> (u64, u64) {
+        (self.tests * 20, self.tests * 4)
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+struct Sums(Vec<u64>);
+
+impl Film for Sums {
+    type Deposit = (u32, u64);
+
+    fn add(&mut self, &(pixel, value): &(u32, u64)) {
+        self.0[pixel as usize] += value;
+    }
+
+    fn add_film(&mut self, other: &Self) {
+        for (a, b) in self.0.iter_mut().zip(&other.0) {
+            *a += b;
+        }
+    }
+
+    fn wire_bytes(&self) -> u64 {
+        self.0.len() as u64 * 8
+    }
+}
+
+impl Walk {
+    fn output(&self) -> JobOutput<Self> {
+        JobOutput {
+            rays: (0..BLOCKS).map(|_| RayQueue::new()).collect(),
+            shadows: (0..BLOCKS).map(|_| RayQueue::new()).collect(),
+            ..JobOutput::default()
+        }
+    }
+
+    /// Returns the image the rays' rules give: every path deposits its id once when its ray
+    /// ends and once when its shadow ray does.
+    fn expected(&self) -> Sums {
+        let mut film = self.film();
+        for path in 0..self.paths {
+            film.0[(path % PIXELS) as usize] += 2 * u64::from(path);
+        }
+        film
+    }
+}
+
+impl Workload for Walk {
+    type Ray = Ray;
+    type Shadow = Ray;
+    type Film = Sums;
+    type Stats = Stats;
+    type Error = String;
+    const RAY_BYTES: u64 = 64;
+    const SHADOW_RAY_BYTES: u64 = 48;
+
+    fn blocks(&self) -> usize {
+        BLOCKS
+    }
+
+    fn samples(&self) -> u32 {
+        1
+    }
+
+    fn film(&self) -> Sums {
+        Sums(vec![0; PIXELS as usize])
+    }
+
+    fn camera_rays(&self, _sample: u32) -> JobOutput<Self> {
+        let mut output = self.output();
+        for path in 0..self.paths {
+            let ray = Ray {
+                path,
+                hops: self.hops,
+            };
+            output.rays[block_of(path, ray.hops)].push(ray);
+            output.shadows[block_of(path, u32::MAX)].push(ray);
+            output.stats.created = [output.stats.created[0] + 1, output.stats.created[1] + 1];
+        }
+        output
+    }
+
+    fn run(&self, job: &JobInput<Self>) -> Result<JobOutput<Self>, String> {
+        let mut output = self.output();
+        let (queue, k) = match job.kind {
+            JobKind::RayIntersect => (&job.rays, 0),
+            JobKind::ShadowRayIntersect => (&job.shadows, 1),
+        };
+        for ray in queue.iter() {
+            output.stats.tests += 1;
+            let at = if k == 0 {
+                block_of(ray.path, ray.hops)
+            } else {
+                block_of(ray.path, u32::MAX)
+            };
+            if at != job.block.0 as usize {
+                return Err(format!("ray of path {} ran on the wrong block", ray.path));
+            }
+            if k == 0 && ray.hops > 0 {
+                let next = Ray {
+                    path: ray.path,
+                    hops: ray.hops - 1,
+                };
+                output.rays[block_of(ray.path, next.hops)].push(next);
+            } else {
+                output.stats.finished[k] += 1;
+                output
+                    .deposits
+                    .push((ray.path % PIXELS, u64::from(ray.path)));
+            }
+        }
+        Ok(output)
+    }
+
+    fn check(&self, stats: &Stats) -> Result<(), String> {
+        if stats.created == stats.finished {
+            Ok(())
+        } else {
+            Err(format!(
+                "created {:?}, finished {:?}",
+                stats.created, stats.finished
+            ))
+        }
+    }
+}
+
+/// Runs `walk` on workstation/2cpu+4gpu with `scheduler` and the memory overrides.
+fn run(walk: &Walk, scheduler: Box<dyn Scheduler>, overrides: &Overrides) -> Run<Walk> {
+    let size = SceneSize {
+        total_bytes: BLOCK_BYTES * BLOCKS as u64,
+        largest_block: BLOCK_BYTES,
+    };
+    let platform = Platform::load("workstation")
+        .unwrap()
+        .instantiate(Some("2cpu+4gpu"), size, overrides)
+        .unwrap();
+    let setup = EngineSetup {
+        workload: walk,
+        platform: &platform,
+        scheduler,
+        record_spans: false,
+        block_bytes: vec![BLOCK_BYTES; BLOCKS],
+        progressive: false,
+    };
+    engine::simulate(setup, &|_| 1.0).expect("the run finishes")
+}
+
+const WALK: Walk = Walk {
+    paths: 3000,
+    hops: 5,
+};
+
+#[test]
+fn every_policy_finishes_every_ray_and_gives_the_image_of_the_rules() {
+    for entry in POLICIES {
+        let policy = schedulers::registry::build(entry.name).unwrap();
+        let run = run(&WALK, policy, &Overrides::default());
+        assert_eq!(run.film, WALK.expected(), "{}", entry.name);
+        assert_eq!(run.stats.created, [3000, 3000], "{}", entry.name);
+        assert!(run.metrics.jobs > 0 && run.frame_time.secs() > 0.0);
+    }
+}
+
+/// Plans every waiting job at once on device 0 alone, several deep.
+struct AllOnFirst;
+
+impl Scheduler for AllOnFirst {
+    fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
+        let device = DeviceId(0);
+        let jobs = view
+            .pending
+            .iter()
+            .chain(view.replaceable(device))
+            .map(|job| Assignment {
+                job: job.id,
+                transfers: fetch_on_demand(view, device, job),
+            })
+            .collect();
+        vec![DevicePlan::new(device, jobs)]
+    }
+}
+
+#[test]
+fn plans_are_applied_as_answered() {
+    let run = run(&WALK, Box::new(AllOnFirst), &Overrides::default());
+    assert_eq!(run.film, WALK.expected());
+    assert!(run.metrics.job_samples.iter().all(|s| s.device == 0));
+    assert!(run.utilisation[0].1 > 0.0);
+    assert!(run.utilisation[1..].iter().all(|(_, u)| *u == 0.0));
+}
+
+/// Plans every waiting job round-robin over the devices, several per device.
+struct RoundRobin;
+
+impl Scheduler for RoundRobin {
+    fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
+        let devices = view.dcg.devices.len();
+        let mut plans: Vec<DevicePlan> = (0..devices)
+            .map(|d| DevicePlan::new(DeviceId(d as u32), Vec::new()))
+            .collect();
+        for (i, job) in view.pending.iter().chain(view.planned_jobs).enumerate() {
+            let device = DeviceId((i % devices) as u32);
+            plans[i % devices].jobs.push(Assignment {
+                job: job.id,
+                transfers: fetch_on_demand(view, device, job),
+            });
+        }
+        plans
+    }
+}
+
+#[test]
+fn memories_of_one_block_under_plans_several_deep_evict_and_finish() {
+    for blocks in [1.0, 2.0] {
+        let overrides = Overrides {
+            gpu_memory: Some(Capacity::blocks(blocks)),
+            main_memory: Some(Capacity::blocks(blocks)),
+            ..Overrides::default()
+        };
+        for policy in [
+            Box::new(RoundRobin) as Box<dyn Scheduler>,
+            Box::new(AllOnFirst),
+        ] {
+            let run = run(&WALK, policy, &overrides);
+            assert_eq!(run.film, WALK.expected(), "{blocks} blocks");
+            assert!(run.metrics.evictions > 0, "{blocks} blocks: under pressure");
+            assert!(
+                run.peak_resident
+                    .iter()
+                    .all(|(_, b)| *b <= blocks as u64 * BLOCK_BYTES)
+            );
+        }
+    }
+}

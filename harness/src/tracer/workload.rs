@@ -1,0 +1,83 @@
+//! The path tracer as the engine's workload: the camera rays of a sample pass, and
+//! RayIntersect or ShadowRayIntersect on a block, with its framebuffer and ray counters.
+
+use engine::{Counters, JobInput, Workload};
+use schedulers::JobKind;
+
+use super::film::{Deposit, Film};
+use super::jobs::{JobContext, JobOutput, camera_rays, ray_intersect, shadow_ray_intersect};
+use super::stats::RayStats;
+use super::work_items::{RayWorkItem, ShadowWorkItem};
+use crate::error::HarnessError;
+
+/// What the engine measured of one frame of the path tracer.
+pub type FrameRun = engine::EngineRun<Film, RayStats>;
+
+impl<'a> Workload for JobContext<'a> {
+    type Ray = RayWorkItem;
+    type Shadow = ShadowWorkItem;
+    type Film = Film;
+    type Stats = RayStats;
+    type Error = HarnessError;
+
+    /// A compact encoding of a radiance ray's work item on the wire.
+    const RAY_BYTES: u64 = 64;
+    /// A compact encoding of a shadow ray's work item on the wire.
+    const SHADOW_RAY_BYTES: u64 = 48;
+
+    fn blocks(&self) -> usize {
+        self.blocks.blocks.len()
+    }
+
+    fn samples(&self) -> u32 {
+        self.shading.settings.spp
+    }
+
+    fn film(&self) -> Film {
+        let settings = self.shading.settings;
+        Film::new(settings.width, settings.height)
+    }
+
+    fn camera_rays(&self, sample: u32) -> JobOutput<'a> {
+        camera_rays(self, sample)
+    }
+
+    fn run(&self, job: &JobInput<Self>) -> Result<JobOutput<'a>, HarnessError> {
+        let block = self.blocks.block(scenes::BlockId(job.block.0));
+        Ok(match job.kind {
+            JobKind::RayIntersect => ray_intersect(self, block, &job.rays)?,
+            JobKind::ShadowRayIntersect => shadow_ray_intersect(self, block, &job.shadows)?,
+        })
+    }
+
+    fn check(&self, stats: &RayStats) -> Result<(), HarnessError> {
+        Ok(stats.check_conservation()?)
+    }
+}
+
+impl engine::Film for Film {
+    type Deposit = Deposit;
+
+    fn add(&mut self, deposit: &Deposit) {
+        Film::add(self, deposit);
+    }
+
+    fn add_film(&mut self, other: &Film) {
+        Film::add_film(self, other);
+    }
+
+    /// Three 64-bit fixed-point sums per pixel.
+    fn wire_bytes(&self) -> u64 {
+        u64::from(self.width) * u64::from(self.height) * 3 * 8
+    }
+}
+
+impl Counters for RayStats {
+    fn add(&mut self, other: &RayStats) {
+        RayStats::add(self, other);
+    }
+
+    fn work(&self) -> (u64, u64) {
+        (self.work.nodes, self.work.triangles)
+    }
+}
