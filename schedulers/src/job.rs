@@ -1,4 +1,8 @@
 //! What schedulers schedule: jobs by kind on blocks, and the data they need.
+//!
+//! In the paper's words an E-job (execution job) computes on a device and a T-job (transfer
+//! job) moves one datum, a block or a chunk of rays, over one channel; here a job is an E-job,
+//! and its T-jobs are the transfers of its [`Datum`]s that a policy's assignment carries.
 
 /// The kinds of E-job (execution job) the path tracer creates.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -7,5 +7,6 @@ mod determinism;
 mod engine;
 mod live;
 mod prediction;
+mod tracer_alone;
 mod wgpu_image;
 mod white_furnace;

@@ -1,6 +1,6 @@
-//! The device connectivity graph: compute devices, the memories they compute on, and the
-//! directed channels between memories. Channels on one shared medium (a NIC, a PCIe switch)
-//! move one transfer at a time between them.
+//! The device connectivity graph (the paper's DCG, hence [`Dcg`]): compute devices, the
+//! memories they compute on, and the directed channels between memories. Channels on one
+//! shared medium (a NIC, a PCIe switch) move one transfer at a time between them.
 
 mod path;
 
@@ -133,7 +133,8 @@ impl Channel {
     }
 }
 
-/// The device connectivity graph of one platform composition.
+/// The device connectivity graph (DCG, in Son and Yoon's words) of one platform composition:
+/// which devices compute on which memory, and which channels move data between memories.
 #[derive(Clone, Debug)]
 pub struct Dcg {
     /// Compute devices.
