@@ -1,5 +1,5 @@
 //! `budge2009`: the scheduler of Budge et al., "Out-of-core Data Management for Path Tracing on
-//! Hybrid Resources" (Eurographics 2009), as DESIGN.md §7 describes it.
+//! Hybrid Resources" (Eurographics 2009), as their paper describes it.
 //!
 //! - Priorities come from queue length and residency: a job's priority is its rays, times
 //!   [`RESIDENT_WEIGHT`] when its block is in (or on its way to) the device's memory.
