@@ -5,12 +5,11 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::legend::{Entry, Glyph, Legend};
-use super::line::category;
+use plotters::coord::types::RangedCoordf64;
+
+use super::frame::{self, Frame, Glyph, Obstacle, SIZE, extent, y_range};
 use super::render::{Figure, write_figure};
 use super::style::colour;
-use super::ticks;
-use super::xy::{self, Frame, XAxis};
 use crate::error::HarnessError;
 
 /// Share of a category's width its group of bars takes.
@@ -54,7 +53,7 @@ impl BarChart {
 
 impl Figure for BarChart {
     fn size(&self) -> (u32, u32) {
-        xy::SIZE
+        SIZE
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
@@ -70,48 +69,26 @@ impl Figure for BarChart {
             ));
         }
         let bars = self.bars();
-        let extent =
-            ticks::extent(bars.iter().map(|b| b.2)).map(|(lo, hi)| (lo.min(0.0), hi.max(0.0)));
-        let y = match extent {
-            Some((lo, hi)) if hi > lo => {
-                let (pad_lo, pad_hi) = ticks::padded((lo, hi), 0.05);
-                (
-                    if lo < 0.0 { pad_lo } else { 0.0 },
-                    if hi > 0.0 { pad_hi } else { 0.0 },
-                )
-            }
-            _ => (0.0, 1.0),
-        };
-        let names = self.categories.clone();
+        // The bars stand on 0.
+        let values = bars.iter().map(|b| b.2).chain([0.0]);
         let frame = Frame {
             title: &self.title,
             x_label: &self.x_label,
             y_label: &self.y_label,
-            x: XAxis {
-                range: (-0.5, self.categories.len().max(1) as f64 - 0.5),
-                ticks: (0..self.categories.len()).map(|i| i as f64).collect(),
-                label: Box::new(move |v| category(&names, v)),
-            },
+            x_names: Some(&self.categories),
             x_grid: false,
-            y,
-            legend: Legend {
-                entries: self
-                    .series
-                    .iter()
-                    .enumerate()
-                    .map(|(i, (label, _))| Entry {
-                        label: label.clone(),
-                        colour: colour(i),
-                        glyph: Glyph::Swatch,
-                    })
-                    .collect(),
-            },
+            y: y_range(extent(values)),
+            legend: (self.series.iter().enumerate())
+                .map(|(i, (label, _))| (label.as_str(), Glyph::Swatch(colour(i))))
+                .collect(),
             obstacles: bars
                 .iter()
-                .map(|(_, [x0, x1], v)| [*x0, v.min(0.0), *x1, v.max(0.0)])
+                .map(|(_, [x0, x1], v)| Obstacle::Area((*x0, 0.0), (*x1, *v)))
                 .collect(),
         };
-        xy::draw(root, &frame, |chart, _| {
+        let n = self.categories.len().max(1) as f64;
+        let x = || RangedCoordf64::from(-0.5..n - 0.5);
+        frame::draw(root, &frame, x, |chart, _| {
             chart
                 .draw_series(bars.iter().map(|(s, [x0, x1], v)| {
                     Rectangle::new([(*x0, 0.0), (*x1, *v)], colour(*s).filled())

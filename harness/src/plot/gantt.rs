@@ -11,21 +11,22 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use super::legend::{Entry, Glyph, Legend};
+use super::frame::{Glyph, draw_legend, extent, legend_size};
 use super::render::{Figure, write_figure};
-use super::style::{DESC_SIZE, GRID, TICK_SIZE, TITLE_SIZE, colour, text, text_size};
-use super::ticks::{self, Linear, Ticked};
-use crate::engine::trace::Span;
+use super::style::{DESC_SIZE, GRID, TICK_SIZE, TITLE_SIZE, colour, name_at, text, tick_label};
 use crate::error::HarnessError;
 
 /// Width of a Gantt chart in pixels.
 const WIDTH: u32 = 1200;
 /// Space around the chart, in pixels.
-const MARGIN: i32 = 15;
+const MARGIN: u32 = 15;
 /// Height of the x axis' labels and description, in pixels.
-const X_AREA: i32 = TICK_SIZE as i32 + DESC_SIZE as i32 + 22;
+const X_AREA: u32 = TICK_SIZE + DESC_SIZE + 22;
+/// Ticks asked of plotters on the time axis.
+const X_TICKS: usize = 10;
 /// Height of a row when there are few tracks, in pixels.
 const ROW: u32 = 26;
 /// Share of a row's height its bars take.
@@ -51,7 +52,7 @@ pub struct Gantt {
     pub title: String,
     /// The x axis' description, units included (`"simulated time (s)"`).
     pub x_label: String,
-    /// The rows' names, top to bottom.
+    /// The rows' names, top to bottom; a span's track not among them gets a row below them.
     pub tracks: Vec<String>,
     /// The spans.
     pub spans: Vec<GanttSpan>,
@@ -60,46 +61,27 @@ pub struct Gantt {
 /// One span of a Gantt chart.
 #[derive(Clone, Debug, PartialEq)]
 pub struct GanttSpan {
-    /// Its row: an index into [`Gantt::tracks`].
-    pub track: usize,
-    /// Start time in seconds.
-    pub start: f64,
-    /// End time in seconds.
-    pub end: f64,
+    /// Its row's name.
+    pub track: String,
     /// What it is; spans of one category share a colour and a legend entry.
     pub category: String,
+    /// Start time in seconds.
+    pub start_s: f64,
+    /// End time in seconds.
+    pub end_s: f64,
 }
 
 impl Gantt {
-    /// Returns the chart of a run's trace spans, x in simulated seconds; a span whose track is
-    /// not among `tracks` gets a row of its own below them.
-    pub fn from_spans(title: impl Into<String>, mut tracks: Vec<String>, spans: &[Span]) -> Self {
-        let mut index: HashMap<String, usize> = tracks
-            .iter()
-            .enumerate()
-            .map(|(i, t)| (t.clone(), i))
-            .collect();
-        let spans = spans
-            .iter()
-            .map(|s| {
-                let track = *index.entry(s.track.clone()).or_insert_with(|| {
-                    tracks.push(s.track.clone());
-                    tracks.len() - 1
-                });
-                GanttSpan {
-                    track,
-                    start: s.start_s,
-                    end: s.end_s,
-                    category: s.category.clone(),
-                }
-            })
-            .collect();
-        Self {
-            title: title.into(),
-            x_label: "simulated time (s)".into(),
-            tracks,
-            spans,
+    /// Returns the rows' names: [`Gantt::tracks`], then the spans' other tracks in order of
+    /// first appearance.
+    fn rows(&self) -> Vec<&str> {
+        let mut rows: Vec<&str> = self.tracks.iter().map(String::as_str).collect();
+        for s in &self.spans {
+            if !rows.contains(&s.track.as_str()) {
+                rows.push(&s.track);
+            }
         }
+        rows
     }
 
     /// Returns the categories in legend order, each with its palette colour index.
@@ -124,16 +106,15 @@ impl Gantt {
         out
     }
 
-    /// Returns the height of a row in pixels.
-    fn row(&self) -> u32 {
-        let n = self.tracks.len().max(1) as u32;
+    /// Returns the height of a row in pixels for `rows` rows.
+    fn row_height(rows: usize) -> u32 {
+        let n = rows.max(1) as u32;
         if n <= 32 { ROW } else { (ROW * 32 / n).max(12) }
     }
 
-    /// Returns the time range shown.
+    /// Returns the time range shown: from 0 (or before), with a little room after the end.
     fn time_range(&self) -> (f64, f64) {
-        let times = self.spans.iter().flat_map(|s| [s.start, s.end]);
-        match ticks::extent(times) {
+        match extent(self.spans.iter().flat_map(|s| [s.start_s, s.end_s])) {
             Some((lo, hi)) if hi > lo.min(0.0) => {
                 let lo = lo.min(0.0);
                 (lo, hi + (hi - lo) * 0.01)
@@ -151,82 +132,63 @@ pub fn write_gantt(gantt: &Gantt, stem: &Path) -> Result<Vec<PathBuf>, HarnessEr
 
 impl Figure for Gantt {
     fn size(&self) -> (u32, u32) {
-        let chrome = 2 * MARGIN as u32 + TITLE_SIZE + 10 + X_AREA as u32;
-        let rows = self.row() * self.tracks.len().max(1) as u32;
+        let rows = self.rows().len();
+        let chrome = 2 * MARGIN + TITLE_SIZE + 10 + X_AREA;
         let legend = 16 + 24 * self.categories().len() as u32;
-        (WIDTH, chrome + rows.max(legend).max(120))
+        (
+            WIDTH,
+            chrome
+                + (Self::row_height(rows) * rows.max(1) as u32)
+                    .max(legend)
+                    .max(120),
+        )
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-        if let Some(s) = self.spans.iter().find(|s| s.track >= self.tracks.len()) {
-            return Err(format!(
-                "a span is on track {} of {}",
-                s.track,
-                self.tracks.len()
-            ));
-        }
         root.fill(&WHITE).map_err(e)?;
+        let rows = self.rows();
         let categories = self.categories();
-        let legend = Legend {
-            entries: categories
-                .iter()
-                .map(|(name, c)| Entry {
-                    label: name.to_string(),
-                    colour: colour(*c),
-                    glyph: Glyph::Swatch,
-                })
-                .collect(),
-        };
-        let legend_size = legend.size(root)?;
+        let names: Vec<&str> = categories.iter().map(|(name, _)| *name).collect();
         let mut label_w = 0;
-        for t in &self.tracks {
-            label_w = label_w.max(text_size(root, t, TICK_SIZE)?.0 as i32);
+        for t in &rows {
+            label_w = label_w.max(root.estimate_text_size(t, &text(TICK_SIZE)).map_err(e)?.0);
         }
+        let legend_w = legend_size(&names)?.map_or(0, |(w, _)| w as u32 + 15);
 
-        let n = self.tracks.len();
+        let n = rows.len();
         let (t0, t1) = self.time_range();
-        let x_ticks = Linear::new((t0, t1), 10);
-        let rows: Vec<f64> = (0..n).map(|i| i as f64).collect();
         let mut builder = ChartBuilder::on(root);
         builder
             .margin(MARGIN)
-            .margin_right(MARGIN + legend_size.0 + if legend_size.0 > 0 { 15 } else { 0 })
+            .margin_right(MARGIN + legend_w)
             .x_label_area_size(X_AREA)
             .y_label_area_size(label_w + 20);
         if !self.title.is_empty() {
             builder.caption(&self.title, text(TITLE_SIZE));
         }
-        let mut chart = builder
-            .build_cartesian_2d(
-                Ticked::new((t0, t1), x_ticks.values.clone()),
-                Ticked::new((-0.5, n.max(1) as f64 - 0.5), rows),
-            )
-            .map_err(e)?;
+        let y_range = RangedCoordf64::from(-0.5..n.max(1) as f64 - 0.5);
+        let mut chart = builder.build_cartesian_2d(t0..t1, y_range).map_err(e)?;
         // Track 0 on top.
-        let name = |v: &f64| {
-            let row = v.round();
-            if row < 0.0 || row as usize >= n {
-                return String::new();
-            }
-            self.tracks[n - 1 - row as usize].clone()
-        };
-        let time = |v: &f64| x_ticks.label(*v);
+        let y_of = |track: usize| (n - 1 - track) as f64;
+        let top_down: Vec<String> = rows.iter().rev().map(|r| r.to_string()).collect();
+        let time = tick_label(&RangedCoordf64::from(t0..t1).key_points(X_TICKS));
         chart
             .configure_mesh()
             .disable_y_mesh()
+            .y_labels(n.max(1))
             .x_desc(&self.x_label)
             .axis_desc_style(text(DESC_SIZE))
             .label_style(text(TICK_SIZE))
+            .x_labels(X_TICKS)
             .x_label_formatter(&time)
-            .y_label_formatter(&name)
+            .y_label_formatter(&|v| name_at(&top_down, *v))
             .bold_line_style(GRID)
             .light_line_style(TRANSPARENT)
             .draw()
             .map_err(e)?;
 
         // Every other row shaded, so a bar's row is easy to follow to its name.
-        let y_of = |track: usize| (n - 1 - track) as f64;
         chart
             .draw_series((0..n).filter(|t| t % 2 == 1).map(|t| {
                 let y = y_of(t);
@@ -237,15 +199,27 @@ impl Figure for Gantt {
             }))
             .map_err(e)?;
 
-        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        let (xs, _) = chart.plotting_area().get_pixel_range();
         let columns = (xs.end - xs.start).max(1) as usize;
-        let index: HashMap<&str, usize> = categories
+        let row_of: HashMap<&str, usize> = rows.iter().enumerate().map(|(i, r)| (*r, i)).collect();
+        let category_of: HashMap<&str, usize> =
+            names.iter().enumerate().map(|(i, c)| (*c, i)).collect();
+        let spans: Vec<(usize, usize, f64, f64)> = self
+            .spans
             .iter()
-            .enumerate()
-            .map(|(i, (name, _))| (*name, i))
+            .map(|s| {
+                (
+                    row_of[s.track.as_str()],
+                    category_of[s.category.as_str()],
+                    s.start_s,
+                    s.end_s,
+                )
+            })
             .collect();
-        let raster = Raster::of(&self.spans, n, categories.len(), columns, (t0, t1), &index);
-        let half = (f64::from(self.row()) * BAR / 2.0).round().max(1.0) as i32;
+        let raster = Raster::of(&spans, n, categories.len(), columns, (t0, t1));
+        let half = (f64::from(Self::row_height(n)) * BAR / 2.0)
+            .round()
+            .max(1.0) as i32;
         for track in 0..n {
             let (_, cy) = chart.backend_coord(&(t0, y_of(track)));
             for (a, b, c) in raster.runs(track) {
@@ -261,7 +235,11 @@ impl Figure for Gantt {
             }
         }
 
-        legend.draw(root, (xs.end + 15, ys.start))
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        let entries: Vec<(&str, Glyph)> = (categories.iter())
+            .map(|(name, c)| (*name, Glyph::Swatch(colour(*c))))
+            .collect();
+        draw_legend(root, (xs.end + 15, ys.start), &entries)
     }
 }
 
@@ -274,28 +252,25 @@ struct Raster {
 }
 
 impl Raster {
-    /// Returns the coverage of `columns` columns spanning the time range `(t0, t1)`.
+    /// Returns the coverage, in `columns` columns spanning the time range `(t0, t1)`, of spans
+    /// given as (row, category, start, end).
     fn of(
-        spans: &[GanttSpan],
+        spans: &[(usize, usize, f64, f64)],
         tracks: usize,
         categories: usize,
         columns: usize,
         (t0, t1): (f64, f64),
-        index: &HashMap<&str, usize>,
     ) -> Self {
         let mut cover = vec![0.0; tracks * categories * columns];
         // Columns fully covered, as differences: +1 where a run of them starts, -1 past its end.
         let mut full = vec![0.0; tracks * categories * (columns + 1)];
         let scale = columns as f64 / (t1 - t0);
-        for s in spans {
-            if !(s.start.is_finite() && s.end.is_finite()) {
+        for &(track, c, start, end) in spans {
+            if !(start.is_finite() && end.is_finite()) {
                 continue;
             }
-            let Some(&c) = index.get(s.category.as_str()) else {
-                continue;
-            };
-            let row = s.track * categories + c;
-            let (lo, hi) = (s.start.min(s.end), s.start.max(s.end));
+            let row = track * categories + c;
+            let (lo, hi) = (start.min(end), start.max(end));
             let u0 = ((lo - t0) * scale).clamp(0.0, columns as f64);
             let u1 = ((hi - t0) * scale).clamp(0.0, columns as f64);
             let a = (u0.floor() as usize).min(columns - 1);
@@ -357,8 +332,8 @@ mod tests {
     use super::*;
     use crate::plot::test_support::{assert_written, sample_dir};
 
-    /// A timeline of `jobs` spans over `devices` devices and their channels.
-    fn timeline(jobs: usize, devices: usize) -> Vec<Span> {
+    /// A chart of `jobs` spans over `devices` devices and their channels.
+    fn timeline(title: &str, jobs: usize, devices: usize) -> Gantt {
         let mut spans = Vec::with_capacity(jobs);
         let mut clock = vec![0.0f64; devices];
         let mut state = 12345u64;
@@ -368,12 +343,13 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             let d = (state >> 33) as usize % devices;
             let length = 1e-4 + ((state >> 13) % 1000) as f64 * 2e-6;
-            let (category, name) = match j % 5 {
-                0 | 1 => ("RayIntersect", "RayIntersect b3"),
-                2 => ("ShadowRayIntersect", "ShadowRayIntersect b1"),
-                3 => ("block", "block b3"),
-                _ => ("rays", "rays"),
-            };
+            let category = [
+                "RayIntersect",
+                "RayIntersect",
+                "ShadowRayIntersect",
+                "block",
+                "rays",
+            ][j % 5];
             let track = if category == "block" || category == "rays" {
                 format!("pcie{d}")
             } else {
@@ -381,29 +357,28 @@ mod tests {
             };
             let start = clock[d] + if j % 7 == 0 { length } else { 0.0 };
             clock[d] = start + length;
-            spans.push(Span {
+            spans.push(GanttSpan {
                 track,
-                name: name.into(),
                 category: category.into(),
                 start_s: start,
                 end_s: start + length,
             });
         }
-        spans
-    }
-
-    fn tracks(devices: usize) -> Vec<String> {
-        (0..devices)
-            .map(|d| format!("gpu{d}"))
-            .chain((0..devices).map(|d| format!("pcie{d}")))
-            .collect()
+        Gantt {
+            title: title.into(),
+            x_label: "simulated time (s)".into(),
+            tracks: (0..devices)
+                .map(|d| format!("gpu{d}"))
+                .chain((0..devices).map(|d| format!("pcie{d}")))
+                .collect(),
+            spans,
+        }
     }
 
     #[test]
     fn gantt_charts_write_svg_and_png_with_every_label() {
         let dir = tempfile::tempdir().unwrap();
-        let spans = timeline(400, 3);
-        let gantt = Gantt::from_spans("GMB on workstation", tracks(3), &spans);
+        let gantt = timeline("GMB on workstation", 400, 3);
         let paths = write_gantt(&gantt, &dir.path().join("gantt")).unwrap();
         assert_written(
             &paths,
@@ -426,9 +401,8 @@ mod tests {
     #[test]
     fn a_hundred_thousand_spans_write_quickly() {
         let dir = tempfile::tempdir().unwrap();
-        let spans = timeline(100_000, 15);
-        let gantt = Gantt::from_spans("100 000 spans", tracks(15), &spans);
-        assert_eq!(gantt.tracks.len(), 30);
+        let gantt = timeline("100 000 spans", 100_000, 15);
+        assert_eq!(gantt.rows().len(), 30);
         let started = Instant::now();
         let paths = write_gantt(&gantt, &dir.path().join("big")).unwrap();
         let took = started.elapsed();
@@ -442,48 +416,27 @@ mod tests {
     }
 
     #[test]
-    fn unknown_tracks_get_rows_and_bad_tracks_are_output_errors() {
-        let spans = timeline(20, 2);
-        let gantt = Gantt::from_spans("t", vec!["gpu1".into()], &spans);
-        assert_eq!(gantt.tracks[0], "gpu1");
-        assert!(gantt.tracks.contains(&"pcie0".to_string()));
-        assert_eq!(gantt.spans.len(), 20);
-        let mut bad = gantt.clone();
-        bad.spans[0].track = 99;
+    fn unknown_tracks_get_rows_and_missing_directories_are_output_errors() {
+        let mut gantt = timeline("t", 20, 2);
+        gantt.tracks = vec!["gpu1".into()];
+        let rows = gantt.rows();
+        assert_eq!(rows[0], "gpu1");
+        assert_eq!(rows.len(), 4, "{rows:?}");
         let dir = tempfile::tempdir().unwrap();
-        let err = write_gantt(&bad, &dir.path().join("bad")).unwrap_err();
-        assert!(matches!(err, HarnessError::Output { .. }), "{err}");
+        let paths = write_gantt(&gantt, &dir.path().join("g")).unwrap();
+        assert_written(&paths, &["gpu0", "gpu1", "pcie0", "pcie1"]);
         let err = write_gantt(&gantt, Path::new("/nonexistent-plot-dir/g")).unwrap_err();
         assert!(matches!(err, HarnessError::Output { .. }), "{err}");
     }
 
     #[test]
     fn columns_take_the_main_category() {
-        let spans = [
-            GanttSpan {
-                track: 0,
-                start: 0.0,
-                end: 0.6,
-                category: "a".into(),
-            },
-            GanttSpan {
-                track: 0,
-                start: 0.6,
-                end: 1.0,
-                category: "b".into(),
-            },
-            GanttSpan {
-                track: 0,
-                start: 2.5,
-                end: 2.5,
-                category: "b".into(),
-            },
-        ];
-        let index: HashMap<&str, usize> = [("a", 0), ("b", 1)].into_iter().collect();
-        let raster = Raster::of(&spans, 1, 2, 4, (0.0, 4.0), &index);
-        // Column 0 is mostly a; column 2 holds a zero-length span.
+        // Categories 0 and 1 on row 0; the last span has no length.
+        let spans = [(0, 0, 0.0, 0.6), (0, 1, 0.6, 1.0), (0, 1, 2.5, 2.5)];
+        let raster = Raster::of(&spans, 1, 2, 4, (0.0, 4.0));
+        // Column 0 is mostly category 0; column 2 holds the zero-length span.
         assert_eq!(raster.runs(0), vec![(0, 1, 0), (2, 3, 1)]);
-        let raster = Raster::of(&spans, 1, 2, 40, (0.0, 4.0), &index);
+        let raster = Raster::of(&spans, 1, 2, 40, (0.0, 4.0));
         assert_eq!(raster.runs(0), vec![(0, 6, 0), (6, 10, 1), (25, 26, 1)]);
     }
 }

@@ -5,11 +5,11 @@ use std::path::{Path, PathBuf};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::legend::{Entry, Glyph, Legend};
+use plotters::coord::types::RangedCoordf64;
+
+use super::frame::{self, Chart, Frame, Glyph, Obstacle, SIZE, extent, padded, y_range};
 use super::render::{Figure, write_figure};
-use super::style::{colour, draw_marker, marker};
-use super::ticks::{self, Linear};
-use super::xy::{self, Frame, XAxis};
+use super::style::{colour, marker};
 use crate::error::HarnessError;
 
 /// A line chart: a line per series over a shared x axis.
@@ -72,15 +72,7 @@ pub fn write_line_chart(chart: &LineChart, stem: &Path) -> Result<Vec<PathBuf>, 
 }
 
 impl LineChart {
-    /// Returns a point's position on the chart's x coordinate (log10 on a log axis).
-    fn x_of(&self, x: f64) -> f64 {
-        match self.x {
-            Axis::Numeric { log: true } => x.log10(),
-            _ => x,
-        }
-    }
-
-    /// Returns each series' finite points in order of x.
+    /// Returns each series' points whose x and y are finite, in order of x.
     fn drawn_points(&self) -> Vec<Vec<Point>> {
         self.series
             .iter()
@@ -88,46 +80,13 @@ impl LineChart {
                 let mut points: Vec<Point> = s
                     .points
                     .iter()
-                    .filter(|p| p.y.is_finite() && self.x_of(p.x).is_finite())
+                    .filter(|p| p.x.is_finite() && p.y.is_finite())
                     .copied()
                     .collect();
                 points.sort_by(|a, b| a.x.total_cmp(&b.x));
                 points
             })
             .collect()
-    }
-
-    /// Returns the x axis for the points.
-    fn x_axis(&self, points: &[Vec<Point>]) -> XAxis {
-        let xs: Vec<f64> = points.iter().flatten().map(|p| p.x).collect();
-        match &self.x {
-            Axis::Categories(names) => {
-                let names = names.clone();
-                XAxis {
-                    range: (-0.4, names.len().max(1) as f64 - 0.6),
-                    ticks: (0..names.len()).map(|i| i as f64).collect(),
-                    label: Box::new(move |v| category(&names, v)),
-                }
-            }
-            Axis::Numeric { log: false } => {
-                let range = ticks::padded(ticks::extent(xs).unwrap_or((0.0, 1.0)), 0.04);
-                let ticks = Linear::new(range, 10);
-                XAxis {
-                    range,
-                    ticks: ticks.values.clone(),
-                    label: Box::new(move |v| ticks.label(v)),
-                }
-            }
-            Axis::Numeric { log: true } => {
-                let logs = ticks::extent(xs.iter().map(|x| x.log10())).unwrap_or((0.0, 1.0));
-                let range = ticks::padded(logs, 0.04);
-                XAxis {
-                    range,
-                    ticks: ticks::log(range.0, range.1, &xs),
-                    label: Box::new(|v| ticks::general(10f64.powf(v))),
-                }
-            }
-        }
     }
 
     /// Returns what is wrong with the chart's data, if anything.
@@ -157,112 +116,147 @@ impl LineChart {
         }
         Ok(())
     }
-}
 
-/// Returns the name of the category at `v`, or nothing between categories.
-pub(super) fn category(names: &[String], v: f64) -> String {
-    let i = v.round();
-    if (v - i).abs() > 1e-6 || i < 0.0 {
-        return String::new();
+    /// Returns what a legend should not hide: the markers with their error bars, and the
+    /// lines.
+    fn obstacles(&self, lines: &[Vec<Point>]) -> Vec<Obstacle> {
+        let mut out = Vec::new();
+        for (series, line) in self.series.iter().zip(lines) {
+            out.extend(line.iter().map(|p| {
+                let (lo, hi) = p.interval.unwrap_or((p.y, p.y));
+                Obstacle::Area((p.x, lo.min(p.y)), (p.x, hi.max(p.y)))
+            }));
+            if series.joined {
+                let segments = line.windows(2);
+                out.extend(segments.map(|w| Obstacle::Line((w[0].x, w[0].y), (w[1].x, w[1].y))));
+            }
+        }
+        out
     }
-    names.get(i as usize).cloned().unwrap_or_default()
+
+    /// Returns whether the `i`th series shows markers: all but a joined series given a style,
+    /// which is the bare fit line of the scatter beside it.
+    fn has_markers(&self, i: usize) -> bool {
+        !self.series[i].joined || self.series[i].style.is_none()
+    }
+
+    /// Returns the `i`th series' palette entry.
+    fn style(&self, i: usize) -> usize {
+        self.series[i].style.unwrap_or(i)
+    }
+
+    /// Draws the lines, their error bars and markers.
+    fn draw_lines<DB: DrawingBackend, X: Ranged<ValueType = f64>>(
+        &self,
+        chart: &mut Chart<'_, DB, X>,
+        root: &DrawingArea<DB, Shift>,
+        lines: &[Vec<Point>],
+    ) -> Result<(), String> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        for (i, (series, line)) in self.series.iter().zip(lines).enumerate() {
+            let (style, c) = (self.style(i), colour(self.style(i)));
+            for p in line {
+                let Some((lo, hi)) = p.interval.filter(|(l, h)| l.is_finite() && h.is_finite())
+                else {
+                    continue;
+                };
+                let ((x, top), (_, bottom)) = (
+                    chart.backend_coord(&(p.x, hi)),
+                    chart.backend_coord(&(p.x, lo)),
+                );
+                let bar = [(x - 5, top), (x + 5, top), (x, top), (x, bottom)];
+                let bar = bar.into_iter().chain([(x - 5, bottom), (x + 5, bottom)]);
+                root.draw(&PathElement::new(bar.collect::<Vec<_>>(), c))
+                    .map_err(e)?;
+            }
+            if series.joined {
+                let path = line.iter().map(|p| (p.x, p.y));
+                chart
+                    .draw_series(LineSeries::new(path, c.stroke_width(2)))
+                    .map_err(e)?;
+            }
+            for p in line.iter().filter(|_| self.has_markers(i)) {
+                root.draw(&marker(style, chart.backend_coord(&(p.x, p.y)), c))
+                    .map_err(e)?;
+            }
+        }
+        Ok(())
+    }
 }
 
 impl Figure for LineChart {
     fn size(&self) -> (u32, u32) {
-        xy::SIZE
+        SIZE
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         self.check()?;
-        let points = self.drawn_points();
-        let ys = points.iter().flatten().flat_map(|p| {
+        let lines = self.drawn_points();
+        let points = || lines.iter().flatten();
+        let ys = points().flat_map(|p| {
             let (lo, hi) = p.interval.unwrap_or((p.y, p.y));
             [p.y, lo, hi]
         });
+        let mut y = y_range(extent(ys));
+        if y.start == 0.0 {
+            // Room below a zero baseline, so markers on it are not cut by the axis.
+            y.start = -0.02 * y.end;
+        }
         let frame = Frame {
             title: &self.title,
             x_label: &self.x_label,
             y_label: &self.y_label,
-            x: self.x_axis(&points),
+            x_names: match &self.x {
+                Axis::Categories(names) => Some(names),
+                Axis::Numeric { .. } => None,
+            },
             x_grid: true,
-            y: {
-                // Room below a zero baseline, so markers on it are not cut by the axis.
-                let (lo, hi) = ticks::value_range(ticks::extent(ys));
-                (if lo == 0.0 { -0.02 * hi } else { lo }, hi)
-            },
-            legend: Legend {
-                entries: self
-                    .series
-                    .iter()
-                    .enumerate()
-                    .map(|(i, s)| Entry {
-                        label: s.label.clone(),
-                        colour: colour(s.style.unwrap_or(i)),
-                        glyph: Glyph::Line(marker(s.style.unwrap_or(i))),
-                    })
-                    .collect(),
-            },
-            obstacles: obstacles(&points, |x| self.x_of(x)),
+            y,
+            legend: (self.series.iter().enumerate())
+                .map(|(i, s)| {
+                    let c = colour(self.style(i));
+                    let glyph = match self.has_markers(i) {
+                        true => Glyph::Marker(self.style(i), c),
+                        false => Glyph::Line(c),
+                    };
+                    (s.label.as_str(), glyph)
+                })
+                .collect(),
+            obstacles: self.obstacles(&lines),
         };
-        xy::draw(root, &frame, |chart, root| {
-            let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
-            for (i, line) in points.iter().enumerate() {
-                let style = self.series[i].style.unwrap_or(i);
-                let c = colour(style);
-                if self.series[i].joined {
-                    chart
-                        .draw_series(LineSeries::new(
-                            line.iter().map(|p| (self.x_of(p.x), p.y)),
-                            c.stroke_width(2),
-                        ))
-                        .map_err(e)?;
-                }
-                for p in line {
-                    let x = self.x_of(p.x);
-                    if let Some((lo, hi)) =
-                        p.interval.filter(|(l, h)| l.is_finite() && h.is_finite())
-                    {
-                        let (px, top) = chart.backend_coord(&(x, hi));
-                        let (_, bottom) = chart.backend_coord(&(x, lo));
-                        for path in [
-                            vec![(px, top), (px, bottom)],
-                            vec![(px - 5, top), (px + 5, top)],
-                            vec![(px - 5, bottom), (px + 5, bottom)],
-                        ] {
-                            root.draw(&PathElement::new(path, c.stroke_width(1)))
-                                .map_err(e)?;
-                        }
-                    }
-                    if !self.series[i].joined || self.series[i].style.is_none() {
-                        draw_marker(root, marker(style), chart.backend_coord(&(x, p.y)), c)?;
-                    }
-                }
+        let xs = || points().map(|p| p.x);
+        match &self.x {
+            Axis::Categories(names) => {
+                let n = names.len().max(1) as f64;
+                let x = || RangedCoordf64::from(-0.4..n - 0.6);
+                frame::draw(root, &frame, x, |c, root| self.draw_lines(c, root, &lines))
             }
-            Ok(())
-        })
-    }
-}
-
-/// Returns what a legend should not hide: the markers, error bars and points along the lines.
-fn obstacles(points: &[Vec<Point>], x_of: impl Fn(f64) -> f64) -> Vec<[f64; 4]> {
-    let mut out = Vec::new();
-    for line in points {
-        for p in line {
-            let x = x_of(p.x);
-            let (lo, hi) = p.interval.unwrap_or((p.y, p.y));
-            out.push([x, lo.min(p.y), x, hi.max(p.y)]);
-        }
-        for pair in line.windows(2) {
-            let (x0, x1) = (x_of(pair[0].x), x_of(pair[1].x));
-            for k in 1..16 {
-                let t = f64::from(k) / 16.0;
-                let (x, y) = (x0 + (x1 - x0) * t, pair[0].y + (pair[1].y - pair[0].y) * t);
-                out.push([x, y, x, y]);
+            Axis::Numeric { log: false } => {
+                let (lo, hi) = padded(extent(xs()), 0.04);
+                let x = || RangedCoordf64::from(lo..hi);
+                frame::draw(root, &frame, x, |c, root| self.draw_lines(c, root, &lines))
+            }
+            Axis::Numeric { log: true } => {
+                let (lo, hi) = padded(extent(xs().map(f64::log10)), 0.04);
+                // The data's own x values are the ticks when there are few of them.
+                let mut ticks: Vec<f64> = xs().collect();
+                ticks.sort_by(f64::total_cmp);
+                ticks.dedup();
+                let axis = || {
+                    let axis = LogCoord::from((10f64.powf(lo)..10f64.powf(hi)).log_scale());
+                    let ticks = if (2..=10).contains(&ticks.len()) {
+                        ticks.clone()
+                    } else {
+                        axis.key_points(10)
+                    };
+                    axis.with_key_points(ticks)
+                };
+                frame::draw(root, &frame, axis, |c, root| {
+                    self.draw_lines(c, root, &lines)
+                })
             }
         }
     }
-    out
 }
 
 #[cfg(test)]

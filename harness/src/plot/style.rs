@@ -1,6 +1,7 @@
-//! What every chart shares: the font family and sizes, the colours, the markers.
+//! What every chart shares: the font family and sizes, the colours, the markers, the number
+//! format of the ticks.
 
-use plotters::coord::Shift;
+use plotters::data::float::pretty_print_float;
 use plotters::prelude::*;
 
 /// The font family the registered font is known by.
@@ -9,10 +10,8 @@ pub(super) const FONT: &str = "sans-serif";
 pub(super) const TITLE_SIZE: u32 = 26;
 /// Axis description size in pixels.
 pub(super) const DESC_SIZE: u32 = 20;
-/// Tick label size in pixels.
+/// Tick label and legend text size in pixels.
 pub(super) const TICK_SIZE: u32 = 17;
-/// Legend text size in pixels.
-pub(super) const LEGEND_SIZE: u32 = 17;
 /// Grid lines.
 pub(super) const GRID: RGBColor = RGBColor(225, 225, 225);
 
@@ -35,61 +34,24 @@ pub(super) fn colour(i: usize) -> RGBColor {
     PALETTE[i % PALETTE.len()]
 }
 
-/// A point marker's shape.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Marker {
-    Circle,
-    Square,
-    Triangle,
-    Diamond,
-    Cross,
-}
-
-/// Returns the `i`th series' marker: with [`colour`], no two of the first 50 series look alike.
-pub(super) fn marker(i: usize) -> Marker {
-    [
-        Marker::Circle,
-        Marker::Square,
-        Marker::Triangle,
-        Marker::Diamond,
-        Marker::Cross,
-    ][(i + i / 10) % 5]
-}
-
-/// Draws a marker centred on pixel `(x, y)`.
-pub(super) fn draw_marker<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    marker: Marker,
+/// Returns the `i`th series' marker centred on pixel `(x, y)`: a circle, square, triangle,
+/// diamond or cross, so that with [`colour`] no two of the first 50 series look alike.
+pub(super) fn marker<'a, DB: DrawingBackend>(
+    i: usize,
     (x, y): (i32, i32),
     colour: RGBColor,
-) -> Result<(), String> {
+) -> DynElement<'a, DB, (i32, i32)> {
     let fill = colour.filled();
-    match marker {
-        Marker::Circle => area.draw(&Circle::new((x, y), 5, fill)),
-        Marker::Square => area.draw(&Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], fill)),
-        Marker::Triangle => area.draw(&Polygon::new(
-            vec![(x, y - 6), (x - 6, y + 4), (x + 6, y + 4)],
-            fill,
-        )),
-        Marker::Diamond => area.draw(&Polygon::new(
-            vec![(x, y - 6), (x + 6, y), (x, y + 6), (x - 6, y)],
-            fill,
-        )),
-        Marker::Cross => {
-            let stroke = colour.stroke_width(3);
-            area.draw(&PathElement::new(
-                vec![(x - 5, y - 5), (x + 5, y + 5)],
-                stroke,
-            ))
-            .and_then(|()| {
-                area.draw(&PathElement::new(
-                    vec![(x - 5, y + 5), (x + 5, y - 5)],
-                    stroke,
-                ))
-            })
+    match (i + i / 10) % 5 {
+        0 => Circle::new((x, y), 5, fill).into_dyn(),
+        1 => Rectangle::new([(x - 4, y - 4), (x + 4, y + 4)], fill).into_dyn(),
+        2 => TriangleMarker::new((x, y), 6, fill).into_dyn(),
+        3 => {
+            let corners = vec![(x, y - 6), (x + 6, y), (x, y + 6), (x - 6, y)];
+            Polygon::new(corners, fill).into_dyn()
         }
+        _ => Cross::new((x, y), 4, colour.stroke_width(3)).into_dyn(),
     }
-    .map_err(|e| e.to_string())
 }
 
 /// Returns the text style of a size in the chart font.
@@ -97,12 +59,54 @@ pub(super) fn text(size: u32) -> TextStyle<'static> {
     (FONT, size).into_font().color(&BLACK)
 }
 
-/// Returns a text's width and height in pixels as the area would draw it.
-pub(super) fn text_size<DB: DrawingBackend>(
-    area: &DrawingArea<DB, Shift>,
-    text: &str,
-    size: u32,
-) -> Result<(u32, u32), String> {
-    area.estimate_text_size(text, &self::text(size))
-        .map_err(|e| e.to_string())
+/// Returns a number as plotters writes it shortest (`2`, `0.25`, `16000`), in scientific
+/// notation from a million up and below a thousandth (`2e7`).
+pub(super) fn number(value: &f64) -> String {
+    let scientific = *value != 0.0 && (value.abs() >= 1e6 || value.abs() < 1e-3);
+    pretty_print_float(*value, scientific)
+}
+
+/// Returns how `ticks` are labelled: evenly spaced ones (a linear axis) all with as many
+/// decimals as the finest of them needs (`0.0`, `0.5`, `1.0`), others by [`number`].
+pub(super) fn tick_label(ticks: &[f64]) -> impl Fn(&f64) -> String + use<> {
+    let even =
+        (ticks.windows(3)).all(|w| ((w[2] - w[1]) - (w[1] - w[0])).abs() < 1e-9 * w[2].abs());
+    let texts: Vec<String> = ticks.iter().map(number).collect();
+    let decimals = texts
+        .iter()
+        .map(|t| t.split_once('.').map_or(0, |(_, d)| d.len()))
+        .max();
+    let plain = even && !texts.iter().any(|t| t.contains('e'));
+    move |v| match decimals.filter(|_| plain) {
+        Some(decimals) => format!("{v:.decimals$}"),
+        None => number(v),
+    }
+}
+
+/// Returns the name at an index position of a categorical axis, nothing between positions.
+pub(super) fn name_at(names: &[String], position: f64) -> String {
+    let i = position.round();
+    if (position - i).abs() > 1e-6 || i < 0.0 {
+        return String::new();
+    }
+    names.get(i as usize).cloned().unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_ticks_share_their_decimals_and_others_are_short() {
+        let label = tick_label(&[0.0, 0.5, 1.0, 1.5]);
+        assert_eq!(
+            [label(&0.0), label(&1.0), label(&1.5)],
+            ["0.0", "1.0", "1.5"]
+        );
+        let label = tick_label(&[0.0, 4000.0, 8000.0, 12000.0]);
+        assert_eq!(label(&12000.0), "12000");
+        let label = tick_label(&[1.25, 12.5, 118.0, 1250.0]);
+        assert_eq!([label(&1.25), label(&118.0)], ["1.25", "118"]);
+        assert_eq!(number(&2e7), "2e7");
+    }
 }

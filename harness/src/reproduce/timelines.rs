@@ -7,7 +7,7 @@ use schedulers::registry::POLICIES;
 
 use super::Showcase;
 use crate::error::HarnessError;
-use crate::plot::{Gantt, write_gantt};
+use crate::plot::{Gantt, GanttSpan, write_gantt};
 use crate::sweep::SweepOptions;
 use crate::tracer::shading::RenderSettings;
 
@@ -35,8 +35,14 @@ pub fn draw(
     let mut files = Vec::new();
     for policy in POLICIES {
         let run = showcase.run(SETTINGS, policy.name, true, options)?;
-        let gantt = Gantt::from_spans(
-            format!(
+        let spans = run.run.spans.iter().map(|s| GanttSpan {
+            track: s.track.clone(),
+            category: s.category.clone(),
+            start_s: s.start_s,
+            end_s: s.end_s,
+        });
+        let gantt = Gantt {
+            title: format!(
                 "{} on the workstation (2cpu+4gpu), kitchen {}x{}, {} spp: frame {:.4} s",
                 policy.name,
                 SETTINGS.width,
@@ -44,9 +50,10 @@ pub fn draw(
                 SETTINGS.spp,
                 run.summary.frame_time_s
             ),
-            run.run.tracks.clone(),
-            &run.run.spans,
-        );
+            x_label: "simulated time (s)".into(),
+            tracks: run.run.tracks.clone(),
+            spans: spans.collect(),
+        };
         for file in write_gantt(&gantt, &dir.join(policy.name))? {
             files.push(file.strip_prefix(out).unwrap_or(&file).to_owned());
         }
