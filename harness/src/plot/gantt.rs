@@ -216,13 +216,13 @@ impl Figure for Gantt {
                 )
             })
             .collect();
-        let raster = Raster::of(&spans, n, categories.len(), columns, (t0, t1));
+        let runs = runs(&spans, (n, categories.len(), columns), (t0, t1));
         let half = (f64::from(Self::row_height(n)) * BAR / 2.0)
             .round()
             .max(1.0) as i32;
-        for track in 0..n {
+        for (track, runs) in runs.iter().enumerate() {
             let (_, cy) = chart.backend_coord(&(t0, y_of(track)));
-            for (a, b, c) in raster.runs(track) {
+            for &(a, b, c) in runs {
                 let fill = colour(categories[c].1).filled();
                 root.draw(&Rectangle::new(
                     [
@@ -243,86 +243,49 @@ impl Figure for Gantt {
     }
 }
 
-/// How much of each one-pixel column of each row each category covers, in columns.
-struct Raster {
-    categories: usize,
-    columns: usize,
-    /// Indexed by `(track * categories + category) * columns + column`.
-    cover: Vec<f64>,
-}
-
-impl Raster {
-    /// Returns the coverage, in `columns` columns spanning the time range `(t0, t1)`, of spans
-    /// given as (row, category, start, end).
-    fn of(
-        spans: &[(usize, usize, f64, f64)],
-        tracks: usize,
-        categories: usize,
-        columns: usize,
-        (t0, t1): (f64, f64),
-    ) -> Self {
-        let mut cover = vec![0.0; tracks * categories * columns];
-        // Columns fully covered, as differences: +1 where a run of them starts, -1 past its end.
-        let mut full = vec![0.0; tracks * categories * (columns + 1)];
-        let scale = columns as f64 / (t1 - t0);
-        for &(track, c, start, end) in spans {
-            if !(start.is_finite() && end.is_finite()) {
-                continue;
-            }
-            let row = track * categories + c;
-            let (lo, hi) = (start.min(end), start.max(end));
-            let u0 = ((lo - t0) * scale).clamp(0.0, columns as f64);
-            let u1 = ((hi - t0) * scale).clamp(0.0, columns as f64);
-            let a = (u0.floor() as usize).min(columns - 1);
-            let b = (u1.floor() as usize).min(columns - 1);
-            let cover = &mut cover[row * columns..(row + 1) * columns];
-            if a == b {
-                // A zero-length span still marks its column, faintly.
-                cover[a] += (u1 - u0).max(1e-6);
-            } else {
-                cover[a] += a as f64 + 1.0 - u0;
-                cover[b] += u1 - b as f64;
-                let full = &mut full[row * (columns + 1)..(row + 1) * (columns + 1)];
-                full[a + 1] += 1.0;
-                full[b] -= 1.0;
-            }
+/// Returns each row's runs of one-pixel columns `[a, b)` of one category, the one covering
+/// most of each column, for spans given as (row, category, start, end) and `columns` columns
+/// spanning the time range `(t0, t1)`.
+fn runs(
+    spans: &[(usize, usize, f64, f64)],
+    (rows, categories, columns): (usize, usize, usize),
+    (t0, t1): (f64, f64),
+) -> Vec<Vec<(usize, usize, usize)>> {
+    // How much of a column each category covers, at `(row * columns + column) * categories`.
+    let mut cover = vec![0.0; rows * columns * categories];
+    let scale = columns as f64 / (t1 - t0);
+    for &(row, c, start, end) in spans {
+        if !(start.is_finite() && end.is_finite()) {
+            continue;
         }
-        for row in 0..tracks * categories {
-            let mut run = 0.0;
-            for col in 0..columns {
-                run += full[row * (columns + 1) + col];
-                cover[row * columns + col] += run;
-            }
-        }
-        Self {
-            categories,
-            columns,
-            cover,
+        let u0 = ((start.min(end) - t0) * scale).clamp(0.0, columns as f64);
+        let u1 = ((start.max(end) - t0) * scale).clamp(0.0, columns as f64);
+        let (a, b) = (
+            (u0 as usize).min(columns - 1),
+            (u1 as usize).min(columns - 1),
+        );
+        for col in a..=b {
+            let overlap = match a == b {
+                // A span within one column still marks it, faintly when of no length.
+                true => (u1 - u0).max(1e-6),
+                false => u1.min(col as f64 + 1.0) - u0.max(col as f64),
+            };
+            cover[(row * columns + col) * categories + c] += overlap;
         }
     }
-
-    /// Returns a track's runs of columns `[a, b)` of one main category each.
-    fn runs(&self, track: usize) -> Vec<(usize, usize, usize)> {
-        let mut out: Vec<(usize, usize, usize)> = Vec::new();
-        for col in 0..self.columns {
-            let main = (0..self.categories)
-                .map(|c| {
-                    (
-                        c,
-                        self.cover[(track * self.categories + c) * self.columns + col],
-                    )
-                })
-                .filter(|(_, v)| *v > 0.0)
-                .max_by(|a, b| a.1.total_cmp(&b.1))
-                .map(|(c, _)| c);
-            let Some(c) = main else { continue };
-            match out.last_mut() {
-                Some(last) if last.1 == col && last.2 == c => last.1 = col + 1,
-                _ => out.push((col, col + 1, c)),
-            }
+    let mut out = vec![Vec::new(); rows];
+    for (i, cell) in cover.chunks(categories.max(1)).enumerate() {
+        let main = (0..categories).filter(|&c| cell[c] > 0.0);
+        let Some(c) = main.max_by(|&x, &y| cell[x].total_cmp(&cell[y])) else {
+            continue;
+        };
+        let (row, col): (usize, usize) = (i / columns, i % columns);
+        match out[row].last_mut() {
+            Some((_, end, last)) if *end == col && *last == c => *end = col + 1,
+            _ => out[row].push((col, col + 1, c)),
         }
-        out
     }
+    out
 }
 
 #[cfg(test)]
@@ -433,10 +396,12 @@ mod tests {
     fn columns_take_the_main_category() {
         // Categories 0 and 1 on row 0; the last span has no length.
         let spans = [(0, 0, 0.0, 0.6), (0, 1, 0.6, 1.0), (0, 1, 2.5, 2.5)];
-        let raster = Raster::of(&spans, 1, 2, 4, (0.0, 4.0));
         // Column 0 is mostly category 0; column 2 holds the zero-length span.
-        assert_eq!(raster.runs(0), vec![(0, 1, 0), (2, 3, 1)]);
-        let raster = Raster::of(&spans, 1, 2, 40, (0.0, 4.0));
-        assert_eq!(raster.runs(0), vec![(0, 6, 0), (6, 10, 1), (25, 26, 1)]);
+        assert_eq!(
+            runs(&spans, (1, 2, 4), (0.0, 4.0))[0],
+            [(0, 1, 0), (2, 3, 1)]
+        );
+        let fine = &runs(&spans, (1, 2, 40), (0.0, 4.0))[0];
+        assert_eq!(fine, &[(0, 6, 0), (6, 10, 1), (25, 26, 1)]);
     }
 }
