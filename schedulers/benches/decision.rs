@@ -38,13 +38,14 @@ fn sweep(c: &mut Criterion, name: &str, counts: &[usize], case: fn(usize) -> (us
         })
         .collect();
     for policy in POLICIES {
+        let build = || schedulers::registry::build(policy.name).expect("registered");
         let mut group = c.benchmark_group(format!("decision/{name}/{}", policy.name));
         group.sample_size(10);
         group.warm_up_time(Duration::from_millis(500));
         group.measurement_time(Duration::from_secs(1));
         for (n, fixture) in &fixtures {
             let view = fixture.view();
-            let plans = (policy.build)().schedule(&view);
+            let plans = build().schedule(&view);
             let assigned: usize = plans.iter().map(|p| p.jobs.len()).sum();
             let transfers: usize = plans
                 .iter()
@@ -58,7 +59,7 @@ fn sweep(c: &mut Criterion, name: &str, counts: &[usize], case: fn(usize) -> (us
             );
             group.bench_with_input(BenchmarkId::from_parameter(n), &view, |b, view| {
                 b.iter_batched_ref(
-                    policy.build,
+                    build,
                     |scheduler| scheduler.schedule(view),
                     BatchSize::SmallInput,
                 )

@@ -1,6 +1,8 @@
-//! The one registry of policies: name, one-line description, constructor. A policy registered
-//! here is runnable by name and goes through the conformance suite with no other change.
+//! The one registry of policies: name, one-line description, parameters, constructor. A
+//! policy registered here is runnable by name, with its parameters set as `name(key=value,
+//! ...)`, and goes through the conformance suite with no other change.
 
+use crate::params::{self, Param, Values};
 use crate::policies;
 use crate::scheduler::Scheduler;
 
@@ -10,8 +12,12 @@ pub struct PolicyEntry {
     pub name: &'static str,
     /// One line saying what it does.
     pub description: &'static str,
-    /// Builds a fresh instance for one run.
-    pub build: fn() -> Box<dyn Scheduler>,
+    /// Its parameters (none for most).
+    pub params: &'static [Param],
+    /// Settings besides the defaults that the conformance suite also runs, as `key=value, ...`.
+    pub tested: &'static [&'static str],
+    /// Builds a fresh instance for one run, set by its parameters' values.
+    pub build: fn(&Values) -> Box<dyn Scheduler>,
 }
 
 /// Every policy, in the order `harness list` shows them.
@@ -19,49 +25,98 @@ pub const POLICIES: &[PolicyEntry] = &[
     PolicyEntry {
         name: "work-queue",
         description: "one global FIFO; an idle device takes the oldest job; data fetched on demand over the statically fastest path",
-        build: || Box::new(policies::work_queue::WorkQueue),
+        params: &[],
+        tested: &[],
+        build: |_| Box::new(policies::work_queue::WorkQueue),
     },
     PolicyEntry {
         name: "greedy-locality",
         description: "an idle device takes the job whose block it holds, most rays first, else the largest; fetch on demand",
-        build: || Box::new(policies::greedy_locality::GreedyLocality),
+        params: &[],
+        tested: &[],
+        build: |_| Box::new(policies::greedy_locality::GreedyLocality),
     },
     PolicyEntry {
         name: "budge2009",
         description: "Budge et al. 2009: priority from queue size and residency, GPUs wait for batches that pay their launch, next job's data prefetched",
-        build: || Box::new(policies::budge2009::Budge2009),
+        params: policies::budge2009::PARAMS,
+        tested: &["launch_share=1", "resident_weight=1, depth=4"],
+        build: |values| Box::new(policies::budge2009::Budge2009::new(values)),
     },
     PolicyEntry {
         name: "gmb",
         description: "Son and Yoon 2017, Algorithms 1-3: timelines to a horizon, the job whose data arrive soonest, Dijkstra fetch paths over channel timelines",
-        build: || Box::new(policies::gmb::Gmb::default()),
+        params: policies::gmb::PARAMS,
+        tested: &["horizon_jobs=50"],
+        build: |values| Box::new(policies::gmb::Gmb::new(values)),
     },
     PolicyEntry {
         name: "gmb-predict",
         description: "gmb plus job prediction: queues predicted from per-block outflow averages, their blocks prefetched ahead of time",
-        build: || Box::new(policies::gmb_predict::GmbPredict::default()),
+        params: policies::gmb::PARAMS,
+        tested: &["horizon_jobs=50"],
+        build: |values| Box::new(policies::gmb_predict::GmbPredict::new(values)),
     },
     PolicyEntry {
         name: "dmda",
         description: "StarPU's dmda: each job, oldest first, to the device of least expected end (availability + transfers + execution)",
-        build: || Box::new(policies::dmda::Dmda),
+        params: &[],
+        tested: &[],
+        build: |_| Box::new(policies::dmda::Dmda),
     },
 ];
 
-/// Returns a new instance of the named policy, or an error that lists the known names.
-pub fn build(name: &str) -> Result<Box<dyn Scheduler>, String> {
-    POLICIES
-        .iter()
-        .find(|p| p.name == name)
-        .map(|p| (p.build)())
-        .ok_or_else(|| {
-            format!(
-                "unknown scheduler `{name}`; known schedulers: {}",
-                POLICIES
-                    .iter()
-                    .map(|p| p.name)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            )
-        })
+/// Returns a new instance of the policy `text` names, `name` or `name(key=value, ...)`, or an
+/// error that names what is wrong: an unknown name (listing the known ones), a parameter it
+/// does not have (listing its own), or a value it does not accept (saying what it accepts).
+pub fn build(text: &str) -> Result<Box<dyn Scheduler>, String> {
+    let (entry, values) = resolve(text)?;
+    Ok((entry.build)(&values))
+}
+
+/// Returns the registered policy `text` names and its parameters' values.
+pub fn resolve(text: &str) -> Result<(&'static PolicyEntry, Values), String> {
+    let (name, given) = params::split(text).map_err(|e| format!("scheduler {e}"))?;
+    let entry = POLICIES.iter().find(|p| p.name == name).ok_or_else(|| {
+        format!(
+            "unknown scheduler `{name}`; known schedulers: {}",
+            POLICIES
+                .iter()
+                .map(|p| p.name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )
+    })?;
+    let values =
+        Values::new(entry.params, &given).map_err(|e| format!("scheduler `{text}`: {e}"))?;
+    Ok((entry, values))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_policy_builds_at_its_defaults_and_at_each_tested_setting() {
+        for entry in POLICIES {
+            assert!(build(entry.name).is_ok(), "{}", entry.name);
+            for setting in entry.tested {
+                let text = format!("{}({setting})", entry.name);
+                assert!(build(&text).is_ok(), "{text}");
+            }
+            for param in entry.params {
+                assert!(!param.doc.is_empty() && !param.default.is_empty());
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_scheduler_text_is_named() {
+        let error = |text: &str| build(text).err().unwrap();
+        assert!(error("fifo").contains("known schedulers: work-queue"));
+        assert!(error("gmb(horizon=2)").contains("`horizon` is not one of horizon_jobs"));
+        assert!(error("budge2009(launch_share=0)").contains("a number from"));
+        assert!(error("work-queue(x=1)").contains("no parameters"));
+        assert!(error("gmb(horizon_jobs=2").contains("closed by"));
+    }
 }

@@ -1,8 +1,9 @@
-//! The conformance suite: every policy in the registry, on cornell and a procedural scene, on
-//! every composition of `workstation`, on `cluster4a` and `cluster8h`, and under memory
-//! pressure (GPU memories of one or two blocks), terminates, loses no ray, renders the image
-//! of `harness render --blocks B`, and stays within a bound on events. A policy is tested here
-//! the moment it is registered; nothing in this file names one.
+//! The conformance suite: every policy in the registry, at its defaults and at each setting of
+//! its parameters it declares worth testing, on cornell and a procedural scene, on every
+//! composition of `workstation`, on `cluster4a` and `cluster8h`, on a node of GPUs with no
+//! CPU, and under memory pressure (GPU memories of one or two blocks), terminates, loses no
+//! ray, renders the image of `harness render --blocks B`, and stays within a bound on events.
+//! A policy is tested here the moment it is registered; nothing in this file names one.
 
 use harness::render::{RenderRequest, render_scene};
 use harness::run::{RunRequest, run_with_blocks};
@@ -24,6 +25,23 @@ const BLOCKS: usize = 10;
 /// Far more events than any of these frames needs (a few thousand): a policy that keeps the
 /// engine busy without finishing fails here rather than running on.
 const MAX_EVENTS: u64 = 1_000_000;
+
+/// A platform of GPUs and no CPU device.
+const GPU_ONLY: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/integration/platforms/gpu-only.toml"
+);
+
+/// Every scheduler the suite runs: each policy at its defaults and at each tested setting.
+fn schedulers() -> Vec<String> {
+    POLICIES
+        .iter()
+        .flat_map(|p| {
+            std::iter::once(p.name.to_owned())
+                .chain(p.tested.iter().map(|t| format!("{}({t})", p.name)))
+        })
+        .collect()
+}
 
 /// Every platform configuration the suite runs: (platform, composition, overrides, label).
 fn configurations() -> Vec<(&'static str, String, Overrides, String)> {
@@ -51,6 +69,12 @@ fn configurations() -> Vec<(&'static str, String, Overrides, String)> {
         "8node".into(),
         Overrides::default(),
         "cluster8h/8node".into(),
+    ));
+    list.push((
+        GPU_ONLY,
+        "all".into(),
+        Overrides::default(),
+        "a node of GPUs alone".into(),
     ));
     for gpu_blocks in [1.0, 2.0] {
         let overrides = Overrides {
@@ -82,15 +106,15 @@ fn check_policies_on(scene: &Scene) {
         .image_hash;
     let blocks = BlockSet::build(scene, BLOCKS, Subdivision::KdTree).unwrap();
     let mut failures = Vec::new();
-    for policy in POLICIES {
+    for policy in schedulers() {
         for (platform, composition, overrides, label) in configurations() {
             let request = RunRequest {
-                composition: Some(composition),
+                composition: (composition != "all").then_some(composition),
                 overrides,
                 threads: Some(2),
-                ..RunRequest::new(SETTINGS, BLOCKS, platform, policy.name)
+                ..RunRequest::new(SETTINGS, BLOCKS, platform, &policy)
             };
-            let what = format!("{} on {} with {label}", policy.name, scene.name);
+            let what = format!("{policy} on {} with {label}", scene.name);
             match harness::run::in_pool(Some(2), || run_with_blocks(scene, &blocks, &request, 0.0))
                 .unwrap()
             {

@@ -15,9 +15,19 @@ pub fn print(out: &mut impl Write) {
     for (name, description) in SCENES {
         let _ = writeln!(out, "  {name:<12} {description}");
     }
-    let _ = writeln!(out, "schedulers:");
+    let _ = writeln!(
+        out,
+        "schedulers (parameters set as name(key=value, ...), e.g. 'budge2009(launch_share=1)'):"
+    );
     for p in POLICIES {
         let _ = writeln!(out, "  {:<12} {}", p.name, p.description);
+        for param in p.params {
+            let _ = writeln!(
+                out,
+                "  {:<12}   {} = {} ({}): {}",
+                "", param.name, param.default, param.accepts, param.doc
+            );
+        }
     }
     let _ = writeln!(
         out,

@@ -2,34 +2,77 @@
 //! Hybrid Resources" (Eurographics 2009), as their paper describes it.
 //!
 //! - Priorities come from queue length and residency: a job's priority is its rays, times
-//!   [`RESIDENT_WEIGHT`] when its block is in (or on its way to) the device's memory.
+//!   `resident_weight` when its block is in (or on its way to) the device's memory.
 //! - GPUs wait for batches large enough to pay their launch cost: a GPU takes a job only when
-//!   the timing model puts its launch cost (TSetup) at no more than half the job's time, that
-//!   is when `rays >= TSetup / per-ray cost` on that GPU and block. Half is our choice: the
-//!   paper states the principle, not a number; at half, a GPU that waits for a batch loses at
-//!   most what the launch would have cost. On platforms without a CPU the rule is waived.
+//!   the timing model puts its launch cost (TSetup) at no more than `launch_share` of the
+//!   job's time; at the default, half, that is when `rays >= TSetup / per-ray cost` on that GPU
+//!   and block. The share is our choice: the paper states the principle, not a number; at
+//!   half, a GPU that waits for a batch loses at most what the launch would have cost. On
+//!   platforms without a CPU the rule is waived.
 //! - CPUs take what is small: a CPU takes first the jobs that no GPU would take, by priority,
 //!   and only then the best of the rest. GPUs choose before CPUs.
-//! - Each device holds [`DEPTH`] jobs, the running one included, so the next job's data are
+//! - Each device holds `depth` jobs, the running one included, so the next job's data are
 //!   fetched while the current one runs. Blocks are cached LRU (the engine's residency).
 //! - Data are fetched over the statically fastest path.
 
 use std::cmp::Reverse;
 
 use crate::dcg::{ComputeDevice, DeviceKind};
+use crate::params::{Accepts, Param, Values};
 use crate::scheduler::{Assignment, DevicePlan, PendingJob, Scheduler, SchedulerView, on_demand};
 
-/// A job whose block is in (or on its way to) the device's memory counts this many times its
-/// rays: it saves a fetch, which on the paper's platforms costs about as much as running a
-/// few queues' worth of rays.
-const RESIDENT_WEIGHT: u64 = 4;
+/// budge2009's parameters: the numbers its rules need that Budge et al. do not give (ours).
+pub const PARAMS: &[Param] = &[
+    Param {
+        name: "launch_share",
+        accepts: Accepts::Number {
+            min: 1e-6,
+            max: 1.0,
+        },
+        default: "0.5",
+        doc: "the GPU batch threshold: a GPU takes a job whose launch (TSetup) is at most this share of the job's time (1: any job)",
+    },
+    Param {
+        name: "resident_weight",
+        accepts: Accepts::Count {
+            min: 1,
+            max: 1_000_000,
+        },
+        default: "4",
+        doc: "a job whose block is in (or on its way to) the device's memory counts this many times its rays",
+    },
+    Param {
+        name: "depth",
+        accepts: Accepts::Count { min: 1, max: 64 },
+        default: "2",
+        doc: "jobs a device holds at once, the running one included",
+    },
+];
 
-/// Jobs a device holds at once, the running one included.
-const DEPTH: usize = 2;
+/// The budge2009 policy, set by its [`PARAMS`]. It keeps no state.
+#[derive(Clone, Copy, Debug)]
+pub struct Budge2009 {
+    /// Work per ray over launch a GPU job needs: (1 - launch_share) / launch_share.
+    batch_ratio: f64,
+    /// A job whose block is in (or on its way to) the device's memory counts this many times
+    /// its rays: it saves a fetch, which on the paper's platforms costs about as much as
+    /// running a few queues' worth of rays.
+    resident_weight: u64,
+    /// Jobs a device holds at once, the running one included.
+    depth: usize,
+}
 
-/// The budge2009 policy. It keeps no state.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Budge2009;
+impl Budge2009 {
+    /// Returns budge2009 set by `values` (of [`PARAMS`]).
+    pub fn new(values: &Values) -> Self {
+        let share = values.number("launch_share");
+        Self {
+            batch_ratio: (1.0 - share) / share,
+            resident_weight: values.count("resident_weight"),
+            depth: values.count("depth") as usize,
+        }
+    }
+}
 
 impl Scheduler for Budge2009 {
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
@@ -42,7 +85,7 @@ impl Scheduler for Budge2009 {
         let batch_for = |gpu: &ComputeDevice, job: &PendingJob| {
             !has_cpu
                 || job.rays as f64 * view.timing.per_ray(gpu.id, job.kind, job.block)
-                    >= view.timing.setup(gpu.id)
+                    >= view.timing.setup(gpu.id) * self.batch_ratio
         };
         let mut taken = vec![false; view.pending.len()];
         let order: Vec<&ComputeDevice> = gpus
@@ -55,10 +98,10 @@ impl Scheduler for Budge2009 {
             .iter()
             .map(|s| usize::from(s.running.is_some()) + s.planned.len())
             .collect();
-        // Round by round, each device takes one more job until it holds DEPTH, so that idle
+        // Round by round, each device takes one more job until it holds `depth`, so that idle
         // devices get work before any device gets its second job.
         let mut added: Vec<Vec<Assignment>> = vec![Vec::new(); devices.len()];
-        for round in 0..DEPTH {
+        for round in 0..self.depth {
             for device in &order {
                 let d = device.id.0 as usize;
                 if held[d] + added[d].len() > round {
@@ -66,7 +109,7 @@ impl Scheduler for Budge2009 {
                 }
                 let priority = |job: &PendingJob| {
                     let resident = view.holds_or_awaits(device.memory, job.block);
-                    job.rays * if resident { RESIDENT_WEIGHT } else { 1 }
+                    job.rays * if resident { self.resident_weight } else { 1 }
                 };
                 let best = view
                     .pending

@@ -32,15 +32,47 @@ use std::collections::btree_map::Entry;
 use crate::DeviceId;
 use crate::dcg::{ChannelId, MemoryId};
 use crate::job::{BlockId, Datum, JobId, JobKind};
+use crate::params::{Accepts, Param, Values};
 use crate::scheduler::{
     Assignment, DevicePlan, PendingJob, RayChunk, Scheduler, SchedulerView, TransferPlan,
 };
 use crate::time::SimTime;
 
-/// The horizon k, in average jobs: timelines are filled until this many times the mean
-/// estimated job duration (over devices and waiting jobs) after now. Two keeps the next
-/// job's data in flight while the current one runs, and leaves the rest to the next call.
-pub(crate) const HORIZON_JOBS: f64 = 2.0;
+/// gmb's parameters (gmb-predict's too).
+pub const PARAMS: &[Param] = &[Param {
+    name: "horizon_jobs",
+    accepts: Accepts::Number {
+        min: 1e-3,
+        max: 1e6,
+    },
+    default: "2",
+    doc: "the horizon k in mean jobs: timelines are filled until this many mean estimated job durations after now",
+}];
+
+/// What a call of Schedule is set to do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Settings {
+    /// The horizon k, in average jobs: timelines are filled until this many times the mean
+    /// estimated job duration (over devices and waiting jobs) after now. The default, two,
+    /// keeps the next job's data in flight while the current one runs, and leaves the rest to
+    /// the next call.
+    pub horizon_jobs: f64,
+}
+
+impl Settings {
+    /// Returns the settings of `values` (of [`PARAMS`]).
+    pub fn new(values: &Values) -> Self {
+        Self {
+            horizon_jobs: values.number("horizon_jobs"),
+        }
+    }
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self::new(&Values::new(PARAMS, &[]).expect("the defaults are accepted"))
+    }
+}
 
 /// A job GMB may place: one that waits, or (gmb-predict) one that a placed job is expected to
 /// produce.
@@ -176,8 +208,13 @@ pub(crate) struct Planner<'v> {
 
 impl<'v> Planner<'v> {
     /// Starts the timelines where the engine's work is believed to end, with the horizon
-    /// [`HORIZON_JOBS`] mean jobs ahead.
-    pub fn new(view: &'v SchedulerView<'v>, candidates: &[Candidate<'v>], tables: Tables) -> Self {
+    /// [`Settings::horizon_jobs`] mean jobs ahead.
+    pub fn new(
+        view: &'v SchedulerView<'v>,
+        candidates: &[Candidate<'v>],
+        tables: Tables,
+        settings: &Settings,
+    ) -> Self {
         let Tables {
             mut reach,
             mut arrivals,
@@ -204,7 +241,7 @@ impl<'v> Planner<'v> {
             view,
             arrivals,
             reach,
-            horizon: view.now.after(HORIZON_JOBS * mean),
+            horizon: view.now.after(settings.horizon_jobs * mean),
             device_end: view
                 .devices
                 .iter()
@@ -601,8 +638,9 @@ pub(crate) fn schedule<'v>(
     mut candidates: Vec<Candidate<'v>>,
     prediction: &mut impl Prediction<'v>,
     tables: &mut Tables,
+    settings: &Settings,
 ) -> Vec<DevicePlan> {
-    let mut planner = Planner::new(view, &candidates, std::mem::take(tables));
+    let mut planner = Planner::new(view, &candidates, std::mem::take(tables), settings);
     while !candidates.is_empty() {
         let Some(device) = planner.next_device() else {
             break;
@@ -760,11 +798,28 @@ const ROUNDING_ROOM_S: f64 = 1e-7;
 #[derive(Clone, Debug, Default)]
 pub struct Gmb {
     tables: Tables,
+    settings: Settings,
+}
+
+impl Gmb {
+    /// Returns gmb set by `values` (of [`PARAMS`]).
+    pub fn new(values: &Values) -> Self {
+        Self {
+            tables: Tables::default(),
+            settings: Settings::new(values),
+        }
+    }
 }
 
 impl Scheduler for Gmb {
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
-        schedule(view, waiting(view), &mut NoPrediction, &mut self.tables)
+        schedule(
+            view,
+            waiting(view),
+            &mut NoPrediction,
+            &mut self.tables,
+            &self.settings,
+        )
     }
 }
 
@@ -887,7 +942,12 @@ mod tests {
             let mut tables = Tables::default();
             for call in 0..2 {
                 let mut candidates = waiting(&view);
-                let mut planner = Planner::new(&view, &candidates, std::mem::take(&mut tables));
+                let mut planner = Planner::new(
+                    &view,
+                    &candidates,
+                    std::mem::take(&mut tables),
+                    &Settings::default(),
+                );
                 let mut decisions = 0;
                 while let Some(device) = planner.next_device() {
                     if candidates.is_empty() {

@@ -28,6 +28,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use super::gmb::{self, Candidate, Origin, Placed, Prediction};
 use crate::dcg::DeviceId;
 use crate::job::{BlockId, JobId, JobKind};
+use crate::params::Values;
 use crate::scheduler::{DevicePlan, PendingJob, Scheduler, SchedulerView};
 use crate::time::SimTime;
 
@@ -73,6 +74,18 @@ pub struct GmbPredict {
     fetched: BTreeSet<Key>,
     /// gmb's tables.
     tables: gmb::Tables,
+    /// gmb's settings.
+    settings: gmb::Settings,
+}
+
+impl GmbPredict {
+    /// Returns gmb-predict set by `values` (of gmb's [`gmb::PARAMS`]).
+    pub fn new(values: &Values) -> Self {
+        Self {
+            settings: gmb::Settings::new(values),
+            ..Self::default()
+        }
+    }
 }
 
 /// Prediction during one call of Schedule: the policy and the view its candidates borrow.
@@ -231,7 +244,8 @@ impl Scheduler for GmbPredict {
             }
         }
         let mut tables = std::mem::take(&mut calls.policy.tables);
-        let plans = gmb::schedule(view, candidates, &mut calls, &mut tables);
+        let settings = calls.policy.settings;
+        let plans = gmb::schedule(view, candidates, &mut calls, &mut tables, &settings);
         self.tables = tables;
         plans
     }
