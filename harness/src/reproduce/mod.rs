@@ -2,7 +2,10 @@
 //! timeline of one run of each policy, and `REPORT.md`, which shows the plots and sets the
 //! paper's figures beside ours.
 
+pub mod claims;
+mod comparisons;
 mod machine;
+mod prose;
 mod report;
 mod timelines;
 
@@ -87,7 +90,7 @@ pub fn reproduce(
         &machine,
         timelines_wall_s,
         quick,
-    );
+    )?;
     timeline_files.extend(machine.files.iter().cloned());
     let path = out.join("REPORT.md");
     write_atomically(&path, report.as_bytes())?;

@@ -84,6 +84,9 @@ pub struct Experiment {
     /// calibration step wrote in place of `local` (a plain sweep keeps the catalog's `local`).
     #[serde(default)]
     pub calibrated: bool,
+    /// What `REPORT.md` says beside the plots: the paper's claims and our figures.
+    #[serde(default)]
+    pub report: crate::reproduce::claims::ReportSpec,
 }
 
 /// What the full size of an experiment changes.

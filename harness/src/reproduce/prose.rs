@@ -1,0 +1,77 @@
+//! The template language of the claims' prose (minijinja, block tags trimmed to their line),
+//! with the filters that write figures:
+//!
+//! - `fixed(d, scale)`: the number times `scale` (1 when not given) with `d` decimals;
+//! - `percent(d)`: a share as a percentage with `d` decimals (`0.25` is `25%`);
+//! - `change(d)`: a ratio as a signed change (`0.9` is `-10.0%` with `d` = 1);
+//! - `ranked(d, scale)`: ranked series as `a 1.000 > b 0.500`, each value times `scale`.
+//!
+//! A figure that is missing (no row had it) is written `-`.
+
+use minijinja::syntax::SyntaxConfig;
+use minijinja::value::Value;
+use minijinja::{Environment, Error, ErrorKind, UndefinedBehavior};
+
+/// Returns the environment every claim's prose is checked and rendered in.
+fn environment() -> Environment<'static> {
+    let mut env = Environment::new();
+    let syntax = SyntaxConfig::builder()
+        .trim_blocks(true)
+        .lstrip_blocks(true)
+        .build()
+        .expect("the default delimiters");
+    env.set_syntax(syntax);
+    // A series or group that no row has reads as missing, not as an error.
+    env.set_undefined_behavior(UndefinedBehavior::Chainable);
+    env.add_filter("fixed", |v: Value, digits: usize, scale: Option<f64>| {
+        written(&v, |x| format!("{:.digits$}", x * scale.unwrap_or(1.0)))
+    });
+    env.add_filter("percent", |v: Value, digits: usize| {
+        written(&v, |x| format!("{:.digits$}%", x * 100.0))
+    });
+    env.add_filter("change", |v: Value, digits: usize| {
+        written(&v, |x| format!("{:+.digits$}%", (x - 1.0) * 100.0))
+    });
+    env.add_filter("ranked", ranked);
+    env
+}
+
+/// Returns a figure written by `write`, `-` when it is missing.
+fn written(v: &Value, write: impl Fn(f64) -> String) -> Result<String, Error> {
+    if v.is_undefined() || v.is_none() {
+        return Ok("-".into());
+    }
+    let x = f64::try_from(v.clone())
+        .map_err(|_| Error::new(ErrorKind::InvalidOperation, format!("{v} is not a number")))?;
+    Ok(write(x))
+}
+
+/// Writes ranked series (items with a `name` and a `value`) as `a 1.000 > b 0.500`.
+fn ranked(items: Value, digits: usize, scale: f64) -> Result<String, Error> {
+    let mut parts = Vec::new();
+    for item in items.try_iter()? {
+        let value = written(&item.get_attr("value")?, |x| {
+            format!("{:.digits$}", x * scale)
+        })?;
+        parts.push(format!("{} {value}", item.get_attr("name")?));
+    }
+    Ok(parts.join(" > "))
+}
+
+/// Checks that a claim's prose is a template, saying where it is not.
+pub fn check(text: &str) -> Result<(), String> {
+    environment()
+        .template_from_str(text)
+        .map(|_| ())
+        .map_err(|e| e.to_string())
+}
+
+/// Renders a claim's prose with its figures.
+pub fn render(text: &str, figures: Value) -> Result<String, String> {
+    environment()
+        .render_str(text, figures)
+        .map_err(|e| match e.detail() {
+            Some(detail) => format!("{e}: {detail}"),
+            None => e.to_string(),
+        })
+}
