@@ -10,6 +10,7 @@ pub mod kernel_choice;
 pub mod mode;
 pub mod output;
 pub mod plot;
+pub mod pool;
 pub mod render;
 pub mod reproduce;
 pub mod run;

@@ -15,6 +15,7 @@ use crate::engine::{
 use crate::error::HarnessError;
 use crate::kernel_choice::KernelChoice;
 use crate::mode::{Mode, default_block_dir};
+use crate::pool::in_pool;
 use crate::tracer::jobs::JobContext;
 use crate::tracer::shading::{RenderSettings, ShadingContext};
 use crate::tracer::stats::RayStats;
@@ -211,22 +212,6 @@ pub struct RunSummary {
 /// Runs `scene` on the request's platform and scheduler in a pool of the requested threads.
 pub fn run_scene(scene: &Scene, request: &RunRequest) -> Result<RunResult, HarnessError> {
     in_pool(request.threads, || run_in_pool(scene, request))?
-}
-
-/// Runs `f` on a rayon pool of `threads` threads (all cores when `None`).
-pub fn in_pool<T: Send>(
-    threads: Option<usize>,
-    f: impl FnOnce() -> T + Send,
-) -> Result<T, HarnessError> {
-    let mut pool = rayon::ThreadPoolBuilder::new();
-    if let Some(threads) = threads {
-        pool = pool.num_threads(threads);
-    }
-    let pool = pool.build().map_err(|e| HarnessError::Argument {
-        name: "threads".into(),
-        message: e.to_string(),
-    })?;
-    Ok(pool.install(f))
 }
 
 fn run_in_pool(scene: &Scene, request: &RunRequest) -> Result<RunResult, HarnessError> {

@@ -7,6 +7,7 @@
 use std::f32::consts::PI;
 
 use glam::{Vec3, Vec3A};
+use scenes::rng::{GOLDEN_GAMMA, mix};
 use scenes::{BlockSet, Camera, SceneBlock};
 
 use crate::{CpuKernel, IntersectKernel, KernelError, KernelHit, KernelRay};
@@ -18,10 +19,7 @@ pub const BOUNCE_OFFSET: f32 = 1e-4;
 /// Hashes (`i`, `k`) to a number in [0, 1): a deterministic stand-in for a random number
 /// (SplitMix64's finaliser, keeping 24 bits).
 pub fn unit_hash(i: usize, k: u64) -> f32 {
-    let mut x = (i as u64) ^ k.wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    x = (x ^ (x >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    x = (x ^ (x >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    x ^= x >> 31;
+    let x = mix((i as u64) ^ k.wrapping_mul(GOLDEN_GAMMA));
     (x >> 40) as f32 / (1u64 << 24) as f32
 }
 
@@ -105,4 +103,17 @@ pub fn block_local(blocks: &BlockSet, rays: &[KernelRay]) -> Vec<Vec<KernelRay>>
         }
     }
     groups
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unit_hash_keeps_its_values() {
+        let bits = |i, k| unit_hash(i, k) * (1u64 << 24) as f32;
+        assert_eq!(bits(0, 1), 14_819_496.0);
+        assert_eq!(bits(5, (9 << 32) | 2), 14_356_146.0);
+        assert_eq!(bits(123_456, 3), 8_052_185.0);
+    }
 }

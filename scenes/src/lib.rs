@@ -21,6 +21,7 @@ pub mod light;
 pub mod mesh;
 pub mod obj;
 pub mod procedural;
+pub mod rng;
 pub mod scene;
 pub mod scene_file;
 

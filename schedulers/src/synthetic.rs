@@ -8,6 +8,9 @@
 
 use std::fmt::Write as _;
 
+use rand_xoshiro::SplitMix64;
+use rand_xoshiro::rand_core::{Rng as _, SeedableRng as _};
+
 use crate::dcg::MemoryKind;
 use crate::platform::{Overrides, Platform, SceneSize};
 use crate::{
@@ -39,13 +42,10 @@ const GPU_MODELS: [&str; 6] = [
     "gtx-980",
 ];
 
-/// Returns a well-mixed 64-bit hash of `x` (splitmix64's finaliser): the bench's only
-/// source of variety, the same on every run.
+/// Returns a well-mixed 64-bit hash of `x` (SplitMix64's first draw from state `x`): the
+/// bench's only source of variety, the same on every run.
 pub fn mix(x: u64) -> u64 {
-    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+    SplitMix64::seed_from_u64(x).next_u64()
 }
 
 /// Returns the TOML of one node with `devices` compute devices (a third CPUs, at least one),
@@ -200,4 +200,15 @@ pub fn preload(dcg: &Dcg) -> Residency {
         }
     }
     residency
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mix_keeps_its_values() {
+        assert_eq!(mix(0), 0xe220_a839_7b1d_cdaf);
+        assert_eq!(mix(1), 0x910a_2dec_8902_5cc1);
+    }
 }

@@ -91,7 +91,7 @@ fn check_policies_on(scene: &Scene) {
                 ..RunRequest::new(SETTINGS, BLOCKS, platform, policy.name)
             };
             let what = format!("{} on {} with {label}", policy.name, scene.name);
-            match harness::run::in_pool(Some(2), || run_with_blocks(scene, &blocks, &request, 0.0))
+            match harness::pool::in_pool(Some(2), || run_with_blocks(scene, &blocks, &request, 0.0))
                 .unwrap()
             {
                 Err(e) => failures.push(format!("{what}: {e}")),

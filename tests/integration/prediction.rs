@@ -24,7 +24,7 @@ fn gmb_predict_reports_its_misses_and_its_prefetches() {
         threads: Some(2),
         ..RunRequest::new(settings, 16, "cluster4a", "gmb-predict")
     };
-    let run = harness::run::in_pool(Some(2), || run_with_blocks(&atrium, &blocks, &request, 0.0))
+    let run = harness::pool::in_pool(Some(2), || run_with_blocks(&atrium, &blocks, &request, 0.0))
         .unwrap()
         .unwrap();
     let s = &run.summary;

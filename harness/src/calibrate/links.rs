@@ -7,6 +7,8 @@ use std::path::Path;
 use std::time::Instant;
 
 use kernels::WgpuKernel;
+use rand_xoshiro::SplitMix64;
+use rand_xoshiro::rand_core::{Rng as _, SeedableRng as _};
 use scenes::blocks::store::drop_cached_pages;
 
 use crate::error::HarnessError;
@@ -77,32 +79,34 @@ impl LinkFit {
 const SIZES: [usize; 4] = [1 << 20, 4 << 20, 16 << 20, 64 << 20];
 
 /// Reads files of several sizes written in `dir`, each after asking the kernel to drop its
-/// pages from the cache, `repeats` times per size (the fastest kept); removes them after.
+/// pages from the cache, `repeats` times per size (the fastest kept); removes them after
+/// (temporaries named `.harness-calibrate-*.bin`).
 pub fn disk(dir: &Path, repeats: usize) -> Result<LinkFit, HarnessError> {
-    let fail = |path: &Path, e: std::io::Error| HarnessError::Output {
-        path: path.to_owned(),
+    let fail = |e: std::io::Error| HarnessError::Output {
+        path: dir.to_owned(),
         message: e.to_string(),
     };
     let mut samples = Vec::new();
     let mut trusted = true;
-    for (i, &size) in SIZES.iter().enumerate() {
-        let path = dir.join(format!(".harness-calibrate-{}-{i}.bin", std::process::id()));
+    for &size in &SIZES {
         let result = (|| {
-            let mut file = std::fs::File::create(&path)?;
+            let mut file = tempfile::Builder::new()
+                .prefix(".harness-calibrate-")
+                .suffix(".bin")
+                .tempfile_in(dir)?;
             file.write_all(&probe_bytes(size))?;
-            file.sync_all()?;
+            file.as_file().sync_all()?;
             let mut best = f64::INFINITY;
             for _ in 0..repeats.max(1) {
-                trusted &= drop_cached_pages(&file);
+                trusted &= drop_cached_pages(file.as_file());
                 let start = Instant::now();
-                let read = std::fs::read(&path)?;
+                let read = std::fs::read(file.path())?;
                 best = best.min(start.elapsed().as_secs_f64());
                 debug_assert_eq!(read.len(), size);
             }
             Ok(best)
         })();
-        let _ = std::fs::remove_file(&path);
-        samples.push((size as f64, result.map_err(|e| fail(&path, e))?));
+        samples.push((size as f64, result.map_err(fail)?));
     }
     Ok(LinkFit::of(&samples, trusted))
 }
@@ -122,9 +126,10 @@ pub fn upload(kernel: &WgpuKernel, repeats: usize) -> Result<LinkFit, HarnessErr
     Ok(LinkFit::of(&samples, true))
 }
 
-/// Bytes that do not compress, so that no layer below makes a transfer cheaper.
+/// Bytes that do not compress (a SplitMix64 stream), so that no layer below makes a transfer
+/// cheaper.
 fn probe_bytes(size: usize) -> Vec<u8> {
-    (0..size as u64)
-        .map(|k| (k.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 56) as u8)
-        .collect()
+    let mut bytes = vec![0; size];
+    SplitMix64::seed_from_u64(0).fill_bytes(&mut bytes);
+    bytes
 }

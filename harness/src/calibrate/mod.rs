@@ -16,7 +16,8 @@ mod jobs;
 mod links;
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
 
 use kernels::{CpuKernel, IntersectKernel, WgpuKernel};
 use scenes::{BlockSet, LightSet, Scene, Subdivision};
@@ -29,7 +30,7 @@ pub use jobs::JobTiming;
 pub use links::LinkFit;
 
 use crate::error::HarnessError;
-use crate::run::in_pool;
+use crate::pool::in_pool;
 use crate::sweep::fit::{Fit, fit};
 use crate::tracer::jobs::JobContext;
 use crate::tracer::shading::{RenderSettings, ShadingContext};
@@ -229,16 +230,28 @@ pub fn calibrate(
     };
     if let Some(block_dir) = &request.live_frame {
         // The isolated figures steer the frame's policy; the frame's own measures replace them.
-        let interim = request
-            .scratch
-            .join(format!(".harness-calibrate-{}.toml", std::process::id()));
-        crate::output::write_atomically(&interim, calibration.platform_toml().as_bytes())?;
+        // A temporary platform file, removed when dropped.
+        let interim = interim_platform(&request.scratch, &calibration.platform_toml())?;
         let probes = (&calibration.disk, calibration.upload.as_ref());
-        let measured = in_frame::measure(scene, &interim, probes, block_dir);
-        let _ = std::fs::remove_file(&interim);
-        calibration.in_frame = Some(measured?);
+        calibration.in_frame = Some(in_frame::measure(scene, interim.path(), probes, block_dir)?);
     }
     Ok(calibration)
+}
+
+/// Writes `toml` to a temporary platform file in `dir` (`.harness-calibrate-*.toml`), removed
+/// when the returned handle drops.
+fn interim_platform(dir: &Path, toml: &str) -> Result<tempfile::NamedTempFile, HarnessError> {
+    let fail = |e: std::io::Error| HarnessError::Output {
+        path: dir.to_owned(),
+        message: e.to_string(),
+    };
+    let mut file = tempfile::Builder::new()
+        .prefix(".harness-calibrate-")
+        .suffix(".toml")
+        .tempfile_in(dir)
+        .map_err(fail)?;
+    file.write_all(toml.as_bytes()).map_err(fail)?;
+    Ok(file)
 }
 
 impl Calibration {

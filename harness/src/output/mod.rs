@@ -8,8 +8,9 @@ use std::path::Path;
 
 use crate::error::HarnessError;
 
-/// Writes `bytes` to `path` through a temporary file in the same directory and a rename, so a
-/// failure or a kill never leaves a partly written file in place of an earlier one.
+/// Writes `bytes` to `path` through a synced temporary file in the same directory, persisted
+/// by a rename, so a failure or a kill never leaves a partly written file in place of an
+/// earlier one. The file gets the mode a plain create gives (0666 less the umask on Unix).
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), HarnessError> {
     let fail = |e: std::io::Error| HarnessError::Output {
         path: path.to_owned(),
@@ -19,22 +20,18 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), HarnessError> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let name = path.file_name().ok_or_else(|| HarnessError::Output {
-        path: path.to_owned(),
-        message: "not a file name".into(),
-    })?;
-    let tmp = dir.join(format!(
-        ".{}.{}.tmp",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = std::fs::File::create(&tmp).and_then(|mut f| {
-        f.write_all(bytes)?;
-        f.sync_all()
-    });
-    if let Err(e) = result.and_then(|()| std::fs::rename(&tmp, path)) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(fail(e));
-    }
+    let mut temporary = temporary_in(dir).map_err(fail)?;
+    temporary.write_all(bytes).map_err(fail)?;
+    temporary.as_file().sync_all().map_err(fail)?;
+    temporary.persist(path).map_err(|e| fail(e.error))?;
     Ok(())
+}
+
+/// Creates a temporary file in `dir` (removed when dropped) with the mode of a plain create
+/// rather than tempfile's private 0600.
+fn temporary_in(dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut builder = tempfile::Builder::new();
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    builder.tempfile_in(dir)
 }

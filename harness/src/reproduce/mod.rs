@@ -15,7 +15,8 @@ use scenes::{BlockSet, Scene, Subdivision};
 
 use crate::error::HarnessError;
 use crate::output::write_atomically;
-use crate::run::{RunRequest, RunResult, in_pool, run_with_blocks};
+use crate::pool::in_pool;
+use crate::run::{RunRequest, RunResult, run_with_blocks};
 use crate::sweep::experiment::{Experiment, SHIPPED};
 use crate::sweep::record::RunRecord;
 use crate::sweep::tables::DetailRow;

@@ -78,7 +78,7 @@ pub fn run_experiment(
         path: out.to_owned(),
         message: e.to_string(),
     })?;
-    let ran = crate::run::in_pool(options.threads, || -> Result<_, HarnessError> {
+    let ran = crate::pool::in_pool(options.threads, || -> Result<_, HarnessError> {
         let prepared = prepare(experiment, &specs)?;
         let bar = progress_bar(&experiment.name, specs.len(), options.progress);
         let run = |spec: &RunSpec| {

@@ -1,6 +1,8 @@
 //! Counter-based random numbers: a hash of (seed, pixel, sample, depth, dimension), never a
 //! stream, so that a value does not depend on the order in which work runs.
 
+use scenes::rng::{GOLDEN_GAMMA, mix};
+
 /// The dimensions a path consumes at each depth.
 pub mod dim {
     /// Horizontal position inside the pixel (camera rays only).
@@ -37,18 +39,11 @@ pub struct PathKey {
 impl PathKey {
     /// Returns a uniform number in `[0, 1)` for the path's vertex at `depth`, dimension `dim`.
     pub fn uniform(&self, depth: u32, dim: u32) -> f32 {
-        let h = mix(mix(mix(self.seed ^ 0x9e37_79b9_7f4a_7c15)
+        let h = mix(mix(mix(self.seed ^ GOLDEN_GAMMA)
             .wrapping_add(u64::from(self.pixel) | (u64::from(self.sample) << 32)))
         .wrapping_add(u64::from(dim) | (u64::from(depth) << 32)));
         (h >> 40) as f32 * (1.0 / (1u64 << 24) as f32)
     }
-}
-
-/// The splitmix64 finaliser: a bijective 64-bit mixer with full avalanche.
-fn mix(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
 }
 
 #[cfg(test)]
@@ -76,5 +71,21 @@ mod tests {
         assert_ne!(base, key.uniform(3, 3));
         assert_ne!(base, key.uniform(2, 4));
         assert_eq!(base, key.uniform(2, 3));
+    }
+
+    #[test]
+    fn values_keep_their_bits() {
+        let bits = |seed, pixel, sample, depth, dim| {
+            PathKey {
+                seed,
+                pixel,
+                sample,
+            }
+            .uniform(depth, dim)
+                * (1u64 << 24) as f32
+        };
+        assert_eq!(bits(7, 3, 1, 2, 3), 10_245_859.0);
+        assert_eq!(bits(0, 0, 0, 0, 0), 3_407_499.0);
+        assert_eq!(bits(12345, 640, 7, 4, 8), 13_184_793.0);
     }
 }

@@ -436,19 +436,21 @@ fn block_path(dir: &Path, id: BlockId) -> PathBuf {
     dir.join(format!("{id}.{BLOCK_EXTENSION}"))
 }
 
-/// The temporary this process's write of `path` goes through.
-fn temporary_path(path: &Path) -> PathBuf {
-    temporary_path_of(path, std::process::id())
+/// Creates the temporary that process `pid` writes `path` through, next to it: named by the
+/// final name and the writer's pid, then random characters (`b3.blk.<pid>.<random>.tmp`), and
+/// created anew (never an existing file opened), with the mode a plain create gives (0666 less
+/// the umask on Unix). It is removed when dropped unless persisted.
+fn create_temporary(path: &Path, pid: u32) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut prefix = path.file_name().expect("a block file's name").to_owned();
+    prefix.push(format!(".{pid}."));
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(TEMPORARY_SUFFIX);
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    builder.tempfile_in(path.parent().expect("a block file's directory"))
 }
 
-/// The temporary process `pid`'s write of `path` goes through.
-fn temporary_path_of(path: &Path, pid: u32) -> PathBuf {
-    let mut name = path.file_name().expect("a block file's name").to_owned();
-    name.push(format!(".{pid}{TEMPORARY_SUFFIX}"));
-    path.with_file_name(name)
-}
-
-/// Whether a directory entry's name is one of [`temporary_path`]'s.
+/// Whether a directory entry's name is a temporary's ([`create_temporary`]).
 fn is_temporary(name: &std::ffi::OsStr) -> bool {
     name.to_str().is_some_and(|name| {
         name.ends_with(TEMPORARY_SUFFIX) && name.contains(&format!(".{BLOCK_EXTENSION}."))
@@ -476,16 +478,16 @@ fn remove_temporaries(dir: &Path) -> Result<usize, SceneError> {
 /// Held while a store opens: threads of one process share its pid in temporaries' names.
 static OPENING: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
-/// Whether the process that names a temporary (`b3.blk.<pid>.tmp`) still runs, and so may be
-/// writing it: another live run on the same store. No thread of this process writes while one
-/// opens a store ([`OPENING`]), so its own temporaries are stale.
+/// Whether the process that names a temporary (`b3.blk.<pid>.<random>.tmp`, or
+/// `b3.blk.<pid>.tmp` as earlier versions named them) still runs, and so may be writing it:
+/// another live run on the same store. No thread of this process writes while one opens a
+/// store ([`OPENING`]), so its own temporaries are stale.
 fn writer_alive(name: &std::ffi::OsStr) -> bool {
     let pid = name.to_str().and_then(|n| {
-        n.strip_suffix(TEMPORARY_SUFFIX)?
-            .rsplit('.')
-            .next()?
-            .parse::<u32>()
-            .ok()
+        let (_, rest) = n
+            .strip_suffix(TEMPORARY_SUFFIX)?
+            .split_once(&format!(".{BLOCK_EXTENSION}."))?;
+        rest.split('.').next()?.parse::<u32>().ok()
     });
     match pid {
         Some(pid) if pid != std::process::id() => process_alive(pid),
@@ -513,23 +515,16 @@ fn process_alive(_pid: u32) -> bool {
     false
 }
 
-/// Writes `bytes` to a synced temporary next to `path` and renames it over `path` (the caller
-/// syncs the directory).
+/// Writes `bytes` to a synced temporary next to `path` ([`create_temporary`], removed if the
+/// write fails) and renames it over `path` (the caller syncs the directory).
 fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
-    let temporary = temporary_path(path);
-    let result = (|| {
-        let mut file = File::create(&temporary)?;
-        file.write_all(bytes)?;
-        file.sync_all()
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&temporary);
-        return Err(io(&temporary, e));
-    }
-    std::fs::rename(&temporary, path).map_err(|e| {
-        let _ = std::fs::remove_file(&temporary);
-        io(path, e)
-    })
+    let mut temporary = create_temporary(path, std::process::id()).map_err(|e| io(path, e))?;
+    temporary
+        .write_all(bytes)
+        .and_then(|()| temporary.as_file().sync_all())
+        .map_err(|e| io(temporary.path(), e))?;
+    temporary.persist(path).map_err(|e| io(path, e.error))?;
+    Ok(())
 }
 
 /// The digest a file's content hashes to, if its trailing digest says the same; None otherwise.
@@ -711,8 +706,9 @@ mod tests {
         // A killed writer (another process) leaves its temporary, half written, next to the
         // final name.
         // A pid above Linux's largest: no process can have it, so its writer is gone.
-        let stale = temporary_path_of(store.path(BlockId(3)), 0x7fff_fff0);
-        std::fs::write(&stale, &encode(&set.blocks[3])[..100]).unwrap();
+        let mut stale = create_temporary(store.path(BlockId(3)), 0x7fff_fff0).unwrap();
+        stale.write_all(&encode(&set.blocks[3])[..100]).unwrap();
+        let stale = stale.into_temp_path().keep().unwrap();
 
         let message = malformed_message(store.read(truncated, 0));
         assert!(message.contains("length"), "{message}");
@@ -762,5 +758,35 @@ mod tests {
         let (second, report) = BlockStore::open(root.path(), &set(4)).unwrap();
         assert_eq!(first.dir(), second.dir());
         assert_eq!(report.kept, 4);
+    }
+
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn opening_leaves_live_writers_temporaries_and_removes_dead_ones_of_either_naming() {
+        let root = tempfile::tempdir().unwrap();
+        let set = set(2);
+        let (store, _) = BlockStore::open(root.path(), &set).unwrap();
+        let path = store.path(BlockId(0));
+        // Process 1 (init) always runs: its temporary may be a live write.
+        let live = create_temporary(path, 1)
+            .unwrap()
+            .into_temp_path()
+            .keep()
+            .unwrap();
+        // The name earlier versions gave a temporary, of a writer that is gone.
+        let old = store
+            .dir()
+            .join(format!("b0.blk.{}{TEMPORARY_SUFFIX}", 0x7fff_fff0));
+        std::fs::write(&old, b"half").unwrap();
+        let (_, report) = BlockStore::open(root.path(), &set).unwrap();
+        assert_eq!(
+            report,
+            StoreReport {
+                kept: set.blocks.len(),
+                stale_temporaries: 1,
+                ..StoreReport::default()
+            }
+        );
+        assert!(live.exists() && !old.exists());
     }
 }

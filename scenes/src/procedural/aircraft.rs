@@ -6,11 +6,11 @@ use std::f32::consts::{PI, TAU};
 
 use glam::Vec3;
 
-use super::rng::Rng;
 use super::shapes::{CubeSphere, Grid, Topology, cylinder, panel, tile_for};
 use super::{ProceduralParams, frame_budget, share};
 use crate::camera::Camera;
 use crate::mesh::MeshBuilder;
+use crate::rng::Rng;
 use crate::scene::{Environment, Material, Scene, Sun};
 
 /// Half the fuselage's length: it runs along x from the tail at `-HALF_LENGTH` to the nose.

@@ -6,11 +6,11 @@ use std::f32::consts::TAU;
 
 use glam::Vec3;
 
-use super::rng::Rng;
 use super::shapes::{CubeSphere, Grid, Topology, Waves, panel, tile_for};
 use super::{ProceduralParams, frame_budget};
 use crate::camera::Camera;
 use crate::mesh::MeshBuilder;
+use crate::rng::Rng;
 use crate::scene::{Environment, Material, Scene, Sun};
 
 /// Half the hall's length, along x.

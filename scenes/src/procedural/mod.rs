@@ -9,7 +9,6 @@
 
 mod aircraft;
 mod atrium;
-mod rng;
 mod shapes;
 
 pub use aircraft::aircraft;

@@ -6,8 +6,8 @@ use std::f32::consts::{FRAC_PI_4, TAU};
 
 use glam::Vec3;
 
-use super::rng::Rng;
 use crate::mesh::MeshBuilder;
+use crate::rng::Rng;
 
 /// How a parametric grid's edges join up.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
