@@ -11,6 +11,7 @@ pub mod mode;
 pub mod noise;
 pub mod output;
 pub mod plot;
+pub mod pool;
 pub mod render;
 pub mod reproduce;
 pub mod run;
