@@ -125,7 +125,7 @@ fn assert_refused(dir: &Path, body: &str, needles: &[&str]) {
 fn unknown_names_are_refused_before_any_run() {
     let dir = tempfile::tempdir().unwrap();
     let dir = dir.path();
-    let cases: [(&str, &str, &[&str]); 8] = [
+    let cases: [(&str, &str, &[&str]); 9] = [
         (
             "\"cornell\"",
             "\"kichen\"",
@@ -155,6 +155,11 @@ fn unknown_names_are_refused_before_any_run() {
             "y = \"throughput_rays_per_s\"",
             "y = \"throughput\"",
             &["plot[0].y", "throughput", "throughput_rays_per_s"],
+        ),
+        (
+            "y = \"throughput_rays_per_s\"",
+            "y = \"figure.mis_ordering_rate\"",
+            &["plot[0].y", "`figure.mis_ordering_rate`", "scheduler_calls"],
         ),
         (
             "where = { platform = \"workstation\" }",

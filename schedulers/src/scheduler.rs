@@ -216,7 +216,9 @@ pub trait Scheduler: Send {
     }
 
     /// Returns the policy's own figures for the run summary (name, value), read once when
-    /// the frame ends; the default has none.
+    /// the frame ends; the default has none. Each becomes a column `figure.<name>` of a
+    /// sweep's CSV, which plots may name: a policy reports the same names on every run, a
+    /// fresh instance's included (experiments check plots against those).
     fn figures(&self) -> Vec<(&'static str, f64)> {
         Vec::new()
     }

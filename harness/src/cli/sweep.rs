@@ -4,8 +4,7 @@ use clap::Args;
 
 use super::args::BatchArgs;
 use crate::error::HarnessError;
-use crate::sweep::experiment::Experiment;
-use crate::sweep::run_experiment;
+use crate::sweep::{check, run_experiment};
 
 /// Arguments of `harness sweep`.
 #[derive(Args, Debug)]
@@ -18,7 +17,7 @@ pub struct SweepArgs {
 
 /// Checks the experiment, runs it, and writes its outputs.
 pub fn run(args: &SweepArgs) -> Result<(), HarnessError> {
-    let experiment = Experiment::load(&args.experiment)?;
+    let experiment = check::load(&args.experiment)?;
     let outcome = run_experiment(&experiment, &args.batch.out, args.batch.options())?;
     let failed: Vec<_> = outcome
         .records
@@ -40,7 +39,13 @@ pub fn run(args: &SweepArgs) -> Result<(), HarnessError> {
     for r in failed {
         eprintln!(
             "  failed: {} on {}/{} with {}, depth {}, seed {}: {}",
-            r.scene, r.platform, r.composition, r.scheduler, r.depth, r.seed, r.status
+            r.scene,
+            r.platform,
+            r.composition,
+            r.scheduler,
+            r.settings.max_depth,
+            r.settings.seed,
+            r.status
         );
     }
     Ok(())

@@ -19,7 +19,7 @@ use crate::run::{RunRequest, RunResult, in_pool, run_with_blocks};
 use crate::sweep::experiment::{Experiment, SHIPPED};
 use crate::sweep::record::RunRecord;
 use crate::sweep::tables::DetailRow;
-use crate::sweep::{SweepOptions, run_experiment};
+use crate::sweep::{SweepOptions, check, run_experiment};
 use crate::tracer::shading::RenderSettings;
 
 /// One experiment's outcome.
@@ -49,7 +49,7 @@ pub fn reproduce(
     let measured = out.join(machine::PLATFORM);
     let mut finished = Vec::new();
     for (name, _) in SHIPPED {
-        let shipped = Experiment::load(name)?;
+        let shipped = check::load(name)?;
         let experiment = if quick {
             shipped
         } else {

@@ -436,7 +436,7 @@ fn bounces(md: &mut String, rows: &[&RunRecord], per_bounce: &[DetailRow]) {
             let at = |d: &str| {
                 mean(
                     rows,
-                    |r| r.scheduler == p && r.depth.to_string() == d,
+                    |r| r.scheduler == p && r.text("depth").as_deref() == Some(d),
                     "throughput_rays_per_s",
                 )
             };
@@ -598,9 +598,9 @@ fn prediction(md: &mut String, rows: &[&RunRecord]) {
         let _ = writeln!(
             md,
             "| {scene} | {} | {} | {} | {improvement} | {runs} |",
-            rate("mis_ordering_rate"),
-            rate("mis_fetching_rate"),
-            rate("prediction_miss_rate")
+            rate("figure.mis_ordering_rate"),
+            rate("figure.mis_fetching_rate"),
+            rate("figure.prediction_miss_rate")
         );
     }
     let _ = writeln!(md);
@@ -702,25 +702,28 @@ fn sim_vs_live(md: &mut String, rows: &[&RunRecord], all: &[RunRecord]) {
     let kept = over == 0
         && live.iter().all(|r| {
             matches!(
-                (r.measured_main_peak_bytes, r.main_memory_budget_bytes),
+                (r.number("measured_main_peak_bytes"), r.number("main_memory_budget_bytes")),
                 (Some(peak), Some(budget)) if peak <= budget
             )
         });
     let peak = live
         .iter()
         .filter_map(|r| {
-            Some(r.measured_main_peak_bytes? as f64 / r.main_memory_budget_bytes? as f64)
+            Some(r.number("measured_main_peak_bytes")? / r.number("main_memory_budget_bytes")?)
         })
         .fold(0.0, f64::max);
     let gpu_peak = live
         .iter()
-        .filter_map(|r| r.measured_gpu_peak_bytes)
-        .max()
-        .unwrap_or(0);
+        .filter_map(|r| r.number("measured_gpu_peak_bytes"))
+        .fold(0.0, f64::max);
     let same_images = rows.iter().all(|r| {
         rows.iter()
-            .filter(|o| o.scene == r.scene && o.seed == r.seed && o.depth == r.depth)
-            .all(|o| o.image_hash == r.image_hash)
+            .filter(|o| {
+                ["scene", "seed", "depth"]
+                    .iter()
+                    .all(|c| o.text(c) == r.text(c))
+            })
+            .all(|o| o.text("image_hash") == r.text("image_hash"))
     });
     let _ = writeln!(
         md,
@@ -744,7 +747,7 @@ fn sim_vs_live(md: &mut String, rows: &[&RunRecord], all: &[RunRecord]) {
             "SOME WENT OVER THEIR BUDGET"
         },
         peak * 100.0,
-        gpu_peak as f64 / 1e6,
+        gpu_peak / 1e6,
         if same_images {
             "every run, simulated or live, rendered the same image (one hash per seed)"
         } else {

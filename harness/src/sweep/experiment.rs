@@ -1,8 +1,10 @@
 //! Experiment files: a grid of runs (scene x platform x composition x scheduler x depth x seed
 //! x platform parameters) over one frame, and the plots drawn from its rows.
 //!
-//! An experiment is checked whole before any run: an unknown scene, platform, composition,
-//! scheduler, plot column or key is refused with the file, the field and the known names.
+//! Reading a file checks what it says on its own: an unknown key, scene, platform,
+//! composition, scheduler or plot kind is refused with the file, the field and the known
+//! names. What needs the expanded grid (the tables and columns plots name, the values their
+//! filters pick) is checked by [`super::check`].
 
 use std::path::Path;
 
@@ -10,7 +12,6 @@ use scenes::Subdivision;
 use schedulers::platform::Platform;
 use serde::Deserialize;
 
-use super::tables::TableKind;
 use crate::error::HarnessError;
 use crate::mode::Mode;
 
@@ -327,107 +328,10 @@ impl Experiment {
                 "width, height, spp, blocks and reference_spp must be positive".into(),
             ));
         }
-        for (i, table) in self.tables.iter().enumerate() {
-            if TableKind::parse(table).is_none() {
-                let known: Vec<&str> = TableKind::ALL.iter().map(|k| k.name()).collect();
-                return Err(field(
-                    &format!("tables[{i}]"),
-                    format!("unknown table `{table}`; tables: {}", known.join(", ")),
-                ));
-            }
-        }
         for (i, plot) in self.plots.iter().enumerate() {
-            self.check_plot(source, i, plot)?;
-        }
-        self.check_filters(source)?;
-        Ok(())
-    }
-
-    /// Checks a plot's table, kind and columns.
-    fn check_plot(&self, source: &str, i: usize, plot: &PlotSpec) -> Result<(), HarnessError> {
-        let field =
-            |f: &str, message: String| bad(source, format!("field `plot[{i}].{f}`: {message}"));
-        let columns: Vec<&str> = if plot.table == "runs" {
-            super::record::COLUMNS.to_vec()
-        } else {
-            match TableKind::parse(&plot.table) {
-                Some(kind) if self.tables.contains(&plot.table) => kind.columns(),
-                _ => {
-                    return Err(field(
-                        "table",
-                        format!(
-                            "`{}` is not `runs` or a table of `tables` ({})",
-                            plot.table,
-                            self.tables.join(", ")
-                        ),
-                    ));
-                }
-            }
-        };
-        let named = [("x", &plot.x), ("y", &plot.y), ("series", &plot.series)];
-        let filtered = plot.filter.keys().map(|c| ("where", c));
-        for (what, column) in named.into_iter().chain(filtered) {
-            if !columns.contains(&column.as_str()) {
-                return Err(field(
-                    what,
-                    format!(
-                        "unknown column `{column}` of table `{}`; its columns: {}",
-                        plot.table,
-                        columns.join(", ")
-                    ),
-                ));
-            }
-        }
-        if !PLOT_KINDS.contains(&plot.kind.as_str()) {
-            return Err(field(
-                "kind",
-                format!("`{}` is not one of {}", plot.kind, PLOT_KINDS.join(", ")),
-            ));
-        }
-        if plot.fit && plot.kind != "points" {
-            return Err(field("fit", "a fit needs kind = \"points\"".into()));
+            check_plot(source, i, plot)?;
         }
         Ok(())
-    }
-
-    /// Checks that every plot's `where` on a parameter column names a value some run has
-    /// (values are matched as the CSV writes them: `2.0`, not `2`), so that no plot comes out
-    /// empty for a typo.
-    fn check_filters(&self, source: &str) -> Result<(), HarnessError> {
-        let parameters = &super::record::COLUMNS[..super::record::PARAMETERS];
-        let runs: Vec<super::record::RunRecord> = super::grid::runs(self)?
-            .iter()
-            .map(|spec| super::record::RunRecord::new(&self.name, spec, Err(String::new()), None))
-            .collect();
-        for (i, plot) in self.plots.iter().enumerate() {
-            for (column, value) in &plot.filter {
-                if !parameters.contains(&column.as_str()) {
-                    continue;
-                }
-                let mut values: Vec<String> = runs.iter().filter_map(|r| r.text(column)).collect();
-                if values.contains(value) {
-                    continue;
-                }
-                values.sort();
-                values.dedup();
-                return Err(bad(
-                    source,
-                    format!(
-                        "field `plot[{i}].where`: no run has {column} = \"{value}\"; its values: {}",
-                        values.join(", ")
-                    ),
-                ));
-            }
-        }
-        Ok(())
-    }
-
-    /// Returns the detail tables the experiment writes.
-    pub fn table_kinds(&self) -> Vec<TableKind> {
-        self.tables
-            .iter()
-            .map(|t| TableKind::parse(t).expect("checked when parsed"))
-            .collect()
     }
 
     /// Returns the experiment at its full size.
@@ -554,31 +458,25 @@ fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessErro
     Ok(())
 }
 
+/// Checks a plot's kind and its fit.
+fn check_plot(source: &str, i: usize, plot: &PlotSpec) -> Result<(), HarnessError> {
+    let field = |f: &str, message: String| bad(source, format!("field `plot[{i}].{f}`: {message}"));
+    if !PLOT_KINDS.contains(&plot.kind.as_str()) {
+        return Err(field(
+            "kind",
+            format!("`{}` is not one of {}", plot.kind, PLOT_KINDS.join(", ")),
+        ));
+    }
+    if plot.fit && plot.kind != "points" {
+        return Err(field("fit", "a fit needs kind = \"points\"".into()));
+    }
+    Ok(())
+}
+
 /// Returns the error of a bad experiment file.
-fn bad(source: &str, message: String) -> HarnessError {
+pub(super) fn bad(source: &str, message: String) -> HarnessError {
     HarnessError::Experiment {
         experiment: source.into(),
         message,
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn shipped_experiments_parse_and_grow_at_full_size() {
-        for (name, _) in SHIPPED {
-            let quick = Experiment::load(name).unwrap();
-            let full = quick.at_full_size();
-            let runs = |e: &Experiment| crate::sweep::grid::runs(e).unwrap().len();
-            assert!(runs(&quick) > 0, "{name}");
-            assert!(runs(&full) >= runs(&quick), "{name}");
-            assert!(
-                full.render.width * full.render.height * full.render.spp
-                    > quick.render.width * quick.render.height * quick.render.spp,
-                "{name}: the full size is larger"
-            );
-        }
     }
 }

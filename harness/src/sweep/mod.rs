@@ -6,6 +6,8 @@
 //! the grid's order whatever the number of workers. A run that fails (a policy that stalls, a platform that cannot hold a block) is a
 //! row with its `status`, not the end of the sweep: stability experiments look for those.
 
+pub mod cell;
+pub mod check;
 pub mod experiment;
 pub mod fit;
 pub mod grid;
@@ -103,7 +105,7 @@ pub fn run_experiment(
             .map(|r| r.expect("every run ran"))
             .collect::<Vec<Ran>>())
     })??;
-    let kinds = experiment.table_kinds();
+    let kinds = TableKind::of(experiment);
     let mut tables: BTreeMap<String, Vec<DetailRow>> = BTreeMap::new();
     let mut records = Vec::with_capacity(ran.len());
     for run in ran {
@@ -224,8 +226,7 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran 
         Ok(run) => {
             let rmse = reference.map(|r| run.run.film.rmse(spec.settings.spp, r));
             let record = RunRecord::new(&experiment.name, spec, Ok(&run.summary), rmse);
-            let details = experiment
-                .table_kinds()
+            let details = TableKind::of(experiment)
                 .into_iter()
                 .map(|kind| kind.rows(&record, &run, reference))
                 .collect();
@@ -233,8 +234,7 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran 
         }
         Err(e) => Ran {
             record: RunRecord::new(&experiment.name, spec, Err(e.to_string()), None),
-            details: experiment
-                .table_kinds()
+            details: TableKind::of(experiment)
                 .iter()
                 .map(|_| Vec::new())
                 .collect(),
@@ -257,10 +257,15 @@ fn progress_bar(name: &str, runs: usize, shown: bool) -> ProgressBar {
     bar
 }
 
-/// Writes the rows as CSV, replacing the file only once it is whole.
+/// Writes the rows as CSV under their [`record::header`], replacing the file only once it is
+/// whole.
 fn write_csv(path: &Path, records: &[RunRecord]) -> Result<(), HarnessError> {
+    let header = record::header(records);
     write_rows(path, |writer| {
-        records.iter().try_for_each(|r| writer.serialize(r))
+        writer.write_record(&header)?;
+        records
+            .iter()
+            .try_for_each(|r| writer.write_record(r.row(&header)))
     })
 }
 
@@ -285,4 +290,70 @@ pub(crate) fn write_rows(
     fill(&mut writer).map_err(|e| fail(e.to_string()))?;
     let bytes = writer.into_inner().map_err(|e| fail(e.to_string()))?;
     write_atomically(path, &bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A figure no code names, as a policy of its own would report it: the CSV gains its
+    /// column and a plot of it draws.
+    #[test]
+    fn a_figure_no_code_names_is_a_column_and_plots() {
+        let experiment = Experiment::parse(
+            "figure",
+            r#"
+description = "a figure of its own"
+[render]
+width = 4
+height = 4
+spp = 1
+blocks = 2
+[[grid]]
+scenes = ["cornell"]
+platforms = ["serial"]
+schedulers = ["work-queue"]
+depths = [2]
+seeds = [1, 2]
+[[plot]]
+file = "own-figure"
+title = "A figure of its own"
+x = "seed"
+x_label = "seed"
+y = "figure.own_share"
+y_label = "share"
+"#,
+        )
+        .unwrap();
+        let scene = load_scene("cornell", &SceneOptions::default()).unwrap();
+        let records: Vec<RunRecord> = grid::runs(&experiment)
+            .unwrap()
+            .iter()
+            .map(|spec| {
+                let request = RunRequest::new(spec.settings, spec.blocks, "serial", "work-queue");
+                let mut summary = crate::run::run_scene(&scene, &request).unwrap().summary;
+                let share = spec.settings.seed as f64 / 4.0;
+                summary.scheduler_figures.insert("own_share".into(), share);
+                RunRecord::new(&experiment.name, spec, Ok(&summary), None)
+            })
+            .collect();
+        let dir = tempfile::tempdir().unwrap();
+        let csv = dir.path().join("figure.csv");
+        write_csv(&csv, &records).unwrap();
+        let text = std::fs::read_to_string(&csv).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert!(
+            lines[0].ends_with(",scheduler_calls,figure.own_share"),
+            "{}",
+            lines[0]
+        );
+        assert!(
+            lines[1].ends_with(",0.25") && lines[2].ends_with(",0.5"),
+            "{text}"
+        );
+        assert_eq!(records[1].number("figure.own_share"), Some(0.5));
+        let files = plots::draw(&experiment, &records, &BTreeMap::new(), dir.path()).unwrap();
+        assert_eq!(files.len(), 2, "the SVG and the PNG");
+        assert!(files.iter().all(|f| f.metadata().unwrap().len() > 0));
+    }
 }

@@ -10,7 +10,8 @@
 
 use glam::Vec3;
 
-use super::record::{COLUMNS, PARAMETERS, RunRecord};
+use super::experiment::Experiment;
+use super::record::{PARAMETERS, RunRecord};
 use crate::run::RunResult;
 
 /// A kind of detail table.
@@ -42,6 +43,15 @@ impl TableKind {
         Self::ALL.into_iter().find(|k| k.name() == name)
     }
 
+    /// Returns the detail tables an experiment writes.
+    pub fn of(experiment: &Experiment) -> Vec<Self> {
+        experiment
+            .tables
+            .iter()
+            .map(|t| Self::parse(t).expect("checked when loaded"))
+            .collect()
+    }
+
     /// Its own columns (after the run's parameters).
     pub fn own_columns(self) -> &'static [&'static str] {
         match self {
@@ -66,7 +76,7 @@ impl TableKind {
 
     /// Every column: the run's parameters, then its own.
     pub fn columns(self) -> Vec<&'static str> {
-        let mut columns = COLUMNS[..PARAMETERS].to_vec();
+        let mut columns: Vec<&str> = PARAMETERS.iter().map(|c| c.name).collect();
         columns.extend(self.own_columns());
         columns
     }
@@ -144,10 +154,7 @@ pub struct DetailRow {
 impl DetailRow {
     fn new(kind: TableKind, record: &RunRecord, own: Vec<String>) -> Self {
         debug_assert_eq!(own.len(), kind.own_columns().len());
-        let mut cells: Vec<String> = COLUMNS[..PARAMETERS]
-            .iter()
-            .map(|c| record.text(c).expect("a parameter column"))
-            .collect();
+        let mut cells: Vec<String> = PARAMETERS.iter().map(|c| c.cell(record).text()).collect();
         cells.extend(own);
         Self { kind, cells }
     }
@@ -159,10 +166,9 @@ impl DetailRow {
 
     /// Returns a column's value as text, or `None` for a column the table lacks.
     pub fn text(&self, column: &str) -> Option<String> {
-        let parameters = &COLUMNS[..PARAMETERS];
-        let i = match parameters.iter().position(|c| *c == column) {
+        let i = match PARAMETERS.iter().position(|c| c.name == column) {
             Some(i) => i,
-            None => PARAMETERS + self.kind.own_columns().iter().position(|c| *c == column)?,
+            None => PARAMETERS.len() + self.kind.own_columns().iter().position(|c| *c == column)?,
         };
         Some(self.cells[i].clone())
     }
@@ -183,7 +189,7 @@ mod tests {
             assert_eq!(TableKind::parse(kind.name()), Some(kind));
             let columns = kind.columns();
             assert_eq!(columns[0], "experiment");
-            assert_eq!(columns.len(), PARAMETERS + kind.own_columns().len());
+            assert_eq!(columns.len(), PARAMETERS.len() + kind.own_columns().len());
         }
         assert_eq!(TableKind::parse("runs"), None);
     }

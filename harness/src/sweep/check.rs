@@ -1,0 +1,185 @@
+//! The checks of an experiment against its expanded grid: the detail tables it names, the
+//! columns its plots name (a detail table's, or the runs': the declared columns and the
+//! figures its grid's policies report), and the values its plots' filters pick, so that no
+//! plot comes out empty for a typo. [`load`] reads an experiment and checks it before any run.
+
+use std::collections::BTreeSet;
+
+use super::experiment::{Experiment, PlotSpec, bad};
+use super::grid;
+use super::record::{self, PARAMETERS, RunRecord};
+use super::tables::TableKind;
+use crate::error::HarnessError;
+
+/// Loads a shipped experiment by name, or an experiment file, and checks it against its grid.
+pub fn load(name: &str) -> Result<Experiment, HarnessError> {
+    let experiment = Experiment::load(name)?;
+    check(&experiment, name)?;
+    Ok(experiment)
+}
+
+/// Checks the experiment's tables, its plots' columns and their filters' values; `source`
+/// names it in errors.
+pub fn check(experiment: &Experiment, source: &str) -> Result<(), HarnessError> {
+    for (i, table) in experiment.tables.iter().enumerate() {
+        if TableKind::parse(table).is_none() {
+            let known: Vec<&str> = TableKind::ALL.iter().map(|k| k.name()).collect();
+            return Err(bad(
+                source,
+                format!(
+                    "field `tables[{i}]`: unknown table `{table}`; tables: {}",
+                    known.join(", ")
+                ),
+            ));
+        }
+    }
+    let runs: Vec<RunRecord> = grid::runs(experiment)?
+        .iter()
+        .map(|spec| RunRecord::new(&experiment.name, spec, Err(String::new()), None))
+        .collect();
+    let run_columns = record::columns(figures(&runs).iter().copied());
+    for (i, plot) in experiment.plots.iter().enumerate() {
+        let field =
+            |f: &str, message: String| bad(source, format!("field `plot[{i}].{f}`: {message}"));
+        let columns: Vec<&str> = if plot.table == "runs" {
+            run_columns.iter().map(String::as_str).collect()
+        } else {
+            match TableKind::parse(&plot.table) {
+                Some(kind) if experiment.tables.contains(&plot.table) => kind.columns(),
+                _ => {
+                    return Err(field(
+                        "table",
+                        format!(
+                            "`{}` is not `runs` or a table of `tables` ({})",
+                            plot.table,
+                            experiment.tables.join(", ")
+                        ),
+                    ));
+                }
+            }
+        };
+        check_columns(plot, &columns).map_err(|(what, message)| field(what, message))?;
+        check_filters(plot, &runs).map_err(|message| field("where", message))?;
+    }
+    Ok(())
+}
+
+/// Returns the names of the figures the runs' policies report (a fresh policy reports the
+/// names its runs will).
+fn figures(runs: &[RunRecord]) -> BTreeSet<&'static str> {
+    let policies: BTreeSet<&str> = runs.iter().map(|r| r.scheduler.as_str()).collect();
+    policies
+        .into_iter()
+        .filter_map(|name| schedulers::registry::build(name).ok())
+        .flat_map(|policy| policy.figures().into_iter().map(|(name, _)| name))
+        .collect()
+}
+
+/// Checks that every column the plot names is one of `columns`; returns the field and the
+/// message otherwise.
+fn check_columns(plot: &PlotSpec, columns: &[&str]) -> Result<(), (&'static str, String)> {
+    let named = [("x", &plot.x), ("y", &plot.y), ("series", &plot.series)];
+    let filtered = plot.filter.keys().map(|c| ("where", c));
+    for (what, column) in named.into_iter().chain(filtered) {
+        if !columns.contains(&column.as_str()) {
+            return Err((
+                what,
+                format!(
+                    "unknown column `{column}` of table `{}`; its columns: {}",
+                    plot.table,
+                    columns.join(", ")
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Checks that every `where` of the plot on a parameter column names a value some run has
+/// (values are matched as the CSV writes them: `2.0`, not `2`); returns the message otherwise.
+fn check_filters(plot: &PlotSpec, runs: &[RunRecord]) -> Result<(), String> {
+    for (column, value) in &plot.filter {
+        if !PARAMETERS.iter().any(|c| c.name == column) {
+            continue;
+        }
+        let mut values: Vec<String> = runs.iter().filter_map(|r| r.text(column)).collect();
+        if values.contains(value) {
+            continue;
+        }
+        values.sort();
+        values.dedup();
+        return Err(format!(
+            "no run has {column} = \"{value}\"; its values: {}",
+            values.join(", ")
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::experiment::SHIPPED;
+
+    #[test]
+    fn shipped_experiments_pass_and_grow_at_full_size() {
+        for (name, _) in SHIPPED {
+            let quick = load(name).unwrap();
+            let full = quick.at_full_size();
+            let runs = |e: &Experiment| grid::runs(e).unwrap().len();
+            assert!(runs(&quick) > 0, "{name}");
+            assert!(runs(&full) >= runs(&quick), "{name}");
+            assert!(
+                full.render.width * full.render.height * full.render.spp
+                    > quick.render.width * quick.render.height * quick.render.spp,
+                "{name}: the full size is larger"
+            );
+        }
+    }
+
+    /// An experiment of gmb-predict on the workstation plotting `y`.
+    fn plotting(y: &str) -> String {
+        format!(
+            r#"
+description = "figures"
+[render]
+width = 4
+height = 4
+spp = 1
+blocks = 2
+[[grid]]
+scenes = ["cornell"]
+platforms = ["workstation"]
+compositions = ["2cpu"]
+schedulers = ["gmb-predict"]
+depths = [2]
+seeds = [1]
+[[plot]]
+file = "f"
+title = "f"
+x = "seed"
+x_label = "seed"
+y = "{y}"
+y_label = "y"
+"#
+        )
+    }
+
+    #[test]
+    fn plots_name_the_figures_of_the_grids_policies_only() {
+        let check_y = |y: &str| {
+            let experiment = Experiment::parse("figures.toml", &plotting(y)).unwrap();
+            check(&experiment, "figures.toml").map_err(|e| e.to_string())
+        };
+        assert_eq!(check_y("figure.prediction_miss_rate"), Ok(()));
+        let refused = check_y("figure.no_such_figure").unwrap_err();
+        for needle in [
+            "figures.toml",
+            "plot[0].y",
+            "`figure.no_such_figure`",
+            "figure.mis_ordering_rate",
+        ] {
+            assert!(refused.contains(needle), "`{needle}` not in {refused}");
+        }
+    }
+}
