@@ -113,7 +113,16 @@ fn list_names_the_scenes() {
     let o = harness(&["list"]);
     assert!(o.status.success());
     let text = String::from_utf8_lossy(&o.stdout);
-    for name in ["cornell", "kitchen", "aircraft", "atrium", "kdtree", "grid"] {
+    for name in [
+        "cornell",
+        "kitchen",
+        "aircraft",
+        "atrium",
+        "kdtree",
+        "grid",
+        "throughput_rays_per_s",
+        "figure.prediction_miss_rate",
+    ] {
         assert!(text.contains(name), "{name} missing from:\n{text}");
     }
 }

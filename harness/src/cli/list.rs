@@ -1,10 +1,13 @@
 //! `harness list`: everything that can be chosen by name.
 
+use std::collections::BTreeMap;
 use std::io::Write;
 
 use scenes::catalog::SCENES;
 use schedulers::platform::{Platform, SHIPPED};
 use schedulers::registry::POLICIES;
+
+use crate::sweep::record::{FIGURE, MEASURES, PARAMETERS};
 
 /// Prints the known names with a line each.
 pub fn print(out: &mut impl Write) {
@@ -38,6 +41,27 @@ pub fn print(out: &mut impl Write) {
         let experiment =
             crate::sweep::experiment::Experiment::load(name).expect("shipped experiments parse");
         let _ = writeln!(out, "  {name:<17} {}", experiment.description);
+    }
+    let _ = writeln!(
+        out,
+        "columns of a sweep's CSV (plots and their `where` name these):"
+    );
+    for c in PARAMETERS.iter().chain(&MEASURES) {
+        let _ = writeln!(out, "  {:<28} {}", c.name, c.doc);
+    }
+    let mut figures: BTreeMap<&str, Vec<&str>> = BTreeMap::new();
+    for p in POLICIES {
+        for (figure, _) in (p.build)().figures() {
+            figures.entry(figure).or_default().push(p.name);
+        }
+    }
+    for (figure, policies) in figures {
+        let name = format!("{FIGURE}{figure}");
+        let _ = writeln!(
+            out,
+            "  {name:<28} A figure {} reports.",
+            policies.join(", ")
+        );
     }
     let _ = writeln!(out, "subdivisions:");
     let _ = writeln!(

@@ -271,7 +271,7 @@ pub static MEASURES: [Column; 29] = [
     },
     Column {
         name: "hidden_transfer_share",
-        doc: "Share of that transfer time hidden behind computation (0 to 1).",
+        doc: "Share of the jobs' transfer time hidden behind computation (0 to 1).",
         read: Read::Summary(|s| s.hidden_transfer_share.into()),
     },
     Column {
