@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use serde::Deserialize;
 
 use super::prose;
-use crate::sweep::record::COLUMNS;
+use crate::sweep::record::columns;
 use crate::sweep::tables::TableKind;
 
 /// What `REPORT.md` says of an experiment after its plots.
@@ -198,8 +198,14 @@ impl RawClaim {
                 format!("unknown comparison `{}`; comparisons: {names}", self.kind),
             )
         })?;
-        let known: Vec<&str> = if self.table == "runs" {
-            COLUMNS.to_vec()
+        let known: Vec<String> = if self.table == "runs" {
+            // A run's columns, with the figures any registered policy reports.
+            let policies = schedulers::registry::POLICIES.iter();
+            let figures: Vec<&str> = policies
+                .flat_map(|p| schedulers::registry::build(p.name).expect("registered").figures())
+                .map(|(name, _)| name)
+                .collect();
+            columns(figures)
         } else {
             let kinds: Vec<&str> = TableKind::ALL.iter().map(|k| k.name()).collect();
             TableKind::parse(&self.table)
@@ -211,6 +217,9 @@ impl RawClaim {
                     )
                 })?
                 .columns()
+                .into_iter()
+                .map(str::to_owned)
+                .collect()
         };
         let one = |c: &Option<String>| c.iter().cloned().collect::<Vec<_>>();
         let named: [(&'static str, Vec<String>); 8] = [
@@ -224,7 +233,7 @@ impl RawClaim {
             ("between", one(&self.between)),
         ];
         for (field, columns) in &named {
-            if let Some(c) = columns.iter().find(|c| !known.contains(&c.as_str())) {
+            if let Some(c) = columns.iter().find(|c| !known.contains(c)) {
                 let message = format!(
                     "unknown column `{c}` of table `{}`; its columns: {}",
                     self.table,
