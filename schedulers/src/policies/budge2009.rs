@@ -145,3 +145,84 @@ impl Scheduler for Budge2009 {
         plans
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dcg::DeviceKind;
+    use crate::registry;
+    use crate::synthetic::Fixture;
+    use crate::{DeviceId, JobId};
+
+    /// Returns the fixture of one waiting job of `rays` rays with only its first GPU idle, and
+    /// that GPU.
+    fn gpu_alone(rays: u64) -> (Fixture, DeviceId) {
+        let mut fixture = Fixture::new(6, 1);
+        fixture.pending[0].rays = rays;
+        fixture.pending[0].chunks[0].rays = rays;
+        let gpu = fixture
+            .dcg
+            .devices
+            .iter()
+            .find(|d| d.kind == DeviceKind::Gpu)
+            .unwrap()
+            .id;
+        for (d, state) in fixture.devices.iter_mut().enumerate() {
+            if d != gpu.0 as usize {
+                state.planned = vec![JobId(99)];
+            }
+        }
+        (fixture, gpu)
+    }
+
+    /// Returns the jobs the policy `text` gives `device`.
+    fn given(text: &str, fixture: &Fixture, device: DeviceId) -> usize {
+        let plans = registry::build(text).unwrap().schedule(&fixture.view());
+        plans
+            .iter()
+            .filter(|p| p.device == device)
+            .map(|p| p.jobs.len())
+            .sum()
+    }
+
+    #[test]
+    fn a_gpu_waits_for_a_batch_that_pays_its_launch() {
+        let (small, gpu) = gpu_alone(1);
+        let view = small.view();
+        let job = &view.pending[0];
+        // The threshold: the rays whose work equals the launch cost (launch_share = 0.5).
+        let threshold = view.timing.setup(gpu) / view.timing.per_ray(gpu, job.kind, job.block);
+        assert!(
+            threshold > 2.0,
+            "the fixture's GPU has a launch cost worth a batch"
+        );
+        assert_eq!(
+            given("budge2009", &small, gpu),
+            0,
+            "one ray does not pay a launch"
+        );
+        assert_eq!(
+            given("budge2009(launch_share=1)", &small, gpu),
+            1,
+            "a share of 1 takes any job"
+        );
+        let (large, gpu) = gpu_alone(threshold.ceil() as u64 + 1);
+        assert_eq!(
+            given("budge2009", &large, gpu),
+            1,
+            "a batch past the threshold"
+        );
+    }
+
+    #[test]
+    fn a_device_holds_depth_jobs() {
+        let mut fixture = Fixture::new(3, 20);
+        for job in &mut fixture.pending {
+            job.rays = 1_000_000;
+        }
+        for (text, depth) in [("budge2009", 2), ("budge2009(depth=4)", 4)] {
+            let plans = registry::build(text).unwrap().schedule(&fixture.view());
+            assert!(plans.iter().all(|p| p.jobs.len() == depth), "{text}");
+        }
+    }
+}

@@ -82,3 +82,49 @@ impl Scheduler for Dmda {
         plans
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::DeviceId;
+    use crate::synthetic::Fixture;
+
+    /// Returns the device each device's expected end puts job 0 on: the least of availability
+    /// plus the estimated transfers plus the estimated execution.
+    fn least_end(fixture: &Fixture) -> DeviceId {
+        let view = fixture.view();
+        let job = &view.pending[0];
+        let end = |d: DeviceId| {
+            let transfers = fetch_on_demand(&view, d, job);
+            (view.devices[d.0 as usize].busy_until - view.now).secs()
+                + view.transfer_estimate(job, &transfers)
+                + view.timing.exec(d, job.kind, job.block, job.rays)
+        };
+        view.dcg
+            .devices
+            .iter()
+            .map(|d| d.id)
+            .min_by(|&a, &b| end(a).total_cmp(&end(b)))
+            .unwrap()
+    }
+
+    fn chosen(fixture: &Fixture) -> DeviceId {
+        Dmda.schedule(&fixture.view())
+            .into_iter()
+            .find(|p| !p.jobs.is_empty())
+            .unwrap()
+            .device
+    }
+
+    #[test]
+    fn a_job_goes_to_the_device_of_least_expected_end() {
+        let mut fixture = Fixture::new(6, 1);
+        let first = least_end(&fixture);
+        assert_eq!(chosen(&fixture), first);
+        // The same device busy for a long while: the job goes elsewhere, where it ends first.
+        fixture.devices[first.0 as usize].busy_until = fixture.now.after(1_000.0);
+        let second = least_end(&fixture);
+        assert_ne!(second, first);
+        assert_eq!(chosen(&fixture), second);
+    }
+}

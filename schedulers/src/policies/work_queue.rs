@@ -26,3 +26,31 @@ impl Scheduler for WorkQueue {
         plans
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic::Fixture;
+    use crate::{DeviceId, JobId, SimTime};
+
+    #[test]
+    fn idle_devices_take_the_oldest_jobs_in_order() {
+        let mut fixture = Fixture::new(6, 8);
+        // The last job is the oldest, the first the newest; device 0 is busy.
+        for (i, job) in fixture.pending.iter_mut().enumerate() {
+            job.created = SimTime(1_000 * (8 - i as u64));
+        }
+        fixture.devices[0].planned = vec![JobId(99)];
+        let plans = WorkQueue.schedule(&fixture.view());
+        let taken: Vec<(u32, u64)> = plans
+            .iter()
+            .map(|p| (p.device.0, p.jobs[0].job.0))
+            .collect();
+        assert_eq!(taken, vec![(1, 7), (2, 6), (3, 5), (4, 4), (5, 3)]);
+        assert!(
+            plans
+                .iter()
+                .all(|p| p.jobs.len() == 1 && p.device != DeviceId(0))
+        );
+    }
+}
