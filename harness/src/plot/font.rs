@@ -31,23 +31,15 @@ pub(super) fn ensure(for_file: &Path) -> Result<(), HarnessError> {
     }
 }
 
-/// Returns the font file to use: [`FONT_ENV`] if set and not empty, else [`DEFAULT_FONT`].
-fn font_path() -> PathBuf {
-    std::env::var_os(FONT_ENV)
-        .filter(|p| !p.is_empty())
-        .map_or_else(|| PathBuf::from(DEFAULT_FONT), PathBuf::from)
-}
-
-/// Reads and registers the font, which then lives as long as the process.
+/// Reads and registers the font ([`FONT_ENV`] if set and not empty, else [`DEFAULT_FONT`]),
+/// which then lives as long as the process.
 fn register() -> Result<(), (PathBuf, String)> {
-    let path = font_path();
+    let path = std::env::var_os(FONT_ENV)
+        .filter(|p| !p.is_empty())
+        .map_or_else(|| PathBuf::from(DEFAULT_FONT), PathBuf::from);
     let bytes = load(&path).map_err(|message| (path.clone(), message))?;
-    plotters::style::register_font(FONT, FontStyle::Normal, bytes).map_err(|_| {
-        (
-            path.clone(),
-            format!("not a TrueType or OpenType font; {}", how_to_install()),
-        )
-    })
+    let not_a_font = format!("not a TrueType or OpenType font; {}", how_to_install());
+    plotters::style::register_font(FONT, FontStyle::Normal, bytes).map_err(|_| (path, not_a_font))
 }
 
 /// Returns the font file's bytes, leaked: plotters keeps a `'static` reference to them.

@@ -8,19 +8,23 @@ use std::ops::Range;
 use plotters::coord::Shift;
 use plotters::coord::ranged1d::ValueFormatter;
 use plotters::coord::types::RangedCoordf64;
+use plotters::element::{Drawable, PointCollection};
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
+use plotters_backend::DrawingErrorKind;
 
 use super::style::{DESC_SIZE, GRID, TICK_SIZE, TITLE_SIZE, marker, name_at, text, tick_label};
 
 /// Size of a line or bar chart in pixels.
 pub(super) const SIZE: (u32, u32) = (900, 600);
 /// Width of a legend entry's glyph, in pixels.
-pub(super) const GLYPH: i32 = 30;
+const GLYPH: i32 = 30;
+/// Space between a legend entry's glyph and its label, in pixels.
+const GAP: i32 = 6;
 /// Space around the chart, in pixels.
-const MARGIN: u32 = 15;
+pub(super) const MARGIN: u32 = 15;
 /// Height of the x axis' tick labels and description, in pixels.
-const X_AREA: u32 = TICK_SIZE + DESC_SIZE + 22;
+pub(super) const X_AREA: u32 = TICK_SIZE + DESC_SIZE + 22;
 /// Ticks asked of plotters on the y axis.
 const Y_TICKS: usize = 8;
 /// Space between the legend and the plot area's edge, in pixels.
@@ -29,6 +33,8 @@ const INSET: i32 = 10;
 const CLEAR: i32 = 6;
 /// Space between the legend's box and its entries, in pixels (plotters' default).
 const PAD: i32 = 10;
+/// Space between the plot area and a legend beside it, in pixels.
+pub(super) const BESIDE: i32 = 15;
 /// The largest share of the plot height a legend may take above the data.
 const MAX_HEADROOM: f64 = 0.45;
 
@@ -47,26 +53,55 @@ pub(super) enum Obstacle {
 /// How a legend entry shows its series.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum Glyph {
-    /// The `i`th series' marker in its colour.
+    /// A line through the `i`th series' marker, in its colour.
+    LineMarker(usize, RGBColor),
+    /// The `i`th series' marker alone (a scatter).
     Marker(usize, RGBColor),
-    /// A line.
+    /// A line alone (a fit).
     Line(RGBColor),
-    /// A filled square.
+    /// A filled square (a bar, a span).
     Swatch(RGBColor),
 }
 
-impl Glyph {
-    /// Returns the glyph with its left middle at pixel `(x, y)`.
-    fn at<'a, DB: DrawingBackend>(self, (x, y): (i32, i32)) -> DynElement<'a, DB, (i32, i32)> {
-        match self {
-            Glyph::Marker(i, c) => marker(i, (x + GLYPH / 2, y), c),
-            Glyph::Line(c) => {
-                PathElement::new([(x, y), (x + GLYPH, y)], c.stroke_width(2)).into_dyn()
-            }
+/// A legend entry's glyph with its left middle at a pixel. It draws itself with the backend's
+/// primitives: plotters' composed elements (`EmptyElement::at(p) + ...`) need a backend that
+/// lives for `'static`, and ours borrow the buffers they draw into.
+struct Placed(Glyph, (i32, i32));
+
+impl<'a> PointCollection<'a, (i32, i32)> for &'a Placed {
+    type Point = &'a (i32, i32);
+    type IntoIter = [&'a (i32, i32); 1];
+    fn point_iter(self) -> Self::IntoIter {
+        [&self.1]
+    }
+}
+
+impl<DB: DrawingBackend> Drawable<DB> for Placed {
+    fn draw<I: Iterator<Item = (i32, i32)>>(
+        &self,
+        mut at: I,
+        backend: &mut DB,
+        parent: (u32, u32),
+    ) -> Result<(), DrawingErrorKind<DB::ErrorType>> {
+        let Some((x, y)) = at.next() else {
+            return Ok(());
+        };
+        let (line, mark) = match self.0 {
+            Glyph::LineMarker(i, c) => (Some(c), Some((i, c))),
+            Glyph::Marker(i, c) => (None, Some((i, c))),
+            Glyph::Line(c) => (Some(c), None),
             Glyph::Swatch(c) => {
-                Rectangle::new([(x + 6, y - 7), (x + GLYPH - 6, y + 7)], c.filled()).into_dyn()
+                return backend.draw_rect((x + 6, y - 7), (x + GLYPH - 6, y + 7), &c, true);
             }
+        };
+        if let Some(c) = line {
+            backend.draw_path([(x, y), (x + GLYPH, y)], &c.stroke_width(2))?;
         }
+        if let Some((i, c)) = mark {
+            let m = marker::<DB>(i, (x + GLYPH / 2, y), c);
+            m.draw((&m).point_iter().iter().copied(), backend, parent)?;
+        }
+        Ok(())
     }
 }
 
@@ -90,6 +125,17 @@ pub(super) struct Frame<'c> {
     pub obstacles: Vec<Obstacle>,
 }
 
+/// Where the legend goes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Place {
+    /// In a corner of the plot area, `(left, bottom)`.
+    Corner(bool, bool),
+    /// In the upper right corner, above the data, taking this share of the plot's height.
+    Headroom(f64),
+    /// Right of the plot area.
+    Beside,
+}
+
 /// Draws the frame on a white `root`, then the data with `data` (given the chart on an x axis
 /// from `x`, and `root` for what it draws in pixels), then the legend.
 pub(super) fn draw<'a, DB, X, F>(
@@ -106,70 +152,47 @@ where
     let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
     root.fill(&WHITE).map_err(e)?;
     let m = MARGIN as i32;
-    let area = root.margin(m, m, m, 0);
-    let area = if frame.title.is_empty() {
-        area
-    } else {
-        area.titled(frame.title, text(TITLE_SIZE)).map_err(e)?
-    };
-    let width = |s: &str| -> Result<i32, String> {
-        Ok(area.estimate_text_size(s, &text(TICK_SIZE)).map_err(e)?.0 as i32)
-    };
+    let mut area = root.margin(m, m, m, 0);
+    if !frame.title.is_empty() {
+        area = area.titled(frame.title, text(TITLE_SIZE)).map_err(e)?;
+    }
+    let y_ticks = |y: &Range<f64>| RangedCoordf64::from(y.clone()).key_points(Y_TICKS);
     let build = |y: Range<f64>, x_area: u32, right: u32| -> Result<Chart<'a, DB, X>, String> {
-        let ticks = RangedCoordf64::from(y.clone()).key_points(Y_TICKS);
-        let label = tick_label(&ticks);
-        let mut y_area = 0;
-        for tick in &ticks {
-            y_area = y_area.max(width(&label(tick))?);
-        }
+        let label = tick_label(&y_ticks(&y));
+        let y_area = widest(&area, y_ticks(&y).iter().map(label))?;
         ChartBuilder::on(&area)
             .margin_right(right)
             .x_label_area_size(x_area)
-            .y_label_area_size(y_area as u32 + DESC_SIZE + 25)
+            .y_label_area_size(y_area + DESC_SIZE + 25)
             .build_cartesian_2d(x(), y)
             .map_err(e)
     };
 
     // Names turn upright when they would overlap.
     let probe = build(frame.y.clone(), X_AREA, MARGIN)?;
-    let mut x_area = X_AREA;
-    let mut upright = false;
-    if let Some(names) = frame.x_names {
-        let mut widest = 0;
-        for name in names {
-            widest = widest.max(width(name)?);
-        }
-        let spacing = probe.backend_coord(&(1.0, 0.0)).0 - probe.backend_coord(&(0.0, 0.0)).0;
-        upright = widest + 12 > spacing;
-        if upright {
-            x_area = widest as u32 + DESC_SIZE + 24;
-        }
-    }
+    let names = frame.x_names.unwrap_or_default();
+    let spacing = probe.backend_coord(&(1.0, 0.0)).0 - probe.backend_coord(&(0.0, 0.0)).0;
+    let widest_name = widest(&area, names)?;
+    let upright = !names.is_empty() && widest_name as i32 + 12 > spacing;
+    let x_area = if upright {
+        widest_name + DESC_SIZE + 24
+    } else {
+        X_AREA
+    };
 
-    // The legend: in a free corner, else above the data, else beside the plot.
     let labels: Vec<&str> = frame.legend.iter().map(|(label, _)| *label).collect();
     let legend = legend_size(&labels)?;
     let probe = build(frame.y.clone(), x_area, MARGIN)?;
     let (plot_w, plot_h) = probe.plotting_area().dim_in_pixel();
-    let (y, right, corner) = match legend {
-        None => (frame.y.clone(), MARGIN, None),
-        Some(size) => match free_corner(size, (plot_w, plot_h), &in_pixels(&probe, frame)) {
-            Some(corner) => (frame.y.clone(), MARGIN, Some(corner)),
-            None => {
-                let cover = f64::from(size.1 + INSET + CLEAR) / f64::from(plot_h);
-                let Range { start, end } = frame.y;
-                if cover <= MAX_HEADROOM {
-                    let top = start + (end - start) / (1.0 - cover);
-                    (
-                        start..top,
-                        MARGIN,
-                        Some((plot_w as i32 - INSET - size.0, INSET)),
-                    )
-                } else {
-                    (frame.y.clone(), MARGIN + size.0 as u32 + 15, None)
-                }
-            }
-        },
+    let place = legend.map(|size| {
+        let plot = (plot_w as i32, plot_h as i32);
+        place(size, plot, &in_pixels(&probe, frame))
+    });
+    let Range { start, end } = frame.y;
+    let (y, right) = match (place, legend) {
+        (Some(Place::Headroom(cover)), _) => (start..start + (end - start) / (1.0 - cover), MARGIN),
+        (Some(Place::Beside), Some((w, _))) => (frame.y.clone(), MARGIN + (w + BESIDE) as u32),
+        _ => (frame.y.clone(), MARGIN),
     };
 
     let mut chart = build(y.clone(), x_area, right)?;
@@ -178,7 +201,6 @@ where
         None => (chart.plotting_area().dim_in_pixel().0 as usize / 75).clamp(2, 10),
     };
     let x_number = tick_label(&x().key_points(x_ticks));
-    let y_number = tick_label(&RangedCoordf64::from(y.clone()).key_points(Y_TICKS));
     let x_formatter = |v: &f64| match frame.x_names {
         Some(_) if upright => String::new(),
         Some(names) => name_at(names, *v),
@@ -195,15 +217,14 @@ where
         .axis_desc_style(text(DESC_SIZE))
         .label_style(text(TICK_SIZE))
         .x_label_formatter(&x_formatter)
-        .y_label_formatter(&y_number)
+        .y_label_formatter(&tick_label(&y_ticks(&y)))
         .bold_line_style(GRID)
         .light_line_style(TRANSPARENT)
         .draw()
         .map_err(e)?;
-    if let (true, Some(names)) = (upright, frame.x_names) {
+    if upright {
         // Read bottom to top, ending just below the axis under the tick.
-        let style = text(TICK_SIZE)
-            .transform(FontTransform::Rotate270)
+        let style = (text(TICK_SIZE).transform(FontTransform::Rotate270))
             .pos(Pos::new(HPos::Right, VPos::Center));
         let bottom = chart.plotting_area().get_pixel_range().1.end;
         for (i, name) in names.iter().enumerate() {
@@ -214,11 +235,31 @@ where
 
     data(&mut chart, root)?;
 
+    let (Some(place), Some(size)) = (place, legend) else {
+        return Ok(());
+    };
     let (xs, ys) = chart.plotting_area().get_pixel_range();
-    let (x, y) = corner.map_or((xs.end + 15, ys.start), |(x, y)| {
-        (xs.start + x, ys.start + y)
-    });
-    draw_legend(root, (x, y), &frame.legend)
+    let plot = (xs.end - xs.start, ys.end - ys.start);
+    let (x, y) = match place {
+        Place::Corner(left, bottom) => corner_at((left, bottom), size, plot),
+        Place::Headroom(_) => corner_at((false, false), size, plot),
+        Place::Beside => (plot.0 + BESIDE, 0),
+    };
+    draw_legend(root, (xs.start + x, ys.start + y), &frame.legend)
+}
+
+/// Returns the width in pixels of the widest of `texts` in tick labels' style.
+pub(super) fn widest<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    texts: impl IntoIterator<Item = impl AsRef<str>>,
+) -> Result<u32, String> {
+    let mut widest = 0;
+    for t in texts {
+        let (w, _) =
+            (area.estimate_text_size(t.as_ref(), &text(TICK_SIZE))).map_err(|e| e.to_string())?;
+        widest = widest.max(w);
+    }
+    Ok(widest)
 }
 
 /// Draws plotters' legend of `entries` with its top left corner at pixel `at` of `root`.
@@ -241,12 +282,12 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
             .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())
             .map_err(e)?
             .label(label)
-            .legend(move |p| glyph.at(p));
+            .legend(move |p| Placed(glyph, p));
     }
     chart
         .configure_series_labels()
         .position(SeriesLabelPosition::Coordinate(0, 0))
-        .legend_area_size(GLYPH)
+        .legend_area_size(GLYPH + GAP)
         .margin(PAD)
         .label_font(text(TICK_SIZE))
         .background_style(WHITE)
@@ -255,15 +296,24 @@ pub(super) fn draw_legend<DB: DrawingBackend>(
         .map_err(e)
 }
 
+/// Returns the size in pixels of the legend plotters draws for `labels`; `None` without any.
+pub(super) fn legend_size(labels: &[&str]) -> Result<Option<(i32, i32)>, String> {
+    if labels.is_empty() {
+        return Ok(None);
+    }
+    let mut lines = MultiLineText::<(i32, i32), &str>::new((0, 0), text(TICK_SIZE));
+    labels.iter().for_each(|label| lines.push_line(*label));
+    let (w, h) = lines.estimate_dimension().map_err(|e| e.to_string())?;
+    Ok(Some((w + GLYPH + GAP + 2 * PAD, h + 2 * PAD)))
+}
+
 /// Returns the smallest and largest of the values that are finite, if any.
 pub(super) fn extent(values: impl IntoIterator<Item = f64>) -> Option<(f64, f64)> {
-    values
-        .into_iter()
-        .filter(|v| v.is_finite())
-        .fold(None, |acc, v| match acc {
-            None => Some((v, v)),
-            Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
-        })
+    let finite = values.into_iter().filter(|v| v.is_finite());
+    finite.fold(None, |acc, v| match acc {
+        None => Some((v, v)),
+        Some((lo, hi)) => Some((lo.min(v), hi.max(v))),
+    })
 }
 
 /// Returns the extent widened by `frac` of its width on each side; a single value gets a
@@ -289,19 +339,6 @@ pub(super) fn y_range(extent: Option<(f64, f64)>) -> Range<f64> {
             lo..hi
         }
     }
-}
-
-/// Returns the size in pixels of the legend plotters draws for `labels`; `None` without any.
-pub(super) fn legend_size(labels: &[&str]) -> Result<Option<(i32, i32)>, String> {
-    if labels.is_empty() {
-        return Ok(None);
-    }
-    let mut lines = MultiLineText::<(i32, i32), &str>::new((0, 0), text(TICK_SIZE));
-    for label in labels {
-        lines.push_line(*label);
-    }
-    let (w, h) = lines.estimate_dimension().map_err(|e| e.to_string())?;
-    Ok(Some((w + GLYPH + 2 * PAD, h + 2 * PAD)))
 }
 
 /// Returns the obstacles as rectangles `[x0, y0, x1, y1]` of pixels of the plot area; a line
@@ -335,26 +372,34 @@ fn in_pixels<DB: DrawingBackend, X: Ranged<ValueType = f64>>(
     out
 }
 
-/// Returns the top left pixel, in the plot area of `plot` pixels, of the first corner (upper
-/// right, upper left, lower right, lower left) where a legend of `size` keeps clear of every
-/// obstacle (pixel rectangles `[x0, y0, x1, y1]` of the plot area).
-fn free_corner((w, h): (i32, i32), plot: (u32, u32), obstacles: &[[i32; 4]]) -> Option<(i32, i32)> {
-    let (right, bottom) = (plot.0 as i32 - INSET - w, plot.1 as i32 - INSET - h);
-    if right < INSET || bottom < INSET {
-        return None;
-    }
-    [
-        (right, INSET),
-        (INSET, INSET),
-        (right, bottom),
-        (INSET, bottom),
-    ]
-    .into_iter()
-    .find(|&(x, y)| {
+/// Returns the top left pixel, in a plot area of `plot` pixels, of a legend of `size` in a
+/// corner `(left, bottom)`.
+fn corner_at((left, bottom): (bool, bool), (w, h): (i32, i32), plot: (i32, i32)) -> (i32, i32) {
+    let x = if left { INSET } else { plot.0 - INSET - w };
+    (x, if bottom { plot.1 - INSET - h } else { INSET })
+}
+
+/// Returns where a legend of `size` goes in a plot area of `plot` pixels with the obstacles
+/// (pixel rectangles `[x0, y0, x1, y1]`): the first free corner (upper right, upper left,
+/// lower right, lower left), else headroom when it takes little of the plot, else beside.
+fn place(size: (i32, i32), plot: (i32, i32), obstacles: &[[i32; 4]]) -> Place {
+    let ((w, h), fits) = (
+        size,
+        size.0 + 2 * INSET <= plot.0 && size.1 + 2 * INSET <= plot.1,
+    );
+    let free = |&(left, bottom): &(bool, bool)| {
+        let (x, y) = corner_at((left, bottom), size, plot);
         !obstacles.iter().any(|o| {
             o[0] <= x + w + CLEAR && x - CLEAR <= o[2] && o[1] <= y + h + CLEAR && y - CLEAR <= o[3]
         })
-    })
+    };
+    let corners = [(false, false), (true, false), (false, true), (true, true)];
+    let cover = f64::from(h + INSET + CLEAR) / f64::from(plot.1);
+    match corners.iter().find(|c| fits && free(c)) {
+        Some(&(left, bottom)) => Place::Corner(left, bottom),
+        None if cover <= MAX_HEADROOM => Place::Headroom(cover),
+        None => Place::Beside,
+    }
 }
 
 #[cfg(test)]
@@ -367,14 +412,14 @@ mod tests {
         let line: Vec<[i32; 4]> = (0..=100)
             .map(|i| [4 * i, 300 - 3 * i, 4 * i, 300 - 3 * i])
             .collect();
-        assert_eq!(
-            free_corner((120, 80), (400, 300), &line),
-            Some((INSET, INSET))
-        );
-        // Data everywhere, or a legend too big for the plot: no corner.
+        let plot = (400, 300);
+        assert_eq!(place((120, 80), plot, &line), Place::Corner(true, false));
+        // Data everywhere: headroom for a short legend, beside the plot for a tall one.
         let full = [[0, 0, 400, 300]];
-        assert_eq!(free_corner((120, 80), (400, 300), &full), None);
-        assert_eq!(free_corner((500, 80), (400, 300), &[]), None);
+        assert!(matches!(place((120, 80), plot, &full), Place::Headroom(c) if c < 0.35));
+        assert_eq!(place((120, 200), plot, &full), Place::Beside);
+        // Too wide for the plot: no corner.
+        assert!(matches!(place((500, 80), plot, &[]), Place::Headroom(_)));
     }
 
     #[test]

@@ -7,24 +7,19 @@
 //! hundred, and its SVG stays small; a span narrower than a pixel still shows when it is the
 //! main occupant of its column.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use super::frame::{Glyph, draw_legend, extent, legend_size};
+use super::frame::{BESIDE, Glyph, MARGIN, X_AREA, draw_legend, extent, legend_size, widest};
 use super::render::{Figure, write_figure};
 use super::style::{DESC_SIZE, GRID, TICK_SIZE, TITLE_SIZE, colour, name_at, text, tick_label};
 use crate::error::HarnessError;
 
 /// Width of a Gantt chart in pixels.
 const WIDTH: u32 = 1200;
-/// Space around the chart, in pixels.
-const MARGIN: u32 = 15;
-/// Height of the x axis' labels and description, in pixels.
-const X_AREA: u32 = TICK_SIZE + DESC_SIZE + 22;
 /// Ticks asked of plotters on the time axis.
 const X_TICKS: usize = 10;
 /// Height of a row when there are few tracks, in pixels.
@@ -75,35 +70,20 @@ impl Gantt {
     /// Returns the rows' names: [`Gantt::tracks`], then the spans' other tracks in order of
     /// first appearance.
     fn rows(&self) -> Vec<&str> {
-        let mut rows: Vec<&str> = self.tracks.iter().map(String::as_str).collect();
-        for s in &self.spans {
-            if !rows.contains(&s.track.as_str()) {
-                rows.push(&s.track);
-            }
-        }
-        rows
+        let tracks = self.tracks.iter().map(String::as_str);
+        first_seen(tracks.chain(self.spans.iter().map(|s| s.track.as_str())))
     }
 
     /// Returns the categories in legend order, each with its palette colour index.
     fn categories(&self) -> Vec<(&str, usize)> {
-        let mut seen: Vec<&str> = Vec::new();
-        for s in &self.spans {
-            if !seen.contains(&s.category.as_str()) {
-                seen.push(&s.category);
-            }
-        }
-        let mut out: Vec<(&str, usize)> = KNOWN
+        let seen = first_seen(self.spans.iter().map(|s| s.category.as_str()));
+        let known = KNOWN
             .iter()
             .filter(|(name, _)| seen.contains(name))
-            .copied()
-            .collect();
+            .copied();
         let others = seen.iter().filter(|c| !KNOWN.iter().any(|(k, _)| k == *c));
-        out.extend(
-            others
-                .enumerate()
-                .map(|(i, c)| (*c, OTHERS.get(i).copied().unwrap_or(i))),
-        );
-        out
+        let colours = OTHERS.iter().copied().chain(OTHERS.len()..);
+        known.chain(others.copied().zip(colours)).collect()
     }
 
     /// Returns the height of a row in pixels for `rows` rows.
@@ -115,13 +95,21 @@ impl Gantt {
     /// Returns the time range shown: from 0 (or before), with a little room after the end.
     fn time_range(&self) -> (f64, f64) {
         match extent(self.spans.iter().flat_map(|s| [s.start_s, s.end_s])) {
-            Some((lo, hi)) if hi > lo.min(0.0) => {
-                let lo = lo.min(0.0);
-                (lo, hi + (hi - lo) * 0.01)
-            }
+            Some((lo, hi)) if hi > lo.min(0.0) => (lo.min(0.0), hi + (hi - lo.min(0.0)) * 0.01),
             _ => (0.0, 1.0),
         }
     }
+}
+
+/// Returns the names in order of first appearance, each once.
+fn first_seen<'a>(names: impl Iterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut seen = Vec::new();
+    names.for_each(|n| {
+        if !seen.contains(&n) {
+            seen.push(n)
+        }
+    });
+    seen
 }
 
 /// Writes the chart as `STEM.svg` and `STEM.png` (1200 wide, a row per track); returns both
@@ -132,30 +120,20 @@ pub fn write_gantt(gantt: &Gantt, stem: &Path) -> Result<Vec<PathBuf>, HarnessEr
 
 impl Figure for Gantt {
     fn size(&self) -> (u32, u32) {
-        let rows = self.rows().len();
-        let chrome = 2 * MARGIN + TITLE_SIZE + 10 + X_AREA;
+        let rows = self.rows().len().max(1) as u32;
         let legend = 16 + 24 * self.categories().len() as u32;
-        (
-            WIDTH,
-            chrome
-                + (Self::row_height(rows) * rows.max(1) as u32)
-                    .max(legend)
-                    .max(120),
-        )
+        let plot = (Self::row_height(rows as usize) * rows)
+            .max(legend)
+            .max(120);
+        (WIDTH, 2 * MARGIN + TITLE_SIZE + 10 + X_AREA + plot)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         root.fill(&WHITE).map_err(e)?;
-        let rows = self.rows();
-        let categories = self.categories();
+        let (rows, categories) = (self.rows(), self.categories());
         let names: Vec<&str> = categories.iter().map(|(name, _)| *name).collect();
-        let mut label_w = 0;
-        for t in &rows {
-            label_w = label_w.max(root.estimate_text_size(t, &text(TICK_SIZE)).map_err(e)?.0);
-        }
-        let legend_w = legend_size(&names)?.map_or(0, |(w, _)| w as u32 + 15);
-
+        let legend_w = legend_size(&names)?.map_or(0, |(w, _)| (w + BESIDE) as u32);
         let n = rows.len();
         let (t0, t1) = self.time_range();
         let mut builder = ChartBuilder::on(root);
@@ -163,7 +141,7 @@ impl Figure for Gantt {
             .margin(MARGIN)
             .margin_right(MARGIN + legend_w)
             .x_label_area_size(X_AREA)
-            .y_label_area_size(label_w + 20);
+            .y_label_area_size(widest(root, &rows)? + 20);
         if !self.title.is_empty() {
             builder.caption(&self.title, text(TITLE_SIZE));
         }
@@ -189,33 +167,26 @@ impl Figure for Gantt {
             .map_err(e)?;
 
         // Every other row shaded, so a bar's row is easy to follow to its name.
-        chart
-            .draw_series((0..n).filter(|t| t % 2 == 1).map(|t| {
-                let y = y_of(t);
-                Rectangle::new(
-                    [(t0, y - 0.5), (t1, y + 0.5)],
-                    RGBColor(243, 243, 243).filled(),
-                )
-            }))
-            .map_err(e)?;
+        let shade = RGBColor(243, 243, 243).filled();
+        let shaded = (0..n)
+            .filter(|t| t % 2 == 1)
+            .map(|t| (y_of(t) - 0.5, y_of(t) + 0.5));
+        let shaded = shaded.map(|(lo, hi)| Rectangle::new([(t0, lo), (t1, hi)], shade));
+        chart.draw_series(shaded).map_err(e)?;
 
-        let (xs, _) = chart.plotting_area().get_pixel_range();
-        let columns = (xs.end - xs.start).max(1) as usize;
-        let row_of: HashMap<&str, usize> = rows.iter().enumerate().map(|(i, r)| (*r, i)).collect();
-        let category_of: HashMap<&str, usize> =
-            names.iter().enumerate().map(|(i, c)| (*c, i)).collect();
-        let spans: Vec<(usize, usize, f64, f64)> = self
-            .spans
-            .iter()
+        let (xs, ys) = chart.plotting_area().get_pixel_range();
+        let index = |names: &[&str], name: &str| names.iter().position(|n| *n == name).unwrap();
+        let spans: Vec<(usize, usize, f64, f64)> = (self.spans.iter())
             .map(|s| {
                 (
-                    row_of[s.track.as_str()],
-                    category_of[s.category.as_str()],
+                    index(&rows, &s.track),
+                    index(&names, &s.category),
                     s.start_s,
                     s.end_s,
                 )
             })
             .collect();
+        let columns = (xs.end - xs.start).max(1) as usize;
         let runs = runs(&spans, (n, categories.len(), columns), (t0, t1));
         let half = (f64::from(Self::row_height(n)) * BAR / 2.0)
             .round()
@@ -223,23 +194,17 @@ impl Figure for Gantt {
         for (track, runs) in runs.iter().enumerate() {
             let (_, cy) = chart.backend_coord(&(t0, y_of(track)));
             for &(a, b, c) in runs {
+                let (a, b) = (xs.start + a as i32, xs.start + b as i32);
                 let fill = colour(categories[c].1).filled();
-                root.draw(&Rectangle::new(
-                    [
-                        (xs.start + a as i32, cy - half),
-                        (xs.start + b as i32, cy + half),
-                    ],
-                    fill,
-                ))
-                .map_err(e)?;
+                root.draw(&Rectangle::new([(a, cy - half), (b, cy + half)], fill))
+                    .map_err(e)?;
             }
         }
 
-        let (xs, ys) = chart.plotting_area().get_pixel_range();
         let entries: Vec<(&str, Glyph)> = (categories.iter())
             .map(|(name, c)| (*name, Glyph::Swatch(colour(*c))))
             .collect();
-        draw_legend(root, (xs.end + 15, ys.start), &entries)
+        draw_legend(root, (xs.end + BESIDE, ys.start), &entries)
     }
 }
 
@@ -295,46 +260,35 @@ mod tests {
     use super::*;
     use crate::plot::test_support::{assert_written, sample_dir};
 
-    /// A chart of `jobs` spans over `devices` devices and their channels.
+    /// A chart of `jobs` spans over `devices` devices and their channels, a device's spans
+    /// one after another, each category in turn.
     fn timeline(title: &str, jobs: usize, devices: usize) -> Gantt {
-        let mut spans = Vec::with_capacity(jobs);
-        let mut clock = vec![0.0f64; devices];
-        let mut state = 12345u64;
-        for j in 0..jobs {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let d = (state >> 33) as usize % devices;
-            let length = 1e-4 + ((state >> 13) % 1000) as f64 * 2e-6;
-            let category = [
-                "RayIntersect",
-                "RayIntersect",
-                "ShadowRayIntersect",
-                "block",
-                "rays",
-            ][j % 5];
-            let track = if category == "block" || category == "rays" {
-                format!("pcie{d}")
-            } else {
-                format!("gpu{d}")
-            };
-            let start = clock[d] + if j % 7 == 0 { length } else { 0.0 };
-            clock[d] = start + length;
-            spans.push(GanttSpan {
-                track,
+        let kinds = [
+            "RayIntersect",
+            "RayIntersect",
+            "ShadowRayIntersect",
+            "block",
+            "rays",
+        ];
+        let span = |j: usize| {
+            let (d, category) = ((j / 5) % devices, kinds[j % 5]);
+            let channel = if j % 5 >= 3 { "pcie" } else { "gpu" };
+            let start = (j / devices) as f64 * 2e-4 + (j % 7) as f64 * 1e-5;
+            GanttSpan {
+                track: format!("{channel}{d}"),
                 category: category.into(),
                 start_s: start,
-                end_s: start + length,
-            });
-        }
+                end_s: start + 1e-4 + (j % 3) as f64 * 5e-5,
+            }
+        };
+        let gpus = (0..devices).map(|d| format!("gpu{d}"));
         Gantt {
             title: title.into(),
             x_label: "simulated time (s)".into(),
-            tracks: (0..devices)
-                .map(|d| format!("gpu{d}"))
+            tracks: gpus
                 .chain((0..devices).map(|d| format!("pcie{d}")))
                 .collect(),
-            spans,
+            spans: (0..jobs).map(span).collect(),
         }
     }
 

@@ -74,44 +74,30 @@ pub fn write_line_chart(chart: &LineChart, stem: &Path) -> Result<Vec<PathBuf>, 
 impl LineChart {
     /// Returns each series' points whose x and y are finite, in order of x.
     fn drawn_points(&self) -> Vec<Vec<Point>> {
-        self.series
-            .iter()
-            .map(|s| {
-                let mut points: Vec<Point> = s
-                    .points
-                    .iter()
-                    .filter(|p| p.x.is_finite() && p.y.is_finite())
-                    .copied()
-                    .collect();
-                points.sort_by(|a, b| a.x.total_cmp(&b.x));
-                points
-            })
-            .collect()
+        let finite = |p: &&Point| p.x.is_finite() && p.y.is_finite();
+        let sorted = |s: &Series| {
+            let mut points: Vec<Point> = s.points.iter().filter(finite).copied().collect();
+            points.sort_by(|a, b| a.x.total_cmp(&b.x));
+            points
+        };
+        self.series.iter().map(sorted).collect()
     }
 
     /// Returns what is wrong with the chart's data, if anything.
     fn check(&self) -> Result<(), String> {
         for s in &self.series {
-            for p in s.points.iter().filter(|p| p.x.is_finite()) {
-                match &self.x {
-                    Axis::Numeric { log: true } if p.x <= 0.0 => {
-                        return Err(format!(
-                            "series {:?}: x = {} on a logarithmic axis",
-                            s.label, p.x
-                        ));
-                    }
+            for x in s.points.iter().map(|p| p.x).filter(|x| x.is_finite()) {
+                let wrong = match &self.x {
+                    Axis::Numeric { log: true } if x <= 0.0 => "on a logarithmic axis".into(),
                     Axis::Categories(names)
-                        if p.x < 0.0 || p.x.fract() != 0.0 || p.x >= names.len() as f64 =>
+                        if x < 0.0 || x.fract() != 0.0 || x >= names.len() as f64 =>
                     {
-                        return Err(format!(
-                            "series {:?}: x = {} is not the index of one of the {} categories",
-                            s.label,
-                            p.x,
-                            names.len()
-                        ));
+                        let n = names.len();
+                        format!("is not the index of one of the {n} categories")
                     }
-                    _ => {}
-                }
+                    _ => continue,
+                };
+                return Err(format!("series {:?}: x = {x} {wrong}", s.label));
             }
         }
         Ok(())
@@ -126,23 +112,24 @@ impl LineChart {
                 let (lo, hi) = p.interval.unwrap_or((p.y, p.y));
                 Obstacle::Area((p.x, lo.min(p.y)), (p.x, hi.max(p.y)))
             }));
-            if series.joined {
-                let segments = line.windows(2);
-                out.extend(segments.map(|w| Obstacle::Line((w[0].x, w[0].y), (w[1].x, w[1].y))));
-            }
+            let segments = line.windows(2).filter(|_| series.joined);
+            out.extend(segments.map(|w| Obstacle::Line((w[0].x, w[0].y), (w[1].x, w[1].y))));
         }
         out
     }
 
-    /// Returns whether the `i`th series shows markers: all but a joined series given a style,
-    /// which is the bare fit line of the scatter beside it.
-    fn has_markers(&self, i: usize) -> bool {
-        !self.series[i].joined || self.series[i].style.is_none()
-    }
-
-    /// Returns the `i`th series' palette entry.
-    fn style(&self, i: usize) -> usize {
-        self.series[i].style.unwrap_or(i)
+    /// Returns how the `i`th series looks: its line, with its palette entry's marker, or, for
+    /// a joined series given a style (the fit of the scatter beside it), a bare line.
+    fn glyph(&self, i: usize) -> Glyph {
+        let (s, c) = (
+            self.series[i].style,
+            colour(self.series[i].style.unwrap_or(i)),
+        );
+        match (self.series[i].joined, s) {
+            (true, None) => Glyph::LineMarker(i, c),
+            (true, Some(_)) => Glyph::Line(c),
+            (false, s) => Glyph::Marker(s.unwrap_or(i), c),
+        }
     }
 
     /// Draws the lines, their error bars and markers.
@@ -154,16 +141,14 @@ impl LineChart {
     ) -> Result<(), String> {
         let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
         for (i, (series, line)) in self.series.iter().zip(lines).enumerate() {
-            let (style, c) = (self.style(i), colour(self.style(i)));
+            let c = colour(series.style.unwrap_or(i));
             for p in line {
                 let Some((lo, hi)) = p.interval.filter(|(l, h)| l.is_finite() && h.is_finite())
                 else {
                     continue;
                 };
-                let ((x, top), (_, bottom)) = (
-                    chart.backend_coord(&(p.x, hi)),
-                    chart.backend_coord(&(p.x, lo)),
-                );
+                let (x, top) = chart.backend_coord(&(p.x, hi));
+                let (_, bottom) = chart.backend_coord(&(p.x, lo));
                 let bar = [(x - 5, top), (x + 5, top), (x, top), (x, bottom)];
                 let bar = bar.into_iter().chain([(x - 5, bottom), (x + 5, bottom)]);
                 root.draw(&PathElement::new(bar.collect::<Vec<_>>(), c))
@@ -175,7 +160,10 @@ impl LineChart {
                     .draw_series(LineSeries::new(path, c.stroke_width(2)))
                     .map_err(e)?;
             }
-            for p in line.iter().filter(|_| self.has_markers(i)) {
+            let (Glyph::LineMarker(style, _) | Glyph::Marker(style, _)) = self.glyph(i) else {
+                continue;
+            };
+            for p in line {
                 root.draw(&marker(style, chart.backend_coord(&(p.x, p.y)), c))
                     .map_err(e)?;
             }
@@ -202,40 +190,26 @@ impl Figure for LineChart {
             // Room below a zero baseline, so markers on it are not cut by the axis.
             y.start = -0.02 * y.end;
         }
+        let x_names = match &self.x {
+            Axis::Categories(names) => Some(names.as_slice()),
+            Axis::Numeric { .. } => None,
+        };
+        let legend =
+            (self.series.iter().enumerate()).map(|(i, s)| (s.label.as_str(), self.glyph(i)));
         let frame = Frame {
             title: &self.title,
             x_label: &self.x_label,
             y_label: &self.y_label,
-            x_names: match &self.x {
-                Axis::Categories(names) => Some(names),
-                Axis::Numeric { .. } => None,
-            },
+            x_names,
             x_grid: true,
             y,
-            legend: (self.series.iter().enumerate())
-                .map(|(i, s)| {
-                    let c = colour(self.style(i));
-                    let glyph = match self.has_markers(i) {
-                        true => Glyph::Marker(self.style(i), c),
-                        false => Glyph::Line(c),
-                    };
-                    (s.label.as_str(), glyph)
-                })
-                .collect(),
+            legend: legend.collect(),
             obstacles: self.obstacles(&lines),
         };
         let xs = || points().map(|p| p.x);
-        match &self.x {
-            Axis::Categories(names) => {
-                let n = names.len().max(1) as f64;
-                let x = || RangedCoordf64::from(-0.4..n - 0.6);
-                frame::draw(root, &frame, x, |c, root| self.draw_lines(c, root, &lines))
-            }
-            Axis::Numeric { log: false } => {
-                let (lo, hi) = padded(extent(xs()), 0.04);
-                let x = || RangedCoordf64::from(lo..hi);
-                frame::draw(root, &frame, x, |c, root| self.draw_lines(c, root, &lines))
-            }
+        let (lo, hi) = match &self.x {
+            Axis::Categories(names) => (-0.4, names.len().max(1) as f64 - 0.6),
+            Axis::Numeric { log: false } => padded(extent(xs()), 0.04),
             Axis::Numeric { log: true } => {
                 let (lo, hi) = padded(extent(xs().map(f64::log10)), 0.04);
                 // The data's own x values are the ticks when there are few of them.
@@ -244,18 +218,21 @@ impl Figure for LineChart {
                 ticks.dedup();
                 let axis = || {
                     let axis = LogCoord::from((10f64.powf(lo)..10f64.powf(hi)).log_scale());
-                    let ticks = if (2..=10).contains(&ticks.len()) {
+                    let few = (2..=10).contains(&ticks.len());
+                    let ticks = if few {
                         ticks.clone()
                     } else {
                         axis.key_points(10)
                     };
                     axis.with_key_points(ticks)
                 };
-                frame::draw(root, &frame, axis, |c, root| {
+                return frame::draw(root, &frame, axis, |c, root| {
                     self.draw_lines(c, root, &lines)
-                })
+                });
             }
-        }
+        };
+        let x = || RangedCoordf64::from(lo..hi);
+        frame::draw(root, &frame, x, |c, root| self.draw_lines(c, root, &lines))
     }
 }
 
@@ -264,157 +241,125 @@ mod tests {
     use super::*;
     use crate::plot::test_support::{assert_written, sample_dir};
 
-    /// Throughput of three schedulers over platform compositions, with intervals.
-    fn compositions() -> LineChart {
-        let names = ["1cpu", "2cpu", "2cpu+1gpu", "2cpu+2gpu", "4cpu+4gpu"];
-        let series = ["GMB", "work-queue", "round-robin"]
-            .iter()
-            .enumerate()
-            .map(|(s, label)| Series {
-                label: label.to_string(),
-                joined: true,
-                style: None,
-                points: (0..names.len())
-                    .map(|i| {
-                        let y = (1.0 + i as f64) * (3.0 - s as f64) * 0.8;
-                        Point {
-                            x: i as f64,
-                            y,
-                            interval: Some((y * 0.92, y * 1.08)),
-                        }
-                    })
-                    .collect(),
-            })
-            .collect();
+    /// Returns a joined series through `(x, y)` points with no intervals.
+    fn series(label: &str, points: impl IntoIterator<Item = (f64, f64)>) -> Series {
+        let point = |(x, y)| Point {
+            x,
+            y,
+            interval: None,
+        };
+        let points = points.into_iter().map(point).collect();
+        Series {
+            label: label.into(),
+            points,
+            joined: true,
+            style: None,
+        }
+    }
+
+    /// Returns a chart of `series` on an `x` axis.
+    fn chart(title: &str, x: Axis, series: Vec<Series>) -> LineChart {
+        let (x_label, y_label) = ("rays per batch (k)".into(), "throughput (M rays/s)".into());
         LineChart {
-            title: "Throughput by platform".into(),
-            x_label: "platform composition".into(),
-            y_label: "throughput (M rays/s)".into(),
-            x: Axis::Categories(names.iter().map(|n| n.to_string()).collect()),
+            title: title.into(),
+            x_label,
+            y_label,
+            x,
             series,
         }
     }
 
+    /// Throughput of three schedulers over platform compositions, with intervals.
+    fn compositions() -> LineChart {
+        let names = ["1cpu", "2cpu", "2cpu+1gpu", "2cpu+2gpu", "4cpu+4gpu"].map(String::from);
+        let series = (0..3).map(|s| {
+            let mut line = series(
+                &format!("policy {s}"),
+                (0..5).map(|i| (i as f64, (1.0 + i as f64) * (3.0 - s as f64))),
+            );
+            line.points
+                .iter_mut()
+                .for_each(|p| p.interval = Some((p.y * 0.92, p.y * 1.08)));
+            line
+        });
+        chart(
+            "Throughput by platform",
+            Axis::Categories(names.to_vec()),
+            series.collect(),
+        )
+    }
+
     /// Frame time over block counts on a log axis.
     fn blocks() -> LineChart {
-        LineChart {
-            title: "Frame time by block count".into(),
-            x_label: "blocks".into(),
-            y_label: "frame time (s)".into(),
-            x: Axis::Numeric { log: true },
-            series: (0..4)
-                .map(|s| Series {
-                    label: format!("scheduler {s}"),
-                    joined: true,
-                    style: None,
-                    points: [1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0]
-                        .iter()
-                        .map(|b: &f64| Point {
-                            x: *b,
-                            y: 10.0 / (1.0 + s as f64) + b.sqrt() * (1.0 + s as f64),
-                            interval: None,
-                        })
-                        .collect(),
-                })
-                .collect(),
-        }
+        let line = |s: f64| {
+            (0..7).map(move |i| {
+                (
+                    2f64.powi(i),
+                    10.0 / (1.0 + s) + 2f64.powi(i).sqrt() * (1.0 + s),
+                )
+            })
+        };
+        let series = (0..4).map(|s| series(&format!("scheduler {s}"), line(f64::from(s))));
+        chart(
+            "Frame time by block count",
+            Axis::Numeric { log: true },
+            series.collect(),
+        )
     }
 
     #[test]
     fn line_charts_write_svg_and_png_with_every_label() {
         let dir = tempfile::tempdir().unwrap();
-        for (name, chart) in [("compositions", compositions()), ("blocks", blocks())] {
-            let paths = write_line_chart(&chart, &dir.path().join(name)).unwrap();
-            let mut texts = vec![
-                chart.title.as_str(),
-                chart.x_label.as_str(),
-                chart.y_label.as_str(),
-            ];
-            texts.extend(chart.series.iter().map(|s| s.label.as_str()));
-            assert_written(&paths, &texts);
-            if let Some(samples) = sample_dir() {
-                write_line_chart(&chart, &samples.join(name)).unwrap();
-            }
-        }
-    }
-
-    #[test]
-    fn crowded_charts_keep_the_legend_off_the_data() {
-        let dir = tempfile::tempdir().unwrap();
         // Long category names turn upright; a rising and a falling line leave no corner free,
         // so the legend gets headroom above the data.
         let names: Vec<String> = (1..=14).map(|i| format!("{i}cpu+{i}gpu+lan")).collect();
-        let line = |label: &str, f: &dyn Fn(f64) -> f64| Series {
-            label: label.into(),
-            joined: true,
-            style: None,
-            points: (0..names.len())
-                .map(|i| Point {
-                    x: i as f64,
-                    y: f(i as f64),
-                    interval: None,
-                })
-                .collect(),
-        };
-        let crossing = LineChart {
-            title: "Crossing lines".into(),
-            x_label: "platform composition".into(),
-            y_label: "speed-up (x)".into(),
-            x: Axis::Categories(names.clone()),
-            series: vec![line("rising", &|x| x), line("falling", &|x| 13.0 - x)],
-        };
+        let rising = series("rising", (0..14).map(|i| (f64::from(i), f64::from(i))));
+        let falling = series(
+            "falling",
+            (0..14).map(|i| (f64::from(i), 13.0 - f64::from(i))),
+        );
+        let crossing = chart("Crossing", Axis::Categories(names), vec![rising, falling]);
         // Twelve series: too tall a legend for headroom, so it goes beside the plot.
-        let many = LineChart {
-            title: "Many series".into(),
-            x_label: "rays per batch (k)".into(),
-            y_label: "throughput (M rays/s)".into(),
-            x: Axis::Numeric { log: false },
-            series: (0..12)
-                .map(|s| Series {
-                    label: format!("scheduler {s}"),
-                    joined: true,
-                    style: None,
-                    points: (0..=10)
-                        .map(|i| Point {
-                            x: f64::from(i) * 64.0,
-                            y: f64::from(s) + f64::from(i) * 0.5,
-                            interval: None,
-                        })
-                        .collect(),
-                })
-                .collect(),
-        };
-        for (name, chart) in [("crossing", crossing), ("many", many)] {
+        let many = (0..12).map(|s| {
+            series(
+                &format!("many {s}"),
+                (0..=10).map(|i| (f64::from(i) * 64.0, f64::from(s) + f64::from(i) * 0.5)),
+            )
+        });
+        let many = chart("Many series", Axis::Numeric { log: false }, many.collect());
+        for (name, chart) in [
+            ("compositions", compositions()),
+            ("blocks", blocks()),
+            ("crossing", crossing),
+            ("many", many),
+        ] {
             let paths = write_line_chart(&chart, &dir.path().join(name)).unwrap();
-            let mut texts = vec![chart.title.as_str()];
-            texts.extend(chart.series.iter().map(|s| s.label.as_str()));
-            assert_written(&paths, &texts);
+            let mut texts = vec![&chart.title, &chart.x_label, &chart.y_label];
+            texts.extend(chart.series.iter().map(|s| &s.label));
+            assert_written(
+                &paths,
+                &texts.iter().map(|t| t.as_str()).collect::<Vec<_>>(),
+            );
             if let Some(samples) = sample_dir() {
                 write_line_chart(&chart, &samples.join(name)).unwrap();
             }
         }
-    }
-
-    #[test]
-    fn categories_label_the_x_axis() {
-        let dir = tempfile::tempdir().unwrap();
         let paths = write_line_chart(&compositions(), &dir.path().join("c")).unwrap();
         assert_written(&paths, &["2cpu+1gpu", "4cpu+4gpu"]);
     }
 
     #[test]
-    fn a_missing_directory_is_an_output_error() {
-        let stem = Path::new("/nonexistent-plot-dir/sub/chart");
-        match write_line_chart(&blocks(), stem) {
-            Err(HarnessError::Output { path, .. }) => {
-                assert!(path.starts_with("/nonexistent-plot-dir"), "{path:?}")
-            }
-            other => panic!("expected an output error, got {other:?}"),
-        }
+    fn legends_show_lines_markers_or_both() {
+        let mut chart = blocks();
+        chart.series[1].joined = false;
+        chart.series[2].style = Some(1);
+        assert!(matches!(chart.glyph(0), Glyph::LineMarker(0, _)));
+        assert!(matches!(chart.glyph(1), Glyph::Marker(1, _)));
+        assert!(matches!(chart.glyph(2), Glyph::Line(c) if c == colour(1)));
     }
 
     #[test]
-    fn bad_x_values_are_output_errors() {
+    fn bad_x_values_and_missing_directories_are_output_errors() {
         let dir = tempfile::tempdir().unwrap();
         let mut chart = blocks();
         chart.series[0].points[0].x = 0.0;
@@ -425,6 +370,13 @@ mod tests {
         chart.series[1].points[0].x = 7.0;
         let err = write_line_chart(&chart, &dir.path().join("cat")).unwrap_err();
         assert!(err.to_string().contains("categories"), "{err}");
+        let stem = Path::new("/nonexistent-plot-dir/sub/chart");
+        match write_line_chart(&blocks(), stem) {
+            Err(HarnessError::Output { path, .. }) => {
+                assert!(path.starts_with("/nonexistent-plot-dir"), "{path:?}")
+            }
+            other => panic!("expected an output error, got {other:?}"),
+        }
     }
 
     #[test]
@@ -434,23 +386,7 @@ mod tests {
         chart.series.clear();
         write_line_chart(&chart, &dir.path().join("empty")).unwrap();
         chart.x = Axis::Numeric { log: false };
-        chart.series = vec![Series {
-            label: "one".into(),
-            joined: true,
-            style: None,
-            points: vec![
-                Point {
-                    x: 3.0,
-                    y: 2.0,
-                    interval: None,
-                },
-                Point {
-                    x: f64::NAN,
-                    y: 1.0,
-                    interval: None,
-                },
-            ],
-        }];
+        chart.series = vec![series("one", [(3.0, 2.0), (f64::NAN, 1.0)])];
         let paths = write_line_chart(&chart, &dir.path().join("one")).unwrap();
         assert_written(&paths, &["one"]);
     }

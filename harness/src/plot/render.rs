@@ -34,22 +34,12 @@ pub(super) fn write_figure<F: Figure>(
         message,
     };
     let (width, height) = figure.size();
-
     let mut svg = String::new();
-    guarded(|| {
-        let root = SVGBackend::with_string(&mut svg, (width, height)).into_drawing_area();
-        figure.draw(&root)?;
-        root.present().map_err(|e| e.to_string())
-    })
-    .map_err(|m| fail(&svg_path, m))?;
-
+    let svg_backend = SVGBackend::with_string(&mut svg, (width, height));
+    draw_on(figure, svg_backend).map_err(|m| fail(&svg_path, m))?;
     let mut rgb = vec![0u8; width as usize * height as usize * 3];
-    guarded(|| {
-        let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
-        figure.draw(&root)?;
-        root.present().map_err(|e| e.to_string())
-    })
-    .map_err(|m| fail(&png_path, m))?;
+    let bitmap = BitMapBackend::with_buffer(&mut rgb, (width, height));
+    draw_on(figure, bitmap).map_err(|m| fail(&png_path, m))?;
     let mut png = Vec::new();
     image::codecs::png::PngEncoder::new(&mut png)
         .write_image(&rgb, width, height, image::ExtendedColorType::Rgb8)
@@ -60,12 +50,15 @@ pub(super) fn write_figure<F: Figure>(
     Ok(vec![svg_path, png_path])
 }
 
-/// Runs a drawing, turning a panic inside the plotting library into an error.
-fn guarded(draw: impl FnOnce() -> Result<(), String>) -> Result<(), String> {
+/// Draws the figure on a backend, turning a panic inside the plotting library into an error.
+fn draw_on<DB: DrawingBackend>(figure: &impl Figure, backend: DB) -> Result<(), String> {
+    let draw = || {
+        let root = backend.into_drawing_area();
+        figure.draw(&root)?;
+        root.present().map_err(|e| e.to_string())
+    };
     catch_unwind(AssertUnwindSafe(draw)).unwrap_or_else(|panic| {
-        let what = panic
-            .downcast_ref::<&str>()
-            .map(|s| s.to_string())
+        let what = (panic.downcast_ref::<&str>().map(|s| s.to_string()))
             .or_else(|| panic.downcast_ref::<String>().cloned())
             .unwrap_or_else(|| "unknown cause".into());
         Err(format!("drawing failed: {what}"))

@@ -86,10 +86,10 @@ pub(super) fn tick_label(ticks: &[f64]) -> impl Fn(&f64) -> String + use<> {
 /// Returns the name at an index position of a categorical axis, nothing between positions.
 pub(super) fn name_at(names: &[String], position: f64) -> String {
     let i = position.round();
-    if (position - i).abs() > 1e-6 || i < 0.0 {
-        return String::new();
-    }
-    names.get(i as usize).cloned().unwrap_or_default()
+    let on = (position - i).abs() <= 1e-6 && i >= 0.0;
+    on.then(|| names.get(i as usize).cloned())
+        .flatten()
+        .unwrap_or_default()
 }
 
 #[cfg(test)]
