@@ -79,7 +79,7 @@ impl Figure for BarChart {
             x_grid: false,
             y: y_range(extent(values)),
             legend: (self.series.iter().enumerate())
-                .map(|(i, (label, _))| (label.as_str(), Glyph::Swatch(colour(i))))
+                .map(|(i, (label, _))| (label.as_str(), Glyph::swatch(colour(i))))
                 .collect(),
             obstacles: bars
                 .iter()
@@ -102,8 +102,9 @@ impl Figure for BarChart {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plot::test_support::{assert_written, sample_dir};
+    use crate::plot::test_support::assert_writes;
 
+    /// Idle shares of three schedulers on three platforms, one missing.
     fn chart() -> BarChart {
         BarChart {
             title: "Idle time by scheduler".into(),
@@ -122,24 +123,16 @@ mod tests {
 
     #[test]
     fn bar_charts_write_svg_and_png_with_every_label() {
-        let dir = tempfile::tempdir().unwrap();
         let chart = chart();
-        let paths = write_bar_chart(&chart, &dir.path().join("bars")).unwrap();
-        assert_written(
-            &paths,
-            &[
-                &chart.title,
-                &chart.x_label,
-                &chart.y_label,
-                "GMB",
-                "work-queue",
-                "round-robin",
-                "cluster8h",
-            ],
-        );
-        if let Some(samples) = sample_dir() {
-            write_bar_chart(&chart, &samples.join("bars")).unwrap();
-        }
+        let mut texts = vec![
+            &chart.title,
+            &chart.x_label,
+            &chart.y_label,
+            &chart.categories[2],
+        ];
+        texts.extend(chart.series.iter().map(|(label, _)| label));
+        let texts: Vec<&str> = texts.iter().map(|t| t.as_str()).collect();
+        assert_writes("bars", |stem| write_bar_chart(&chart, stem), &texts);
     }
 
     #[test]

@@ -50,17 +50,28 @@ pub(super) enum Obstacle {
     Line((f64, f64), (f64, f64)),
 }
 
-/// How a legend entry shows its series.
-#[derive(Clone, Copy, Debug)]
-pub(super) enum Glyph {
-    /// A line through the `i`th series' marker, in its colour.
-    LineMarker(usize, RGBColor),
-    /// The `i`th series' marker alone (a scatter).
-    Marker(usize, RGBColor),
-    /// A line alone (a fit).
-    Line(RGBColor),
-    /// A filled square (a bar, a span).
-    Swatch(RGBColor),
+/// How a legend entry shows its series: in its colour, a line, a marker, both, or neither (a
+/// filled square: a bar, a span).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(super) struct Glyph {
+    /// The series' colour.
+    pub colour: RGBColor,
+    /// Whether a line goes through the glyph.
+    pub line: bool,
+    /// The palette entry whose marker the glyph shows, if any.
+    pub marker: Option<usize>,
+}
+
+impl Glyph {
+    /// Returns the filled square of a colour.
+    pub(super) fn swatch(colour: RGBColor) -> Self {
+        let (line, marker) = (false, None);
+        Glyph {
+            colour,
+            line,
+            marker,
+        }
+    }
 }
 
 /// A legend entry's glyph with its left middle at a pixel. It draws itself with the backend's
@@ -86,19 +97,19 @@ impl<DB: DrawingBackend> Drawable<DB> for Placed {
         let Some((x, y)) = at.next() else {
             return Ok(());
         };
-        let (line, mark) = match self.0 {
-            Glyph::LineMarker(i, c) => (Some(c), Some((i, c))),
-            Glyph::Marker(i, c) => (None, Some((i, c))),
-            Glyph::Line(c) => (Some(c), None),
-            Glyph::Swatch(c) => {
-                return backend.draw_rect((x + 6, y - 7), (x + GLYPH - 6, y + 7), &c, true);
-            }
-        };
-        if let Some(c) = line {
-            backend.draw_path([(x, y), (x + GLYPH, y)], &c.stroke_width(2))?;
+        let Glyph {
+            colour,
+            line,
+            marker: mark,
+        } = self.0;
+        if !line && mark.is_none() {
+            return backend.draw_rect((x + 6, y - 7), (x + GLYPH - 6, y + 7), &colour, true);
         }
-        if let Some((i, c)) = mark {
-            let m = marker::<DB>(i, (x + GLYPH / 2, y), c);
+        if line {
+            backend.draw_path([(x, y), (x + GLYPH, y)], &colour.stroke_width(2))?;
+        }
+        if let Some(i) = mark {
+            let m = marker::<DB>(i, (x + GLYPH / 2, y), colour);
             m.draw((&m).point_iter().iter().copied(), backend, parent)?;
         }
         Ok(())

@@ -202,7 +202,7 @@ impl Figure for Gantt {
         }
 
         let entries: Vec<(&str, Glyph)> = (categories.iter())
-            .map(|(name, c)| (*name, Glyph::Swatch(colour(*c))))
+            .map(|(name, c)| (*name, Glyph::swatch(colour(*c))))
             .collect();
         draw_legend(root, (xs.end + BESIDE, ys.start), &entries)
     }
@@ -258,18 +258,13 @@ mod tests {
     use std::time::Instant;
 
     use super::*;
-    use crate::plot::test_support::{assert_written, sample_dir};
+    use crate::plot::test_support::assert_writes;
 
     /// A chart of `jobs` spans over `devices` devices and their channels, a device's spans
     /// one after another, each category in turn.
     fn timeline(title: &str, jobs: usize, devices: usize) -> Gantt {
-        let kinds = [
-            "RayIntersect",
-            "RayIntersect",
-            "ShadowRayIntersect",
-            "block",
-            "rays",
-        ];
+        let kinds = ["RayIntersect", "RayIntersect", "ShadowRayIntersect"];
+        let kinds = [kinds.as_slice(), &["block", "rays"]].concat();
         let span = |j: usize| {
             let (d, category) = ((j / 5) % devices, kinds[j % 5]);
             let channel = if j % 5 >= 3 { "pcie" } else { "gpu" };
@@ -281,67 +276,43 @@ mod tests {
                 end_s: start + 1e-4 + (j % 3) as f64 * 5e-5,
             }
         };
-        let gpus = (0..devices).map(|d| format!("gpu{d}"));
+        let tracks = ["gpu", "pcie"].map(|c| (0..devices).map(move |d| format!("{c}{d}")));
         Gantt {
             title: title.into(),
             x_label: "simulated time (s)".into(),
-            tracks: gpus
-                .chain((0..devices).map(|d| format!("pcie{d}")))
-                .collect(),
+            tracks: tracks.into_iter().flatten().collect(),
             spans: (0..jobs).map(span).collect(),
         }
     }
 
     #[test]
     fn gantt_charts_write_svg_and_png_with_every_label() {
-        let dir = tempfile::tempdir().unwrap();
         let gantt = timeline("GMB on workstation", 400, 3);
-        let paths = write_gantt(&gantt, &dir.path().join("gantt")).unwrap();
-        assert_written(
-            &paths,
-            &[
-                "GMB on workstation",
-                "simulated time (s)",
-                "gpu0",
-                "pcie2",
-                "RayIntersect",
-                "ShadowRayIntersect",
-                "block",
-                "rays",
-            ],
-        );
-        if let Some(samples) = sample_dir() {
-            write_gantt(&gantt, &samples.join("gantt")).unwrap();
-        }
+        let mut texts = vec!["GMB on workstation", "simulated time (s)", "gpu0", "pcie2"];
+        texts.extend(["RayIntersect", "ShadowRayIntersect", "block", "rays"]);
+        assert_writes("gantt", |stem| write_gantt(&gantt, stem), &texts);
     }
 
     #[test]
     fn a_hundred_thousand_spans_write_quickly() {
-        let dir = tempfile::tempdir().unwrap();
         let gantt = timeline("100 000 spans", 100_000, 15);
         assert_eq!(gantt.rows().len(), 30);
+        let dir = tempfile::tempdir().unwrap();
         let started = Instant::now();
-        let paths = write_gantt(&gantt, &dir.path().join("big")).unwrap();
+        write_gantt(&gantt, &dir.path().join("big")).unwrap();
         let took = started.elapsed();
         assert!(took.as_secs_f64() < 3.0, "took {took:?}");
-        assert_written(&paths, &["gpu14", "pcie14"]);
-        let svg = std::fs::metadata(&paths[0]).unwrap().len();
-        assert!(svg < 4_000_000, "the SVG has {svg} bytes");
-        if let Some(samples) = sample_dir() {
-            write_gantt(&gantt, &samples.join("gantt-big")).unwrap();
-        }
+        let svg = assert_writes("gantt-big", |stem| write_gantt(&gantt, stem), &["pcie14"]);
+        assert!(svg.len() < 4_000_000, "the SVG has {} bytes", svg.len());
     }
 
     #[test]
     fn unknown_tracks_get_rows_and_missing_directories_are_output_errors() {
         let mut gantt = timeline("t", 20, 2);
         gantt.tracks = vec!["gpu1".into()];
-        let rows = gantt.rows();
-        assert_eq!(rows[0], "gpu1");
-        assert_eq!(rows.len(), 4, "{rows:?}");
-        let dir = tempfile::tempdir().unwrap();
-        let paths = write_gantt(&gantt, &dir.path().join("g")).unwrap();
-        assert_written(&paths, &["gpu0", "gpu1", "pcie0", "pcie1"]);
+        assert_eq!(gantt.rows(), ["gpu1", "gpu0", "pcie0", "pcie1"]);
+        let texts = ["gpu0", "gpu1", "pcie0", "pcie1"];
+        assert_writes("g", |stem| write_gantt(&gantt, stem), &texts);
         let err = write_gantt(&gantt, Path::new("/nonexistent-plot-dir/g")).unwrap_err();
         assert!(matches!(err, HarnessError::Output { .. }), "{err}");
     }

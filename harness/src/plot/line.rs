@@ -118,17 +118,16 @@ impl LineChart {
         out
     }
 
-    /// Returns how the `i`th series looks: its line, with its palette entry's marker, or, for
-    /// a joined series given a style (the fit of the scatter beside it), a bare line.
+    /// Returns how the `i`th series looks: its line (if joined) and its palette entry's
+    /// marker, but for a joined series given a style, the bare fit line of the scatter beside
+    /// it.
     fn glyph(&self, i: usize) -> Glyph {
-        let (s, c) = (
-            self.series[i].style,
-            colour(self.series[i].style.unwrap_or(i)),
-        );
-        match (self.series[i].joined, s) {
-            (true, None) => Glyph::LineMarker(i, c),
-            (true, Some(_)) => Glyph::Line(c),
-            (false, s) => Glyph::Marker(s.unwrap_or(i), c),
+        let (s, style) = (&self.series[i], self.series[i].style.unwrap_or(i));
+        let marker = (!s.joined || s.style.is_none()).then_some(style);
+        Glyph {
+            colour: colour(style),
+            line: s.joined,
+            marker,
         }
     }
 
@@ -160,7 +159,7 @@ impl LineChart {
                     .draw_series(LineSeries::new(path, c.stroke_width(2)))
                     .map_err(e)?;
             }
-            let (Glyph::LineMarker(style, _) | Glyph::Marker(style, _)) = self.glyph(i) else {
+            let Some(style) = self.glyph(i).marker else {
                 continue;
             };
             for p in line {
@@ -239,16 +238,16 @@ impl Figure for LineChart {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::plot::test_support::{assert_written, sample_dir};
+    use crate::plot::test_support::assert_writes;
 
-    /// Returns a joined series through `(x, y)` points with no intervals.
-    fn series(label: &str, points: impl IntoIterator<Item = (f64, f64)>) -> Series {
-        let point = |(x, y)| Point {
+    /// Returns a joined series of the points `(x, f(x))`, without intervals.
+    fn series(label: &str, xs: impl IntoIterator<Item = f64>, f: impl Fn(f64) -> f64) -> Series {
+        let point = |x| Point {
             x,
-            y,
+            y: f(x),
             interval: None,
         };
-        let points = points.into_iter().map(point).collect();
+        let points = xs.into_iter().map(point).collect();
         Series {
             label: label.into(),
             points,
@@ -273,13 +272,12 @@ mod tests {
     fn compositions() -> LineChart {
         let names = ["1cpu", "2cpu", "2cpu+1gpu", "2cpu+2gpu", "4cpu+4gpu"].map(String::from);
         let series = (0..3).map(|s| {
-            let mut line = series(
-                &format!("policy {s}"),
-                (0..5).map(|i| (i as f64, (1.0 + i as f64) * (3.0 - s as f64))),
-            );
-            line.points
-                .iter_mut()
-                .for_each(|p| p.interval = Some((p.y * 0.92, p.y * 1.08)));
+            let mut line = series(&format!("policy {s}"), (0..5).map(f64::from), |i| {
+                (1.0 + i) * (3.0 - f64::from(s))
+            });
+            for p in &mut line.points {
+                p.interval = Some((p.y * 0.92, p.y * 1.08));
+            }
             line
         });
         chart(
@@ -291,15 +289,13 @@ mod tests {
 
     /// Frame time over block counts on a log axis.
     fn blocks() -> LineChart {
-        let line = |s: f64| {
-            (0..7).map(move |i| {
-                (
-                    2f64.powi(i),
-                    10.0 / (1.0 + s) + 2f64.powi(i).sqrt() * (1.0 + s),
-                )
+        let series = (0..4).map(|s| {
+            let s = f64::from(s);
+            let blocks = (0..7).map(|i| 2f64.powi(i));
+            series(&format!("scheduler {s}"), blocks, |b| {
+                10.0 / (1.0 + s) + b.sqrt() * (1.0 + s)
             })
-        };
-        let series = (0..4).map(|s| series(&format!("scheduler {s}"), line(f64::from(s))));
+        });
         chart(
             "Frame time by block count",
             Axis::Numeric { log: true },
@@ -309,43 +305,39 @@ mod tests {
 
     #[test]
     fn line_charts_write_svg_and_png_with_every_label() {
-        let dir = tempfile::tempdir().unwrap();
         // Long category names turn upright; a rising and a falling line leave no corner free,
         // so the legend gets headroom above the data.
         let names: Vec<String> = (1..=14).map(|i| format!("{i}cpu+{i}gpu+lan")).collect();
-        let rising = series("rising", (0..14).map(|i| (f64::from(i), f64::from(i))));
-        let falling = series(
-            "falling",
-            (0..14).map(|i| (f64::from(i), 13.0 - f64::from(i))),
-        );
-        let crossing = chart("Crossing", Axis::Categories(names), vec![rising, falling]);
+        let xs = || (0..14).map(f64::from);
+        let lines = vec![
+            series("rising", xs(), |x| x),
+            series("falling", xs(), |x| 13.0 - x),
+        ];
+        let crossing = chart("Crossing", Axis::Categories(names), lines);
         // Twelve series: too tall a legend for headroom, so it goes beside the plot.
+        let xs = || (0..=10).map(|i| f64::from(i) * 64.0);
         let many = (0..12).map(|s| {
-            series(
-                &format!("many {s}"),
-                (0..=10).map(|i| (f64::from(i) * 64.0, f64::from(s) + f64::from(i) * 0.5)),
-            )
+            series(&format!("many {s}"), xs(), move |x| {
+                f64::from(s) + x / 128.0
+            })
         });
         let many = chart("Many series", Axis::Numeric { log: false }, many.collect());
-        for (name, chart) in [
-            ("compositions", compositions()),
-            ("blocks", blocks()),
-            ("crossing", crossing),
-            ("many", many),
-        ] {
-            let paths = write_line_chart(&chart, &dir.path().join(name)).unwrap();
+        let charts = [compositions(), blocks(), crossing, many];
+        for (name, chart) in ["compositions", "blocks", "crossing", "many"]
+            .iter()
+            .zip(&charts)
+        {
             let mut texts = vec![&chart.title, &chart.x_label, &chart.y_label];
             texts.extend(chart.series.iter().map(|s| &s.label));
-            assert_written(
-                &paths,
-                &texts.iter().map(|t| t.as_str()).collect::<Vec<_>>(),
-            );
-            if let Some(samples) = sample_dir() {
-                write_line_chart(&chart, &samples.join(name)).unwrap();
-            }
+            let texts: Vec<&str> = texts.iter().map(|t| t.as_str()).collect();
+            assert_writes(name, |stem| write_line_chart(chart, stem), &texts);
         }
-        let paths = write_line_chart(&compositions(), &dir.path().join("c")).unwrap();
-        assert_written(&paths, &["2cpu+1gpu", "4cpu+4gpu"]);
+        let names = ["2cpu+1gpu", "4cpu+4gpu"];
+        assert_writes(
+            "names",
+            |stem| write_line_chart(&compositions(), stem),
+            &names,
+        );
     }
 
     #[test]
@@ -353,9 +345,14 @@ mod tests {
         let mut chart = blocks();
         chart.series[1].joined = false;
         chart.series[2].style = Some(1);
-        assert!(matches!(chart.glyph(0), Glyph::LineMarker(0, _)));
-        assert!(matches!(chart.glyph(1), Glyph::Marker(1, _)));
-        assert!(matches!(chart.glyph(2), Glyph::Line(c) if c == colour(1)));
+        let glyph = |line, marker: Option<usize>| Glyph {
+            colour: colour(marker.unwrap_or(1)),
+            line,
+            marker,
+        };
+        assert_eq!(chart.glyph(0), glyph(true, Some(0)));
+        assert_eq!(chart.glyph(1), glyph(false, Some(1)));
+        assert_eq!(chart.glyph(2), glyph(true, None));
     }
 
     #[test]
@@ -381,13 +378,11 @@ mod tests {
 
     #[test]
     fn empty_and_degenerate_charts_still_draw() {
-        let dir = tempfile::tempdir().unwrap();
         let mut chart = blocks();
         chart.series.clear();
-        write_line_chart(&chart, &dir.path().join("empty")).unwrap();
+        assert_writes("empty", |stem| write_line_chart(&chart, stem), &[]);
         chart.x = Axis::Numeric { log: false };
-        chart.series = vec![series("one", [(3.0, 2.0), (f64::NAN, 1.0)])];
-        let paths = write_line_chart(&chart, &dir.path().join("one")).unwrap();
-        assert_written(&paths, &["one"]);
+        chart.series = vec![series("one", [3.0, f64::NAN], |_| 2.0)];
+        assert_writes("one", |stem| write_line_chart(&chart, stem), &["one"]);
     }
 }
