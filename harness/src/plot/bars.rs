@@ -7,7 +7,7 @@ use plotters::prelude::*;
 
 use plotters::coord::types::RangedCoordf64;
 
-use super::frame::{self, Frame, Glyph, Obstacle, SIZE, extent, y_range};
+use super::frame::{self, Frame, Glyph, SIZE, extent, y_range};
 use super::render::{Figure, write_figure};
 use super::style::colour;
 use crate::error::HarnessError;
@@ -83,7 +83,7 @@ impl Figure for BarChart {
                 .collect(),
             obstacles: bars
                 .iter()
-                .map(|(_, [x0, x1], v)| Obstacle::Area((*x0, 0.0), (*x1, *v)))
+                .map(|(_, [x0, x1], v)| ((*x0, 0.0), (*x1, *v)))
                 .collect(),
         };
         let n = self.categories.len().max(1) as f64;

@@ -41,14 +41,9 @@ const MAX_HEADROOM: f64 = 0.45;
 /// The chart the data is drawn into: x as the chart chose, y linear.
 pub(super) type Chart<'a, DB, X> = ChartContext<'a, DB, Cartesian2d<X, RangedCoordf64>>;
 
-/// What the legend should not hide, in data coordinates.
-#[derive(Clone, Copy, Debug)]
-pub(super) enum Obstacle {
-    /// The rectangle between two corners (a marker, an error bar, a bar).
-    Area((f64, f64), (f64, f64)),
-    /// The straight line between two points.
-    Line((f64, f64), (f64, f64)),
-}
+/// What the legend should not hide: the rectangle between two corners in data coordinates
+/// (a marker, an error bar, a bar, a point along a line).
+pub(super) type Obstacle = ((f64, f64), (f64, f64));
 
 /// How a legend entry shows its series: in its colour, a line, a marker, both, or neither (a
 /// filled square: a bar, a span).
@@ -352,8 +347,7 @@ pub(super) fn y_range(extent: Option<(f64, f64)>) -> Range<f64> {
     }
 }
 
-/// Returns the obstacles as rectangles `[x0, y0, x1, y1]` of pixels of the plot area; a line
-/// as small squares along it.
+/// Returns the obstacles as rectangles `[x0, y0, x1, y1]` of pixels of the plot area.
 fn in_pixels<DB: DrawingBackend, X: Ranged<ValueType = f64>>(
     chart: &Chart<'_, DB, X>,
     frame: &Frame,
@@ -363,24 +357,14 @@ fn in_pixels<DB: DrawingBackend, X: Ranged<ValueType = f64>>(
         let (x, y) = chart.backend_coord(p);
         (x - xs.start, y - ys.start)
     };
-    let rect = |(ax, ay): (i32, i32), (bx, by): (i32, i32)| {
+    let rect = |((ax, ay), (bx, by)): ((i32, i32), (i32, i32))| {
         [ax.min(bx), ay.min(by), ax.max(bx), ay.max(by)]
     };
-    let mut out = Vec::new();
-    for o in &frame.obstacles {
-        match o {
-            Obstacle::Area(a, b) => out.push(rect(px(a), px(b))),
-            Obstacle::Line(a, b) => {
-                let (a, b) = (px(a), px(b));
-                let steps = ((b.0 - a.0).abs().max((b.1 - a.1).abs()) / 4).max(1);
-                out.extend((0..=steps).map(|k| {
-                    let p = (a.0 + (b.0 - a.0) * k / steps, a.1 + (b.1 - a.1) * k / steps);
-                    rect(p, p)
-                }));
-            }
-        }
-    }
-    out
+    frame
+        .obstacles
+        .iter()
+        .map(|(a, b)| rect((px(a), px(b))))
+        .collect()
 }
 
 /// Returns the top left pixel, in a plot area of `plot` pixels, of a legend of `size` in a

@@ -12,6 +12,10 @@ use super::render::{Figure, write_figure};
 use super::style::{colour, marker};
 use crate::error::HarnessError;
 
+/// Points along each line segment a legend should not hide: at most 8 pixels apart on a
+/// segment across the whole plot, so a line crossing the legend or its clearance is seen.
+const SAMPLES: u32 = 128;
+
 /// A line chart: a line per series over a shared x axis.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LineChart {
@@ -103,17 +107,27 @@ impl LineChart {
         Ok(())
     }
 
-    /// Returns what a legend should not hide: the markers with their error bars, and the
-    /// lines.
+    /// Returns what a legend should not hide: the markers with their error bars, and points
+    /// along the lines, spaced evenly on the x axis' scale so that they lie on the drawn line.
     fn obstacles(&self, lines: &[Vec<Point>]) -> Vec<Obstacle> {
+        let log = self.x == Axis::Numeric { log: true };
+        let between = |a: f64, b: f64, t: f64| match log {
+            true => a * (b / a).powf(t),
+            false => a + (b - a) * t,
+        };
         let mut out = Vec::new();
         for (series, line) in self.series.iter().zip(lines) {
             out.extend(line.iter().map(|p| {
                 let (lo, hi) = p.interval.unwrap_or((p.y, p.y));
-                Obstacle::Area((p.x, lo.min(p.y)), (p.x, hi.max(p.y)))
+                ((p.x, lo.min(p.y)), (p.x, hi.max(p.y)))
             }));
-            let segments = line.windows(2).filter(|_| series.joined);
-            out.extend(segments.map(|w| Obstacle::Line((w[0].x, w[0].y), (w[1].x, w[1].y))));
+            for w in line.windows(2).filter(|_| series.joined) {
+                out.extend((1..SAMPLES).map(|k| {
+                    let t = f64::from(k) / f64::from(SAMPLES);
+                    let p = (between(w[0].x, w[1].x, t), w[0].y + (w[1].y - w[0].y) * t);
+                    (p, p)
+                }));
+            }
         }
         out
     }
