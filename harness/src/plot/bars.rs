@@ -3,9 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
-use plotters::prelude::*;
-
 use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
 
 use super::frame::{self, Frame, Glyph, SIZE, extent, y_range};
 use super::render::{Figure, write_figure};

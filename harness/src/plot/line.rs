@@ -3,9 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
-use plotters::prelude::*;
-
 use plotters::coord::types::RangedCoordf64;
+use plotters::prelude::*;
 
 use super::frame::{self, Chart, Frame, Glyph, Obstacle, SIZE, extent, padded, y_range};
 use super::render::{Figure, write_figure};
@@ -231,12 +230,8 @@ impl Figure for LineChart {
                 ticks.dedup();
                 let axis = || {
                     let axis = LogCoord::from((10f64.powf(lo)..10f64.powf(hi)).log_scale());
-                    let few = (2..=10).contains(&ticks.len());
-                    let ticks = if few {
-                        ticks.clone()
-                    } else {
-                        axis.key_points(10)
-                    };
+                    let few = (2..=10).contains(&ticks.len()).then(|| ticks.clone());
+                    let ticks = few.unwrap_or_else(|| axis.key_points(10));
                     axis.with_key_points(ticks)
                 };
                 return frame::draw(root, &frame, axis, |c, root| {
