@@ -172,9 +172,12 @@ fn parse_value(accepts: Accepts, text: &str) -> Option<Value> {
     }
 }
 
+/// A scheduler's text split: its name and its (key, value) pairs.
+pub type Setting<'a> = (&'a str, Vec<(&'a str, &'a str)>);
+
 /// Splits a scheduler's text, `name` or `name(key=value, ...)`, into its name and its
 /// (key, value) pairs, or says what is malformed.
-pub fn split(text: &str) -> Result<(&str, Vec<(&str, &str)>), String> {
+pub fn split(text: &str) -> Result<Setting<'_>, String> {
     let text = text.trim();
     let Some(open) = text.find('(') else {
         return Ok((text, Vec::new()));

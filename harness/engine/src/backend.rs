@@ -38,12 +38,14 @@ pub trait Backend<W: Workload> {
     /// Waits for the next completion of a job or move it was handed, and takes every other
     /// one already there; returns the clock then, and the completions. Called only while
     /// something handed over has not completed.
-    fn await_completions(&mut self)
-    -> Result<(SimTime, Vec<Completion<W>>), EngineError<W::Error>>;
+    fn await_completions(&mut self) -> Result<Completions<W>, EngineError<W::Error>>;
 
     /// Returns what the memories really held at most (`None` when nothing is measured).
     fn measured_peak(&self) -> Option<MeasuredPeak>;
 }
+
+/// The clock when completions were taken in, and the completions, in the order they came.
+pub type Completions<W> = (SimTime, Vec<Completion<W>>);
 
 /// How a job started.
 pub enum JobStart<W: Workload> {

@@ -51,7 +51,9 @@ pub mod workload;
 use schedulers::platform::PlatformInstance;
 use schedulers::{Scheduler, SimTime};
 
-pub use backend::{Backend, Cargo, Completion, JobStart, MeasuredPeak, MoveStart, TransferSample};
+pub use backend::{
+    Backend, Cargo, Completion, Completions, JobStart, MeasuredPeak, MoveStart, TransferSample,
+};
 pub use events::Event;
 pub use metrics::{JobSample, Metrics};
 pub use passes::PassSample;

@@ -8,10 +8,10 @@ use std::time::Instant;
 use schedulers::dcg::{Channel, MemoryKind};
 use schedulers::platform::PlatformInstance;
 use schedulers::platform::catalog::KernelCost;
-use schedulers::{BlockId, DeviceId, JobId, SimTime};
+use schedulers::{BlockId, DeviceId, JobId};
 
 use crate::EngineError;
-use crate::backend::{Backend, Cargo, Completion, JobStart, MeasuredPeak, MoveStart};
+use crate::backend::{Backend, Cargo, Completions, JobStart, MeasuredPeak, MoveStart};
 use crate::workload::{Counters, JobInput, Workload};
 
 /// Virtual time: jobs run in place, durations from the device models.
@@ -72,9 +72,7 @@ impl<W: Workload> Backend<W> for Simulated<'_, W> {
 
     fn evicted(&mut self, _blocks: &[BlockId], _kind: MemoryKind) {}
 
-    fn await_completions(
-        &mut self,
-    ) -> Result<(SimTime, Vec<Completion<W>>), EngineError<W::Error>> {
+    fn await_completions(&mut self) -> Result<Completions<W>, EngineError<W::Error>> {
         unreachable!("a simulated run hands nothing over")
     }
 

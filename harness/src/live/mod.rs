@@ -30,8 +30,8 @@ use std::sync::mpsc::{Receiver, Sender, channel};
 use std::time::Instant;
 
 use engine::{
-    Backend, Cargo, Completion, EngineError, EngineSetup, JobInput, JobStart, MeasuredPeak,
-    MoveStart,
+    Backend, Cargo, Completion, Completions, EngineError, EngineSetup, JobInput, JobStart,
+    MeasuredPeak, MoveStart,
 };
 use kernels::{CpuKernel, WgpuKernel};
 use scenes::SceneBlock;
@@ -372,7 +372,7 @@ impl<'a> Backend<JobContext<'a>> for Live<'a> {
 
     fn await_completions(
         &mut self,
-    ) -> Result<(SimTime, Vec<Completion<JobContext<'a>>>), EngineError<HarnessError>> {
+    ) -> Result<Completions<JobContext<'a>>, EngineError<HarnessError>> {
         let first = self
             .done
             .recv()

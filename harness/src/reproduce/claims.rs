@@ -202,7 +202,11 @@ impl RawClaim {
             // A run's columns, with the figures any registered policy reports.
             let policies = schedulers::registry::POLICIES.iter();
             let figures: Vec<&str> = policies
-                .flat_map(|p| schedulers::registry::build(p.name).expect("registered").figures())
+                .flat_map(|p| {
+                    schedulers::registry::build(p.name)
+                        .expect("registered")
+                        .figures()
+                })
                 .map(|(name, _)| name)
                 .collect();
             columns(figures)

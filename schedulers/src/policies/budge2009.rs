@@ -148,7 +148,6 @@ impl Scheduler for Budge2009 {
 
 #[cfg(test)]
 mod tests {
-    use super::*;
     use crate::dcg::DeviceKind;
     use crate::registry;
     use crate::synthetic::Fixture;
