@@ -834,6 +834,7 @@ pub(crate) fn bytes_per_ray(chunks: &[RayChunk]) -> f64 {
 mod tests {
     use super::*;
     use crate::synthetic::{Fixture, mix};
+    use crate::{DeviceState, TimingModel};
 
     /// When the block is on the memory by the residency and the loads planned so far,
     /// worked out afresh (the arrival table must agree).
@@ -970,6 +971,132 @@ mod tests {
                 );
                 tables = planner.into_plans().1;
             }
+        }
+    }
+
+    /// A node of a CPU and a GPU whose copies overlap its kernels, with one job per block:
+    /// job 0 on block 0 (on main memory) with few rays, job 1 on block 1 (on disk only) with
+    /// many, both with their rays already on the GPU's memory.
+    fn two_jobs() -> (
+        crate::dcg::Dcg,
+        crate::Residency,
+        Vec<PendingJob>,
+        TimingModel,
+    ) {
+        use crate::platform::{Overrides, Platform, SceneSize};
+        let platform = Platform::parse(
+            "two-jobs.toml",
+            "description = \"hand-worked\"\n[[node]]\nname = \"n\"\n\
+             main_memory = { blocks = 4.0 }\ndisk = { bandwidth_mb_s = 100.0, latency_ms = 1.0 }\n\
+             [[node.cpu]]\nname = \"cpu\"\nmodel = \"i7-4770k\"\n\
+             [[node.gpu]]\nname = \"gpu\"\nmodel = \"gtx-titan\"\n\
+             memory = { blocks = 2.0 }\noverlap_copies = true\n",
+        )
+        .unwrap();
+        let bytes = 1_000_000;
+        let size = SceneSize {
+            total_bytes: 2 * bytes,
+            largest_block: bytes,
+        };
+        let instance = platform
+            .instantiate(None, size, &Overrides::default())
+            .unwrap();
+        let dcg = instance.dcg;
+        let main = dcg
+            .memories
+            .iter()
+            .find(|m| m.kind == crate::dcg::MemoryKind::Main)
+            .unwrap()
+            .id;
+        let gpu_memory = dcg.devices[1].memory;
+        let mut residency = crate::Residency::new(&dcg, vec![bytes; 2]);
+        residency.reserve(main, BlockId(0), SimTime::ZERO).unwrap();
+        residency.land(main, BlockId(0));
+        let job = |id: u64, block: u32, rays: u64| PendingJob {
+            id: JobId(id),
+            kind: JobKind::RayIntersect,
+            block: BlockId(block),
+            rays,
+            chunks: vec![RayChunk {
+                id: crate::ChunkId(id),
+                memory: gpu_memory,
+                rays,
+                bytes: rays * 64,
+            }],
+            created: SimTime(id),
+        };
+        let timing = TimingModel::new(&instance.costs, 2);
+        (
+            dcg,
+            residency,
+            vec![job(0, 0, 10), job(1, 1, 100_000)],
+            timing,
+        )
+    }
+
+    #[test]
+    fn next_job_takes_the_job_whose_data_arrive_first_and_find_path_its_way() {
+        let (dcg, residency, pending, timing) = two_jobs();
+        let now = SimTime::from_secs(1.0);
+        let devices = vec![
+            DeviceState {
+                busy_until: now,
+                planned: vec![JobId(99)],
+                ..DeviceState::default()
+            },
+            DeviceState {
+                busy_until: now,
+                ..DeviceState::default()
+            },
+        ];
+        let channel = |from: crate::dcg::MemoryKind| {
+            dcg.channels
+                .iter()
+                .find(|c| dcg.memory(c.from).kind == from && c.to == dcg.devices[1].memory)
+                .map(|c| c.id)
+        };
+        let disk_to_main = dcg
+            .channels
+            .iter()
+            .find(|c| dcg.memory(c.from).kind == crate::dcg::MemoryKind::Disk)
+            .unwrap();
+        let main_to_gpu = dcg.channel(channel(crate::dcg::MemoryKind::Main).unwrap());
+        let bytes = residency.block_bytes(BlockId(0));
+        // Worked out by hand: block 0 crosses main -> GPU from now; block 1 crosses disk ->
+        // main, then main -> GPU. Each hop takes latency + bytes / bandwidth.
+        let b0 = now.after(main_to_gpu.transfer_time(bytes));
+        let b1 = now
+            .after(disk_to_main.transfer_time(bytes))
+            .after(main_to_gpu.transfer_time(bytes));
+        assert!(b0 < b1);
+        for (busy, expected, path) in [
+            // Free media: the few rays on a resident block win on arrival alone.
+            (now, (0, b0), vec![main_to_gpu.id]),
+            // The link to the GPU busy past block 1's read: both arrive together, and the
+            // tie goes to the larger TExec / TSetup, the job of many rays.
+            (
+                now.after(1.0),
+                (1, now.after(1.0).after(main_to_gpu.transfer_time(bytes))),
+                vec![disk_to_main.id, main_to_gpu.id],
+            ),
+        ] {
+            let mut media = vec![now; dcg.media as usize];
+            media[main_to_gpu.medium.0 as usize] = busy;
+            let view = SchedulerView {
+                now,
+                dcg: &dcg,
+                timing: &timing,
+                residency: &residency,
+                devices: &devices,
+                media_busy_until: &media,
+                pending: &pending,
+                planned_jobs: &[],
+            };
+            let candidates = waiting(&view);
+            let planner = Planner::new(&view, &candidates, Tables::default(), &Settings::default());
+            let choice = planner.next_job(DeviceId(1), &candidates).unwrap();
+            assert_eq!((choice.index, choice.fetch.ready), expected);
+            assert_eq!(choice.fetch.block, path);
         }
     }
 }
