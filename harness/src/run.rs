@@ -174,6 +174,9 @@ pub struct RunSummary {
     pub evictions: u64,
     /// Bytes moved by the policy's prefetches whose block no job used where it landed.
     pub wasted_prefetch_bytes: u64,
+    /// What became of the policy's prefetches: issued, arrived (then used, evicted unused or
+    /// unused at the end), never started, dropped part way.
+    pub prefetches: engine::PrefetchCounts,
     /// Simulated seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
     pub job_transfer_s: f64,
     /// Share of that transfer time hidden behind computation: the part of each hop during
@@ -430,6 +433,7 @@ pub fn run_with_blocks(
             .unwrap_or_default(),
         evictions: metrics.evictions,
         wasted_prefetch_bytes: run.wasted_prefetch_bytes,
+        prefetches: run.prefetches,
         job_transfer_s: metrics.job_transfer_s,
         hidden_transfer_share: (metrics.job_transfer_s > 0.0)
             .then(|| metrics.hidden_transfer_s / metrics.job_transfer_s),

@@ -46,7 +46,7 @@ impl<F> Compose<F> {
     }
 
     /// Returns true while a framebuffer has not reached the client.
-    pub fn in_flight(&self) -> bool {
+    pub fn unfinished(&self) -> bool {
         self.films.iter().any(|(_, f)| f.hop < f.path.len())
     }
 }

@@ -126,7 +126,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 return Err(self.stuck("the event bound was reached"));
             }
         }
-        if !self.drained() || self.compose.in_flight() {
+        if !self.drained() || self.compose.unfinished() {
             return Err(self.stuck("no event is pending"));
         }
         Ok(())
@@ -168,7 +168,11 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
         self.workload
             .check(&self.stats)
             .map_err(EngineError::Workload)?;
-        let wasted_prefetch_bytes = self.prefetches.finish();
+        let left = self
+            .devices
+            .iter()
+            .flat_map(|d| d.prefetch.iter().map(|p| p.moved));
+        let (wasted_prefetch_bytes, prefetches) = self.prefetches.finish(left);
         let frame = self.now.secs().max(1e-12);
         let dcg = &self.platform.dcg;
         Ok(EngineRun {
@@ -191,6 +195,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 .map(|m| (m.name.clone(), self.residency.peak(m.id)))
                 .collect(),
             wasted_prefetch_bytes,
+            prefetches,
             used_block_bytes: (0..self.used_blocks.len())
                 .filter(|&b| self.used_blocks[b])
                 .map(|b| self.residency.block_bytes(BlockId(b as u32)))

@@ -12,11 +12,11 @@
 //!   jobs that do not exist yet;
 //! - `execution`: jobs started and finished; `passes` and `compose`: the frame's first rays
 //!   and its end (AdditiveCompose);
-//! - [`backend`]: what differs between a simulated run ([`sim`]: virtual time, durations from
-//!   the device models) and a live one (wall-clock time, real devices, implemented by the
-//!   harness): the clock, and how a job and a block's hop complete;
-//! - [`metrics`], [`trace`]: what a run counted, and its spans; `diagnosis`: what a run that
-//!   cannot go on waits for.
+//! - `backend`: what differs between a simulated run ([`Simulated`]: virtual time, durations
+//!   from the device models) and a live one (wall-clock time, real devices, implemented by the
+//!   harness): the clock, and how a job and a block's hop complete ([`Backend`]);
+//! - `metrics`, `trace`: what a run counted ([`Metrics`]), and its spans ([`Span`]);
+//!   `diagnosis`: what a run that cannot go on waits for.
 //!
 //! Same-time events are handled in the order they were scheduled; within an instant the
 //! engine starts transfers and jobs device by device in id order, each device's planned jobs
@@ -29,7 +29,7 @@
 #![warn(missing_docs)]
 
 mod arrivals;
-pub mod backend;
+mod backend;
 mod compose;
 mod diagnosis;
 mod engine;
@@ -37,16 +37,16 @@ mod events;
 mod execution;
 mod hops;
 mod jobs;
-pub mod metrics;
-pub mod passes;
+mod metrics;
+mod passes;
 mod plans;
 mod prefetch;
-pub mod queue;
+mod queue;
 mod resources;
-pub mod sim;
-pub mod trace;
+mod sim;
+mod trace;
 mod view;
-pub mod workload;
+mod workload;
 
 use schedulers::platform::PlatformInstance;
 use schedulers::{Scheduler, SimTime};
@@ -54,9 +54,9 @@ use schedulers::{Scheduler, SimTime};
 pub use backend::{
     Backend, Cargo, Completion, Completions, JobStart, MeasuredPeak, MoveStart, TransferSample,
 };
-pub use events::Event;
 pub use metrics::{JobSample, Metrics};
 pub use passes::PassSample;
+pub use prefetch::PrefetchCounts;
 pub use queue::RayQueue;
 pub use sim::Simulated;
 pub use trace::{Span, chrome_trace};
@@ -103,6 +103,8 @@ pub struct EngineRun<F, S> {
     /// Bytes moved by prefetches (a policy's transfers for jobs it expects) whose block no
     /// job used where it landed before it was evicted or the frame ended.
     pub wasted_prefetch_bytes: u64,
+    /// What became of the prefetches.
+    pub prefetches: PrefetchCounts,
     /// Bytes of the blocks at least one job used.
     pub used_block_bytes: u64,
     /// The policy's own figures (name, value).

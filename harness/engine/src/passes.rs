@@ -6,18 +6,18 @@ use crate::engine::Engine;
 use crate::workload::{Film, Workload};
 
 /// The sample passes of a frame: all at once, or progressive.
-pub struct Passes<F> {
+pub(crate) struct Passes<F> {
     /// Whether passes are progressive.
     progressive: bool,
     /// Samples whose camera rays have been created.
     created: u32,
     /// With progressive passes, each pass as it ended.
-    pub samples: Vec<PassSample<F>>,
+    pub(crate) samples: Vec<PassSample<F>>,
 }
 
 impl<F> Passes<F> {
     /// Returns a frame's passes, none created.
-    pub fn new(progressive: bool) -> Self {
+    pub(crate) fn new(progressive: bool) -> Self {
         Self {
             progressive,
             created: 0,

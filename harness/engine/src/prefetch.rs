@@ -1,8 +1,10 @@
 //! Prefetches: block transfers a policy asks for ahead of jobs that do not exist yet (job
 //! prediction). They run after every planned job's transfers, into free room only, and the
-//! ledger counts the bytes of those that no job used.
+//! ledger counts what became of each and the bytes of those that no job used.
 
 use std::collections::BTreeMap;
+
+use serde::Serialize;
 
 use schedulers::dcg::ComputeDevice;
 use schedulers::{BlockId, Datum, DeviceId, MemoryId, TransferPlan};
@@ -25,6 +27,30 @@ pub struct Prefetch {
     pub moved: u64,
 }
 
+/// What became of a run's prefetches. Every prefetch issued either arrived or was dropped
+/// (`issued = arrived + never_started + dropped`), and every one that arrived was used, evicted
+/// unused or left unused (`arrived = used + evicted_unused + unused_at_end`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct PrefetchCounts {
+    /// Prefetches the engine took on (a block already on, or bound for, the device's memory
+    /// is not prefetched).
+    pub issued: u64,
+    /// Prefetches that brought their block to the device's memory.
+    pub arrived: u64,
+    /// Of those, the ones whose block a job then used there.
+    pub used: u64,
+    /// Of those, the ones whose block was evicted before any job used it.
+    pub evicted_unused: u64,
+    /// Of those, the ones whose block no job had used when the frame ended.
+    pub unused_at_end: u64,
+    /// Prefetches dropped before they moved a byte: replaced by a later plan, their source
+    /// evicted, their block brought by another transfer, or the frame ended.
+    pub never_started: u64,
+    /// Prefetches dropped after moving some bytes: their source evicted part way, or their
+    /// block brought the rest of the way by another transfer.
+    pub dropped: u64,
+}
+
 /// What became of prefetched blocks.
 #[derive(Debug, Default)]
 pub struct PrefetchLedger {
@@ -32,27 +58,47 @@ pub struct PrefetchLedger {
     /// Blocks a prefetch landed where no job has used them yet: bytes its hops moved.
     unused: BTreeMap<(MemoryId, BlockId), u64>,
     wasted: u64,
+    counts: PrefetchCounts,
 }
 
 impl PrefetchLedger {
     fn next_id(&mut self) -> u64 {
         self.next_id += 1;
+        self.counts.issued += 1;
         self.next_id
+    }
+
+    /// A prefetch was dropped before it arrived, its hops having moved `moved` bytes.
+    fn dropped(&mut self, moved: u64) {
+        if moved == 0 {
+            self.counts.never_started += 1;
+        } else {
+            self.counts.dropped += 1;
+        }
     }
 
     /// A job used the block on the memory: a prefetch that brought it paid off.
     pub fn used(&mut self, memory: MemoryId, block: BlockId) {
-        self.unused.remove(&(memory, block));
+        if self.unused.remove(&(memory, block)).is_some() {
+            self.counts.used += 1;
+        }
     }
 
     /// The block left the memory: if a prefetch brought it and no job used it, it was wasted.
     pub fn evicted(&mut self, memory: MemoryId, block: BlockId) {
-        self.wasted += self.unused.remove(&(memory, block)).unwrap_or(0);
+        if let Some(bytes) = self.unused.remove(&(memory, block)) {
+            self.wasted += bytes;
+            self.counts.evicted_unused += 1;
+        }
     }
 
-    /// Returns the wasted bytes, counting the prefetched blocks still unused at the frame's end.
-    pub fn finish(&mut self) -> u64 {
-        self.wasted + std::mem::take(&mut self.unused).values().sum::<u64>()
+    /// Returns the wasted bytes, counting the prefetched blocks still unused at the frame's
+    /// end, and the counts, with `left` (the bytes each prefetch still queued had moved).
+    pub fn finish(&mut self, left: impl Iterator<Item = u64>) -> (u64, PrefetchCounts) {
+        left.for_each(|moved| self.dropped(moved));
+        self.counts.unused_at_end = self.unused.len() as u64;
+        let wasted = self.wasted + std::mem::take(&mut self.unused).values().sum::<u64>();
+        (wasted, self.counts)
     }
 }
 
@@ -61,6 +107,12 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     /// contract). A prefetch of a block already there, or on its way there, is dropped.
     pub(crate) fn replace_prefetches(&mut self, device: &ComputeDevice, plans: Vec<TransferPlan>) {
         let d = device.id.0 as usize;
+        let replaced = self.devices[d]
+            .prefetch
+            .iter()
+            .filter(|p| !p.transfer.started())
+            .count();
+        self.prefetches.counts.never_started += replaced as u64;
         self.devices[d].prefetch.retain(|p| p.transfer.started());
         for plan in plans {
             let Datum::Block(block) = plan.datum else {
@@ -107,7 +159,8 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 let prefetch = &mut self.devices[d].prefetch[i];
                 prefetch.transfer.hop += 1;
                 if prefetch.transfer.arrived() {
-                    self.devices[d].prefetch.remove(i);
+                    let done = self.devices[d].prefetch.remove(i);
+                    self.prefetches.dropped(done.moved);
                 } else {
                     i += 1;
                 }
@@ -119,6 +172,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                     // Its source copy was evicted: the prefetch is given up.
                     let dropped = self.devices[d].prefetch.remove(i);
                     self.prefetches.wasted += dropped.moved;
+                    self.prefetches.dropped(dropped.moved);
                     progressed = true;
                 } else {
                     i += 1;
@@ -186,6 +240,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
             let moved = prefetch.moved;
             self.devices[d].prefetch.remove(i);
             self.prefetches.unused.insert((to, block), moved);
+            self.prefetches.counts.arrived += 1;
         }
     }
 }

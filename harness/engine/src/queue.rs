@@ -81,24 +81,25 @@ impl<T> RayQueue<T> {
         self.segments.iter().flatten()
     }
 
-    /// Returns the rays from index `start` on, in order.
-    pub fn iter_from(&self, start: usize) -> impl Iterator<Item = &T> + '_ {
-        let mut skip = start;
-        let first = self
-            .segments
-            .iter()
-            .position(|s| {
-                if skip < s.len() {
-                    true
-                } else {
-                    skip -= s.len();
-                    false
+    /// Returns the rays in runs of `n` (the last may be shorter), each run as the slices of
+    /// the segments it spans, in order: fixed-size tasks over the queue, cut in one pass.
+    pub fn runs(&self, n: usize) -> Vec<Vec<&[T]>> {
+        let mut runs: Vec<Vec<&[T]>> = Vec::with_capacity(self.len.div_ceil(n.max(1)));
+        let mut room = 0;
+        for segment in &self.segments {
+            let mut rest = &segment[..];
+            while !rest.is_empty() {
+                if room == 0 {
+                    runs.push(Vec::new());
+                    room = n.max(1);
                 }
-            })
-            .unwrap_or(self.segments.len());
-        let head = self.segments.get(first).map_or(&[][..], |s| &s[skip..]);
-        let rest = self.segments.get(first + 1..).unwrap_or(&[]);
-        head.iter().chain(rest.iter().flatten())
+                let (head, tail) = rest.split_at(room.min(rest.len()));
+                runs.last_mut().expect("a run is open").push(head);
+                room -= head.len();
+                rest = tail;
+            }
+        }
+        runs
     }
 }
 
@@ -120,9 +121,18 @@ mod tests {
         a.append(b);
         assert_eq!(a.len(), 151);
         assert!(a.iter().copied().eq(0..151));
-        for start in [0, 1, 31, 32, 95, 96, 100, 150, 151] {
-            assert!(a.iter_from(start).copied().eq(start..151), "from {start}");
+        for n in [1, 7, 32, 50, 151, 1000] {
+            let runs = a.runs(n);
+            assert_eq!(runs.len(), 151usize.div_ceil(n), "runs of {n}");
+            for (k, run) in runs.iter().enumerate() {
+                let start = k * n;
+                let end = (start + n).min(151);
+                assert!(
+                    run.iter().copied().flatten().copied().eq(start..end),
+                    "run {k} of {n}"
+                );
+            }
         }
-        assert!(RayQueue::<u32>::new().iter_from(0).next().is_none());
+        assert!(RayQueue::<u32>::new().runs(8).is_empty());
     }
 }

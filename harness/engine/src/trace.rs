@@ -6,17 +6,17 @@ use schedulers::platform::PlatformInstance;
 use serde::Serialize;
 
 /// The spans of a run as it goes, when they are kept: one track per device, then per medium.
-pub struct Trace {
+pub(crate) struct Trace {
     record: bool,
     /// Track names: devices, then media.
-    pub tracks: Vec<String>,
+    pub(crate) tracks: Vec<String>,
     /// Spans recorded so far.
-    pub spans: Vec<Span>,
+    pub(crate) spans: Vec<Span>,
 }
 
 impl Trace {
     /// Returns the tracks of `platform`; spans are kept when `record` is set.
-    pub fn new(platform: &PlatformInstance, record: bool) -> Self {
+    pub(crate) fn new(platform: &PlatformInstance, record: bool) -> Self {
         let dcg = &platform.dcg;
         let mut tracks: Vec<String> = dcg.devices.iter().map(|d| d.name.clone()).collect();
         tracks.extend((0..dcg.media).map(|m| medium_name(platform, m)));
@@ -28,7 +28,7 @@ impl Trace {
     }
 
     /// Records a span from `now` to `end` on a track (devices, then media), if spans are kept.
-    pub fn span(
+    pub(crate) fn span(
         &mut self,
         now: SimTime,
         track: usize,

@@ -208,7 +208,72 @@ fn every_policy_finishes_every_ray_and_gives_the_image_of_the_rules() {
         assert_eq!(run.film, WALK.expected(), "{}", entry.name);
         assert_eq!(run.stats.created, [3000, 3000], "{}", entry.name);
         assert!(run.metrics.jobs > 0 && run.frame_time.secs() > 0.0);
+        check_prefetch_counts(&run, entry.name);
     }
+}
+
+/// Checks that every prefetch issued is accounted for once.
+fn check_prefetch_counts(run: &Run<Walk>, what: &str) {
+    let p = run.prefetches;
+    assert_eq!(
+        p.issued,
+        p.arrived + p.never_started + p.dropped,
+        "{what}: {p:?}"
+    );
+    assert_eq!(
+        p.arrived,
+        p.used + p.evicted_unused + p.unused_at_end,
+        "{what}: {p:?}"
+    );
+}
+
+/// Runs every job on device 0 on demand, and prefetches every block to every other device's
+/// memory.
+struct PrefetchEverywhere;
+
+impl Scheduler for PrefetchEverywhere {
+    fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
+        let mut plans = AllOnFirst.schedule(view);
+        for device in view.dcg.devices.iter().skip(1) {
+            let mut plan = DevicePlan::new(device.id, Vec::new());
+            for b in 0..BLOCKS as u32 {
+                let block = schedulers::BlockId(b);
+                if !view.holds_or_awaits(device.memory, block) {
+                    let path = schedulers::scheduler::block_fetch_path(
+                        view.dcg,
+                        view.residency,
+                        block,
+                        device.memory,
+                    );
+                    plan.prefetch.push(schedulers::TransferPlan {
+                        datum: schedulers::Datum::Block(block),
+                        path,
+                    });
+                }
+            }
+            plans.push(plan);
+        }
+        plans
+    }
+}
+
+#[test]
+fn every_prefetch_is_accounted_for_once() {
+    let overrides = Overrides {
+        gpu_memory: Some(Capacity::blocks(2.0)),
+        ..Overrides::default()
+    };
+    let run = run(&WALK, Box::new(PrefetchEverywhere), &overrides);
+    assert_eq!(run.film, WALK.expected());
+    let p = run.prefetches;
+    // Prefetches go into free room only: the GPUs' memories fill, the rest never leave, and
+    // what landed on a GPU stays unused (no job runs there).
+    assert!(p.arrived > 0 && p.never_started > 0, "{p:?}");
+    assert_eq!(
+        p.unused_at_end, p.arrived,
+        "no job runs where they land: {p:?}"
+    );
+    check_prefetch_counts(&run, "prefetch everywhere");
 }
 
 /// Plans every waiting job at once on device 0 alone, several deep.

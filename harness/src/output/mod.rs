@@ -20,17 +20,20 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), HarnessError> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut temporary = temporary_in(dir).map_err(fail)?;
+    let name = path.file_name().map_or("output".into(), |n| n.to_string_lossy());
+    let mut temporary = temporary_in(dir, &format!(".{name}.")).map_err(fail)?;
     temporary.write_all(bytes).map_err(fail)?;
     temporary.as_file().sync_all().map_err(fail)?;
     temporary.persist(path).map_err(|e| fail(e.error))?;
     Ok(())
 }
 
-/// Creates a temporary file in `dir` (removed when dropped) with the mode of a plain create
-/// rather than tempfile's private 0600.
-fn temporary_in(dir: &Path) -> std::io::Result<tempfile::NamedTempFile> {
+/// Creates a temporary file in `dir` (removed when dropped), named after what it becomes
+/// (`prefix`, then a random part, then `.tmp`, so one a killed run leaves says what it was),
+/// with the mode of a plain create rather than tempfile's private 0600.
+fn temporary_in(dir: &Path, prefix: &str) -> std::io::Result<tempfile::NamedTempFile> {
     let mut builder = tempfile::Builder::new();
+    builder.prefix(prefix).suffix(".tmp");
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
     builder.tempfile_in(dir)

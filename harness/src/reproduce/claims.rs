@@ -282,6 +282,12 @@ impl RawClaim {
         if self.tolerance.is_some() && kind != Comparison::Versus {
             return Err(("tolerance", format!("`{}` takes no `tolerance`", self.kind)));
         }
+        if let Some(t) = self.tolerance.filter(|t| !(t.is_finite() && *t >= 0.0)) {
+            return Err((
+                "tolerance",
+                format!("{t} is not a finite share of 0 or more"),
+            ));
+        }
         prose::check(&self.text).map_err(|e| ("text", e))?;
         Ok(Claim {
             name: self.name,
@@ -350,5 +356,13 @@ mod tests {
 
         let error = refused("kind = \"mean\"\ncolour = \"red\"\n");
         assert!(error.contains("colour"), "{error}");
+
+        let versus = "kind = \"versus\"\ncolumns = [\"frame_time_s\"]\nbetween = \"mode\"\n\
+                      pair = [\"simulate\", \"live\"]\ntolerance = -0.5\n";
+        let error = refused(versus);
+        assert!(
+            error.contains("field `report.claim[0].tolerance`"),
+            "{error}"
+        );
     }
 }

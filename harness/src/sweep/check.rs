@@ -61,6 +61,18 @@ pub fn check(experiment: &Experiment, source: &str) -> Result<(), HarnessError> 
         check_columns(plot, &columns).map_err(|(what, message)| field(what, message))?;
         check_filters(plot, &runs).map_err(|message| field("where", message))?;
     }
+    for (i, claim) in experiment.report.claims.iter().enumerate() {
+        if claim.table != "runs" && !experiment.tables.contains(&claim.table) {
+            return Err(bad(
+                source,
+                format!(
+                    "field `report.claim[{i}].table`: `{}` is not `runs` or a table of `tables` ({})",
+                    claim.table,
+                    experiment.tables.join(", ")
+                ),
+            ));
+        }
+    }
     Ok(())
 }
 
@@ -181,5 +193,18 @@ y_label = "y"
         ] {
             assert!(refused.contains(needle), "`{needle}` not in {refused}");
         }
+    }
+
+    #[test]
+    fn a_claim_reads_a_table_the_experiment_writes() {
+        let claim = "[[report.claim]]\nkind = \"mean\"\ntable = \"jobs\"\nby = [\"model\"]\n\
+                     columns = [\"rays\"]\n";
+        let text = format!("{}{claim}", plotting("frame_time_s"));
+        let experiment = Experiment::parse("claims.toml", &text).unwrap();
+        let error = check(&experiment, "claims.toml").unwrap_err().to_string();
+        assert!(error.contains("report.claim[0].table"), "{error}");
+        let written = text.replace("[render]", "tables = [\"jobs\"]\n[render]");
+        let experiment = Experiment::parse("claims.toml", &written).unwrap();
+        assert!(check(&experiment, "claims.toml").is_ok());
     }
 }

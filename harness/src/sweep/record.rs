@@ -165,7 +165,7 @@ pub static PARAMETERS: [Column; 18] = [
 ];
 
 /// The columns that say what a run gave, in the CSV's order (the figures come after them).
-pub static MEASURES: [Column; 29] = [
+pub static MEASURES: [Column; 36] = [
     Column {
         name: "status",
         doc: "`ok`, or why the run failed.",
@@ -263,6 +263,41 @@ pub static MEASURES: [Column; 29] = [
         name: "wasted_prefetch_bytes",
         doc: "Bytes of prefetches no job used.",
         read: Read::Summary(|s| s.wasted_prefetch_bytes.into()),
+    },
+    Column {
+        name: "prefetches_issued",
+        doc: "Prefetches the engine took on.",
+        read: Read::Summary(|s| s.prefetches.issued.into()),
+    },
+    Column {
+        name: "prefetches_arrived",
+        doc: "Prefetches that brought their block to the device's memory.",
+        read: Read::Summary(|s| s.prefetches.arrived.into()),
+    },
+    Column {
+        name: "prefetches_used",
+        doc: "Prefetches that arrived and whose block a job then used there.",
+        read: Read::Summary(|s| s.prefetches.used.into()),
+    },
+    Column {
+        name: "prefetches_evicted_unused",
+        doc: "Prefetches that arrived and whose block was evicted before any job used it.",
+        read: Read::Summary(|s| s.prefetches.evicted_unused.into()),
+    },
+    Column {
+        name: "prefetches_unused_at_end",
+        doc: "Prefetches that arrived and whose block no job had used when the frame ended.",
+        read: Read::Summary(|s| s.prefetches.unused_at_end.into()),
+    },
+    Column {
+        name: "prefetches_never_started",
+        doc: "Prefetches dropped before they moved a byte.",
+        read: Read::Summary(|s| s.prefetches.never_started.into()),
+    },
+    Column {
+        name: "prefetches_dropped",
+        doc: "Prefetches dropped after moving some bytes.",
+        read: Read::Summary(|s| s.prefetches.dropped.into()),
     },
     Column {
         name: "job_transfer_s",

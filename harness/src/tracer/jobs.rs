@@ -135,13 +135,14 @@ where
     F: Fn(&mut TaskOutput, usize, &T) + Sync,
 {
     let blocks = ctx.blocks.blocks.len();
-    let tasks = inputs.len().div_ceil(RAYS_PER_TASK);
-    let parts: Vec<TaskOutput> = (0..tasks)
+    let parts: Vec<TaskOutput> = inputs
+        .runs(RAYS_PER_TASK)
         .into_par_iter()
-        .map(|task| {
+        .enumerate()
+        .map(|(task, run)| {
             let mut part = TaskOutput::new(blocks);
             let start = task * RAYS_PER_TASK;
-            for (i, item) in inputs.iter_from(start).take(RAYS_PER_TASK).enumerate() {
+            for (i, item) in run.into_iter().flatten().enumerate() {
                 step(&mut part, start + i, item);
             }
             part
@@ -181,9 +182,9 @@ fn kernel_rays<T: Sync>(
 ) -> Vec<KernelRay> {
     let mut rays = vec![KernelRay::new(Vec3A::ZERO, Vec3A::ZERO, 0.0); inputs.len()];
     rays.par_chunks_mut(RAYS_PER_TASK)
-        .enumerate()
-        .for_each(|(task, out)| {
-            for (slot, item) in out.iter_mut().zip(inputs.iter_from(task * RAYS_PER_TASK)) {
+        .zip(inputs.runs(RAYS_PER_TASK))
+        .for_each(|(out, run)| {
+            for (slot, item) in out.iter_mut().zip(run.into_iter().flatten()) {
                 *slot = ray(item);
             }
         });

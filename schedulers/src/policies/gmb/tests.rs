@@ -1,0 +1,269 @@
+//! gmb's own tests: the pruned search against the plain one, and NextJob and FindPath on a
+//! small graph worked out by hand.
+
+use super::*;
+use crate::synthetic::{Fixture, mix};
+use crate::{DeviceState, TimingModel};
+
+/// When the block is on the memory by the residency and the loads planned so far,
+/// worked out afresh (the arrival table must agree).
+fn plain_block_there(planner: &Planner, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+    let (residency, now) = (planner.view.residency, planner.view.now);
+    if residency.holds(memory, block) {
+        return Some(now);
+    }
+    let planned = planner.loads.get(&(memory, block)).map(|&(t, _)| t);
+    match (residency.arriving(memory, block), planned) {
+        (Some(a), Some(p)) => Some(a.max(now).min(p)),
+        (Some(a), None) => Some(a.max(now)),
+        (None, p) => p,
+    }
+}
+
+/// A datum's way and arrival by the plain search: Dijkstra from every memory the datum is
+/// on (or will be) over the timelines, with no shortcut, bound or limit.
+fn plain_path(
+    planner: &Planner,
+    sources: &[(MemoryId, SimTime)],
+    target: MemoryId,
+    bytes: u64,
+    block: Option<BlockId>,
+) -> (Vec<ChannelId>, SimTime) {
+    let dcg = planner.view.dcg;
+    dcg.earliest_path(sources, target, |c, t| {
+        let landed = planner.hop(c, t, bytes);
+        block
+            .and_then(|b| plain_block_there(planner, dcg.channel(c).to, b))
+            .map_or(landed, |there| landed.max(there))
+    })
+    .expect("memories are connected")
+}
+
+/// NextJob by the plain search: every candidate's data arrival, the best by [`better`];
+/// returns its index, arrival and block path.
+fn plain_next_job(
+    planner: &Planner,
+    device: DeviceId,
+    candidates: &[Candidate],
+) -> (usize, SimTime, Vec<ChannelId>) {
+    let target = planner.view.dcg.device(device).memory;
+    let (index, ready, _, path) = candidates
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            let sources: Vec<(MemoryId, SimTime)> = planner
+                .view
+                .dcg
+                .memories
+                .iter()
+                .filter_map(|m| plain_block_there(planner, m.id, c.block).map(|t| (m.id, t)))
+                .collect();
+            let bytes = planner.view.residency.block_bytes(c.block);
+            let (path, block_at) = plain_path(planner, &sources, target, bytes, Some(c.block));
+            let mut ready = c.ready.max(block_at);
+            for &(memory, bytes, from) in &c.rays_from {
+                ready = ready.max(plain_path(planner, &[(memory, from)], target, bytes, None).1);
+            }
+            (i, ready, planner.exec(device, c), path)
+        })
+        .reduce(|a, b| {
+            if better((b.1, b.2, b.0), (a.1, a.2, a.0)) {
+                b
+            } else {
+                a
+            }
+        })
+        .expect("candidates");
+    (index, ready, path)
+}
+
+#[test]
+fn the_pruned_search_decides_as_the_plain_one() {
+    for (devices, jobs) in [(2, 40), (6, 100), (16, 300)] {
+        let mut fixture = Fixture::new(devices, jobs);
+        // Media busy for different times, so that the timelines differ.
+        let now = fixture.now;
+        for (i, t) in fixture.media_busy_until.iter_mut().enumerate() {
+            *t = now.after(1e-3 * (mix(i as u64) % 7) as f64);
+        }
+        // Loads in flight, so that some memories await blocks.
+        let memories: Vec<MemoryId> = fixture
+            .dcg
+            .memories
+            .iter()
+            .filter(|m| m.kind != crate::dcg::MemoryKind::Disk)
+            .map(|m| m.id)
+            .collect();
+        for k in 0..24u64 {
+            let memory = memories[(mix(k) % memories.len() as u64) as usize];
+            let block = BlockId((mix(k + 100) % u64::from(crate::synthetic::BLOCKS)) as u32);
+            if !fixture.residency.holds(memory, block)
+                && fixture.residency.arriving(memory, block).is_none()
+                && fixture.residency.free(memory) >= fixture.residency.block_bytes(block)
+            {
+                let arrival = now.after(1e-4 * (1 + mix(k + 200) % 50) as f64);
+                fixture.residency.reserve(memory, block, arrival).unwrap();
+            }
+        }
+        let view = fixture.view();
+        // Two calls on one view, the second with the first's tables: what the first
+        // planned must not leak into the second.
+        let mut tables = Tables::default();
+        for call in 0..2 {
+            let mut candidates = waiting(&view);
+            let mut planner = Planner::new(
+                &view,
+                &candidates,
+                std::mem::take(&mut tables),
+                &Settings::default(),
+            );
+            let mut decisions = 0;
+            while let Some(device) = planner.next_device() {
+                if candidates.is_empty() {
+                    break;
+                }
+                let choice = planner.next_job(device, &candidates).expect("candidates");
+                let plain = plain_next_job(&planner, device, &candidates);
+                assert_eq!(
+                    (choice.index, choice.fetch.ready, choice.fetch.block.clone()),
+                    plain,
+                    "call {call}, decision {decisions}"
+                );
+                let chosen = candidates.remove(choice.index);
+                planner.place(device, &chosen, choice.fetch);
+                decisions += 1;
+            }
+            assert!(
+                decisions >= devices,
+                "{decisions} decisions on {devices} devices"
+            );
+            tables = planner.into_plans().1;
+        }
+    }
+}
+
+/// A node of a CPU and a GPU whose copies overlap its kernels, with one job per block:
+/// job 0 on block 0 (on main memory) with few rays, job 1 on block 1 (on disk only) with
+/// many, both with their rays already on the GPU's memory.
+fn two_jobs() -> (
+    crate::dcg::Dcg,
+    crate::Residency,
+    Vec<PendingJob>,
+    TimingModel,
+) {
+    use crate::platform::{Overrides, Platform, SceneSize};
+    let platform = Platform::parse(
+        "two-jobs.toml",
+        "description = \"hand-worked\"\n[[node]]\nname = \"n\"\n\
+         main_memory = { blocks = 4.0 }\ndisk = { bandwidth_mb_s = 100.0, latency_ms = 1.0 }\n\
+         [[node.cpu]]\nname = \"cpu\"\nmodel = \"i7-4770k\"\n\
+         [[node.gpu]]\nname = \"gpu\"\nmodel = \"gtx-titan\"\n\
+         memory = { blocks = 2.0 }\noverlap_copies = true\n",
+    )
+    .unwrap();
+    let bytes = 1_000_000;
+    let size = SceneSize {
+        total_bytes: 2 * bytes,
+        largest_block: bytes,
+    };
+    let instance = platform
+        .instantiate(None, size, &Overrides::default())
+        .unwrap();
+    let dcg = instance.dcg;
+    let main = dcg
+        .memories
+        .iter()
+        .find(|m| m.kind == crate::dcg::MemoryKind::Main)
+        .unwrap()
+        .id;
+    let gpu_memory = dcg.devices[1].memory;
+    let mut residency = crate::Residency::new(&dcg, vec![bytes; 2]);
+    residency.reserve(main, BlockId(0), SimTime::ZERO).unwrap();
+    residency.land(main, BlockId(0));
+    let job = |id: u64, block: u32, rays: u64| PendingJob {
+        id: JobId(id),
+        kind: JobKind::RayIntersect,
+        block: BlockId(block),
+        rays,
+        chunks: vec![RayChunk {
+            id: crate::ChunkId(id),
+            memory: gpu_memory,
+            rays,
+            bytes: rays * 64,
+        }],
+        created: SimTime(id),
+    };
+    let timing = TimingModel::new(&instance.costs, 2);
+    (
+        dcg,
+        residency,
+        vec![job(0, 0, 10), job(1, 1, 100_000)],
+        timing,
+    )
+}
+
+#[test]
+fn next_job_takes_the_job_whose_data_arrive_first_and_find_path_its_way() {
+    let (dcg, residency, pending, timing) = two_jobs();
+    let now = SimTime::from_secs(1.0);
+    let devices = vec![
+        DeviceState {
+            busy_until: now,
+            planned: vec![JobId(99)],
+            ..DeviceState::default()
+        },
+        DeviceState {
+            busy_until: now,
+            ..DeviceState::default()
+        },
+    ];
+    let channel = |from: crate::dcg::MemoryKind| {
+        dcg.channels
+            .iter()
+            .find(|c| dcg.memory(c.from).kind == from && c.to == dcg.devices[1].memory)
+            .map(|c| c.id)
+    };
+    let disk_to_main = dcg
+        .channels
+        .iter()
+        .find(|c| dcg.memory(c.from).kind == crate::dcg::MemoryKind::Disk)
+        .unwrap();
+    let main_to_gpu = dcg.channel(channel(crate::dcg::MemoryKind::Main).unwrap());
+    let bytes = residency.block_bytes(BlockId(0));
+    // Worked out by hand: block 0 crosses main -> GPU from now; block 1 crosses disk ->
+    // main, then main -> GPU. Each hop takes latency + bytes / bandwidth.
+    let b0 = now.after(main_to_gpu.transfer_time(bytes));
+    let b1 = now
+        .after(disk_to_main.transfer_time(bytes))
+        .after(main_to_gpu.transfer_time(bytes));
+    assert!(b0 < b1);
+    for (busy, expected, path) in [
+        // Free media: the few rays on a resident block win on arrival alone.
+        (now, (0, b0), vec![main_to_gpu.id]),
+        // The link to the GPU busy past block 1's read: both arrive together, and the
+        // tie goes to the larger TExec / TSetup, the job of many rays.
+        (
+            now.after(1.0),
+            (1, now.after(1.0).after(main_to_gpu.transfer_time(bytes))),
+            vec![disk_to_main.id, main_to_gpu.id],
+        ),
+    ] {
+        let mut media = vec![now; dcg.media as usize];
+        media[main_to_gpu.medium.0 as usize] = busy;
+        let view = SchedulerView {
+            now,
+            dcg: &dcg,
+            timing: &timing,
+            residency: &residency,
+            devices: &devices,
+            media_busy_until: &media,
+            pending: &pending,
+            planned_jobs: &[],
+        };
+        let candidates = waiting(&view);
+        let planner = Planner::new(&view, &candidates, Tables::default(), &Settings::default());
+        let choice = planner.next_job(DeviceId(1), &candidates).unwrap();
+        assert_eq!((choice.index, choice.fetch.ready), expected);
+        assert_eq!(choice.fetch.block, path);
+    }
+}
