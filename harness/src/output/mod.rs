@@ -20,7 +20,9 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), HarnessError> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let name = path.file_name().map_or("output".into(), |n| n.to_string_lossy());
+    let name = path
+        .file_name()
+        .map_or("output".into(), |n| n.to_string_lossy());
     let mut temporary = temporary_in(dir, &format!(".{name}.")).map_err(fail)?;
     temporary.write_all(bytes).map_err(fail)?;
     temporary.as_file().sync_all().map_err(fail)?;
