@@ -280,3 +280,70 @@ impl Scheduler for GmbPredict {
         ]
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(id: u64, kind: JobKind, block: u32, rays: u64) -> PendingJob {
+        PendingJob {
+            id: JobId(id),
+            kind,
+            block: BlockId(block),
+            rays,
+            chunks: Vec::new(),
+            created: SimTime::ZERO,
+        }
+    }
+
+    #[test]
+    fn predicted_queues_are_the_blocks_outflow_per_ray_times_the_jobs_rays() {
+        use JobKind::{RayIntersect as Ray, ShadowRayIntersect as Shadow};
+        let mut policy = GmbPredict::default();
+        let out = |kind, block, rays| (kind, BlockId(block), rays);
+        // Block 3's RayIntersect jobs: 400 rays in, 300 out to block 5, 80 shadow rays to
+        // block 7, one ray to block 9.
+        policy.job_finished(
+            &job(0, Ray, 3, 100),
+            DeviceId(0),
+            &[out(Ray, 5, 50), out(Shadow, 7, 20)],
+        );
+        policy.job_finished(
+            &job(1, Ray, 3, 300),
+            DeviceId(0),
+            &[out(Ray, 5, 250), out(Shadow, 7, 60), out(Ray, 9, 1)],
+        );
+        // A shadow job's outflow is not a RayIntersect's: it is not learned.
+        policy.job_finished(&job(2, Shadow, 4, 100), DeviceId(0), &[out(Ray, 5, 99)]);
+        let queue = |kind, block| (kind, BlockId(block));
+        assert_eq!(
+            policy.predict(BlockId(3), 200),
+            vec![
+                (queue(Ray, 5), 150),
+                (queue(Shadow, 7), 40),
+                (queue(Ray, 9), 1)
+            ],
+            "200 rays times each queue's share, largest first, half a ray rounded up"
+        );
+        assert_eq!(
+            policy.predict(BlockId(3), 100),
+            vec![(queue(Ray, 5), 75), (queue(Shadow, 7), 20)],
+            "a quarter of a ray rounds to none and is no queue"
+        );
+        assert!(policy.predict(BlockId(4), 100).is_empty());
+        // The largest PREDICTED_PER_JOB queues only.
+        let many: Vec<_> = (10..30).map(|b| out(Ray, b, u64::from(b))).collect();
+        policy.job_finished(&job(3, Ray, 8, 100), DeviceId(0), &many);
+        let predicted = policy.predict(BlockId(8), 100);
+        assert_eq!(predicted.len(), PREDICTED_PER_JOB);
+        assert_eq!(predicted[0], (queue(Ray, 29), 29));
+        assert_eq!(predicted[PREDICTED_PER_JOB - 1], (queue(Ray, 22), 22));
+        assert_eq!(policy.actual((JobId(1), Ray, BlockId(9))), Some(1));
+        assert_eq!(policy.actual((JobId(1), Ray, BlockId(11))), Some(0));
+        assert_eq!(
+            policy.actual((JobId(7), Ray, BlockId(5))),
+            None,
+            "not finished"
+        );
+    }
+}
