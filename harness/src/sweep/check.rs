@@ -62,6 +62,18 @@ pub fn check(experiment: &Experiment, source: &str) -> Result<(), HarnessError> 
         check_filters(plot, &runs).map_err(|message| field("where", message))?;
     }
     for (i, claim) in experiment.report.claims.iter().enumerate() {
+        // A figure is a column only of the grids whose policies report it.
+        let missing = claim.columns.iter().find(|c| {
+            claim.table == "runs" && c.starts_with(record::FIGURE) && !run_columns.contains(c)
+        });
+        if let Some(column) = missing {
+            return Err(bad(
+                source,
+                format!(
+                    "field `report.claim[{i}].columns`: no policy of the grid reports `{column}`"
+                ),
+            ));
+        }
         if claim.table != "runs" && !experiment.tables.contains(&claim.table) {
             return Err(bad(
                 source,
@@ -203,6 +215,19 @@ y_label = "y"
         let experiment = Experiment::parse("claims.toml", &text).unwrap();
         let error = check(&experiment, "claims.toml").unwrap_err().to_string();
         assert!(error.contains("report.claim[0].table"), "{error}");
+        let figure = "[[report.claim]]\nkind = \"mean\"\ncolumns = [\"figure.predicted_jobs\"]\n";
+        let grid_of = |policy: &str| {
+            let text = format!("{}{figure}", plotting("frame_time_s"));
+            Experiment::parse("claims.toml", &text.replace("gmb-predict", policy)).unwrap()
+        };
+        assert!(check(&grid_of("gmb-predict"), "claims.toml").is_ok());
+        let error = check(&grid_of("gmb"), "claims.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("no policy of the grid reports `figure.predicted_jobs`"),
+            "{error}"
+        );
         let written = text.replace("[render]", "tables = [\"jobs\"]\n[render]");
         let experiment = Experiment::parse("claims.toml", &written).unwrap();
         assert!(check(&experiment, "claims.toml").is_ok());
