@@ -22,3 +22,9 @@ pub mod sweep;
 pub mod tracer;
 
 pub use error::HarnessError;
+
+/// Jobs allocate and free many small buffers (ray queue segments, per-task outputs) across
+/// threads; mimalloc does that faster than the system allocator. Set here, in the library,
+/// so that the command line, the benches and the tests all run on it.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;

@@ -11,6 +11,10 @@ use crate::{IntersectKernel, KernelError, KernelHit, KernelRay, NO_HIT};
 /// Rays per rayon task: large enough that scheduling costs vanish beside traversal.
 const RAYS_PER_TASK: usize = 256;
 
+/// Batches of at most this many rays are traced on the calling thread: a caller that hands
+/// the kernel small batches from its own parallel tasks has spread the work already.
+const SERIAL_BATCH: usize = 4 * RAYS_PER_TASK;
+
 /// Traverses block BVHs on the CPU, in parallel over the rays of a batch on the current rayon pool.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct CpuKernel;
@@ -18,6 +22,10 @@ pub struct CpuKernel;
 impl IntersectKernel for CpuKernel {
     fn name(&self) -> &str {
         "cpu"
+    }
+
+    fn small_batches(&self) -> bool {
+        true
     }
 
     fn closest_hit(
@@ -48,6 +56,12 @@ fn for_each_ray(
     trace: impl Fn(&KernelRay) -> KernelHit + Sync,
 ) {
     assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
+    if rays.len() <= SERIAL_BATCH {
+        rays.iter()
+            .zip(hits.iter_mut())
+            .for_each(|(ray, hit)| *hit = trace(ray));
+        return;
+    }
     rays.par_iter()
         .zip(hits.par_iter_mut())
         .with_min_len(RAYS_PER_TASK)

@@ -39,6 +39,14 @@ pub trait IntersectKernel: Send + Sync {
     /// Returns the kernel's name (`cpu`, `wgpu`), the label its timings are keyed by.
     fn name(&self) -> &str;
 
+    /// Returns true when the kernel answers small batches as efficiently as large ones (it
+    /// traces on the caller's CPU threads), so that a caller may split its rays into batches
+    /// of its own tasks. False for a kernel that wants whole batches (a GPU's). The answers
+    /// never depend on how rays are batched.
+    fn small_batches(&self) -> bool {
+        false
+    }
+
     /// Finds each ray's closest hit in `block`: `triangle` is the block-local index of the
     /// triangle hit (or [`NO_HIT`]) and `t` its distance.
     fn closest_hit(

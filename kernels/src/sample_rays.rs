@@ -97,9 +97,9 @@ pub fn block_local(blocks: &BlockSet, rays: &[KernelRay]) -> Vec<Vec<KernelRay>>
         let (origin, direction) = (Vec3A::from(ray.origin), Vec3A::from(ray.direction));
         blocks
             .top_level
-            .blocks_along_into(origin, direction, ray.tmax, &mut places);
+            .blocks_along_into(origin, direction, ray.tmax, 1, &mut places);
         if let Some(first) = places.first() {
-            groups[first.block.index()].push(*ray);
+            groups[first.block().index()].push(*ray);
         }
     }
     groups

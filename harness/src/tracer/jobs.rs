@@ -3,8 +3,13 @@
 //! routes to other queues, the radiance it adds to the framebuffer, and its counters. Jobs
 //! do not depend on where or when they run, which is what lets any schedule give the same image.
 
+use std::cell::Cell;
+use std::convert::Infallible;
+use std::sync::Mutex;
+use std::time::Instant;
+
 use engine::RayQueue;
-use glam::{Vec3, Vec3A};
+use glam::Vec3;
 use kernels::{IntersectKernel, KernelError, KernelHit, KernelRay, WorkCounters};
 use rayon::prelude::*;
 use scenes::blocks::BlockPlace;
@@ -14,7 +19,7 @@ use super::film::Deposit;
 use super::shading::ShadingContext;
 use super::stats::RayStats;
 use super::work_items::{
-    BlockList, ClosestHit, PathRay, RayWorkItem, ShadowRay, ShadowWorkItem, SurfaceHit,
+    BlockList, ClosestHit, LISTED, PathRay, RayWorkItem, ShadowRay, ShadowWorkItem, SurfaceHit,
 };
 
 /// What every job reads.
@@ -46,7 +51,7 @@ struct TaskOutput {
 
 /// Rays handled by one parallel task. Fixed, so that outputs are merged in the same order on
 /// any number of threads.
-const RAYS_PER_TASK: usize = 2048;
+const RAYS_PER_TASK: usize = 1024;
 
 impl TaskOutput {
     fn new(blocks: usize) -> Self {
@@ -80,6 +85,7 @@ impl TaskOutput {
             ray.origin,
             ray.direction,
             f32::INFINITY,
+            LISTED,
             &mut self.scratch,
         );
         match BlockList::new(&self.scratch) {
@@ -98,6 +104,7 @@ impl TaskOutput {
             ray.origin,
             ray.direction,
             ray.tmax,
+            LISTED,
             &mut self.scratch,
         );
         match BlockList::new(&self.scratch) {
@@ -127,27 +134,25 @@ impl TaskOutput {
     }
 }
 
-/// Runs `step` over the items of `inputs` in fixed-size tasks in parallel, then groups the
-/// tasks' rays by block in input order, so the result does not depend on the thread count.
-/// `step` gets the item's index in the queue.
-fn par_steps<'a, T: Sync, F>(ctx: &JobContext<'a>, inputs: &RayQueue<T>, step: F) -> JobOutput<'a>
-where
-    F: Fn(&mut TaskOutput, usize, &T) + Sync,
-{
+/// Runs `task` on the items of `inputs` in fixed-size runs in parallel (each with the index
+/// of its run's first item and an output of its own), then groups the tasks' rays by block
+/// in input order, so the result does not depend on the thread count.
+fn par_tasks<'a, T: Sync, E: Send>(
+    ctx: &JobContext<'a>,
+    inputs: &RayQueue<T>,
+    task: impl Fn(&mut TaskOutput, usize, &[&[T]]) -> Result<(), E> + Sync,
+) -> Result<JobOutput<'a>, E> {
     let blocks = ctx.blocks.blocks.len();
     let parts: Vec<TaskOutput> = inputs
         .runs(RAYS_PER_TASK)
         .into_par_iter()
         .enumerate()
-        .map(|(task, run)| {
+        .map(|(k, run)| {
             let mut part = TaskOutput::new(blocks);
-            let start = task * RAYS_PER_TASK;
-            for (i, item) in run.into_iter().flatten().enumerate() {
-                step(&mut part, start + i, item);
-            }
-            part
+            task(&mut part, k * RAYS_PER_TASK, &run)?;
+            Ok(part)
         })
-        .collect();
+        .collect::<Result<_, E>>()?;
     let mut output = JobOutput {
         rays: (0..blocks).map(|_| RayQueue::new()).collect(),
         shadows: (0..blocks).map(|_| RayQueue::new()).collect(),
@@ -163,32 +168,130 @@ where
             into.append(queue);
         }
     }
-    output
+    Ok(output)
 }
 
-/// Records the kernel work of a job and the time it took.
-fn with_work<'a>(mut output: JobOutput<'a>, hits: &[KernelHit], kernel_s: f64) -> JobOutput<'a> {
-    output.kernel_s = kernel_s;
-    let work = WorkCounters::of(hits);
-    output.stats.ray_block_intersections += work.rays;
-    output.stats.work.add(&work);
-    output
-}
-
-/// Returns the kernel rays of a job's items, in order, built in parallel.
-fn kernel_rays<T: Sync>(
+/// Runs `step` on every item of `inputs` in parallel tasks, as [`par_tasks`]; `step` gets the
+/// item's index in the queue.
+fn par_steps<'a, T: Sync>(
+    ctx: &JobContext<'a>,
     inputs: &RayQueue<T>,
-    ray: impl Fn(&T) -> KernelRay + Sync,
-) -> Vec<KernelRay> {
-    let mut rays = vec![KernelRay::new(Vec3A::ZERO, Vec3A::ZERO, 0.0); inputs.len()];
-    rays.par_chunks_mut(RAYS_PER_TASK)
-        .zip(inputs.runs(RAYS_PER_TASK))
-        .for_each(|(out, run)| {
-            for (slot, item) in out.iter_mut().zip(run.into_iter().flatten()) {
-                *slot = ray(item);
+    step: impl Fn(&mut TaskOutput, usize, &T) + Sync,
+) -> JobOutput<'a> {
+    let steps = par_tasks(ctx, inputs, |part, first, run| {
+        for (i, item) in run.iter().copied().flatten().enumerate() {
+            step(part, first + i, item);
+        }
+        Ok::<(), Infallible>(())
+    });
+    match steps {
+        Ok(output) => output,
+    }
+}
+
+/// How a job's items meet the kernel: each item's kernel ray, and the kernel's query (closest
+/// or any hit in the job's block) on a batch of them.
+struct Tracing<R, Q> {
+    ray: R,
+    query: Q,
+}
+
+thread_local! {
+    /// Kernel rays and hits kept from batch to batch on this thread, so that a batch reuses
+    /// their memory instead of faulting in fresh pages.
+    static KERNEL_BUFFERS: Cell<(Vec<KernelRay>, Vec<KernelHit>)> =
+        const { Cell::new((Vec::new(), Vec::new())) };
+}
+
+impl<R, Q> Tracing<R, Q> {
+    /// Answers the items of `run` (a run of slices) with the kernel, counts the kernel's work
+    /// into `stats`, hands every hit (in item order) to `f`, and returns the seconds the query
+    /// took. The rays and hits live in this thread's reused buffers, taken out rather than
+    /// borrowed: a batch nested on this thread (a rayon worker stealing one) finds them empty
+    /// and allocates its own.
+    fn answer<T>(
+        &self,
+        run: &[&[T]],
+        stats: &mut RayStats,
+        f: impl FnOnce(&[KernelHit]),
+    ) -> Result<f64, KernelError>
+    where
+        R: Fn(&T) -> KernelRay,
+        Q: Fn(&[KernelRay], &mut [KernelHit]) -> Result<(), KernelError>,
+    {
+        let (mut rays, mut hits) = KERNEL_BUFFERS.take();
+        rays.clear();
+        for items in run {
+            rays.extend(items.iter().map(&self.ray));
+        }
+        hits.clear();
+        hits.resize(rays.len(), KernelHit::MISS);
+        let start = Instant::now();
+        let answered = (self.query)(&rays, &mut hits);
+        let seconds = start.elapsed().as_secs_f64();
+        if answered.is_ok() {
+            let work = WorkCounters::of(&hits);
+            stats.ray_block_intersections += work.rays;
+            stats.work.add(&work);
+            f(&hits);
+        }
+        KERNEL_BUFFERS.set((rays, hits));
+        answered.map(|()| seconds)
+    }
+}
+
+/// Traces a job's items with the kernel and runs `step` on each with its hit, in parallel
+/// tasks as [`par_tasks`], with the kernel's work and wall time in the output.
+///
+/// A kernel that takes small batches well (the CPU's) is called by each task on its own
+/// items, so that a ray is traced and moved on while it is in cache, in one parallel pass;
+/// its wall time is then the job's, scaled by the share of the tasks' time spent in it. Any
+/// other kernel (a GPU's) answers the whole job in one batch before the steps. Answers do
+/// not depend on how rays are batched, so the output is the same either way.
+fn traced_steps<'a, T: Sync, R, Q>(
+    ctx: &JobContext<'a>,
+    inputs: &RayQueue<T>,
+    tracing: Tracing<R, Q>,
+    step: impl Fn(&mut TaskOutput, &KernelHit, &T) + Sync,
+) -> Result<JobOutput<'a>, KernelError>
+where
+    R: Fn(&T) -> KernelRay + Sync,
+    Q: Fn(&[KernelRay], &mut [KernelHit]) -> Result<(), KernelError> + Sync,
+{
+    if !ctx.kernel.small_batches() {
+        let whole: Vec<&[T]> = inputs.segments().iter().map(Vec::as_slice).collect();
+        let mut stats = RayStats::default();
+        let mut steps = None;
+        let kernel_s = tracing.answer(&whole, &mut stats, |hits| {
+            steps = Some(par_steps(ctx, inputs, |part, i, item| {
+                step(part, &hits[i], item)
+            }));
+        })?;
+        let mut output = steps.expect("the steps ran after the kernel answered");
+        output.stats.add(&stats);
+        output.kernel_s = kernel_s;
+        return Ok(output);
+    }
+    let start = Instant::now();
+    // Kernel seconds and task seconds, summed over the tasks.
+    let seconds = Mutex::new((0.0, 0.0));
+    let mut output = par_tasks(ctx, inputs, |part, _, run| {
+        let task_start = Instant::now();
+        let mut stats = RayStats::default();
+        let kernel_s = tracing.answer(run, &mut stats, |hits| {
+            for (item, hit) in run.iter().copied().flatten().zip(hits) {
+                step(part, hit, item);
             }
-        });
-    rays
+        })?;
+        part.stats.add(&stats);
+        let mut sums = seconds.lock().expect("no task panicked");
+        sums.0 += kernel_s;
+        sums.1 += task_start.elapsed().as_secs_f64();
+        Ok(())
+    })?;
+    let (kernel_s, tasks_s): (f64, f64) = seconds.into_inner().expect("no task panicked");
+    output.kernel_s = start.elapsed().as_secs_f64() * kernel_s / tasks_s.max(f64::MIN_POSITIVE);
+    Ok(output)
 }
 
 /// Creates the camera rays of one sample pass over every pixel.
@@ -211,16 +314,16 @@ pub fn ray_intersect<'a>(
     chunks: &RayQueue<RayWorkItem>,
 ) -> Result<JobOutput<'a>, KernelError> {
     let block = scene_block.id;
-    let rays = kernel_rays(chunks, |item: &RayWorkItem| {
-        let (origin, direction) = item.line();
-        KernelRay::new(origin, direction, item.hit.t)
-    });
-    let mut hits = vec![KernelHit::MISS; rays.len()];
-    let kernel_start = std::time::Instant::now();
-    ctx.kernel.closest_hit(scene_block, &rays, &mut hits)?;
-    let kernel_s = kernel_start.elapsed().as_secs_f64();
-    let output = par_steps(ctx, chunks, |output, i, item| {
-        let kernel_hit = &hits[i];
+    let tracing = Tracing {
+        ray: |item: &RayWorkItem| {
+            let (origin, direction) = item.line();
+            KernelRay::new(origin, direction, item.hit.t)
+        },
+        query: |rays: &[KernelRay], hits: &mut [KernelHit]| {
+            ctx.kernel.closest_hit(scene_block, rays, hits)
+        },
+    };
+    traced_steps(ctx, chunks, tracing, |output, kernel_hit, item| {
         debug_assert_eq!(item.blocks.block(), block, "ray queued at the wrong block");
         let mut hit = item.hit;
         if kernel_hit.is_hit() && (!hit.is_hit() || kernel_hit.t < hit.t) {
@@ -243,8 +346,7 @@ pub fn ray_intersect<'a>(
             let surface = hit.surface(ctx.blocks);
             output.finish_ray(ctx, &item.ray(), surface.as_ref());
         }
-    });
-    Ok(with_work(output, &hits, kernel_s))
+    })
 }
 
 /// ShadowRayIntersect(block, rays): an occluded shadow ray dies; an unoccluded one moves on
@@ -255,16 +357,17 @@ pub fn shadow_ray_intersect<'a>(
     scene_block: &SceneBlock,
     chunks: &RayQueue<ShadowWorkItem>,
 ) -> Result<JobOutput<'a>, KernelError> {
-    let rays = kernel_rays(chunks, |item: &ShadowWorkItem| {
-        let ray = item.ray();
-        KernelRay::new(ray.origin, ray.direction, ray.tmax)
-    });
-    let mut hits = vec![KernelHit::MISS; rays.len()];
-    let kernel_start = std::time::Instant::now();
-    ctx.kernel.any_hit(scene_block, &rays, &mut hits)?;
-    let kernel_s = kernel_start.elapsed().as_secs_f64();
-    let output = par_steps(ctx, chunks, |output, i, item| {
-        if hits[i].is_hit() {
+    let tracing = Tracing {
+        ray: |item: &ShadowWorkItem| {
+            let ray = item.ray();
+            KernelRay::new(ray.origin, ray.direction, ray.tmax)
+        },
+        query: |rays: &[KernelRay], hits: &mut [KernelHit]| {
+            ctx.kernel.any_hit(scene_block, rays, hits)
+        },
+    };
+    traced_steps(ctx, chunks, tracing, |output, hit, item| {
+        if hit.is_hit() {
             output.stats.shadow_finished += 1;
             return;
         }
@@ -283,6 +386,5 @@ pub fn shadow_ray_intersect<'a>(
             output.stats.shadow_finished += 1;
             output.deposit(shadow.pixel, shadow.contribution);
         }
-    });
-    Ok(with_work(output, &hits, kernel_s))
+    })
 }

@@ -59,6 +59,10 @@ pub struct SurfaceHit {
 /// gets the rest of its list from the top level again once these are used up.
 const AHEAD: usize = 14;
 
+/// The places of a ray's list that [`BlockList::new`] reads, which the top level must give
+/// in order: the first block and those kept inline after it.
+pub const LISTED: usize = AHEAD + 1;
+
 /// A ray's blocks in the order it meets them (computed from the replicated top level when the
 /// ray is created), and its place among them: the block it waits for. The list is kept inline
 /// (block ids only, up to [`AHEAD`] after the current one), so that a work item is plain
@@ -77,18 +81,19 @@ pub struct BlockList {
 }
 
 impl BlockList {
-    /// Returns the list placed at its first block, or `None` when it is empty.
+    /// Returns the list placed at its first block, or `None` when it is empty. `places` is the
+    /// ray's list, in order up to its first [`LISTED`] places at least.
     pub fn new(places: &[BlockPlace]) -> Option<Self> {
         let (first, rest) = places.split_first()?;
         let mut list = Self {
-            block: first.block,
+            block: first.block(),
             ahead: [0; AHEAD],
             position: 0,
             len: 0,
             truncated: false,
         };
         for place in rest {
-            match u16::try_from(place.block.0) {
+            match u16::try_from(place.block().0) {
                 Ok(id) if usize::from(list.len) < AHEAD => {
                     list.ahead[usize::from(list.len)] = id;
                     list.len += 1;
@@ -123,7 +128,7 @@ impl BlockList {
             self.block = BlockId(u32::from(self.ahead[usize::from(self.position)]));
             self.position += 1;
         } else if self.truncated {
-            top.blocks_after_into(origin, direction, tmax, self.block, scratch);
+            top.blocks_after_into(origin, direction, tmax, self.block, LISTED, scratch);
             match Self::new(scratch) {
                 Some(rest) => *self = rest,
                 None => return false,
@@ -299,11 +304,7 @@ mod tests {
             sample: 3,
             depth: 2,
         };
-        let blocks = BlockList::new(&[BlockPlace {
-            entry: 0.0,
-            block: BlockId(4),
-        }])
-        .unwrap();
+        let blocks = BlockList::new(&[BlockPlace::new(0.0, BlockId(4))]).unwrap();
         assert_eq!(RayWorkItem::new(ray, ClosestHit::NONE, blocks).ray(), ray);
         let shadow = ShadowRay {
             origin: ray.origin,

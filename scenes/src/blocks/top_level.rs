@@ -7,13 +7,32 @@ use obvhs::ray::safe_inverse;
 use super::BlockId;
 
 /// Where a ray stands in its ordered block list: the block it is queued for and the distance
-/// at which it enters it. Lists are ordered by entry distance, ties by block id.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct BlockPlace {
-    /// Distance along the ray at which it enters the block (0 when it starts inside).
-    pub entry: f32,
-    /// The block.
-    pub block: BlockId,
+/// at which it enters it. Lists are ordered by entry distance, ties by block id: a place is
+/// packed as that one integer key (the entry's bits above the block id), so that a list sorts
+/// as plain integers. Entries are not negative (a -0.0 is kept as 0.0, which it equals) nor
+/// NaN, so their bits order as they do.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct BlockPlace(u64);
+
+impl BlockPlace {
+    /// Returns the place of `block`, entered at distance `entry`.
+    #[inline]
+    pub fn new(entry: f32, block: BlockId) -> Self {
+        Self((u64::from((entry + 0.0).to_bits()) << 32) | u64::from(block.0))
+    }
+
+    /// Returns the distance along the ray at which it enters the block (0 when it starts
+    /// inside).
+    #[inline]
+    pub fn entry(self) -> f32 {
+        f32::from_bits((self.0 >> 32) as u32)
+    }
+
+    /// Returns the block.
+    #[inline]
+    pub fn block(self) -> BlockId {
+        BlockId(self.0 as u32)
+    }
 }
 
 /// The bounds of every block, and a small four-wide BVH over them that gives a ray its block
@@ -154,19 +173,52 @@ impl TopLevel {
     /// entry distance, ties by block id.
     pub fn blocks_along(&self, origin: Vec3A, direction: Vec3A, tmax: f32) -> Vec<BlockPlace> {
         let mut places = Vec::new();
-        self.blocks_along_into(origin, direction, tmax, &mut places);
+        self.blocks_along_into(origin, direction, tmax, usize::MAX, &mut places);
         places
     }
 
     /// Writes the ray's block list into `places` (cleared first), so that a caller can reuse
-    /// one buffer for many rays.
+    /// one buffer for many rays: every block the ray meets within `[0, tmax]`, its first
+    /// `first` places in order (by entry distance, ties by block id), the others after them in
+    /// no particular order. A ray meets many blocks (tens of 64, where their bounds overlap)
+    /// and most rays use few of them: ordering only those costs a selection, not a sort.
     pub fn blocks_along_into(
         &self,
         origin: Vec3A,
         direction: Vec3A,
         tmax: f32,
+        first: usize,
         places: &mut Vec<BlockPlace>,
     ) {
+        self.gather(origin, direction, tmax, places);
+        order_first(places, first);
+    }
+
+    /// Writes into `places` (cleared first) the blocks of the ray's list after `after`, which
+    /// must be on it: the rest of the list of [`TopLevel::blocks_along_into`], computed again,
+    /// its first `first` places in order.
+    pub fn blocks_after_into(
+        &self,
+        origin: Vec3A,
+        direction: Vec3A,
+        tmax: f32,
+        after: BlockId,
+        first: usize,
+        places: &mut Vec<BlockPlace>,
+    ) {
+        self.gather(origin, direction, tmax, places);
+        let at = places
+            .iter()
+            .find(|p| p.block() == after)
+            .copied()
+            .expect("the block is on the ray's list");
+        places.retain(|&p| p > at);
+        order_first(places, first);
+    }
+
+    /// Writes into `places` (cleared first) every block the ray meets within `[0, tmax]`,
+    /// with its entry distance, in no particular order.
+    fn gather(&self, origin: Vec3A, direction: Vec3A, tmax: f32, places: &mut Vec<BlockPlace>) {
         places.clear();
         if self.nodes.is_empty() {
             return;
@@ -179,13 +231,12 @@ impl TopLevel {
                 while hit != 0 {
                     let lane = hit.trailing_zeros() as usize;
                     hit &= hit - 1;
-                    places.push(BlockPlace {
-                        entry: near[lane],
-                        block: BlockId(node.children[lane] & !BLOCK),
-                    });
+                    places.push(BlockPlace::new(
+                        near[lane],
+                        BlockId(node.children[lane] & !BLOCK),
+                    ));
                 }
             }
-            sort_places(places);
             return;
         }
         let mut stack = [0u32; 64];
@@ -194,43 +245,18 @@ impl TopLevel {
             depth -= 1;
             let node = &self.nodes[stack[depth] as usize];
             let (mut hit, near) = node.meets(&ray);
-            if hit == 0 {
-                continue;
-            }
             while hit != 0 {
                 let lane = hit.trailing_zeros() as usize;
                 hit &= hit - 1;
                 let child = node.children[lane];
                 if child & BLOCK != 0 {
-                    places.push(BlockPlace {
-                        entry: near[lane],
-                        block: BlockId(child & !BLOCK),
-                    });
+                    places.push(BlockPlace::new(near[lane], BlockId(child & !BLOCK)));
                 } else {
                     stack[depth] = child;
                     depth += 1;
                 }
             }
         }
-        sort_places(places);
-    }
-
-    /// Writes into `places` (cleared first) the blocks of the ray's list after `after`, which
-    /// must be on it: the rest of the list of [`TopLevel::blocks_along_into`], computed again.
-    pub fn blocks_after_into(
-        &self,
-        origin: Vec3A,
-        direction: Vec3A,
-        tmax: f32,
-        after: BlockId,
-        places: &mut Vec<BlockPlace>,
-    ) {
-        self.blocks_along_into(origin, direction, tmax, places);
-        let at = places
-            .iter()
-            .position(|p| p.block == after)
-            .expect("the block is on the ray's list");
-        places.drain(..=at);
     }
 
     /// Returns the distance at which the ray enters `block`, as its block list has it
@@ -241,12 +267,14 @@ impl TopLevel {
     }
 }
 
-/// Sorts a block list by entry distance, ties by block id, as one integer key per place:
-/// entries are not negative (a -0.0 is taken as 0.0, which it equals) nor NaN, so their bits
-/// order as they do.
-fn sort_places(places: &mut [BlockPlace]) {
-    let key = |p: &BlockPlace| (u64::from((p.entry + 0.0).to_bits()) << 32) | u64::from(p.block.0);
-    places.sort_unstable_by_key(key);
+/// Puts the `first` smallest places of a list first, in order (all of them when the list is
+/// that short), and the rest after them in no particular order.
+fn order_first(places: &mut [BlockPlace], first: usize) {
+    if places.len() > first {
+        places.select_nth_unstable(first);
+    }
+    let first = first.min(places.len());
+    places[..first].sort_unstable();
 }
 
 /// Returns the safe inverse of a direction, as every top-level test takes it.
@@ -432,7 +460,7 @@ mod tests {
         let order: Vec<(u32, f32)> = top
             .blocks_along(o, d, f32::INFINITY)
             .iter()
-            .map(|p| (p.block.0, p.entry))
+            .map(|p| (p.block().0, p.entry()))
             .collect();
         assert_eq!(order, vec![(1, 2.0), (0, 4.0), (2, 4.0)]);
         assert!(top.blocks_along(o, d, 1.5).is_empty());
@@ -474,7 +502,7 @@ mod tests {
             let got: Vec<(f32, u32)> = top
                 .blocks_along(o, d, f32::INFINITY)
                 .iter()
-                .map(|p| (p.entry, p.block.0))
+                .map(|p| (p.entry(), p.block().0))
                 .collect();
             assert_eq!(got, expected, "ray {r}");
         }
@@ -495,33 +523,43 @@ mod tests {
             let d = Vec3A::new((f * 1.7).cos(), (f * 0.4).sin(), 0.3).normalize();
             let all = top.blocks_along(o, d, 9.0);
             for (k, place) in all.iter().enumerate() {
-                assert_eq!(top.entry(place.block, o, d), place.entry);
-                top.blocks_after_into(o, d, 9.0, place.block, &mut rest);
+                assert_eq!(top.entry(place.block(), o, d), place.entry());
+                top.blocks_after_into(o, d, 9.0, place.block(), usize::MAX, &mut rest);
                 assert_eq!(rest, all[k + 1..]);
+                // Ordered up to 3: the first three of the rest, then the others in any order.
+                top.blocks_after_into(o, d, 9.0, place.block(), 3, &mut rest);
+                let ordered = rest.len().min(3);
+                assert_eq!(rest[..ordered], all[k + 1..k + 1 + ordered]);
+                let mut others = rest[ordered..].to_vec();
+                others.sort_unstable();
+                assert_eq!(others, all[k + 1 + ordered..]);
             }
         }
     }
 
     #[test]
-    fn lists_of_any_length_are_sorted_by_entry_then_id() {
+    fn lists_of_any_length_are_ordered_by_entry_then_id_up_to_the_first_asked() {
         for n in 0..40u32 {
-            let mut places: Vec<BlockPlace> = (0..n)
-                .map(|i| BlockPlace {
-                    entry: ((i * 7919) % 13) as f32 * 0.5,
-                    block: BlockId((i * 31) % 97),
-                })
+            let mut pairs: Vec<(f32, u32)> = (0..n)
+                .map(|i| (((i * 7919) % 13) as f32 * 0.5, (i * 31) % 97))
                 .collect();
             if n > 2 {
-                places[1].entry = -0.0;
+                pairs[1].0 = -0.0;
             }
-            let mut expected = places.clone();
-            expected.sort_by(|a, b| {
-                (a.entry, a.block.0)
-                    .partial_cmp(&(b.entry, b.block.0))
-                    .unwrap()
-            });
-            sort_places(&mut places);
-            assert_eq!(places, expected, "{n} places");
+            let places: Vec<BlockPlace> =
+                pairs.iter().map(|&(e, b)| BlockPlace::new(e, BlockId(b))).collect();
+            pairs.sort_by(|a, b| a.partial_cmp(b).unwrap());
+            for first in [0, 1, 15, usize::MAX] {
+                let mut ordered = places.clone();
+                order_first(&mut ordered, first);
+                let head = first.min(ordered.len());
+                let got: Vec<(f32, u32)> =
+                    ordered.iter().map(|p| (p.entry(), p.block().0)).collect();
+                assert_eq!(got[..head], pairs[..head], "{n} places, first {first}");
+                ordered[head..].sort_unstable();
+                assert_eq!(ordered.len(), pairs.len());
+                assert!(ordered[head..].iter().all(|p| ordered[..head].iter().all(|q| q < p)));
+            }
         }
     }
 
@@ -529,6 +567,6 @@ mod tests {
     fn a_ray_starting_inside_enters_at_zero() {
         let top = TopLevel::new(vec![unit_box(0.0)]);
         let places = top.blocks_along(Vec3A::splat(0.5), Vec3A::Y, f32::INFINITY);
-        assert_eq!(places[0].entry, 0.0);
+        assert_eq!(places[0].entry(), 0.0);
     }
 }

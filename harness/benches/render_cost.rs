@@ -1,0 +1,78 @@
+//! What a simulated run costs beside an in-core render of the same frame: the kitchen at
+//! 512x512, 4 samples, depth 5, rendered in core (one BVH over the scene, path by path) and
+//! run simulated on the workstation's 2cpu+4gpu composition with work-queue and with gmb.
+//! Blocks and BVHs are built once, outside the measurement.
+//!
+//! Before criterion's own cases, the three are run in turn for a few rounds and the ratios of
+//! their median wall times printed, so that the ratio comes from one run on a shared machine.
+//!
+//! `cargo bench -p harness --bench render_cost`.
+
+use std::time::Instant;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use harness::run::{RunRequest, run_with_blocks};
+use harness::tracer::reference::render_in_core;
+use harness::tracer::shading::{RenderSettings, ShadingContext};
+use scenes::blocks::SceneBlock;
+use scenes::catalog::{SceneOptions, load_scene};
+use scenes::{BlockId, BlockSet, LightSet};
+
+/// Rounds of the interleaved ratio measurement.
+const ROUNDS: usize = 5;
+
+fn median(mut seconds: Vec<f64>) -> f64 {
+    seconds.sort_by(f64::total_cmp);
+    seconds[seconds.len() / 2]
+}
+
+fn bench(c: &mut Criterion) {
+    let scene = load_scene("kitchen", &SceneOptions::default())
+        .expect("the kitchen is in the cargo registry");
+    let settings = RenderSettings {
+        width: 512,
+        height: 512,
+        spp: 4,
+        max_depth: 5,
+        seed: 1,
+    };
+    let request = |scheduler: &str| RunRequest {
+        composition: Some("2cpu+4gpu".into()),
+        ..RunRequest::new(settings, 64, "workstation", scheduler)
+    };
+    let (work_queue, gmb) = (request("work-queue"), request("gmb"));
+    let blocks = BlockSet::build(&scene, work_queue.blocks, work_queue.subdivision).unwrap();
+    let all: Vec<u32> = (0..scene.triangles.len() as u32).collect();
+    let whole = SceneBlock::build(BlockId(0), &scene, &all);
+    let lights = LightSet::new(&scene);
+    let shading = ShadingContext::new(&scene, &lights, settings);
+    let render = || render_in_core(&shading, &whole);
+    let run = |r: &RunRequest| run_with_blocks(&scene, &blocks, r, 0.0).unwrap();
+    let timed = |f: &dyn Fn()| {
+        let start = Instant::now();
+        f();
+        start.elapsed().as_secs_f64()
+    };
+    let mut times = [Vec::new(), Vec::new(), Vec::new()];
+    for _ in 0..ROUNDS {
+        times[0].push(timed(&|| drop(render())));
+        times[1].push(timed(&|| drop(run(&work_queue))));
+        times[2].push(timed(&|| drop(run(&gmb))));
+    }
+    let [render_s, wq_s, gmb_s] = times.map(median);
+    println!(
+        "render_cost: median of {ROUNDS} rounds: in-core render {render_s:.3} s, simulated \
+         work-queue {wq_s:.3} s ({:.2}x), gmb {gmb_s:.3} s ({:.2}x)",
+        wq_s / render_s,
+        gmb_s / render_s
+    );
+    let mut group = c.benchmark_group("render_cost/kitchen-512x512x4");
+    group.sample_size(10);
+    group.bench_function("in-core render", |b| b.iter(render));
+    group.bench_function("simulated work-queue", |b| b.iter(|| run(&work_queue)));
+    group.bench_function("simulated gmb", |b| b.iter(|| run(&gmb)));
+    group.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
