@@ -7,10 +7,10 @@ use std::collections::BTreeMap;
 use engine::JobSample;
 use schedulers::dcg::{ChannelKind, MemoryKind};
 use schedulers::platform::PlatformInstance;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// The ratios a run reached.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Regime {
     /// Per channel kind the platform has (`disk`, `host_to_device`, `device_to_host`, `lan`):
     /// the modelled time of one mean block over a channel of that kind (latency plus bytes

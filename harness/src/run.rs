@@ -7,7 +7,7 @@ use std::time::Instant;
 use scenes::blocks::{BlockStore, StoreReport};
 use scenes::{BlockSet, LightSet, Scene, Subdivision};
 use schedulers::platform::{Overrides, Platform};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use engine::{EngineSetup, JobSample};
 
@@ -100,7 +100,7 @@ pub struct RunResult {
 
 /// What `harness run --summary` writes. Wall-clock fields end in `wall_s`; everything else is
 /// the same for the same inputs.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Scene name.
     pub scene: String,
@@ -174,6 +174,7 @@ pub struct RunSummary {
     pub measured_peak_bytes: BTreeMap<String, u64>,
     /// Live runs: what opening the block files found (kept, written, replaced because they
     /// did not validate, stale temporaries removed); `None` for simulated runs.
+    #[serde(default, deserialize_with = "crate::foreign::store_report")]
     pub block_files: Option<scenes::blocks::StoreReport>,
     /// Blocks evicted.
     pub evictions: u64,
@@ -181,6 +182,7 @@ pub struct RunSummary {
     pub wasted_prefetch_bytes: u64,
     /// What became of the policy's prefetches: issued, arrived (then used, evicted unused or
     /// unused at the end), never started, dropped part way.
+    #[serde(deserialize_with = "crate::foreign::PrefetchCounts::deserialize")]
     pub prefetches: engine::PrefetchCounts,
     /// Simulated seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
     pub job_transfer_s: f64,

@@ -1,31 +1,60 @@
-//! `harness sweep`: an experiment's grid of runs, as CSV and plots.
+//! `harness sweep`: an experiment's grid of runs, as CSV and plots; or one part of it
+//! (`--shard K/N`), or the parts joined (`--merge`).
+
+use std::path::PathBuf;
 
 use clap::Args;
 
 use super::args::BatchArgs;
 use crate::error::HarnessError;
-use crate::sweep::{check, run_experiment};
+use crate::sweep::shard::{self, Shard};
+use crate::sweep::{check, merge, run_experiment};
 
 /// Arguments of `harness sweep`.
 #[derive(Args, Debug)]
 pub struct SweepArgs {
     /// The experiment: a shipped name from `harness list`, or an experiment .toml file.
     experiment: String,
+    /// Runs only the K-th of N disjoint parts of the grid; K counts from 1 (1/3, 2/3 and 3/3
+    /// are the three parts). Writes `<name>.part-K-of-N.*` into --out (the part's rows, and
+    /// its records for --merge), no plots.
+    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+    shard: Option<Shard>,
+    /// Runs nothing: joins the N parts that --shard K/N wrote, found in these directories (or
+    /// given as part files), into the files one unsharded sweep writes into --out, plots
+    /// included. Refused, writing nothing, unless the parts are this experiment's grid, each
+    /// K once, none missing.
+    #[arg(long, value_name = "DIR", num_args = 1..)]
+    merge: Vec<PathBuf>,
     #[command(flatten)]
     batch: BatchArgs,
 }
 
-/// Checks the experiment, runs it, and writes its outputs.
+/// Checks the experiment, runs it (or its part, or merges its parts), and writes its outputs.
 pub fn run(args: &SweepArgs) -> Result<(), HarnessError> {
     let experiment = check::load(&args.experiment)?;
-    let outcome = run_experiment(&experiment, &args.batch.out, args.batch.options())?;
+    let out = &args.batch.out;
+    let (outcome, what) = match args.shard {
+        Some(part) => (
+            shard::run(&experiment, part, out, args.batch.options())?,
+            format!(" shard {part}"),
+        ),
+        None if !args.merge.is_empty() => (
+            merge::merge(&experiment, &args.merge, out)?,
+            " merged".to_owned(),
+        ),
+        None => (
+            run_experiment(&experiment, out, args.batch.options())?,
+            String::new(),
+        ),
+    };
     let failed: Vec<_> = outcome
         .records
         .iter()
         .filter(|r| r.status != "ok")
         .collect();
     eprintln!(
-        "{}: {} runs ({} failed); wrote {}",
+        "{}{what}: {} runs ({} failed); wrote {}",
         experiment.name,
         outcome.records.len(),
         failed.len(),

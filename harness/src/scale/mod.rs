@@ -21,7 +21,7 @@ pub mod presets;
 
 use schedulers::dcg::Placement;
 use schedulers::platform::{Capacity, Overrides, SceneSize, disks};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::error::HarnessError;
 
@@ -57,7 +57,7 @@ pub const RAY_WEIGHT_BOUND: u64 = 1;
 pub const RAY_WEIGHT_TOLERANCE: f64 = 0.10;
 
 /// The scale knobs of a run, as given (a preset not yet applied).
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Knobs {
     /// Blocks occupy and move this many times their bytes.
     pub block_scale: f64,

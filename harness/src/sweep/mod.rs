@@ -5,6 +5,9 @@
 //! (each run's jobs use the same pool), live runs follow one at a time, and rows come out in
 //! the grid's order whatever the number of workers. A run that fails (a policy that stalls, a platform that cannot hold a block) is a
 //! row with its `status`, not the end of the sweep: stability experiments look for those.
+//!
+//! A sweep may also run in parts on many machines ([`shard`]), joined afterwards into the
+//! files one unsharded sweep writes ([`merge`]).
 
 pub mod cell;
 pub mod check;
@@ -13,8 +16,11 @@ pub mod experiment;
 pub mod fit;
 pub mod grid;
 pub mod map;
+pub mod merge;
+pub mod part;
 pub(crate) mod plots;
 pub mod record;
+pub mod shard;
 pub mod tables;
 pub mod weights;
 
@@ -68,7 +74,7 @@ struct Prepared {
     references: BTreeMap<u32, Vec<Vec3>>,
 }
 
-/// What one run gave: its row and its rows of each detail table.
+/// What one run gave: its row and its rows of each detail table (in [`TableKind::of`]'s order).
 struct Ran {
     record: RunRecord,
     details: Vec<Vec<DetailRow>>,
@@ -81,12 +87,28 @@ pub fn run_experiment(
     options: SweepOptions,
 ) -> Result<SweepOutcome, HarnessError> {
     let specs = grid::runs(experiment)?;
+    create_out(out)?;
+    let ran = run_specs(experiment, &specs, options)?;
+    write_outcome(experiment, ran, out)
+}
+
+/// Creates the output directory.
+fn create_out(out: &Path) -> Result<(), HarnessError> {
     std::fs::create_dir_all(out).map_err(|e| HarnessError::Output {
         path: out.to_owned(),
         message: e.to_string(),
-    })?;
-    let ran = crate::pool::in_pool(options.threads, || -> Result<_, HarnessError> {
-        let prepared = prepare(experiment, &specs)?;
+    })
+}
+
+/// Runs the specs (the simulated ones in parallel, then the live ones one at a time); returns
+/// what each gave, in their order.
+fn run_specs(
+    experiment: &Experiment,
+    specs: &[RunSpec],
+    options: SweepOptions,
+) -> Result<Vec<Ran>, HarnessError> {
+    crate::pool::in_pool(options.threads, || -> Result<_, HarnessError> {
+        let prepared = prepare(experiment, specs)?;
         let bar = progress_bar(&experiment.name, specs.len(), options.progress);
         let run = |spec: &RunSpec| {
             let ran = run_one(experiment, &prepared[&spec.scene], spec);
@@ -99,7 +121,7 @@ pub fn run_experiment(
             .par_iter()
             .map(|spec| (spec.mode == Mode::Simulate).then(|| run(spec)))
             .collect();
-        for (slot, spec) in ran.iter_mut().zip(&specs) {
+        for (slot, spec) in ran.iter_mut().zip(specs) {
             if slot.is_none() {
                 *slot = Some(run(spec));
             }
@@ -109,7 +131,17 @@ pub fn run_experiment(
             .into_iter()
             .map(|r| r.expect("every run ran"))
             .collect::<Vec<Ran>>())
-    })??;
+    })?
+}
+
+/// Writes into `out` what the runs of the whole grid, in the grid's order, make: the runs'
+/// CSV, the detail tables (those derived from every run computed here), the plots and the
+/// map. An unsharded sweep and a merge of a sharded one both write through here.
+fn write_outcome(
+    experiment: &Experiment,
+    ran: Vec<Ran>,
+    out: &Path,
+) -> Result<SweepOutcome, HarnessError> {
     let kinds = TableKind::of(experiment);
     let mut tables: BTreeMap<String, Vec<DetailRow>> = BTreeMap::new();
     let mut records = Vec::with_capacity(ran.len());

@@ -12,13 +12,15 @@
 //!   ([`super::weights`]).
 
 use glam::Vec3;
+use serde::{Deserialize, Serialize};
 
 use super::experiment::Experiment;
 use super::record::{PARAMETERS, RunRecord};
 use crate::run::RunResult;
 
 /// A kind of detail table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum TableKind {
     /// One row per E-job.
     Jobs,
@@ -157,6 +159,12 @@ impl TableKind {
         }
     }
 
+    /// Whether its rows are each run's own rather than derived from every run (a shard's part
+    /// writes these; the merge derives the others).
+    pub fn of_each_run(self) -> bool {
+        !matches!(self, TableKind::Weights)
+    }
+
     /// Returns the rows of a table derived from every run of the experiment (`None` for a
     /// table of each run's own rows).
     pub fn derived(self, experiment: &Experiment, records: &[RunRecord]) -> Option<Vec<DetailRow>> {
@@ -168,7 +176,7 @@ impl TableKind {
 }
 
 /// One row of a detail table, as the text of each of its kind's columns.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DetailRow {
     kind: TableKind,
     cells: Vec<String>,
