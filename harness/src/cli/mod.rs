@@ -29,7 +29,8 @@ enum Command {
     Run(Box<run::RunArgs>),
     /// Runs every shipped experiment and writes results/: CSVs, plots, timelines, REPORT.md.
     Reproduce(reproduce::ReproduceArgs),
-    /// Runs an experiment's grid of runs in parallel; writes one CSV row per run and its plots.
+    /// Runs an experiment's grid of runs in parallel; writes one CSV row per run and its plots
+    /// (or runs one part of the grid, --shard K/N, or joins the parts, --merge).
     Sweep(sweep::SweepArgs),
     /// Times this machine's devices (jobs, disk reads, uploads) and writes a platform file.
     Calibrate(calibrate::CalibrateArgs),

@@ -18,7 +18,7 @@ use super::experiment::Experiment;
 use super::grid::RunSpec;
 use super::record::RunRecord;
 use super::shard::Shard;
-use super::tables::DetailRow;
+use super::tables::{DetailRow, TableKind};
 use crate::error::HarnessError;
 use crate::output::write_atomically;
 use crate::run::RunSummary;
@@ -155,7 +155,10 @@ impl Part {
             ));
         }
         let held: Vec<usize> = part.results.iter().map(|r| r.index).collect();
-        if held != part.shard.runs(specs.len()) {
+        let tables = TableKind::of(experiment).len();
+        if held != part.shard.runs(specs.len())
+            || part.results.iter().any(|r| r.details.len() != tables)
+        {
             return Err(refused(
                 path,
                 format!(

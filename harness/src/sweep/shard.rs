@@ -23,8 +23,10 @@ use super::{
 };
 use crate::error::HarnessError;
 
-/// The K-th of N parts of a grid; K counts from 1.
+/// The K-th of N parts of a grid; K counts from 1. Stored as its text, `K/N`, and checked
+/// when read.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub struct Shard {
     /// K, from 1 to N.
     pub index: u32,
@@ -56,6 +58,20 @@ impl FromStr for Shard {
             ));
         }
         Ok(Self { index, count })
+    }
+}
+
+impl TryFrom<String> for Shard {
+    type Error = String;
+
+    fn try_from(text: String) -> Result<Self, String> {
+        text.parse()
+    }
+}
+
+impl From<Shard> for String {
+    fn from(shard: Shard) -> Self {
+        shard.to_string()
     }
 }
 
@@ -142,6 +158,18 @@ mod tests {
         assert_eq!(shard, Shard { index: 2, count: 3 });
         assert_eq!(shard.to_string(), "2/3");
         assert_eq!(shard.file("tiny-jobs", "csv"), "tiny-jobs.part-2-of-3.csv");
+        // A part file holds it as its text, checked when read.
+        let (mut good, mut zero) = (Vec::new(), Vec::new());
+        ciborium::into_writer(&shard, &mut good).unwrap();
+        ciborium::into_writer("0/3", &mut zero).unwrap();
+        let read = |bytes: &Vec<u8>| ciborium::from_reader::<Shard, _>(bytes.as_slice());
+        assert_eq!(read(&good).unwrap(), shard);
+        assert!(
+            read(&zero)
+                .unwrap_err()
+                .to_string()
+                .contains("K counts from 1")
+        );
         for (bad, needle) in [
             ("0/3", "K counts from 1 to N"),
             ("4/3", "K counts from 1 to N"),
