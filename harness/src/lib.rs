@@ -6,7 +6,6 @@ pub mod bound;
 pub mod calibrate;
 pub mod cli;
 pub mod error;
-mod foreign;
 pub mod kernel_choice;
 pub mod live;
 pub mod mode;

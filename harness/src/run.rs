@@ -174,7 +174,7 @@ pub struct RunSummary {
     pub measured_peak_bytes: BTreeMap<String, u64>,
     /// Live runs: what opening the block files found (kept, written, replaced because they
     /// did not validate, stale temporaries removed); `None` for simulated runs.
-    #[serde(default, deserialize_with = "crate::foreign::store_report")]
+    #[serde(default)]
     pub block_files: Option<scenes::blocks::StoreReport>,
     /// Blocks evicted.
     pub evictions: u64,
@@ -182,7 +182,6 @@ pub struct RunSummary {
     pub wasted_prefetch_bytes: u64,
     /// What became of the policy's prefetches: issued, arrived (then used, evicted unused or
     /// unused at the end), never started, dropped part way.
-    #[serde(deserialize_with = "crate::foreign::PrefetchCounts::deserialize")]
     pub prefetches: engine::PrefetchCounts,
     /// Simulated seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
     pub job_transfer_s: f64,

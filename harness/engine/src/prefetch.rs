@@ -30,7 +30,7 @@ pub struct Prefetch {
 /// What became of a run's prefetches. Every prefetch issued either arrived or was dropped
 /// (`issued = arrived + never_started + dropped`), and every one that arrived was used, evicted
 /// unused or left unused (`arrived = used + evicted_unused + unused_at_end`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
 pub struct PrefetchCounts {
     /// Prefetches the engine took on: a policy's (a block already on, or bound for, the
     /// device's memory is not prefetched), and planned jobs' block transfers that left while

@@ -87,7 +87,7 @@ pub struct BlockStore {
 }
 
 /// What opening a store did.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct StoreReport {
     /// Block files that were there and valid, kept as they were.
     pub kept: usize,
