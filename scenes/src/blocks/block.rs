@@ -11,7 +11,7 @@ use obvhs::cwbvh::builder::build_cwbvh_from_tris;
 use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::triangle::Triangle;
 
-use super::BlockId;
+use super::{BlockId, IntersectionTriangles};
 use crate::scene::Scene;
 
 /// A SceneData block. Triangles are stored in the order of the BVH's leaves, so a leaf's
@@ -27,6 +27,9 @@ pub struct SceneBlock {
     pub bounds: Aabb,
     /// Triangles in BVH leaf order.
     pub triangles: Vec<Triangle>,
+    /// The same triangles precomputed for the CPU kernel (not counted in
+    /// [`SceneBlock::byte_size`]: derived data, rebuilt when a block is read from its file).
+    pub intersection: IntersectionTriangles,
     /// Scene material id of each triangle.
     pub material_ids: Vec<u32>,
     /// Scene triangle index of each triangle.
@@ -54,7 +57,7 @@ impl SceneBlock {
             &mut Duration::default(),
         );
         let order = std::mem::take(&mut bvh.primitive_indices);
-        let triangles = order.iter().map(|&k| source[k as usize]).collect();
+        let triangles: Vec<Triangle> = order.iter().map(|&k| source[k as usize]).collect();
         let scene_triangles: Vec<u32> = order.iter().map(|&k| indices[k as usize]).collect();
         let material_ids = scene_triangles
             .iter()
@@ -75,6 +78,7 @@ impl SceneBlock {
             id,
             uid,
             bounds,
+            intersection: IntersectionTriangles::new(&triangles),
             triangles,
             material_ids,
             scene_triangles,

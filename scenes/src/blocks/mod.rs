@@ -2,12 +2,14 @@
 //! BVH, and the small replicated top level that orders the blocks along a ray.
 
 mod block;
+mod intersection;
 mod partition;
 pub mod store;
 mod surfaces;
 mod top_level;
 
 pub use block::SceneBlock;
+pub use intersection::IntersectionTriangles;
 pub use partition::Subdivision;
 pub use store::{BlockStore, StoreReport};
 pub use surfaces::{Surface, SurfaceTable};

@@ -42,7 +42,7 @@ use obvhs::cwbvh::node::CwBvhNode;
 use obvhs::triangle::Triangle;
 use sha2::{Digest as _, Sha256};
 
-use super::{BlockId, BlockSet, SceneBlock};
+use super::{BlockId, BlockSet, IntersectionTriangles, SceneBlock};
 use crate::error::SceneError;
 
 /// The first 8 bytes of every block file.
@@ -252,6 +252,7 @@ pub fn decode(bytes: &[u8], uid: u64, path: &Path) -> Result<SceneBlock, SceneEr
         id: header.id,
         uid,
         bounds: header.bounds,
+        intersection: IntersectionTriangles::new(&triangles),
         triangles,
         material_ids,
         scene_triangles,
