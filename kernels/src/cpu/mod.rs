@@ -1,12 +1,18 @@
-//! The CPU kernel: obvhs's compressed wide BVH traversal, counted, parallel over rays with rayon.
+//! The CPU kernel: obvhs's compressed wide BVH traversal, counted, over the block's precomputed
+//! triangles, compiled for the CPU it runs on ([`features`]), parallel over rays with rayon.
+
+pub mod features;
 
 use glam::{UVec2, Vec3A};
+use obvhs::cwbvh::CwBvh;
 use obvhs::ray::Ray;
 use obvhs::traverse;
 use rayon::prelude::*;
 use scenes::SceneBlock;
 
-use crate::{IntersectKernel, KernelError, KernelHit, KernelRay, NO_HIT};
+use features::on_this_cpu;
+
+use crate::{IntersectKernel, KernelError, KernelHit, KernelRay};
 
 /// Rays per rayon task: large enough that scheduling costs vanish beside traversal.
 const RAYS_PER_TASK: usize = 256;
@@ -26,7 +32,20 @@ impl IntersectKernel for CpuKernel {
         rays: &[KernelRay],
         hits: &mut [KernelHit],
     ) -> Result<(), KernelError> {
-        for_each_ray(rays, hits, |ray| closest_hit(block, ray));
+        for_each_ray(
+            rays,
+            hits,
+            #[inline(always)]
+            |ray| {
+                let triangles = &block.intersection;
+                closest_hit_with(
+                    &block.bvh,
+                    ray,
+                    #[inline(always)]
+                    |ray, i| triangles[i as usize].intersect(ray),
+                )
+            },
+        );
         Ok(())
     }
 
@@ -36,25 +55,86 @@ impl IntersectKernel for CpuKernel {
         rays: &[KernelRay],
         hits: &mut [KernelHit],
     ) -> Result<(), KernelError> {
-        for_each_ray(rays, hits, |ray| any_hit(block, ray));
+        for_each_ray(
+            rays,
+            hits,
+            #[inline(always)]
+            |ray| {
+                let triangles = &block.intersection;
+                any_hit_with(
+                    &block.bvh,
+                    ray,
+                    #[inline(always)]
+                    |ray, i| triangles[i as usize].intersect(ray),
+                )
+            },
+        );
         Ok(())
     }
 }
 
-/// Answers every ray in parallel.
+// The traversal runs in two compilations, each inlined into its caller's `on_this_cpu`: a
+// task's rays in a loop (the batches above) and one ray ([`closest_hit`], [`any_hit`]). Each
+// closure takes a reference to the block's triangles, not a slice: held in registers across
+// the traversal, the slice's pointer and length leave the node loop short of registers, and
+// it ran 20% slower (kitchen, one thread; `cargo bench -p kernels --bench cpu_kernel` shows
+// ours beside obvhs's traversal).
+
+/// Answers every ray in parallel, a task's rays in one call compiled for this CPU.
 fn for_each_ray(
     rays: &[KernelRay],
     hits: &mut [KernelHit],
     trace: impl Fn(&KernelRay) -> KernelHit + Sync,
 ) {
     assert_eq!(rays.len(), hits.len(), "one hit slot per ray");
-    rays.par_iter()
-        .zip(hits.par_iter_mut())
-        .with_min_len(RAYS_PER_TASK)
-        .for_each(|(ray, hit)| *hit = trace(ray));
+    rays.par_chunks(RAYS_PER_TASK)
+        .zip(hits.par_chunks_mut(RAYS_PER_TASK))
+        .for_each(|(rays, hits)| {
+            on_this_cpu(
+                #[inline(always)]
+                || {
+                    for (ray, hit) in rays.iter().zip(hits) {
+                        *hit = trace(ray);
+                    }
+                },
+            )
+        });
+}
+
+/// Returns one ray's closest hit in `block`, with its work counts.
+pub fn closest_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
+    let triangles = &block.intersection;
+    on_this_cpu(
+        #[inline(always)]
+        || {
+            closest_hit_with(
+                &block.bvh,
+                ray,
+                #[inline(always)]
+                |ray, i| triangles[i as usize].intersect(ray),
+            )
+        },
+    )
+}
+
+/// Returns whether anything in `block` blocks one ray, with its work counts.
+pub fn any_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
+    let triangles = &block.intersection;
+    on_this_cpu(
+        #[inline(always)]
+        || {
+            any_hit_with(
+                &block.bvh,
+                ray,
+                #[inline(always)]
+                |ray, i| triangles[i as usize].intersect(ray),
+            )
+        },
+    )
 }
 
 /// Converts a kernel ray into obvhs's.
+#[inline(always)]
 fn obvhs_ray(ray: &KernelRay) -> Ray {
     Ray::new(
         Vec3A::from(ray.origin),
@@ -64,16 +144,16 @@ fn obvhs_ray(ray: &KernelRay) -> Ray {
     )
 }
 
-/// Returns one ray's closest hit in `block`, with its work counts.
-pub fn closest_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
+/// Returns one ray's closest hit in `bvh`, with its work counts; `intersect(ray, i)` is the
+/// distance to triangle `i` (infinite for a miss).
+#[inline(always)]
+fn closest_hit_with(
+    bvh: &CwBvh,
+    ray: &KernelRay,
+    intersect: impl Fn(&Ray, u32) -> f32,
+) -> KernelHit {
     let mut traverse_ray = obvhs_ray(ray);
-    let mut hit = KernelHit {
-        t: f32::INFINITY,
-        triangle: NO_HIT,
-        nodes: 0,
-        triangles: 0,
-    };
-    let bvh = &block.bvh;
+    let mut hit = KernelHit::MISS;
     let mut state = bvh.new_traversal(traverse_ray.direction);
     let mut node;
     traverse!(
@@ -86,7 +166,7 @@ pub fn closest_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
         },
         {
             hit.triangles += 1;
-            let t = block.triangles[state.primitive_id as usize].intersect(&traverse_ray);
+            let t = intersect(&traverse_ray, state.primitive_id);
             if t < traverse_ray.tmax {
                 hit.t = t;
                 hit.triangle = state.primitive_id;
@@ -97,16 +177,12 @@ pub fn closest_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
     hit
 }
 
-/// Returns whether anything in `block` blocks one ray, with its work counts.
-pub fn any_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
+/// Returns whether anything in `bvh` blocks one ray, with its work counts; `intersect` as for
+/// [`closest_hit_with`].
+#[inline(always)]
+fn any_hit_with(bvh: &CwBvh, ray: &KernelRay, intersect: impl Fn(&Ray, u32) -> f32) -> KernelHit {
     let traverse_ray = obvhs_ray(ray);
-    let mut hit = KernelHit {
-        t: f32::INFINITY,
-        triangle: NO_HIT,
-        nodes: 0,
-        triangles: 0,
-    };
-    let bvh = &block.bvh;
+    let mut hit = KernelHit::MISS;
     let mut state = bvh.new_traversal(traverse_ray.direction);
     let mut node;
     'search: {
@@ -120,7 +196,7 @@ pub fn any_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
             },
             {
                 hit.triangles += 1;
-                let t = block.triangles[state.primitive_id as usize].intersect(&traverse_ray);
+                let t = intersect(&traverse_ray, state.primitive_id);
                 if t != f32::INFINITY {
                     hit.t = t;
                     hit.triangle = state.primitive_id;
@@ -135,8 +211,10 @@ pub fn any_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sample_rays::{block_local, camera_and_bounce_rays, unit_hash};
     use scenes::cornell::cornell;
-    use scenes::{BlockSet, Subdivision};
+    use scenes::procedural::{ProceduralParams, atrium};
+    use scenes::{BlockSet, Scene, Subdivision};
 
     #[test]
     fn finds_the_back_wall_and_counts_work() {
@@ -151,5 +229,53 @@ mod tests {
         let shadow = any_hit(block, &KernelRay { tmax: 1.0, ..ray });
         assert!(!shadow.is_hit());
         assert!(any_hit(block, &ray).is_hit());
+    }
+
+    /// The kernel (precomputed triangles, compiled for this CPU) answers every ray bit for bit
+    /// as the portable traversal over the plain triangles does, the kernel before them: the
+    /// same distance bits, triangle and counts, for closest and any hits, camera and bounce
+    /// rays, whole scenes and block-local batches of eight blocks.
+    #[test]
+    fn answers_as_plain_triangles_do() {
+        let atrium = atrium(&ProceduralParams {
+            triangles: 20_000,
+            seed: 1,
+        });
+        for (scene, side) in [(cornell(), 32), (atrium, 48)] {
+            identical_on(&scene, side);
+        }
+    }
+
+    /// Checks [`answers_as_plain_triangles_do`] on `scene` with `side` x `side` camera rays.
+    fn identical_on(scene: &Scene, side: u32) {
+        let whole = BlockSet::build(scene, 1, Subdivision::KdTree).unwrap();
+        let (camera, bounce) =
+            camera_and_bounce_rays(&scene.camera, &whole.blocks[0], side, side).unwrap();
+        let eight = BlockSet::build(scene, 8, Subdivision::KdTree).unwrap();
+        let mut checked = 0;
+        for blocks in [&whole, &eight] {
+            for rays in [&camera, &bounce] {
+                for (block, rays) in blocks.blocks.iter().zip(block_local(blocks, rays)) {
+                    let plain = |ray: &Ray, i: u32| block.triangles[i as usize].intersect(ray);
+                    let bits = |h: KernelHit| (h.t.to_bits(), h.triangle, h.nodes, h.triangles);
+                    for (i, ray) in rays.iter().enumerate() {
+                        let closest = closest_hit(block, ray);
+                        assert_eq!(
+                            bits(closest),
+                            bits(closest_hit_with(&block.bvh, ray, plain))
+                        );
+                        let reach = if closest.is_hit() { closest.t } else { 1.0 };
+                        let shadow = KernelRay {
+                            tmax: reach * (0.5 + unit_hash(i, 3)),
+                            ..*ray
+                        };
+                        let any = any_hit(block, &shadow);
+                        assert_eq!(bits(any), bits(any_hit_with(&block.bvh, &shadow, plain)));
+                        checked += usize::from(closest.is_hit()) + usize::from(any.is_hit());
+                    }
+                }
+            }
+        }
+        assert!(checked > side as usize * side as usize, "{checked} hits");
     }
 }
