@@ -1,22 +1,60 @@
 //! Rays per second of the CPU kernel on the kitchen: camera rays and diffuse-bounce rays,
 //! against the whole scene and as block-local batches (each ray against the first block on
-//! its list) for a few block counts, on one thread and on every core. Beside it, obvhs's own
-//! CWBVH traversal (`CwBvh::ray_traverse`, uncounted) on the same rays and BVH, one thread,
-//! so that the ratio of the two is measured in one run.
+//! its list) for a few block counts, on one thread and on every core. Beside it on the whole
+//! scene, on the same rays and BVH and the same thread counts, obvhs's fastest CPU
+//! configuration: its CWBVH traversal (`CwBvh::ray_traverse`'s closest-hit loop, uncounted)
+//! over its precomputed `RtTriangle`s, compiled for this CPU as ours is
+//! ([`kernels::cpu::features`]), so that the ratio of the two is measured in one run.
 //!
 //! `cargo bench -p kernels --bench cpu_kernel`; criterion prints each case's throughput in
-//! elements (rays) per second.
+//! elements (rays) per second. `-- blocks=1` runs the whole-scene cases only.
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use glam::Vec3A;
+use glam::{UVec2, Vec3A};
+use kernels::cpu::features::on_this_cpu;
 use kernels::sample_rays::{block_local, camera_and_bounce_rays};
-use kernels::{CpuKernel, IntersectKernel, KernelHit};
-use obvhs::ray::{Ray, RayHit};
+use kernels::{CpuKernel, IntersectKernel, KernelHit, KernelRay};
+use obvhs::ray::Ray;
+use obvhs::traverse;
+use rayon::prelude::*;
 use scenes::kitchen::kitchen;
-use scenes::{BlockSet, Subdivision};
+use scenes::{BlockSet, SceneBlock, Subdivision};
 
 const WIDTH: u32 = 256;
 const HEIGHT: u32 = 256;
+
+/// Rays per rayon task (one call compiled for this CPU) in obvhs's cases, as in ours.
+const RAYS_PER_TASK: usize = 256;
+
+/// obvhs's closest hit of one ray: `CwBvh::ray_traverse`'s loop with `RtTriangle::intersect`,
+/// written out with its `traverse!` so that it inlines into [`on_this_cpu`] (the library's
+/// function does not). Returns whether the ray hit.
+#[inline(always)]
+fn obvhs_closest_hit(block: &SceneBlock, ray: &KernelRay) -> bool {
+    let bvh = &block.bvh;
+    let ray = Ray::new(
+        Vec3A::from(ray.origin),
+        Vec3A::from(ray.direction),
+        ray.tmin,
+        ray.tmax,
+    );
+    let mut traverse_ray = ray;
+    let mut state = bvh.new_traversal(ray.direction);
+    let mut node;
+    traverse!(
+        bvh,
+        node,
+        state,
+        node.intersect_ray(&traverse_ray, state.oct_inv4),
+        {
+            let t = block.intersection[state.primitive_id as usize].intersect(&traverse_ray);
+            if t < traverse_ray.tmax {
+                traverse_ray.tmax = t;
+            }
+        }
+    );
+    traverse_ray.tmax < ray.tmax
+}
 
 fn bench(c: &mut Criterion) {
     let scene = kitchen(None).expect("the kitchen is in the cargo registry");
@@ -31,35 +69,34 @@ fn bench(c: &mut Criterion) {
     for (kind, rays) in [("camera", &camera), ("diffuse", &diffuse)] {
         let mut group = c.benchmark_group(format!("cpu_kernel/{kind}"));
         group.sample_size(10);
-        group.throughput(Throughput::Elements(rays.len() as u64));
-        let block = &whole.blocks[0];
-        group.bench_function(
-            BenchmarkId::new("obvhs_ray_traverse/threads=1", "blocks=1"),
-            |b| {
-                b.iter(|| {
-                    let mut found = 0u32;
-                    for ray in rays.iter() {
-                        let ray = Ray::new(
-                            Vec3A::from(ray.origin),
-                            Vec3A::from(ray.direction),
-                            ray.tmin,
-                            ray.tmax,
-                        );
-                        let mut hit = RayHit::none();
-                        found +=
-                            u32::from(block.bvh.ray_traverse(ray, &mut hit, |r, id| {
-                                block.triangles[id].intersect(r)
-                            }));
-                    }
-                    found
-                })
-            },
-        );
         for &threads in &thread_counts {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads)
                 .build()
                 .unwrap();
+            let block = &whole.blocks[0];
+            group.throughput(Throughput::Elements(rays.len() as u64));
+            group.bench_function(
+                BenchmarkId::new(format!("obvhs/threads={threads}"), "blocks=1"),
+                |b| {
+                    b.iter(|| {
+                        pool.install(|| {
+                            rays.par_chunks(RAYS_PER_TASK)
+                                .map(|rays| {
+                                    on_this_cpu(
+                                        #[inline(always)]
+                                        || {
+                                            rays.iter()
+                                                .filter(|ray| obvhs_closest_hit(block, ray))
+                                                .count()
+                                        },
+                                    )
+                                })
+                                .sum::<usize>()
+                        })
+                    })
+                },
+            );
             for blocks in [1usize, 8, 64] {
                 let set = if blocks == 1 {
                     None
