@@ -546,8 +546,10 @@ mod tests {
             if n > 2 {
                 pairs[1].0 = -0.0;
             }
-            let places: Vec<BlockPlace> =
-                pairs.iter().map(|&(e, b)| BlockPlace::new(e, BlockId(b))).collect();
+            let places: Vec<BlockPlace> = pairs
+                .iter()
+                .map(|&(e, b)| BlockPlace::new(e, BlockId(b)))
+                .collect();
             pairs.sort_by(|a, b| a.partial_cmp(b).unwrap());
             for first in [0, 1, 15, usize::MAX] {
                 let mut ordered = places.clone();
@@ -558,7 +560,11 @@ mod tests {
                 assert_eq!(got[..head], pairs[..head], "{n} places, first {first}");
                 ordered[head..].sort_unstable();
                 assert_eq!(ordered.len(), pairs.len());
-                assert!(ordered[head..].iter().all(|p| ordered[..head].iter().all(|q| q < p)));
+                assert!(
+                    ordered[head..]
+                        .iter()
+                        .all(|p| ordered[..head].iter().all(|q| q < p))
+                );
             }
         }
     }
