@@ -4,7 +4,9 @@
 //! scene, on the same rays and BVH and the same thread counts, obvhs's fastest CPU
 //! configuration: its CWBVH traversal (`CwBvh::ray_traverse`'s closest-hit loop, uncounted)
 //! over its precomputed `RtTriangle`s, compiled for this CPU as ours is
-//! ([`kernels::cpu::features`]), so that the ratio of the two is measured in one run.
+//! ([`kernels::cpu::features`]), so that the ratio of the two is measured in one run; and the
+//! same traversal compiled with FMA too (`obvhs-fma`), as `-C target-cpu=native` would build
+//! it here, which our kernel leaves out because it changes results.
 //!
 //! `cargo bench -p kernels --bench cpu_kernel`; criterion prints each case's throughput in
 //! elements (rays) per second. `-- blocks=1` runs the whole-scene cases only.
@@ -56,6 +58,42 @@ fn obvhs_closest_hit(block: &SceneBlock, ray: &KernelRay) -> bool {
     traverse_ray.tmax < ray.tmax
 }
 
+/// How many of `rays` hit `block`, by [`obvhs_closest_hit`].
+#[inline(always)]
+fn obvhs_hits(block: &SceneBlock, rays: &[KernelRay]) -> usize {
+    let mut hits = 0;
+    for ray in rays {
+        hits += usize::from(obvhs_closest_hit(block, ray));
+    }
+    hits
+}
+
+/// Calls `f` compiled with [`on_this_cpu`]'s features and FMA as well, as
+/// `-C target-cpu=native` compiles obvhs on this kind of CPU (FMA moves hit distances by an
+/// ulp, so our kernel leaves it out); the portable build where the CPU lacks them.
+#[inline(always)]
+fn with_fma<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(target_arch = "x86_64")]
+    {
+        #[target_feature(enable = "avx2,bmi1,bmi2,lzcnt,popcnt,fma")]
+        fn compiled<R>(f: impl FnOnce() -> R) -> R {
+            f()
+        }
+        use std::arch::is_x86_feature_detected as has;
+        if has!("avx2")
+            && has!("bmi1")
+            && has!("bmi2")
+            && has!("lzcnt")
+            && has!("popcnt")
+            && has!("fma")
+        {
+            // SAFETY: the CPU has every feature `compiled` is compiled with.
+            return unsafe { compiled(f) };
+        }
+    }
+    f()
+}
+
 fn bench(c: &mut Criterion) {
     let scene = kitchen(None).expect("the kitchen is in the cargo registry");
     let whole = BlockSet::build(&scene, 1, Subdivision::KdTree).unwrap();
@@ -76,27 +114,32 @@ fn bench(c: &mut Criterion) {
                 .unwrap();
             let block = &whole.blocks[0];
             group.throughput(Throughput::Elements(rays.len() as u64));
-            group.bench_function(
-                BenchmarkId::new(format!("obvhs/threads={threads}"), "blocks=1"),
-                |b| {
-                    b.iter(|| {
-                        pool.install(|| {
-                            rays.par_chunks(RAYS_PER_TASK)
-                                .map(|rays| {
-                                    on_this_cpu(
-                                        #[inline(always)]
-                                        || {
-                                            rays.iter()
-                                                .filter(|ray| obvhs_closest_hit(block, ray))
-                                                .count()
-                                        },
-                                    )
-                                })
-                                .sum::<usize>()
+            let obvhs_cases: [(&str, &(dyn Fn(&[KernelRay]) -> usize + Sync)); 2] = [
+                ("obvhs", &|rays| {
+                    on_this_cpu(
+                        #[inline(always)]
+                        || obvhs_hits(block, rays),
+                    )
+                }),
+                ("obvhs-fma", &|rays| {
+                    with_fma(
+                        #[inline(always)]
+                        || obvhs_hits(block, rays),
+                    )
+                }),
+            ];
+            for (name, traverse) in obvhs_cases {
+                group.bench_function(
+                    BenchmarkId::new(format!("{name}/threads={threads}"), "blocks=1"),
+                    |b| {
+                        b.iter(|| {
+                            pool.install(|| {
+                                rays.par_chunks(RAYS_PER_TASK).map(traverse).sum::<usize>()
+                            })
                         })
-                    })
-                },
-            );
+                    },
+                );
+            }
             for blocks in [1usize, 8, 64] {
                 let set = if blocks == 1 {
                     None
