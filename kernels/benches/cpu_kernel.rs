@@ -58,6 +58,9 @@ fn obvhs_closest_hit(block: &SceneBlock, ray: &KernelRay) -> bool {
     traverse_ray.tmax < ray.tmax
 }
 
+/// Counts the rays of a batch that hit, in one of obvhs's compilations.
+type HitCount<'a> = &'a (dyn Fn(&[KernelRay]) -> usize + Sync);
+
 /// How many of `rays` hit `block`, by [`obvhs_closest_hit`].
 #[inline(always)]
 fn obvhs_hits(block: &SceneBlock, rays: &[KernelRay]) -> usize {
@@ -114,7 +117,7 @@ fn bench(c: &mut Criterion) {
                 .unwrap();
             let block = &whole.blocks[0];
             group.throughput(Throughput::Elements(rays.len() as u64));
-            let obvhs_cases: [(&str, &(dyn Fn(&[KernelRay]) -> usize + Sync)); 2] = [
+            let obvhs_cases: [(&str, HitCount); 2] = [
                 ("obvhs", &|rays| {
                     on_this_cpu(
                         #[inline(always)]

@@ -44,15 +44,7 @@ impl IntersectKernel for CpuKernel {
             rays,
             hits,
             #[inline(always)]
-            |ray| {
-                let triangles = &block.intersection;
-                closest_hit_with(
-                    &block.bvh,
-                    ray,
-                    #[inline(always)]
-                    |ray, i| triangles[i as usize].intersect(ray),
-                )
-            },
+            |ray| closest_in(block, ray),
         );
         Ok(())
     }
@@ -67,23 +59,15 @@ impl IntersectKernel for CpuKernel {
             rays,
             hits,
             #[inline(always)]
-            |ray| {
-                let triangles = &block.intersection;
-                any_hit_with(
-                    &block.bvh,
-                    ray,
-                    #[inline(always)]
-                    |ray, i| triangles[i as usize].intersect(ray),
-                )
-            },
+            |ray| any_in(block, ray),
         );
         Ok(())
     }
 }
 
 // The traversal runs in two compilations, each inlined into its caller's `on_this_cpu`: a
-// task's rays in a loop (the batches above) and one ray ([`closest_hit`], [`any_hit`]). Each
-// closure takes a reference to the block's triangles, not a slice: held in registers across
+// task's rays in a loop (the batches above) and one ray ([`closest_hit`], [`any_hit`]). The
+// triangles are reached through the block, not a slice taken first: held in registers across
 // the traversal, the slice's pointer and length leave the node loop short of registers, and
 // it ran 20% slower (kitchen, one thread; `cargo bench -p kernels --bench cpu_kernel` shows
 // ours beside obvhs's traversal).
@@ -117,33 +101,39 @@ fn for_each_ray(
 
 /// Returns one ray's closest hit in `block`, with its work counts.
 pub fn closest_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
-    let triangles = &block.intersection;
     on_this_cpu(
         #[inline(always)]
-        || {
-            closest_hit_with(
-                &block.bvh,
-                ray,
-                #[inline(always)]
-                |ray, i| triangles[i as usize].intersect(ray),
-            )
-        },
+        || closest_in(block, ray),
     )
 }
 
 /// Returns whether anything in `block` blocks one ray, with its work counts.
 pub fn any_hit(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
-    let triangles = &block.intersection;
     on_this_cpu(
         #[inline(always)]
-        || {
-            any_hit_with(
-                &block.bvh,
-                ray,
-                #[inline(always)]
-                |ray, i| triangles[i as usize].intersect(ray),
-            )
-        },
+        || any_in(block, ray),
+    )
+}
+
+/// [`closest_hit`] over the block's precomputed triangles, compiled as its caller is.
+#[inline(always)]
+fn closest_in(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
+    closest_hit_with(
+        &block.bvh,
+        ray,
+        #[inline(always)]
+        |ray, i| block.intersection[i as usize].intersect(ray),
+    )
+}
+
+/// [`any_hit`] over the block's precomputed triangles, compiled as its caller is.
+#[inline(always)]
+fn any_in(block: &SceneBlock, ray: &KernelRay) -> KernelHit {
+    any_hit_with(
+        &block.bvh,
+        ray,
+        #[inline(always)]
+        |ray, i| block.intersection[i as usize].intersect(ray),
     )
 }
 
