@@ -174,7 +174,6 @@ pub struct RunSummary {
     pub measured_peak_bytes: BTreeMap<String, u64>,
     /// Live runs: what opening the block files found (kept, written, replaced because they
     /// did not validate, stale temporaries removed); `None` for simulated runs.
-    #[serde(default)]
     pub block_files: Option<scenes::blocks::StoreReport>,
     /// Blocks evicted.
     pub evictions: u64,

@@ -156,15 +156,16 @@ fn write_outcome(
             tables.insert(kind.name().into(), rows);
         }
     }
-    let csv_path = out.join(format!("{}.csv", experiment.name));
-    write_csv(&csv_path, &records)?;
-    let mut files = vec![csv_path];
     for kind in &kinds {
-        let path = out.join(format!("{}-{}.csv", experiment.name, kind.name()));
-        let rows = tables.entry(kind.name().into()).or_default();
-        write_table(&path, *kind, rows)?;
-        files.push(path);
+        tables.entry(kind.name().into()).or_default();
     }
+    let mut files = write_csvs(
+        out,
+        &experiment.name,
+        &records,
+        kinds.iter().map(|k| (*k, tables[k.name()].as_slice())),
+        |stem| format!("{stem}.csv"),
+    )?;
     files.extend(plots::draw(experiment, &records, &tables, out)?);
     let points = match &experiment.map {
         Some(spec) => {
@@ -312,6 +313,26 @@ fn progress_bar(name: &str, runs: usize, shown: bool) -> ProgressBar {
 
 /// Writes the rows as CSV under their [`record::header`], replacing the file only once it is
 /// whole.
+/// Writes the runs' CSV (`<name>.csv`) and each detail table given (`<name>-<kind>.csv`) into
+/// `out`, each file named by `file` from its stem; returns their paths.
+fn write_csvs<'r>(
+    out: &Path,
+    name: &str,
+    records: &[RunRecord],
+    tables: impl IntoIterator<Item = (TableKind, &'r [DetailRow])>,
+    file: impl Fn(&str) -> String,
+) -> Result<Vec<PathBuf>, HarnessError> {
+    let csv_path = out.join(file(name));
+    write_csv(&csv_path, records)?;
+    let mut files = vec![csv_path];
+    for (kind, rows) in tables {
+        let path = out.join(file(&format!("{name}-{}", kind.name())));
+        write_table(&path, kind, rows)?;
+        files.push(path);
+    }
+    Ok(files)
+}
+
 fn write_csv(path: &Path, records: &[RunRecord]) -> Result<(), HarnessError> {
     let header = record::header(records);
     write_rows(path, |writer| {

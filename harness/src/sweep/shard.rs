@@ -18,9 +18,7 @@ use serde::{Deserialize, Serialize};
 use super::experiment::Experiment;
 use super::record::RunRecord;
 use super::tables::TableKind;
-use super::{
-    SweepOptions, SweepOutcome, create_out, grid, part, run_specs, write_csv, write_table,
-};
+use super::{SweepOptions, SweepOutcome, create_out, grid, part, run_specs, write_csvs};
 use crate::error::HarnessError;
 
 /// The K-th of N parts of a grid; K counts from 1. Stored as its text, `K/N`, and checked
@@ -117,20 +115,25 @@ pub fn run(
     let ran = run_specs(experiment, &mine, options)?;
     let name = &experiment.name;
     let records: Vec<RunRecord> = ran.iter().map(|r| r.record.clone()).collect();
-    let csv_path = out.join(shard.file(name, "csv"));
-    write_csv(&csv_path, &records)?;
-    let mut files = vec![csv_path];
+    let kinds = TableKind::of(experiment);
     let mut tables = std::collections::BTreeMap::new();
-    for (k, kind) in TableKind::of(experiment).into_iter().enumerate() {
-        if !kind.of_each_run() {
-            continue;
-        }
+    for (k, kind) in kinds
+        .iter()
+        .enumerate()
+        .filter(|(_, kind)| kind.of_each_run())
+    {
         let rows: Vec<_> = ran.iter().flat_map(|r| r.details[k].clone()).collect();
-        let path = out.join(shard.file(&format!("{name}-{}", kind.name()), "csv"));
-        write_table(&path, kind, &rows)?;
-        files.push(path);
         tables.insert(kind.name().to_owned(), rows);
     }
+    let mut files = write_csvs(
+        out,
+        name,
+        &records,
+        (kinds.iter())
+            .filter(|kind| kind.of_each_run())
+            .map(|kind| (*kind, tables[kind.name()].as_slice())),
+        |stem| shard.file(stem, "csv"),
+    )?;
     let path = out.join(shard.file(name, part::EXTENSION));
     part::write(
         &path,
