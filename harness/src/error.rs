@@ -83,7 +83,9 @@ impl HarnessError {
 impl From<engine::EngineError<HarnessError>> for HarnessError {
     fn from(error: engine::EngineError<HarnessError>) -> Self {
         match error {
-            engine::EngineError::Stalled(message) => Self::Engine(message),
+            engine::EngineError::Stalled(message) | engine::EngineError::Lost(message) => {
+                Self::Engine(message)
+            }
             engine::EngineError::Contract(message) => Self::Scheduler(message),
             engine::EngineError::Workload(error) => error,
         }

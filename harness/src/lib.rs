@@ -6,6 +6,7 @@ pub mod bound;
 pub mod calibrate;
 pub mod cli;
 pub mod error;
+pub mod faults;
 pub mod kernel_choice;
 pub mod live;
 pub mod mode;

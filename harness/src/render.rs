@@ -113,6 +113,7 @@ pub fn render_scene(
                     progressive: false,
                     mode: Default::default(),
                     block_dir: None,
+                    faults: None,
                 },
             )?;
             let s = &run.summary;
@@ -140,7 +141,7 @@ pub fn render_scene(
             )
         })?,
     };
-    stats.check_conservation()?;
+    stats.check_conservation(engine::GivenUp::default())?;
     let summary = RenderSummary {
         scene: scene.name.clone(),
         triangles: scene.triangles.len(),

@@ -13,6 +13,7 @@ use engine::{EngineSetup, JobSample};
 
 use crate::bound::{BlockWork, BoundInput};
 use crate::error::HarnessError;
+use crate::faults::FaultSchedule;
 use crate::kernel_choice::KernelChoice;
 use crate::live::{LiveSetup, check_live, gpu_devices, run_live};
 use crate::mode::{Mode, default_block_dir};
@@ -59,6 +60,8 @@ pub struct RunRequest {
     pub block_dir: Option<PathBuf>,
     /// The scale knobs (simulated runs only; neutral by default).
     pub knobs: Knobs,
+    /// Faults to inject (simulated runs only): none when `None`.
+    pub faults: Option<FaultSchedule>,
 }
 
 impl RunRequest {
@@ -83,6 +86,7 @@ impl RunRequest {
             mode: Mode::Simulate,
             block_dir: None,
             knobs: Knobs::default(),
+            faults: None,
         }
     }
 }
@@ -228,6 +232,28 @@ pub struct RunSummary {
     pub knobs: Knobs,
     /// The ratios the run reached.
     pub regime: Regime,
+    /// With a fault schedule: the schedule, what it lost and what recovery made again; absent
+    /// without one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub faults: Option<FaultSummary>,
+}
+
+/// What a run with faults reports beside the usual counters.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct FaultSummary {
+    /// The schedule as written.
+    pub schedule: String,
+    /// Each step as it happened: simulated second, and what.
+    pub steps: Vec<(f64, String)>,
+    /// The frame time of the same run without faults, when a time was given as its share.
+    pub fault_free_frame_s: Option<f64>,
+    /// `frame_time_s / fault_free_frame_s - 1`: what the faults cost.
+    pub overhead: Option<f64>,
+    /// Rays created by paths traced again (camera rays and the rays they led to).
+    pub rays_retraced: u64,
+    /// What was lost and what recovery made again.
+    #[serde(flatten)]
+    pub recovery: engine::RecoveryCounts,
 }
 
 /// Runs `scene` on the request's platform and scheduler in a pool of the requested threads.
@@ -346,6 +372,38 @@ pub fn run_with_blocks(
         block_bytes: block_bytes.clone(),
         progressive: request.progressive,
         ray_weight: knobs.ray_weight,
+        faults: None,
+    };
+    let fault_free_s = match &request.faults {
+        Some(schedule) if schedule.needs_fault_free_frame() => {
+            let fault_free = RunRequest {
+                faults: None,
+                ..request.clone()
+            };
+            Some(
+                run_with_blocks(scene, blocks, &fault_free, build_wall_s)?
+                    .summary
+                    .frame_time_s,
+            )
+        }
+        _ => None,
+    };
+    let fault_plan = match &request.faults {
+        Some(schedule) if request.mode == Mode::Live => {
+            return Err(HarnessError::Argument {
+                name: "faults".into(),
+                message: format!(
+                    "`{}`: faults are injected in simulated runs only",
+                    schedule.text
+                ),
+            });
+        }
+        Some(schedule) => Some(schedule.resolve(&instance, fault_free_s)?),
+        None => None,
+    };
+    let setup = EngineSetup {
+        faults: fault_plan.as_ref(),
+        ..setup
     };
     let noise = |job| duration_factor(request.noise, request.settings.seed, job);
     let start = Instant::now();
@@ -454,6 +512,21 @@ pub fn run_with_blocks(
             metrics.block_bytes_moved,
         ),
         knobs,
+        faults: match (&request.faults, &fault_plan, run.recovery) {
+            (Some(schedule), Some(plan), Some(recovery)) => Some(FaultSummary {
+                schedule: schedule.text.clone(),
+                steps: plan
+                    .steps
+                    .iter()
+                    .map(|s| (s.at.secs(), s.label.clone()))
+                    .collect(),
+                fault_free_frame_s: fault_free_s,
+                overhead: fault_free_s.map(|f| frame_time_s / f.max(1e-12) - 1.0),
+                rays_retraced: stats.retraced,
+                recovery,
+            }),
+            _ => None,
+        },
     };
     let devices = instance
         .dcg

@@ -1,7 +1,8 @@
 //! The contract of a policy's answer, checked against the view it answered, so that a policy
 //! can be checked on a hand-built view as the engine checks it on every call.
 //!
-//! An answer keeps the contract when every plan names a device of the graph; every job it
+//! An answer keeps the contract when every plan names a device of the graph that is not lost
+//! (no path crosses a lost memory either); every job it
 //! assigns is pending, or planned and unstarted on a device the answer names, and is assigned
 //! once; every transfer carries one of its job's data, once, along a chain of channels from a
 //! memory where that datum is (or is on its way to, or a planned transfer will bring it to)
@@ -22,6 +23,12 @@ pub fn check_answer(view: &SchedulerView, plans: &[DevicePlan]) -> Result<(), St
     let devices = view.dcg.devices.len();
     if let Some(plan) = plans.iter().find(|p| p.device.0 as usize >= devices) {
         return Err(format!("plan for unknown device {}", plan.device.0));
+    }
+    if let Some(plan) = plans.iter().find(|p| view.dcg.device_lost(p.device)) {
+        return Err(format!(
+            "plan for {}, which is lost",
+            view.dcg.device(plan.device).name
+        ));
     }
     for plan in plans {
         let replaceable = view.replaceable(plan.device).count();

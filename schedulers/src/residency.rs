@@ -230,6 +230,27 @@ impl Residency {
         }
     }
 
+    /// Gives up a block on its way: its room is free again.
+    pub fn cancel(&mut self, memory: MemoryId, block: BlockId) {
+        let m = memory.0 as usize;
+        let slot = &mut self.slots[m][block.0 as usize];
+        assert!(
+            matches!(slot, Slot::Arriving(_)),
+            "cancel of a block not on its way"
+        );
+        *slot = Slot::Absent;
+        self.used[m] -= self.block_bytes[block.0 as usize];
+    }
+
+    /// A memory lost to a fault: it holds nothing, awaits nothing and takes nothing from now
+    /// on. Pins and holds stay counted, for their owners to release.
+    pub fn lose(&mut self, memory: MemoryId) {
+        let m = memory.0 as usize;
+        self.slots[m].fill(Slot::Absent);
+        self.used[m] = 0;
+        self.capacity[m] = 0;
+    }
+
     /// Turns an arriving block into a resident one.
     pub fn land(&mut self, memory: MemoryId, block: BlockId) {
         let slot = &mut self.slots[memory.0 as usize][block.0 as usize];

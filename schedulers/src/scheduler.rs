@@ -302,6 +302,12 @@ pub trait Scheduler: Send {
     ) {
     }
 
+    /// Told when devices are lost to a fault (a device, or a node with its memories), after
+    /// the engine has dropped them from the graph ([`crate::dcg::Dcg::device_lost`]) and
+    /// returned their unstarted work to the pending jobs. Optional: a policy that keeps state
+    /// per device may forget it here; the default does nothing.
+    fn devices_lost(&mut self, _devices: &[DeviceId]) {}
+
     /// Returns the policy's own figures for the run summary (name, value), read once when
     /// the frame ends; the default has none. Each becomes a column `figure.<name>` of a
     /// sweep's CSV, which plots may name: a policy reports the same names on every run, a

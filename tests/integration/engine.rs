@@ -163,6 +163,7 @@ fn simulate_policy(
         block_bytes: harness::run::wire_bytes(&blocks, false),
         progressive: false,
         ray_weight: 1,
+        faults: None,
     };
     Ok(engine::simulate(setup, &|_| 1.0)?)
 }

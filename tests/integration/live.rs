@@ -198,6 +198,7 @@ fn a_policy_sees_the_same_kind_of_view_live() {
         block_bytes: bytes,
         progressive: false,
         ray_weight: 1,
+        faults: None,
     };
     let live = LiveSetup {
         store: &store,

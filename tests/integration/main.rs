@@ -6,6 +6,7 @@ mod common;
 mod conformance;
 mod determinism;
 mod engine;
+mod faults;
 mod live;
 mod prediction;
 mod scale;

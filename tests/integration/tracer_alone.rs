@@ -72,7 +72,8 @@ fn the_tracer_alone_conserves_rays_and_renders_the_engines_image() {
         }
     }
     let (film, stats) = (frame.film, frame.stats);
-    ctx.check(&stats).expect("no ray lost");
+    ctx.check(&stats, engine::GivenUp::default())
+        .expect("no ray lost");
     assert!(stats.rays() > 0 && jobs > 6);
     let engine = render(&cornell, SETTINGS, Some(6), 2);
     assert_eq!(film.hash(), engine.summary.image_hash);

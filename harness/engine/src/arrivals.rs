@@ -13,10 +13,13 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     /// `None`), counters, and its rays as chunks on `memory`.
     pub(crate) fn deliver(
         &mut self,
-        output: JobOutput<W>,
+        mut output: JobOutput<W>,
         memory: MemoryId,
         device: Option<usize>,
     ) -> Vec<(JobKind, BlockId, u64)> {
+        if let Some(recovery) = &mut self.recovery {
+            recovery.filter(self.workload, &mut output, device);
+        }
         let film = match device {
             Some(d) => &mut self.devices[d].film,
             None => &mut self.compose.film,

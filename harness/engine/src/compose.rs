@@ -17,6 +17,9 @@ pub struct Compose<F> {
     pub films: Vec<(DeviceId, FilmTransfer)>,
     /// When the framebuffers set off.
     pub started_at: Option<SimTime>,
+    /// Times the framebuffers have set off (more than once when a fault during the compose
+    /// sent paths to be traced again).
+    pub rounds: u32,
 }
 
 /// A framebuffer on its way to the client.
@@ -37,6 +40,7 @@ impl<F> Compose<F> {
             film,
             films: Vec::new(),
             started_at: None,
+            rounds: 0,
         }
     }
 
@@ -52,16 +56,25 @@ impl<F> Compose<F> {
 }
 
 impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
-    /// AdditiveCompose: every device's framebuffer sets off for the client.
+    /// AdditiveCompose: every device's framebuffer sets off for the client. Composing again
+    /// after a fault, only those with contributions since and not on their way already do.
     pub(crate) fn start_compose(&mut self) {
         self.compose.started_at = Some(self.now);
+        self.compose.rounds += 1;
+        self.compose.films.retain(|(_, f)| f.hop < f.path.len());
         let dcg = &self.platform.dcg;
         let bytes = self.compose.film.wire_bytes();
-        for device in &dcg.devices {
+        for device in dcg.live_devices() {
+            let d = device.id.0 as usize;
+            if self.compose.rounds > 1
+                && (self.compose.films.iter().any(|(f, _)| *f == device.id)
+                    || !self.recovery.as_ref().is_some_and(|r| r.film_holds_any(d)))
+            {
+                continue;
+            }
             if device.memory == dcg.client {
-                self.compose
-                    .film
-                    .add_film(&self.devices[device.id.0 as usize].film);
+                self.compose.film.add_film(&self.devices[d].film);
+                self.composed(d);
             } else {
                 let (path, _) = dcg
                     .fastest_path(&[device.memory], dcg.client, bytes)
@@ -101,19 +114,34 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
 
     /// Lands a hop of `device`'s framebuffer; at the client it is summed into the image.
     pub(crate) fn land_film_hop(&mut self, device: DeviceId) {
-        let f = self
-            .compose
-            .films
-            .iter()
-            .position(|(d, _)| *d == device)
-            .expect("film in flight");
+        let Some(f) = self.compose.films.iter().position(|(d, _)| *d == device) else {
+            // The device was lost on the way.
+            return;
+        };
         let film = &mut self.compose.films[f].1;
         film.in_flight = false;
         film.hop += 1;
         if film.hop == film.path.len() {
-            self.compose
-                .film
-                .add_film(&self.devices[device.0 as usize].film);
+            let d = device.0 as usize;
+            self.compose.film.add_film(&self.devices[d].film);
+            self.composed(d);
         }
+    }
+
+    /// A device's framebuffer is summed into the image. With recovery, its contributions are
+    /// safe there: the device's framebuffer starts black again, and its ledger empty.
+    fn composed(&mut self, d: usize) {
+        if let Some(recovery) = &mut self.recovery {
+            recovery.film_composed(d);
+            self.devices[d].film = self.workload.film();
+        }
+    }
+
+    /// After a loss during the compose: the lost devices' framebuffers not yet at the client
+    /// are lost with them (recovery counts them from their ledgers).
+    pub(crate) fn compose_after_loss(&mut self, lost: &[DeviceId]) {
+        self.compose
+            .films
+            .retain(|(d, f)| !lost.contains(d) || f.hop == f.path.len());
     }
 }

@@ -3,15 +3,19 @@
 
 use schedulers::dcg::MemoryKind;
 use schedulers::platform::PlatformInstance;
-use schedulers::{BlockId, Calls, Residency, Scheduler, SimTime, TimingModel};
+use std::collections::BTreeMap;
+
+use schedulers::{BlockId, Calls, MemoryId, Residency, Scheduler, SimTime, TimingModel};
 
 use crate::backend::Backend;
 use crate::compose::Compose;
 use crate::events::{Event, EventQueue};
+use crate::faults::FaultPlan;
 use crate::jobs::BlockQueues;
 use crate::metrics::Metrics;
 use crate::passes::Passes;
 use crate::prefetch::PrefetchLedger;
+use crate::recovery::Recovery;
 use crate::resources::{DeviceRuntime, Media};
 use crate::trace::Trace;
 use crate::view::ViewBuffers;
@@ -57,6 +61,15 @@ pub(crate) struct Engine<'a, W: Workload, B: Backend<W>> {
     pub(crate) trace: Trace,
     /// Jobs and moves handed to the backend that have not completed.
     pub(crate) handed: usize,
+    /// The fault schedule's steps, if the run has one.
+    pub(crate) faults: Option<&'a FaultPlan>,
+    /// Exact recovery's state: kept when the run has a fault schedule.
+    pub(crate) recovery: Option<Recovery>,
+    /// The plan epoch: faults that lose something give up every plan and start a new one.
+    pub(crate) epoch: u32,
+    /// Block hops between memories no fault touched, in flight when their plan was given up:
+    /// each lands its block, for no plan, by the event it raises (source, destination, block).
+    pub(crate) orphans: BTreeMap<Event, (MemoryId, MemoryId, BlockId)>,
 }
 
 impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
@@ -65,6 +78,13 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
         let dcg = &platform.dcg;
         let blocks = setup.workload.blocks();
         let workload = setup.workload;
+        let recovery = setup
+            .faults
+            .map(|_| Recovery::new(workload.paths(), dcg.devices.len()));
+        let mut events = EventQueue::default();
+        for (i, step) in setup.faults.iter().flat_map(|f| f.steps.iter()).enumerate() {
+            events.push(step.at, Event::Fault(i));
+        }
         Self {
             workload,
             platform,
@@ -74,7 +94,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             scheduler: setup.scheduler,
             backend,
             now: SimTime::ZERO,
-            events: EventQueue::default(),
+            events,
             timing: TimingModel::new(&platform.costs, blocks),
             residency: Residency::new(dcg, setup.block_bytes),
             queues: BlockQueues::new(blocks, setup.ray_weight),
@@ -94,6 +114,10 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             views: ViewBuffers::default(),
             trace: Trace::new(platform, setup.record_spans),
             handed: 0,
+            faults: setup.faults,
+            recovery,
+            epoch: 0,
+            orphans: BTreeMap::new(),
         }
     }
 
@@ -123,7 +147,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             // Completions are queued when they happen, so the clock is at or past them.
             self.now = self.now.max(time);
             while let Some(event) = self.events.pop_at(time) {
-                self.handle(event);
+                self.handle(event)?;
             }
             if self.events.handled() > MAX_EVENTS {
                 return Err(self.stuck("the event bound was reached"));
@@ -144,17 +168,36 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 .all(|d| d.running.is_none() && d.plan.is_empty())
     }
 
-    fn handle(&mut self, event: Event) {
+    fn handle(&mut self, event: Event) -> Result<(), EngineError<W::Error>> {
+        if !self.orphans.is_empty()
+            && let Some((_, to, block)) = self.orphans.remove(&event)
+        {
+            self.residency.land(to, block);
+            return Ok(());
+        }
         match event {
             Event::TransferHop {
                 device,
                 job,
                 transfer,
-            } => self.land_transfer_hop(device.0 as usize, job, transfer),
-            Event::JobEnd(device) => self.finish_job(device.0 as usize),
+                epoch,
+            } => {
+                // A hop of a plan a fault gave up lands for nothing.
+                if epoch == self.epoch {
+                    self.land_transfer_hop(device.0 as usize, job, transfer);
+                }
+            }
+            Event::JobEnd(device) => {
+                // A lost device's job ended with it.
+                if !self.platform.dcg.device_lost(device) {
+                    self.finish_job(device.0 as usize);
+                }
+            }
             Event::PrefetchHop { device, id } => self.land_prefetch_hop(device.0 as usize, id),
             Event::FilmHop(device) => self.land_film_hop(device),
+            Event::Fault(step) => self.apply_fault(step)?,
         }
+        Ok(())
     }
 
     /// Counts blocks evicted from a memory.
@@ -169,8 +212,10 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
     }
 
     pub(crate) fn finish(mut self) -> Result<Run<W>, EngineError<W::Error>> {
+        let recovery = self.recovery.as_ref().map(|r| r.counts);
+        let given_up = recovery.map(|r| r.given_up()).unwrap_or_default();
         self.workload
-            .check(&self.stats)
+            .check(&self.stats, given_up)
             .map_err(EngineError::Workload)?;
         let left = self
             .devices
@@ -208,6 +253,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             tracks: self.trace.tracks,
             spans: self.trace.spans,
             measured_peak: self.backend.measured_peak(),
+            recovery,
             metrics: self.metrics,
         })
     }

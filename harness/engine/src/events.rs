@@ -19,6 +19,9 @@ pub enum Event {
         job: JobId,
         /// Index of the transfer in the job's list.
         transfer: usize,
+        /// The engine's plan epoch when the hop left (a fault gives up every plan and
+        /// starts a new epoch: a hop of an older one lands for no plan).
+        epoch: u32,
     },
     /// A hop of a device's prefetch lands.
     PrefetchHop {
@@ -29,6 +32,8 @@ pub enum Event {
     },
     /// A device's framebuffer hop lands (AdditiveCompose).
     FilmHop(DeviceId),
+    /// Step `0` of the fault plan happens.
+    Fault(usize),
 }
 
 /// Events ordered by (time, scheduling order).

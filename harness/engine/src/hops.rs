@@ -239,6 +239,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
             device: DeviceId(d as u32),
             job: job_id,
             transfer: t,
+            epoch: self.epoch,
         };
         let start = match datum {
             Datum::Block(b) => self.occupy(

@@ -39,15 +39,18 @@ mod diagnosis;
 mod engine;
 mod events;
 mod execution;
+mod faults;
 mod holds;
 mod hops;
 mod jobs;
+mod loss;
 mod metrics;
 mod passes;
 mod plans;
 mod prefetch;
 mod projection;
 mod queue;
+mod recovery;
 mod resources;
 mod sim;
 mod trace;
@@ -60,13 +63,15 @@ use schedulers::{Scheduler, SimTime};
 pub use backend::{
     Backend, Cargo, Completion, Completions, JobStart, MeasuredPeak, MoveStart, TransferSample,
 };
+pub use faults::{Fault, FaultError, FaultPlan, FaultStep, node_name};
 pub use metrics::{JobSample, Metrics};
 pub use passes::PassSample;
 pub use prefetch::PrefetchCounts;
 pub use queue::RayQueue;
+pub use recovery::RecoveryCounts;
 pub use sim::Simulated;
 pub use trace::{Span, chrome_trace};
-pub use workload::{Counters, Film, JobInput, JobOutput, Workload};
+pub use workload::{Counters, Film, GivenUp, JobInput, JobOutput, PathPlace, Workload};
 
 /// What a run needs, whatever its backend.
 pub struct EngineSetup<'a, W: Workload> {
@@ -89,6 +94,9 @@ pub struct EngineSetup<'a, W: Workload> {
     /// policies see; it is traced once, so the image and the rays' paths are those of the
     /// unweighted frame.
     pub ray_weight: u64,
+    /// Faults to inject (simulated runs): devices and nodes lost, channels slowed. A run
+    /// with a schedule keeps what exact recovery needs from its start.
+    pub faults: Option<&'a FaultPlan>,
 }
 
 /// What a run measured: its image `F` (a [`Workload::Film`]), its summed counters `S` (a
@@ -129,6 +137,8 @@ pub struct EngineRun<F, S> {
     /// Live runs: the bytes of blocks the memories really held at most; `None` when
     /// simulated.
     pub measured_peak: Option<MeasuredPeak>,
+    /// With a fault schedule: what the faults lost and recovery made again.
+    pub recovery: Option<RecoveryCounts>,
 }
 
 /// What a run of workload `W` measured.
@@ -146,6 +156,9 @@ pub enum EngineError<E: std::fmt::Display + std::fmt::Debug> {
     /// The workload (a job, or the counters' check) failed.
     #[error("{0}")]
     Workload(E),
+    /// A fault left the frame unable to finish: no device, or no copy of a block, is left.
+    #[error("{0}")]
+    Lost(String),
 }
 
 /// Runs one frame in virtual time: durations come from the platform's device models applied

@@ -231,11 +231,10 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
 
     /// Lands a hop of a prefetch; one that has reached the device's memory is done.
     pub(crate) fn land_prefetch_hop(&mut self, d: usize, id: u64) {
-        let i = self.devices[d]
-            .prefetch
-            .iter()
-            .position(|p| p.id == id)
-            .expect("prefetches in flight stay");
+        let Some(i) = self.devices[d].prefetch.iter().position(|p| p.id == id) else {
+            // Given up to a fault while in flight.
+            return;
+        };
         let prefetch = &mut self.devices[d].prefetch[i];
         let transfer = &mut prefetch.transfer;
         transfer.in_flight = false;

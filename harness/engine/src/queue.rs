@@ -71,6 +71,15 @@ impl<T> RayQueue<T> {
         self.segments.extend(other.segments);
     }
 
+    /// Keeps the rays `keep` returns true for (it may change them), in order.
+    pub fn retain_mut(&mut self, mut keep: impl FnMut(&mut T) -> bool) {
+        for segment in &mut self.segments {
+            segment.retain_mut(&mut keep);
+        }
+        self.segments.retain(|s| !s.is_empty());
+        self.len = self.segments.iter().map(Vec::len).sum();
+    }
+
     /// Returns the segments, in order.
     pub fn segments(&self) -> &[Vec<T>] {
         &self.segments

@@ -60,20 +60,22 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     /// Returns true when the policy is due a call after this instant's events.
     pub(crate) fn call_due(&self) -> bool {
         let waiting = !self.queues.pending.is_empty();
+        let dcg = &self.platform.dcg;
         let idle = self
             .devices
             .iter()
-            .any(|d| d.running.is_none() && d.plan.is_empty());
+            .zip(&dcg.devices)
+            .any(|(d, c)| d.running.is_none() && d.plan.is_empty() && !dcg.device_lost(c.id));
         match self.calls {
             Calls::OnEvents => self.new_jobs || self.fell_idle || (idle && waiting),
             Calls::Ahead { lead_s } => {
-                let short = match self.recall {
-                    Some(at) => self.now >= at,
-                    None => self
-                        .plan_ends
-                        .iter()
-                        .any(|&end| end < self.now.after(lead_s)),
-                };
+                let short =
+                    match self.recall {
+                        Some(at) => self.now >= at,
+                        None => self.plan_ends.iter().zip(&dcg.devices).any(|(&end, c)| {
+                            end < self.now.after(lead_s) && !dcg.device_lost(c.id)
+                        }),
+                    };
                 waiting && (idle || short)
             }
         }

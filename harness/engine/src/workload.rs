@@ -41,8 +41,55 @@ pub trait Workload: Sync {
     /// Runs job `job`: intersects its rays (of the job's kind) with `block`.
     fn run(&self, job: &JobInput<Self>) -> Result<JobOutput<Self>, Self::Error>;
 
-    /// Checks the run's summed counters: no ray lost or duplicated.
-    fn check(&self, stats: &Self::Stats) -> Result<(), Self::Error>;
+    /// Checks the run's summed counters: no ray lost or duplicated, every ray created either
+    /// finished or `given_up` to a fault.
+    fn check(&self, stats: &Self::Stats, given_up: GivenUp) -> Result<(), Self::Error>;
+
+    /// Exact recovery after a fault: the number of paths (a [`PathPlace::path`] is below it).
+    fn paths(&self) -> u64;
+
+    /// Returns where a radiance ray stands on its path.
+    fn ray_place(&self, ray: &Self::Ray) -> PathPlace;
+
+    /// Returns where a shadow ray stands on its path (the depth of the vertex that sent it).
+    fn shadow_place(&self, ray: &Self::Shadow) -> PathPlace;
+
+    /// Returns where a deposit comes from on its path, and whether a shadow ray made it (a
+    /// vertex makes at most one deposit of each sort).
+    fn deposit_place(&self, deposit: &<Self::Film as Film>::Deposit) -> (PathPlace, bool);
+
+    /// Clears a traced-again radiance ray's replay mark: it stands for a ray a fault lost.
+    fn keep_ray(ray: &mut Self::Ray);
+
+    /// Clears a traced-again shadow ray's replay mark, likewise.
+    fn keep_shadow(ray: &mut Self::Shadow);
+
+    /// Creates again, on the client, the camera rays of `paths` (ascending), marked as traced
+    /// again: the rays and deposits they lead to carry the mark, and are kept only where a
+    /// fault lost them. The counter-based random numbers make them the same rays.
+    fn replay(&self, paths: &[u64]) -> JobOutput<Self>;
+}
+
+/// Where a ray or a deposit stands on its path: what exact recovery after a fault needs to
+/// know of it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct PathPlace {
+    /// The path, below [`Workload::paths`].
+    pub path: u64,
+    /// The ray's segment (0: the camera ray), or the vertex a deposit or shadow ray comes from.
+    pub depth: u32,
+    /// True for a path traced again after a fault.
+    pub replay: bool,
+}
+
+/// Rays created and never finished because of faults, by kind: lost with a device's memory or
+/// a job it ran, or traced again and dropped because nothing they lead to was lost.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct GivenUp {
+    /// Radiance rays.
+    pub radiance: u64,
+    /// Shadow rays.
+    pub shadow: u64,
 }
 
 /// A partial framebuffer: deposits added in any order give the same bits.

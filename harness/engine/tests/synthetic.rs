@@ -3,7 +3,10 @@
 //! value when they end. Whatever the policy and the memories, every ray must finish once and
 //! the image must be the one the rays' rules give.
 
-use engine::{Counters, EngineSetup, Film, JobInput, JobOutput, RayQueue, Run, Workload};
+use engine::{
+    Counters, EngineSetup, Fault, FaultPlan, Film, GivenUp, JobInput, JobOutput, PathPlace,
+    RayQueue, Run, Workload,
+};
 use schedulers::platform::{Capacity, Overrides, Platform, SceneSize};
 use schedulers::registry::POLICIES;
 use schedulers::{
@@ -15,11 +18,23 @@ const BLOCKS: usize = 8;
 const BLOCK_BYTES: u64 = 1 << 16;
 const PIXELS: u32 = 64;
 
-/// A ray: which path it belongs to, and the hops left before it ends.
+/// A ray: which path it belongs to, the hops left before it ends, and whether the path is
+/// traced again after a fault.
 #[derive(Clone, Copy, Debug)]
 struct Ray {
     path: u32,
     hops: u32,
+    replay: bool,
+}
+
+/// A deposit: its pixel and value, and the ray that made it (its path, its kind, its mark).
+#[derive(Clone, Copy, Debug)]
+struct Drop {
+    pixel: u32,
+    value: u64,
+    path: u32,
+    shadow: bool,
+    replay: bool,
 }
 
 /// Rays that walk `hops` blocks each, then end; each sends one shadow ray when it starts.
@@ -59,10 +74,10 @@ impl Counters for Stats {
 struct Sums(Vec<u64>);
 
 impl Film for Sums {
-    type Deposit = (u32, u64);
+    type Deposit = Drop;
 
-    fn add(&mut self, &(pixel, value): &(u32, u64)) {
-        self.0[pixel as usize] += value;
+    fn add(&mut self, drop: &Drop) {
+        self.0[drop.pixel as usize] += drop.value;
     }
 
     fn add_film(&mut self, other: &Self) {
@@ -77,6 +92,22 @@ impl Film for Sums {
 }
 
 impl Walk {
+    /// Returns the camera rays of `paths`: each path's ray and shadow ray.
+    fn rays_of(&self, paths: impl Iterator<Item = u32>, replay: bool) -> JobOutput<Self> {
+        let mut output = self.output();
+        for path in paths {
+            let ray = Ray {
+                path,
+                hops: self.hops,
+                replay,
+            };
+            output.rays[block_of(path, ray.hops)].push(ray);
+            output.shadows[block_of(path, u32::MAX)].push(ray);
+            output.stats.created = [output.stats.created[0] + 1, output.stats.created[1] + 1];
+        }
+        output
+    }
+
     fn output(&self) -> JobOutput<Self> {
         JobOutput {
             rays: (0..BLOCKS).map(|_| RayQueue::new()).collect(),
@@ -118,17 +149,44 @@ impl Workload for Walk {
     }
 
     fn camera_rays(&self, _sample: u32) -> JobOutput<Self> {
-        let mut output = self.output();
-        for path in 0..self.paths {
-            let ray = Ray {
-                path,
-                hops: self.hops,
-            };
-            output.rays[block_of(path, ray.hops)].push(ray);
-            output.shadows[block_of(path, u32::MAX)].push(ray);
-            output.stats.created = [output.stats.created[0] + 1, output.stats.created[1] + 1];
+        self.rays_of(0..self.paths, false)
+    }
+
+    fn paths(&self) -> u64 {
+        u64::from(self.paths)
+    }
+
+    fn ray_place(&self, ray: &Ray) -> PathPlace {
+        PathPlace {
+            path: u64::from(ray.path),
+            depth: 0,
+            replay: ray.replay,
         }
-        output
+    }
+
+    fn shadow_place(&self, ray: &Ray) -> PathPlace {
+        self.ray_place(ray)
+    }
+
+    fn deposit_place(&self, drop: &Drop) -> (PathPlace, bool) {
+        let place = PathPlace {
+            path: u64::from(drop.path),
+            depth: 0,
+            replay: drop.replay,
+        };
+        (place, drop.shadow)
+    }
+
+    fn keep_ray(ray: &mut Ray) {
+        ray.replay = false;
+    }
+
+    fn keep_shadow(ray: &mut Ray) {
+        ray.replay = false;
+    }
+
+    fn replay(&self, paths: &[u64]) -> JobOutput<Self> {
+        self.rays_of(paths.iter().map(|&p| p as u32), true)
     }
 
     fn run(&self, job: &JobInput<Self>) -> Result<JobOutput<Self>, String> {
@@ -149,22 +207,30 @@ impl Workload for Walk {
             }
             if k == 0 && ray.hops > 0 {
                 let next = Ray {
-                    path: ray.path,
                     hops: ray.hops - 1,
+                    ..*ray
                 };
                 output.rays[block_of(ray.path, next.hops)].push(next);
             } else {
                 output.stats.finished[k] += 1;
-                output
-                    .deposits
-                    .push((ray.path % PIXELS, u64::from(ray.path)));
+                output.deposits.push(Drop {
+                    pixel: ray.path % PIXELS,
+                    value: u64::from(ray.path),
+                    path: ray.path,
+                    shadow: k == 1,
+                    replay: ray.replay,
+                });
             }
         }
         Ok(output)
     }
 
-    fn check(&self, stats: &Stats) -> Result<(), String> {
-        if stats.created == stats.finished {
+    fn check(&self, stats: &Stats, given_up: GivenUp) -> Result<(), String> {
+        let finished = [
+            stats.finished[0] + given_up.radiance,
+            stats.finished[1] + given_up.shadow,
+        ];
+        if stats.created == finished {
             Ok(())
         } else {
             Err(format!(
@@ -175,24 +241,39 @@ impl Workload for Walk {
     }
 }
 
-/// Runs `walk` on workstation/2cpu+4gpu with `scheduler` and the memory overrides.
-fn run(walk: &Walk, scheduler: Box<dyn Scheduler>, overrides: &Overrides) -> Run<Walk> {
+/// Returns workstation/2cpu+4gpu with the memory overrides, sized for the walk's blocks.
+fn workstation(overrides: &Overrides) -> schedulers::platform::PlatformInstance {
     let size = SceneSize {
         total_bytes: BLOCK_BYTES * BLOCKS as u64,
         largest_block: BLOCK_BYTES,
     };
-    let platform = Platform::load("workstation")
+    Platform::load("workstation")
         .unwrap()
         .instantiate(Some("2cpu+4gpu"), size, overrides)
-        .unwrap();
+        .unwrap()
+}
+
+/// Runs `walk` on workstation/2cpu+4gpu with `scheduler` and the memory overrides.
+fn run(walk: &Walk, scheduler: Box<dyn Scheduler>, overrides: &Overrides) -> Run<Walk> {
+    run_on(walk, scheduler, &workstation(overrides), None)
+}
+
+/// Runs `walk` on `platform` with `scheduler` and the faults of `plan`.
+fn run_on(
+    walk: &Walk,
+    scheduler: Box<dyn Scheduler>,
+    platform: &schedulers::platform::PlatformInstance,
+    faults: Option<&FaultPlan>,
+) -> Run<Walk> {
     let setup = EngineSetup {
         workload: walk,
-        platform: &platform,
+        platform,
         scheduler,
         record_spans: false,
         block_bytes: vec![BLOCK_BYTES; BLOCKS],
         progressive: false,
         ray_weight: 1,
+        faults,
     };
     engine::simulate(setup, &|_| 1.0).expect("the run finishes")
 }
@@ -210,6 +291,45 @@ fn every_policy_finishes_every_ray_and_gives_the_image_of_the_rules() {
         assert_eq!(run.film, WALK.expected(), "{}", entry.name);
         assert_eq!(run.stats.created, [3000, 3000], "{}", entry.name);
         assert!(run.metrics.jobs > 0 && run.frame_time.secs() > 0.0);
+        check_prefetch_counts(&run, entry.name);
+    }
+}
+
+#[test]
+fn every_policy_recovers_exactly_what_a_lost_gpu_and_a_slow_link_cost() {
+    for entry in POLICIES {
+        let clean = run(
+            &WALK,
+            schedulers::registry::build(entry.name).unwrap(),
+            &Overrides::default(),
+        );
+        let platform = workstation(&Overrides::default());
+        let mid = schedulers::SimTime::from_secs(clean.frame_time.secs() / 2.0);
+        let channel = platform.dcg.channels[0].id;
+        let faults = [
+            Fault::Slow {
+                channel,
+                factor: 4.0,
+                from: schedulers::SimTime::ZERO,
+                until: mid,
+            },
+            Fault::Device {
+                device: DeviceId(5),
+                at: mid,
+            },
+        ];
+        let plan = FaultPlan::new(&platform, &faults).unwrap();
+        let run = run_on(
+            &WALK,
+            schedulers::registry::build(entry.name).unwrap(),
+            &platform,
+            Some(&plan),
+        );
+        assert_eq!(run.film, WALK.expected(), "{}", entry.name);
+        let recovery = run.recovery.expect("a run with faults counts its recovery");
+        assert_eq!(recovery.faults, 3, "{}", entry.name);
+        assert_eq!(recovery.devices_lost, 1, "{}", entry.name);
+        assert!(recovery.deposits_recovered <= recovery.deposits_lost);
         check_prefetch_counts(&run, entry.name);
     }
 }

@@ -7,6 +7,7 @@ use schedulers::platform::{Capacity, Overrides};
 
 use super::args::{ImageArgs, KnobArgs, SceneArgs, check_png};
 use crate::error::HarnessError;
+use crate::faults::FaultSchedule;
 use crate::mode::Mode;
 use crate::output::image::write_images;
 use crate::output::write_atomically;
@@ -71,6 +72,11 @@ pub struct RunArgs {
     /// A Chrome trace-event JSON of every job and transfer (opens in Perfetto).
     #[arg(long)]
     trace: Option<PathBuf>,
+    /// Faults to inject, `;`-separated: `device NAME @ TIME`, `node NAME @ TIME`,
+    /// `slow FROM->TO xFACTOR @ TIME..TIME`; a TIME is `0.02s`, `20ms` or a share of the
+    /// fault-free frame (`50%`). The image must come out the same.
+    #[arg(long)]
+    faults: Option<String>,
 }
 
 /// Runs the engine and writes the outputs.
@@ -97,6 +103,11 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         }
     }
     let knobs = args.knobs.knobs()?;
+    let faults = args
+        .faults
+        .as_deref()
+        .map(FaultSchedule::parse)
+        .transpose()?;
     schedulers::registry::build(&args.scheduler).map_err(HarnessError::UnknownScheduler)?;
     let settings = args.image.settings()?;
     let scene = args.scene.load()?;
@@ -122,6 +133,7 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         progressive: args.progressive,
         mode: args.mode,
         block_dir: args.block_dir.clone(),
+        faults,
     };
     let result = run_scene(&scene, &request)?;
     let s = &result.summary;

@@ -265,6 +265,7 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran 
         progressive: spec.progressive,
         mode: spec.mode,
         block_dir: None,
+        faults: None,
     };
     let result = run_with_blocks(
         &prepared.scene,

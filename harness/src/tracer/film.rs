@@ -16,6 +16,24 @@ pub struct Deposit {
     pub pixel: u32,
     /// Radiance per channel in fixed point.
     pub value: [u64; 3],
+    /// Where on its path it comes from.
+    pub origin: DepositOrigin,
+}
+
+/// Where on its path a deposit comes from, which tells it from the path's other deposits:
+/// each vertex adds at most one of its own (emission, or the sky) and one through its shadow
+/// ray.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DepositOrigin {
+    /// The path's sample index within the pixel.
+    pub sample: u32,
+    /// The depth of the vertex (of the ray that found it, or of the one that sent the shadow
+    /// ray).
+    pub depth: u32,
+    /// True for a shadow ray's contribution.
+    pub shadow: bool,
+    /// True when the path was traced again after a fault.
+    pub replay: bool,
 }
 
 impl Deposit {
@@ -31,7 +49,11 @@ impl Deposit {
             }
         };
         let value = [fixed(radiance.x), fixed(radiance.y), fixed(radiance.z)];
-        (value != [0; 3]).then_some(Self { pixel, value })
+        (value != [0; 3]).then_some(Self {
+            pixel,
+            value,
+            origin: DepositOrigin::default(),
+        })
     }
 }
 

@@ -15,7 +15,7 @@ use rayon::prelude::*;
 use scenes::blocks::BlockPlace;
 use scenes::{BlockSet, SceneBlock};
 
-use super::film::Deposit;
+use super::film::{Deposit, DepositOrigin};
 use super::shading::ShadingContext;
 use super::stats::RayStats;
 use super::work_items::{
@@ -64,8 +64,28 @@ impl TaskOutput {
         }
     }
 
-    fn deposit(&mut self, pixel: u32, radiance: Vec3) {
-        self.deposits.extend(Deposit::new(pixel, radiance));
+    /// Adds a radiance ray's own contribution (emission, or the sky) at its vertex.
+    fn deposit(&mut self, ray: &PathRay, radiance: Vec3) {
+        let origin = DepositOrigin {
+            sample: ray.sample,
+            depth: ray.depth,
+            shadow: false,
+            replay: ray.replay,
+        };
+        self.deposits
+            .extend(Deposit::new(ray.pixel, radiance).map(|d| Deposit { origin, ..d }));
+    }
+
+    /// Adds an unoccluded shadow ray's contribution.
+    fn deposit_shadow(&mut self, ray: &ShadowRay) {
+        let origin = DepositOrigin {
+            sample: ray.sample,
+            depth: ray.depth,
+            shadow: true,
+            replay: ray.replay,
+        };
+        self.deposits
+            .extend(Deposit::new(ray.pixel, ray.contribution).map(|d| Deposit { origin, ..d }));
     }
 
     /// Queues a radiance ray at the block it waits for.
@@ -81,6 +101,7 @@ impl TaskOutput {
     /// Creates a radiance ray: queued at the first block on its list, or finished in the sky.
     fn spawn_ray(&mut self, ctx: &JobContext, ray: PathRay) {
         self.stats.radiance_created_at(ray.depth);
+        self.stats.retraced += u64::from(ray.replay);
         ctx.blocks.top_level.blocks_along_into(
             ray.origin,
             ray.direction,
@@ -92,7 +113,7 @@ impl TaskOutput {
             Some(blocks) => self.push_ray(RayWorkItem::new(ray, ClosestHit::NONE, blocks)),
             None => {
                 self.stats.radiance_finished += 1;
-                self.deposit(ray.pixel, ctx.shading.escape(&ray));
+                self.deposit(&ray, ctx.shading.escape(&ray));
             }
         }
     }
@@ -100,6 +121,7 @@ impl TaskOutput {
     /// Creates a shadow ray: queued at the first block on its list, or finished unoccluded.
     fn spawn_shadow(&mut self, ctx: &JobContext, ray: ShadowRay) {
         self.stats.shadow_created_at(ray.depth);
+        self.stats.retraced += u64::from(ray.replay);
         ctx.blocks.top_level.blocks_along_into(
             ray.origin,
             ray.direction,
@@ -111,7 +133,7 @@ impl TaskOutput {
             Some(blocks) => self.push_shadow(ShadowWorkItem::new(ray, blocks)),
             None => {
                 self.stats.shadow_finished += 1;
-                self.deposit(ray.pixel, ray.contribution);
+                self.deposit_shadow(&ray);
             }
         }
     }
@@ -120,11 +142,11 @@ impl TaskOutput {
     fn finish_ray(&mut self, ctx: &JobContext, ray: &PathRay, hit: Option<&SurfaceHit>) {
         self.stats.radiance_finished += 1;
         let Some(hit) = hit else {
-            self.deposit(ray.pixel, ctx.shading.escape(ray));
+            self.deposit(ray, ctx.shading.escape(ray));
             return;
         };
         let shaded = ctx.shading.shade(ray, hit);
-        self.deposit(ray.pixel, shaded.emitted);
+        self.deposit(ray, shaded.emitted);
         if let Some(shadow) = shaded.shadow {
             self.spawn_shadow(ctx, shadow);
         }
@@ -294,6 +316,26 @@ where
     Ok(output)
 }
 
+/// Creates again the camera rays of `paths` (each `sample * pixels + pixel`, as
+/// [`engine::Workload::ray_place`] numbers them), marked as traced again after a fault.
+pub fn replay_rays<'a>(ctx: &JobContext<'a>, paths: &[u64]) -> JobOutput<'a> {
+    let settings = ctx.shading.settings;
+    let pixels = u64::from(settings.width * settings.height);
+    let frame = ctx.shading.camera.frame(settings.width, settings.height);
+    let paths = RayQueue::from_vec(paths.to_vec());
+    par_steps(ctx, &paths, |output, _, &path| {
+        let (pixel, sample) = ((path % pixels) as u32, (path / pixels) as u32);
+        let ray = ctx.shading.camera_ray(&frame, pixel, sample);
+        output.spawn_ray(
+            ctx,
+            PathRay {
+                replay: true,
+                ..ray
+            },
+        )
+    })
+}
+
 /// Creates the camera rays of one sample pass over every pixel.
 pub fn camera_rays<'a>(ctx: &JobContext<'a>, sample: u32) -> JobOutput<'a> {
     let settings = ctx.shading.settings;
@@ -384,7 +426,7 @@ pub fn shadow_ray_intersect<'a>(
             output.push_shadow(next);
         } else {
             output.stats.shadow_finished += 1;
-            output.deposit(shadow.pixel, shadow.contribution);
+            output.deposit_shadow(&shadow);
         }
     })
 }

@@ -161,7 +161,9 @@ impl<'a> ShadingContext<'a> {
             tmax,
             contribution,
             pixel: ray.pixel,
+            sample: ray.sample,
             depth,
+            replay: ray.replay,
         })
     }
 
@@ -201,6 +203,7 @@ impl<'a> ShadingContext<'a> {
             pixel: ray.pixel,
             sample: ray.sample,
             depth,
+            replay: ray.replay,
         })
     }
 
@@ -221,6 +224,7 @@ impl<'a> ShadingContext<'a> {
             pixel,
             sample,
             depth: 0,
+            replay: false,
         }
     }
 }

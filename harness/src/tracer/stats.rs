@@ -29,13 +29,17 @@ pub struct RayStats {
     pub work: WorkCounters,
     /// Rays created per depth.
     pub per_depth: Vec<DepthStats>,
+    /// Rays created by paths traced again after a fault (camera rays and the rays they led
+    /// to), both kinds.
+    pub retraced: u64,
 }
 
 /// Rays were lost or duplicated: the tracer is broken. Every run ends with this check.
 #[derive(Debug, thiserror::Error)]
 #[error(
-    "ray conservation violated: {radiance_created} radiance rays created, {radiance_finished} finished; \
-     {shadow_created} shadow rays created, {shadow_finished} finished"
+    "ray conservation violated: {radiance_created} radiance rays created, {radiance_finished} finished, \
+     {radiance_given_up} given up to faults; {shadow_created} shadow rays created, {shadow_finished} \
+     finished, {shadow_given_up} given up to faults"
 )]
 pub struct LostRays {
     /// Radiance rays created.
@@ -46,6 +50,10 @@ pub struct LostRays {
     pub shadow_created: u64,
     /// Shadow rays finished.
     pub shadow_finished: u64,
+    /// Radiance rays given up: lost to a fault, or traced again and not needed.
+    pub radiance_given_up: u64,
+    /// Shadow rays given up, likewise.
+    pub shadow_given_up: u64,
 }
 
 impl RayStats {
@@ -76,6 +84,7 @@ impl RayStats {
         self.shadow_created += other.shadow_created;
         self.shadow_finished += other.shadow_finished;
         self.ray_block_intersections += other.ray_block_intersections;
+        self.retraced += other.retraced;
         self.work.add(&other.work);
         for (depth, d) in other.per_depth.iter().enumerate() {
             let mine = self.depth_mut(depth as u32);
@@ -89,10 +98,12 @@ impl RayStats {
         self.radiance_created + self.shadow_created
     }
 
-    /// Checks that every ray created was finished, once.
-    pub fn check_conservation(&self) -> Result<(), LostRays> {
-        if self.radiance_created == self.radiance_finished
-            && self.shadow_created == self.shadow_finished
+    /// Checks that every ray created was finished once, or given up to a fault: lost with
+    /// a device's memory or a job it ran, or traced again and dropped as not needed
+    /// (`given_up`: radiance, shadow).
+    pub fn check_conservation(&self, given_up: engine::GivenUp) -> Result<(), LostRays> {
+        if self.radiance_created == self.radiance_finished + given_up.radiance
+            && self.shadow_created == self.shadow_finished + given_up.shadow
         {
             Ok(())
         } else {
@@ -101,6 +112,8 @@ impl RayStats {
                 radiance_finished: self.radiance_finished,
                 shadow_created: self.shadow_created,
                 shadow_finished: self.shadow_finished,
+                radiance_given_up: given_up.radiance,
+                shadow_given_up: given_up.shadow,
             })
         }
     }

@@ -20,6 +20,8 @@ pub struct PathRay {
     pub sample: u32,
     /// Segment index: 0 for camera rays.
     pub depth: u32,
+    /// Traced again after a fault: what it adds is kept only where the fault lost it.
+    pub replay: bool,
 }
 
 /// A shadow ray toward a light, carrying the radiance it adds if nothing blocks it.
@@ -35,8 +37,22 @@ pub struct ShadowRay {
     pub contribution: Vec3,
     /// Pixel index, row-major.
     pub pixel: u32,
+    /// Sample index within the pixel (of the path that sent it).
+    pub sample: u32,
     /// Depth of the vertex that sent it.
     pub depth: u32,
+    /// Sent by a path traced again after a fault.
+    pub replay: bool,
+}
+
+/// The bit of a packed sample index that marks a ray traced again after a fault (sample
+/// indices stay below it: at most a million samples per pixel).
+const REPLAY_BIT: u32 = 1 << 31;
+
+/// Packs a sample index and the replay mark in one word.
+fn pack_sample(sample: u32, replay: bool) -> u32 {
+    debug_assert!(sample < REPLAY_BIT);
+    sample | if replay { REPLAY_BIT } else { 0 }
 }
 
 /// The closest surface found so far for a radiance ray, with what shading needs from the block
@@ -200,6 +216,7 @@ struct PackedPathRay {
     direction: Vec3,
     throughput: Vec3,
     pixel: u32,
+    /// The sample index, with [`REPLAY_BIT`] for a ray traced again.
     sample: u32,
     depth: u32,
 }
@@ -213,12 +230,29 @@ impl RayWorkItem {
                 direction: ray.direction.into(),
                 throughput: ray.throughput,
                 pixel: ray.pixel,
-                sample: ray.sample,
+                sample: pack_sample(ray.sample, ray.replay),
                 depth: ray.depth,
             },
             hit,
             blocks,
         }
+    }
+
+    /// Returns the ray's pixel, sample, depth and replay mark, read without unpacking it.
+    pub fn place(&self) -> (u32, u32, u32, bool) {
+        let r = &self.ray;
+        (
+            r.pixel,
+            r.sample & !REPLAY_BIT,
+            r.depth,
+            r.sample & REPLAY_BIT != 0,
+        )
+    }
+
+    /// Clears the replay mark: the ray is one a fault lost, traced again, and what it adds
+    /// is kept.
+    pub fn keep(&mut self) {
+        self.ray.sample &= !REPLAY_BIT;
     }
 
     /// Returns the path segment.
@@ -229,8 +263,9 @@ impl RayWorkItem {
             direction: r.direction.into(),
             throughput: r.throughput,
             pixel: r.pixel,
-            sample: r.sample,
+            sample: r.sample & !REPLAY_BIT,
             depth: r.depth,
+            replay: r.sample & REPLAY_BIT != 0,
         }
     }
 
@@ -257,6 +292,8 @@ struct PackedShadowRay {
     tmax: f32,
     contribution: Vec3,
     pixel: u32,
+    /// The sample index, with [`REPLAY_BIT`] for a ray traced again.
+    sample: u32,
     depth: u32,
 }
 
@@ -270,10 +307,27 @@ impl ShadowWorkItem {
                 tmax: ray.tmax,
                 contribution: ray.contribution,
                 pixel: ray.pixel,
+                sample: pack_sample(ray.sample, ray.replay),
                 depth: ray.depth,
             },
             blocks,
         }
+    }
+
+    /// Returns the ray's pixel, sample, depth and replay mark, read without unpacking it.
+    pub fn place(&self) -> (u32, u32, u32, bool) {
+        let r = &self.ray;
+        (
+            r.pixel,
+            r.sample & !REPLAY_BIT,
+            r.depth,
+            r.sample & REPLAY_BIT != 0,
+        )
+    }
+
+    /// Clears the replay mark, as [`RayWorkItem::keep`] does.
+    pub fn keep(&mut self) {
+        self.ray.sample &= !REPLAY_BIT;
     }
 
     /// Returns the shadow ray.
@@ -285,7 +339,9 @@ impl ShadowWorkItem {
             tmax: r.tmax,
             contribution: r.contribution,
             pixel: r.pixel,
+            sample: r.sample & !REPLAY_BIT,
             depth: r.depth,
+            replay: r.sample & REPLAY_BIT != 0,
         }
     }
 }
@@ -303,6 +359,7 @@ mod tests {
             pixel: 7,
             sample: 3,
             depth: 2,
+            replay: true,
         };
         let blocks = BlockList::new(&[BlockPlace::new(0.0, BlockId(4))]).unwrap();
         assert_eq!(RayWorkItem::new(ray, ClosestHit::NONE, blocks).ray(), ray);
@@ -312,7 +369,9 @@ mod tests {
             tmax: 9.0,
             contribution: ray.throughput,
             pixel: 7,
+            sample: 3,
             depth: 2,
+            replay: false,
         };
         assert_eq!(ShadowWorkItem::new(shadow, blocks).ray(), shadow);
     }
@@ -321,6 +380,6 @@ mod tests {
     fn work_items_stay_small() {
         // Every visit of a block copies a work item: size matters.
         assert_eq!(size_of::<RayWorkItem>(), 96);
-        assert_eq!(size_of::<ShadowWorkItem>(), 84);
+        assert_eq!(size_of::<ShadowWorkItem>(), 88);
     }
 }

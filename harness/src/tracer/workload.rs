@@ -1,11 +1,13 @@
 //! The path tracer as the engine's workload: the camera rays of a sample pass, and
 //! RayIntersect or ShadowRayIntersect on a block, with its framebuffer and ray counters.
 
-use engine::{Counters, JobInput, Workload};
+use engine::{Counters, GivenUp, JobInput, PathPlace, Workload};
 use schedulers::JobKind;
 
 use super::film::{Deposit, Film};
-use super::jobs::{JobContext, JobOutput, camera_rays, ray_intersect, shadow_ray_intersect};
+use super::jobs::{
+    JobContext, JobOutput, camera_rays, ray_intersect, replay_rays, shadow_ray_intersect,
+};
 use super::stats::RayStats;
 use super::work_items::{RayWorkItem, ShadowWorkItem};
 use crate::error::HarnessError;
@@ -50,8 +52,57 @@ impl<'a> Workload for JobContext<'a> {
         })
     }
 
-    fn check(&self, stats: &RayStats) -> Result<(), HarnessError> {
-        Ok(stats.check_conservation()?)
+    fn check(&self, stats: &RayStats, given_up: GivenUp) -> Result<(), HarnessError> {
+        Ok(stats.check_conservation(given_up)?)
+    }
+
+    /// One path per pixel and sample: `sample * pixels + pixel`.
+    fn paths(&self) -> u64 {
+        let settings = self.shading.settings;
+        u64::from(settings.width * settings.height) * u64::from(settings.spp)
+    }
+
+    fn ray_place(&self, ray: &RayWorkItem) -> PathPlace {
+        let (pixel, sample, depth, replay) = ray.place();
+        self.place(pixel, sample, depth, replay)
+    }
+
+    fn shadow_place(&self, ray: &ShadowWorkItem) -> PathPlace {
+        let (pixel, sample, depth, replay) = ray.place();
+        self.place(pixel, sample, depth, replay)
+    }
+
+    fn deposit_place(&self, deposit: &Deposit) -> (PathPlace, bool) {
+        let o = deposit.origin;
+        (
+            self.place(deposit.pixel, o.sample, o.depth, o.replay),
+            o.shadow,
+        )
+    }
+
+    fn keep_ray(ray: &mut RayWorkItem) {
+        ray.keep();
+    }
+
+    fn keep_shadow(ray: &mut ShadowWorkItem) {
+        ray.keep();
+    }
+
+    fn replay(&self, paths: &[u64]) -> JobOutput<'a> {
+        replay_rays(self, paths)
+    }
+}
+
+impl JobContext<'_> {
+    /// Returns the place of a ray or deposit of a pixel's sample at a depth.
+    fn place(&self, pixel: u32, sample: u32, depth: u32, replay: bool) -> PathPlace {
+        let settings = self.shading.settings;
+        PathPlace {
+            path: u64::from(sample) * u64::from(settings.width * settings.height)
+                + u64::from(pixel),
+            depth,
+            replay,
+        }
     }
 }
 

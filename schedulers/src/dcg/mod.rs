@@ -2,6 +2,7 @@
 //! memories they compute on, and the directed channels between memories. Channels on one
 //! shared medium (a NIC, a PCIe switch) move one transfer at a time between them.
 
+mod loss;
 mod path;
 
 pub use path::Path;
@@ -183,6 +184,10 @@ pub struct Dcg {
     blocking: Vec<Option<DeviceId>>,
     /// Where the blocks live at the start of a frame.
     pub placement: Placement,
+    /// Per device: lost to a fault (see [`Dcg::without`]).
+    lost_devices: Vec<bool>,
+    /// Per memory: lost to a fault.
+    lost_memories: Vec<bool>,
 }
 
 impl Dcg {
@@ -208,6 +213,8 @@ impl Dcg {
             })
             .collect();
         Self {
+            lost_devices: vec![false; devices.len()],
+            lost_memories: vec![false; memories.len()],
             devices,
             memories,
             channels,
@@ -248,13 +255,15 @@ impl Dcg {
     }
 
     /// Returns the disks that hold `block` at the start of a frame, as [`Dcg::placement`]
-    /// deals the blocks.
+    /// deals the blocks (a lost disk holds nothing).
     pub fn homes(&self, block: u32) -> Vec<MemoryId> {
         let disks: Vec<MemoryId> = self.disks().collect();
-        match self.placement {
+        let mut homes = match self.placement {
             Placement::EveryDisk => disks,
             Placement::Spread => vec![disks[block as usize % disks.len()]],
-        }
+        };
+        homes.retain(|&m| !self.memory_lost(m));
+        homes
     }
 
     /// Returns the device whose compute timeline a transfer on `channel` also occupies: the GPU

@@ -133,7 +133,10 @@ impl Dcg {
     pub fn is_path(&self, path: &[ChannelId], from: MemoryId, to: MemoryId) -> bool {
         let mut at = from;
         for &c in path {
-            if c.0 as usize >= self.channels.len() || self.channel(c).from != at {
+            if c.0 as usize >= self.channels.len()
+                || self.channel(c).from != at
+                || self.channel_lost(c)
+            {
                 return false;
             }
             at = self.channel(c).to;

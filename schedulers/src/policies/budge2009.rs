@@ -29,7 +29,7 @@
 
 use std::cmp::Reverse;
 
-use crate::dcg::{ComputeDevice, DeviceKind};
+use crate::dcg::{ComputeDevice, DeviceId, DeviceKind};
 use crate::params::{Accepts, Param, Values};
 use crate::scheduler::{Assignment, DevicePlan, PendingJob, Scheduler, SchedulerView, on_demand};
 
@@ -88,10 +88,11 @@ impl Budge2009 {
 
 impl Scheduler for Budge2009 {
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
-        let devices = &view.dcg.devices;
+        let devices: Vec<&ComputeDevice> = view.dcg.live_devices().collect();
         let has_cpu = devices.iter().any(|d| d.kind == DeviceKind::Cpu);
         let gpus: Vec<&ComputeDevice> = devices
             .iter()
+            .copied()
             .filter(|d| d.kind == DeviceKind::Gpu)
             .collect();
         let batch_for = |gpu: &ComputeDevice, job: &PendingJob| {
@@ -103,7 +104,12 @@ impl Scheduler for Budge2009 {
         let order: Vec<&ComputeDevice> = gpus
             .iter()
             .copied()
-            .chain(devices.iter().filter(|d| d.kind == DeviceKind::Cpu))
+            .chain(
+                devices
+                    .iter()
+                    .copied()
+                    .filter(|d| d.kind == DeviceKind::Cpu),
+            )
             .collect();
         let held: Vec<usize> = view
             .devices
@@ -112,7 +118,7 @@ impl Scheduler for Budge2009 {
             .collect();
         // Round by round, each device takes one more job until it holds `depth`, so that idle
         // devices get work before any device gets its second job.
-        let mut added: Vec<Vec<Assignment>> = vec![Vec::new(); devices.len()];
+        let mut added: Vec<Vec<Assignment>> = vec![Vec::new(); view.dcg.devices.len()];
         for round in 0..self.depth {
             for device in &order {
                 let d = device.id.0 as usize;
@@ -146,7 +152,7 @@ impl Scheduler for Budge2009 {
             if new.is_empty() {
                 continue;
             }
-            let device = devices[d].id;
+            let device = DeviceId(d as u32);
             let mut jobs: Vec<Assignment> = view
                 .replaceable(device)
                 .map(|job| on_demand(view, device, job))

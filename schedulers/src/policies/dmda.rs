@@ -51,8 +51,9 @@ impl Scheduler for Dmda {
         let mut fifo: Vec<_> = view.pending.iter().collect();
         fifo.sort_by_key(|j| (j.created, j.id));
         for job in fifo {
-            let (best, end, transfers) = devices
-                .iter()
+            let (best, end, transfers) = view
+                .dcg
+                .live_devices()
                 .map(|d| {
                     let transfers = fetch_on_demand(view, d.id, job);
                     let fetched: Vec<TransferPlan> = transfers

@@ -14,7 +14,7 @@ impl Scheduler for GreedyLocality {
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
         let mut taken = vec![false; view.pending.len()];
         let mut plans = Vec::new();
-        for device in &view.dcg.devices {
+        for device in view.dcg.live_devices() {
             if !view.devices[device.id.0 as usize].is_idle() {
                 continue;
             }

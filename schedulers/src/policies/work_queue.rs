@@ -13,7 +13,7 @@ impl Scheduler for WorkQueue {
         fifo.sort_by_key(|j| (j.created, j.id));
         let mut fifo = fifo.into_iter();
         let mut plans = Vec::new();
-        for device in &view.dcg.devices {
+        for device in view.dcg.live_devices() {
             if !view.devices[device.id.0 as usize].is_idle() {
                 continue;
             }

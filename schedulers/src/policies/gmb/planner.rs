@@ -93,7 +93,7 @@ impl<'v> Planner<'v> {
             let slot = &mut inbound[c.to.0 as usize];
             *slot = (slot.0.min(c.latency), slot.1.max(c.bandwidth));
         }
-        for device in &dcg.devices {
+        for device in dcg.live_devices() {
             reach.prepare(dcg, device.memory);
         }
         arrivals.start(view);
@@ -103,10 +103,15 @@ impl<'v> Planner<'v> {
             reach,
             settings: *settings,
             horizon: view.now.after(settings.horizon_s),
+            // A lost device's timeline never ends: no job is placed on it.
             device_end: view
                 .devices
                 .iter()
-                .map(|d| d.planned_until.max(view.now))
+                .zip(&dcg.devices)
+                .map(|(s, d)| match dcg.device_lost(d.id) {
+                    true => SimTime::NEVER,
+                    false => s.planned_until.max(view.now),
+                })
                 .collect(),
             medium_end: view
                 .media_planned_until
@@ -375,8 +380,9 @@ impl<'v> Planner<'v> {
             .into_iter()
             .zip(self.prefetch)
             .enumerate()
-            .map(|(d, (jobs, prefetch))| {
-                let device = DeviceId(d as u32);
+            .map(|(d, plan)| (DeviceId(d as u32), plan))
+            .filter(|&(device, _)| !self.view.dcg.device_lost(device))
+            .map(|(device, (jobs, prefetch))| {
                 DevicePlan {
                     // The plans of earlier calls stay: Schedule extends them.
                     kept: self.view.replaceable(device).count(),

@@ -1,0 +1,132 @@
+//! Faults survived: every registered policy, with the workstation's fastest GPU lost mid-frame,
+//! one node of cluster8h lost mid-frame, and a link slowed, renders the fault-free image bit
+//! for bit and loses no ray (the engine checks that every ray created finished or was given
+//! up to the fault, on every run). A frame that loses every device, or names what the
+//! platform does not have, fails with an error that says so.
+
+use harness::faults::{FaultSchedule, fastest_gpu};
+use harness::run::{RunRequest, RunResult, run_with_blocks};
+use harness::tracer::shading::RenderSettings;
+use scenes::{BlockSet, Scene, Subdivision};
+use schedulers::platform::{Overrides, Platform, SceneSize};
+use schedulers::registry::POLICIES;
+
+use crate::common::scene;
+
+const SETTINGS: RenderSettings = RenderSettings {
+    width: 24,
+    height: 24,
+    spp: 2,
+    max_depth: 4,
+    seed: 5,
+};
+const BLOCKS: usize = 16;
+
+fn run(scene: &Scene, blocks: &BlockSet, platform: &str, policy: &str, faults: &str) -> RunResult {
+    let request = RunRequest {
+        faults: (!faults.is_empty()).then(|| FaultSchedule::parse(faults).unwrap()),
+        ..RunRequest::new(SETTINGS, BLOCKS, platform, policy)
+    };
+    run_with_blocks(scene, blocks, &request, 0.0)
+        .unwrap_or_else(|e| panic!("{policy} on {platform} with `{faults}`: {e}"))
+}
+
+/// Runs every policy fault-free and with each schedule; returns the rays and contributions
+/// the faults lost over all runs.
+fn survives(platform: &str, schedules: &[String]) -> u64 {
+    let atrium = scene("atrium", 6_000);
+    let blocks = BlockSet::build(&atrium, BLOCKS, Subdivision::KdTree).unwrap();
+    let mut lost = 0;
+    for policy in POLICIES.iter().map(|p| p.name) {
+        let clean = run(&atrium, &blocks, platform, policy, "");
+        assert!(
+            clean.summary.faults.is_none(),
+            "no schedule, no fault section"
+        );
+        for schedule in schedules {
+            let faulty = run(&atrium, &blocks, platform, policy, schedule);
+            let s = &faulty.summary;
+            assert_eq!(
+                s.image_hash, clean.summary.image_hash,
+                "{policy} on {platform} with `{schedule}` changed the image"
+            );
+            let f = s.faults.as_ref().expect("a fault section");
+            assert_eq!(f.schedule, *schedule);
+            let given_up = f.recovery.given_up();
+            assert_eq!(
+                s.rays_created,
+                s.rays_finished + given_up.radiance + given_up.shadow,
+                "{policy}: every ray finished or was given up to the fault"
+            );
+            lost += f.recovery.radiance_lost + f.recovery.shadow_lost + f.recovery.deposits_lost;
+            assert!(
+                f.recovery.deposits_recovered <= f.recovery.deposits_lost,
+                "{policy}: more contributions made again than lost"
+            );
+        }
+    }
+    lost
+}
+
+#[test]
+fn every_policy_survives_losing_the_fastest_gpu_and_a_slow_disk() {
+    let platform = Platform::load("workstation")
+        .unwrap()
+        .instantiate(
+            None,
+            SceneSize {
+                total_bytes: 1 << 20,
+                largest_block: 1 << 16,
+            },
+            &Overrides::default(),
+        )
+        .unwrap();
+    let gpu = fastest_gpu(&platform).expect("the workstation has GPUs");
+    let lost = survives(
+        "workstation",
+        &[
+            format!("device {gpu} @ 50%"),
+            "slow ws/disk->ws/main x8 @ 10%..60%".to_owned(),
+        ],
+    );
+    assert!(lost > 0, "the faults lost nothing: the test shows nothing");
+}
+
+#[test]
+fn every_policy_survives_losing_a_node_of_cluster8h() {
+    let lost = survives(
+        "cluster8h",
+        &[
+            "node a3 @ 50%".to_owned(),
+            "device b/titan @ 30%; node c @ 70%".to_owned(),
+        ],
+    );
+    assert!(lost > 0, "the faults lost nothing: the test shows nothing");
+}
+
+#[test]
+fn a_frame_with_no_device_left_fails_and_names_the_fault() {
+    let atrium = scene("atrium", 2_000);
+    let blocks = BlockSet::build(&atrium, 4, Subdivision::KdTree).unwrap();
+    let request = RunRequest {
+        faults: Some(FaultSchedule::parse("device serial/cpu @ 10%").unwrap()),
+        ..RunRequest::new(SETTINGS, 4, "serial", "gmb")
+    };
+    let error = run_with_blocks(&atrium, &blocks, &request, 0.0)
+        .unwrap_err()
+        .to_string();
+    assert!(error.contains("no device is left"), "{error}");
+    for (schedule, says) in [
+        ("device ws/gtx999 @ 10%", "no device `ws/gtx999`"),
+        ("node ws @ 1ms", "client"),
+        ("slow ws/main->ws/disk x2 @ 1ms..2ms", "no channel"),
+    ] {
+        let request = RunRequest {
+            faults: Some(FaultSchedule::parse(schedule).unwrap()),
+            ..RunRequest::new(SETTINGS, 4, "workstation", "gmb")
+        };
+        let error = run_with_blocks(&atrium, &blocks, &request, 0.0).unwrap_err();
+        assert_eq!(error.exit_code(), 2, "{schedule}: {error}");
+        assert!(error.to_string().contains(says), "{schedule}: {error}");
+    }
+}
