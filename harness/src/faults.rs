@@ -4,7 +4,7 @@
 //!
 //! - `device NAME @ TIME`: the device (`ws/gtx580`) is lost at TIME: its running job, its
 //!   partial framebuffer, its planned work, and its memory when no other device computes on
-//!   it (a GPU's own memory);
+//!   it (a GPU's own memory); `fastest-gpu` names the platform's fastest GPU;
 //! - `node NAME @ TIME`: the node (`a3`, the first part of its devices' names) is lost with
 //!   all its devices, memories (its disk's copies too) and links; the client's node cannot be;
 //! - `slow FROM->TO xFACTOR @ TIME..TIME`: the channel from memory FROM to memory TO
@@ -108,6 +108,15 @@ impl FaultSchedule {
         })
     }
 
+    /// Returns the first fault's time as a share of a fault-free frame of `fault_free_s`: as
+    /// written when it is one.
+    pub fn first_at_share(&self, fault_free_s: Option<f64>) -> Option<f64> {
+        match self.faults.first()?.at {
+            When::Share(share) => Some(share),
+            When::Seconds(s) => fault_free_s.map(|f| s / f.max(1e-12)),
+        }
+    }
+
     /// Returns the schedule's fault plan on `platform`, shares of the frame taken of
     /// `fault_free_s`. A name the platform does not have is an error that lists those it has.
     pub fn resolve(
@@ -127,6 +136,13 @@ impl FaultSchedule {
         for spec in &self.faults {
             let at = time(spec.at)?;
             faults.push(match &spec.target {
+                FaultTarget::Device(name) if name == FASTEST_GPU => Fault::Device {
+                    device: fastest_gpu(platform)
+                        .and_then(|n| dcg.devices.iter().find(|d| d.name == n))
+                        .map(|d| d.id)
+                        .ok_or_else(|| bad(format!("{} has no GPU", platform.platform)))?,
+                    at,
+                },
                 FaultTarget::Device(name) => Fault::Device {
                     device: dcg
                         .devices
@@ -192,6 +208,9 @@ impl FaultSchedule {
         FaultPlan::new(platform, &faults).map_err(|e| bad(e.to_string()))
     }
 }
+
+/// The device name that stands for the platform's fastest GPU ([`fastest_gpu`]).
+pub const FASTEST_GPU: &str = "fastest-gpu";
 
 /// Returns the name of the platform's fastest GPU: the one that takes least time for a job of
 /// a thousand rays visiting fifty thousand BVH nodes and testing ten thousand triangles.

@@ -249,6 +249,9 @@ pub struct FaultSummary {
     pub fault_free_frame_s: Option<f64>,
     /// `frame_time_s / fault_free_frame_s - 1`: what the faults cost.
     pub overhead: Option<f64>,
+    /// The schedule's first fault's time as a share of the fault-free frame: as written when
+    /// given as one (`50%`), else its seconds over the fault-free frame's.
+    pub first_at_share: Option<f64>,
     /// Rays created by paths traced again (camera rays and the rays they led to).
     pub rays_retraced: u64,
     /// What was lost and what recovery made again.
@@ -522,6 +525,7 @@ pub fn run_with_blocks(
                     .collect(),
                 fault_free_frame_s: fault_free_s,
                 overhead: fault_free_s.map(|f| frame_time_s / f.max(1e-12) - 1.0),
+                first_at_share: schedule.first_at_share(fault_free_s),
                 rays_retraced: stats.retraced,
                 recovery,
             }),

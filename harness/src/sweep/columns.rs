@@ -37,7 +37,7 @@ impl Column {
 }
 
 /// The columns that say what ran, in the CSV's order; detail tables repeat them.
-pub static PARAMETERS: [Column; 27] = [
+pub static PARAMETERS: [Column; 28] = [
     Column {
         name: "experiment",
         doc: "The experiment's name.",
@@ -114,6 +114,11 @@ pub static PARAMETERS: [Column; 27] = [
         read: Read::Record(|r| r.noise.into()),
     },
     Column {
+        name: "faults",
+        doc: "The fault schedule, as `harness run --faults` takes it (empty: none).",
+        read: Read::Record(|r| r.faults.as_deref().unwrap_or("").into()),
+    },
+    Column {
         name: "pages",
         doc: "Fixed-size pages (every block counted at the largest block's bytes).",
         read: Read::Record(|r| r.pages.into()),
@@ -176,7 +181,7 @@ pub static PARAMETERS: [Column; 27] = [
 ];
 
 /// The columns that say what a run gave, in the CSV's order (the figures come after them).
-pub static MEASURES: [Column; 49] = [
+pub static MEASURES: [Column; 54] = [
     Column {
         name: "status",
         doc: "`ok`, or why the run failed.",
@@ -324,6 +329,41 @@ pub static MEASURES: [Column; 49] = [
         name: "lower_bound_s",
         doc: "Lower bound on the frame time (compute or I/O), seconds.",
         read: Read::Summary(|s| s.lower_bound_s.into()),
+    },
+    Column {
+        name: "fault_at",
+        doc: "Runs with faults: the first fault's time as a share of the fault-free frame (0 to 1), as written.",
+        read: Read::Summary(|s| s.faults.as_ref().and_then(|f| f.first_at_share).into()),
+    },
+    Column {
+        name: "fault_overhead",
+        doc: "Runs with faults: frame time over the fault-free frame's, minus one.",
+        read: Read::Summary(|s| s.faults.as_ref().and_then(|f| f.overhead).into()),
+    },
+    Column {
+        name: "fault_retained",
+        doc: "Runs with faults: the fault-free frame time over this one's (1: the faults cost nothing).",
+        read: Read::Summary(|s| {
+            s.faults
+                .as_ref()
+                .and_then(|f| Some(f.fault_free_frame_s? / s.frame_time_s.max(1e-12)))
+                .into()
+        }),
+    },
+    Column {
+        name: "rays_lost",
+        doc: "Runs with faults: rays lost in lost memories or with a lost device's running job.",
+        read: Read::Summary(|s| {
+            s.faults
+                .as_ref()
+                .map(|f| f.recovery.radiance_lost + f.recovery.shadow_lost)
+                .into()
+        }),
+    },
+    Column {
+        name: "rays_retraced",
+        doc: "Runs with faults: rays created by the paths traced again.",
+        read: Read::Summary(|s| s.faults.as_ref().map(|f| f.rays_retraced).into()),
     },
     Column {
         name: "efficiency",

@@ -17,7 +17,7 @@ use crate::mode::Mode;
 use crate::scale::{Knobs, NO_PRESET};
 
 /// The experiments shipped with the harness, with their files.
-pub const SHIPPED: [(&str, &str); 13] = [
+pub const SHIPPED: [(&str, &str); 14] = [
     (
         "fig1-workstation",
         include_str!("../../experiments/fig1-workstation.toml"),
@@ -64,6 +64,7 @@ pub const SHIPPED: [(&str, &str); 13] = [
         "regime-map",
         include_str!("../../experiments/regime-map.toml"),
     ),
+    ("faults", include_str!("../../experiments/faults.toml")),
 ];
 
 /// An experiment file.
@@ -182,6 +183,9 @@ pub struct Grid {
     /// Relative standard deviations of the noise on job durations.
     #[serde(default = "no_noise")]
     pub noise: Vec<f64>,
+    /// Fault schedules (as `harness run --faults` takes them); empty for none.
+    #[serde(default)]
+    pub faults: Vec<String>,
     /// Fixed-size pages (every block counted at the largest block's bytes), or exact sizes.
     #[serde(default = "exact_sizes")]
     pub pages: Vec<bool>,
@@ -500,6 +504,16 @@ fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessErro
     ];
     if let Some((name, _)) = empty.iter().find(|(_, e)| *e) {
         return Err(field(name, "needs at least one value".into()));
+    }
+    for schedule in &grid.faults {
+        crate::faults::FaultSchedule::parse(schedule)
+            .map_err(|e| field("grid.faults", e.to_string()))?;
+    }
+    if grid.modes.contains(&Mode::Live) && !grid.faults.is_empty() {
+        return Err(field(
+            "grid.faults",
+            "faults are injected in simulated runs only".into(),
+        ));
     }
     if grid.modes.contains(&Mode::Live) && grid.noise.iter().any(|&n| n != 0.0) {
         return Err(field(

@@ -32,6 +32,8 @@ pub struct RunSpec {
     pub lan_mb_s: Option<f64>,
     /// Noise on job durations.
     pub noise: f64,
+    /// The fault schedule, if any.
+    pub faults: Option<String>,
     /// Fixed-size pages.
     pub pages: bool,
     /// Progressive passes of one sample each.
@@ -91,7 +93,8 @@ pub fn runs(experiment: &Experiment) -> Result<Vec<RunSpec>, HarnessError> {
 }
 
 /// Returns the runs of one grid, scene by scene, then platform, composition, scheduler,
-/// depth, seed, GPU memory, main memory, LAN, noise, pages, progressive passes and mode.
+/// depth, seed, GPU memory, main memory, LAN, noise, faults, pages, progressive passes and
+/// mode.
 fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, HarnessError> {
     let r = &experiment.render;
     let base = RunSpec {
@@ -111,6 +114,7 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         main_memory_blocks: None,
         lan_mb_s: None,
         noise: 0.0,
+        faults: None,
         pages: false,
         progressive: false,
         mode: Mode::Simulate,
@@ -157,6 +161,11 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         |r, v| r.lan_mb_s = v,
     )?;
     let runs = expand(runs, |_| Ok(grid.noise.clone()), |r, v| r.noise = v)?;
+    let runs = expand(
+        runs,
+        |_| Ok(or_platform(&grid.faults)),
+        |r, v| r.faults = v,
+    )?;
     let runs = expand(runs, |_| Ok(grid.pages.clone()), |r, v| r.pages = v)?;
     let runs = expand(
         runs,

@@ -35,6 +35,7 @@ use scenes::catalog::{SceneOptions, load_scene};
 use scenes::{BlockSet, Scene};
 
 use crate::error::HarnessError;
+use crate::faults::FaultSchedule;
 use crate::mode::Mode;
 use crate::output::write_atomically;
 use crate::run::{RunRequest, run_with_blocks};
@@ -265,7 +266,9 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran 
         progressive: spec.progressive,
         mode: spec.mode,
         block_dir: None,
-        faults: None,
+        faults: spec.faults.as_deref().map(|text| {
+            FaultSchedule::parse(text).expect("schedules are checked when the experiment is")
+        }),
     };
     let result = run_with_blocks(
         &prepared.scene,

@@ -154,6 +154,7 @@ mod tests {
             main_memory_blocks: None,
             lan_mb_s: None,
             noise: 0.0,
+            faults: None,
             pages: false,
             progressive: false,
             mode: Mode::Simulate,
