@@ -161,11 +161,7 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         |r, v| r.lan_mb_s = v,
     )?;
     let runs = expand(runs, |_| Ok(grid.noise.clone()), |r, v| r.noise = v)?;
-    let runs = expand(
-        runs,
-        |_| Ok(or_platform(&grid.faults)),
-        |r, v| r.faults = v,
-    )?;
+    let runs = expand(runs, |_| Ok(or_platform(&grid.faults)), |r, v| r.faults = v)?;
     let runs = expand(runs, |_| Ok(grid.pages.clone()), |r, v| r.pages = v)?;
     let runs = expand(
         runs,
