@@ -65,6 +65,8 @@ pub(crate) struct Engine<'a, W: Workload, B: Backend<W>> {
     pub(crate) faults: Option<&'a FaultPlan>,
     /// Exact recovery's state: kept when the run has a fault schedule.
     pub(crate) recovery: Option<Recovery>,
+    /// Fault steps not yet handled.
+    pub(crate) faults_waiting: usize,
     /// The plan epoch: faults that lose something give up every plan and start a new one.
     pub(crate) epoch: u32,
     /// Block hops between memories no fault touched, in flight when their plan was given up:
@@ -114,6 +116,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             views: ViewBuffers::default(),
             trace: Trace::new(platform, setup.record_spans),
             handed: 0,
+            faults_waiting: setup.faults.map_or(0, |f| f.steps.len()),
             faults: setup.faults,
             recovery,
             epoch: 0,
@@ -137,6 +140,15 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 }
                 self.start_compose();
                 self.advance()?;
+            }
+            if self.compose.started()
+                && !self.compose.unfinished()
+                && self.drained()
+                && self.handed == 0
+                && self.events.waiting() == self.faults_waiting
+            {
+                // The frame is done: faults still to come happen after it.
+                break;
             }
             if self.handed > 0 && self.events.next_time().is_none() {
                 self.await_completions()?;

@@ -66,6 +66,11 @@ impl EventQueue {
         }
     }
 
+    /// Returns the number of events waiting to be handled.
+    pub fn waiting(&self) -> usize {
+        self.heap.len()
+    }
+
     /// Returns the number of events handled so far.
     pub fn handled(&self) -> u64 {
         self.handled

@@ -25,6 +25,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         self.platform = &step.platform;
         let devices = newly_lost_devices(before, &step.platform);
         let memories = newly_lost_memories(before, &step.platform);
+        self.faults_waiting -= 1;
         let recovery = self.recovery.as_mut().expect("a run with faults recovers");
         recovery.counts.faults += 1;
         if devices.is_empty() && memories.is_empty() {
