@@ -25,6 +25,11 @@ pub const SHIPPED: [(&str, &str); 5] = [
     ("serial", include_str!("../../platforms/serial.toml")),
 ];
 
+/// The most nodes a platform may have, counts expanded. A LAN joins every pair of nodes, so
+/// a platform's channels grow as the square of its nodes; a `count` of billions would ask
+/// for more memory than any machine has before a single field were checked.
+pub const MAX_NODES: u64 = 256;
+
 /// A platform that cannot work, or a file that cannot be read; names the file and field or line.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{platform}{}: {message}", location(.field, .line))]
@@ -321,12 +326,24 @@ impl Platform {
                 ));
             }
         }
+        let mut expanded: u64 = 0;
         for (i, node) in file.nodes.iter().enumerate() {
             if node.count == Some(0) {
                 return Err(PlatformError::field(
                     source,
                     &format!("node[{i}].count"),
                     "must be at least 1",
+                ));
+            }
+            expanded += u64::from(node.count.unwrap_or(1));
+            if expanded > MAX_NODES {
+                return Err(PlatformError::field(
+                    source,
+                    &format!("node[{i}].count"),
+                    &format!(
+                        "a platform has at most {MAX_NODES} nodes, counts included; \
+                         the nodes up to this one make {expanded}"
+                    ),
                 ));
             }
             if let Some(disk) = &node.disk {
@@ -399,6 +416,18 @@ impl Platform {
                     &format!("two devices are named `{}`", w[0]),
                 ));
             }
+        }
+        if platform
+            .file
+            .nodes
+            .iter()
+            .all(|n| n.cpus.is_empty() && n.gpus.is_empty())
+        {
+            return Err(PlatformError::field(
+                source,
+                "node",
+                "a platform needs at least one device: a [[node.cpu]] or a [[node.gpu]]",
+            ));
         }
         for c in &platform.file.compositions {
             platform.select(&c.name)?;
@@ -669,10 +698,11 @@ impl Platform {
         );
         dcg.placement = overrides.placement.unwrap_or_default();
         // Every device must reach the blocks: some disk, or with spread blocks every disk.
+        // Without a disk the blocks have no home, spread or not.
         let disks: Vec<MemoryId> = dcg.disks().collect();
         let homes: Vec<Vec<MemoryId>> = match dcg.placement {
-            Placement::EveryDisk => vec![disks.clone()],
-            Placement::Spread => disks.iter().map(|&d| vec![d]).collect(),
+            Placement::Spread if !disks.is_empty() => disks.iter().map(|&d| vec![d]).collect(),
+            _ => vec![disks.clone()],
         };
         for device in &dcg.devices {
             let unreached = homes
@@ -859,6 +889,41 @@ mod tests {
         };
         refused(&own("xeon-x5670", 1.0), "models.xeon-x5670");
         refused(&own("measured", 1.5), "models.measured.efficiency");
+    }
+
+    /// Inputs the parsers' property tests found, each once refused by a panic, an abort or
+    /// an instance that could not run.
+    #[test]
+    fn platforms_the_property_tests_found_are_refused_naming_the_field() {
+        // A count of billions asked for 137 GB of node names and aborted.
+        refused(
+            &format!("{NODE}count = 4294967295\n"),
+            "node[0].count`: a platform has at most 256 nodes",
+        );
+        refused(
+            &format!(
+                "{NODE}count = 200\n[[node]]\nname = \"m\"\nmain_memory = {{ gb = 1.0 }}\ncount = 57\n"
+            ),
+            "node[1].count`: a platform has at most 256 nodes",
+        );
+        // A platform without a device instantiated to a graph of none.
+        refused(NODE, "a platform needs at least one device");
+        // Blocks spread over no disk: `Dcg::homes` divided by zero.
+        let text = format!("{NODE}[[node.cpu]]\nname = \"c\"\nmodel = \"i7-4770k\"\n");
+        let spread = Overrides {
+            placement: Some(Placement::Spread),
+            ..Overrides::default()
+        };
+        let error = Platform::parse("p.toml", &text)
+            .unwrap()
+            .instantiate(None, SIZE, &spread)
+            .unwrap_err();
+        assert!(
+            error
+                .to_string()
+                .contains("`node[0].disk`: device `n/c` has no path to any disk"),
+            "{error}"
+        );
     }
 
     #[test]
