@@ -86,7 +86,13 @@ fn time() -> impl Strategy<Value = String> {
 /// One fault made of the syntax's words.
 fn fault() -> impl Strategy<Value = String> {
     (
-        prop_oneof![Just("device"), Just("node"), Just("slow"), Just(""), Just("gpu")],
+        prop_oneof![
+            Just("device"),
+            Just("node"),
+            Just("slow"),
+            Just(""),
+            Just("gpu")
+        ],
         name(),
         prop_oneof![
             Just(String::new()),
