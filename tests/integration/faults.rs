@@ -109,11 +109,17 @@ fn a_loss_during_the_compose_is_traced_again_and_composed_again() {
     let atrium = scene("atrium", 6_000);
     let blocks = BlockSet::build(&atrium, BLOCKS, Subdivision::KdTree).unwrap();
     let mut lost = 0;
-    for (platform, what) in [("workstation", "device fastest-gpu"), ("cluster8h", "node a3")] {
+    for (platform, what) in [
+        ("workstation", "device fastest-gpu"),
+        ("cluster8h", "node a3"),
+    ] {
         for policy in POLICIES.iter().map(|p| p.name) {
             let clean = run(&atrium, &blocks, platform, policy, "");
             let s = &clean.summary;
-            assert!(s.compose_s > 0.0, "{policy} on {platform}: a compose to fault in");
+            assert!(
+                s.compose_s > 0.0,
+                "{policy} on {platform}: a compose to fault in"
+            );
             // Halfway through the framebuffers' trip to the client.
             let at = s.frame_time_s - s.compose_s / 2.0;
             let schedule = format!("{what} @ {at}s");
@@ -125,7 +131,10 @@ fn a_loss_during_the_compose_is_traced_again_and_composed_again() {
             lost += faulty.summary.faults.unwrap().recovery.deposits_lost;
         }
     }
-    assert!(lost > 0, "no framebuffer was lost on its way: the test shows nothing");
+    assert!(
+        lost > 0,
+        "no framebuffer was lost on its way: the test shows nothing"
+    );
 }
 
 #[test]

@@ -49,10 +49,35 @@ pub struct ShadowRay {
 /// indices stay below it: at most a million samples per pixel).
 const REPLAY_BIT: u32 = 1 << 31;
 
-/// Packs a sample index and the replay mark in one word.
-fn pack_sample(sample: u32, replay: bool) -> u32 {
-    debug_assert!(sample < REPLAY_BIT);
-    sample | if replay { REPLAY_BIT } else { 0 }
+/// A work item's path and place on it: pixel, sample (with [`REPLAY_BIT`] for a ray traced
+/// again) and depth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PackedPlace {
+    pixel: u32,
+    sample: u32,
+    depth: u32,
+}
+
+impl PackedPlace {
+    fn new(pixel: u32, sample: u32, depth: u32, replay: bool) -> Self {
+        debug_assert!(sample < REPLAY_BIT);
+        Self {
+            pixel,
+            sample: sample | if replay { REPLAY_BIT } else { 0 },
+            depth,
+        }
+    }
+
+    /// Returns the pixel, sample, depth and replay mark.
+    fn get(self) -> (u32, u32, u32, bool) {
+        let sample = self.sample & !REPLAY_BIT;
+        (
+            self.pixel,
+            sample,
+            self.depth,
+            self.sample & REPLAY_BIT != 0,
+        )
+    }
 }
 
 /// The closest surface found so far for a radiance ray, with what shading needs from the block
@@ -215,10 +240,7 @@ struct PackedPathRay {
     origin: Vec3,
     direction: Vec3,
     throughput: Vec3,
-    pixel: u32,
-    /// The sample index, with [`REPLAY_BIT`] for a ray traced again.
-    sample: u32,
-    depth: u32,
+    place: PackedPlace,
 }
 
 impl RayWorkItem {
@@ -229,9 +251,7 @@ impl RayWorkItem {
                 origin: ray.origin.into(),
                 direction: ray.direction.into(),
                 throughput: ray.throughput,
-                pixel: ray.pixel,
-                sample: pack_sample(ray.sample, ray.replay),
-                depth: ray.depth,
+                place: PackedPlace::new(ray.pixel, ray.sample, ray.depth, ray.replay),
             },
             hit,
             blocks,
@@ -240,32 +260,27 @@ impl RayWorkItem {
 
     /// Returns the ray's pixel, sample, depth and replay mark, read without unpacking it.
     pub fn place(&self) -> (u32, u32, u32, bool) {
-        let r = &self.ray;
-        (
-            r.pixel,
-            r.sample & !REPLAY_BIT,
-            r.depth,
-            r.sample & REPLAY_BIT != 0,
-        )
+        self.ray.place.get()
     }
 
     /// Clears the replay mark: the ray is one a fault lost, traced again, and what it adds
     /// is kept.
     pub fn keep(&mut self) {
-        self.ray.sample &= !REPLAY_BIT;
+        self.ray.place.sample &= !REPLAY_BIT;
     }
 
     /// Returns the path segment.
     pub fn ray(&self) -> PathRay {
         let r = &self.ray;
+        let (pixel, sample, depth, replay) = r.place.get();
         PathRay {
             origin: r.origin.into(),
             direction: r.direction.into(),
             throughput: r.throughput,
-            pixel: r.pixel,
-            sample: r.sample & !REPLAY_BIT,
-            depth: r.depth,
-            replay: r.sample & REPLAY_BIT != 0,
+            pixel,
+            sample,
+            depth,
+            replay,
         }
     }
 
@@ -291,10 +306,7 @@ struct PackedShadowRay {
     direction: Vec3,
     tmax: f32,
     contribution: Vec3,
-    pixel: u32,
-    /// The sample index, with [`REPLAY_BIT`] for a ray traced again.
-    sample: u32,
-    depth: u32,
+    place: PackedPlace,
 }
 
 impl ShadowWorkItem {
@@ -306,9 +318,7 @@ impl ShadowWorkItem {
                 direction: ray.direction.into(),
                 tmax: ray.tmax,
                 contribution: ray.contribution,
-                pixel: ray.pixel,
-                sample: pack_sample(ray.sample, ray.replay),
-                depth: ray.depth,
+                place: PackedPlace::new(ray.pixel, ray.sample, ray.depth, ray.replay),
             },
             blocks,
         }
@@ -316,32 +326,27 @@ impl ShadowWorkItem {
 
     /// Returns the ray's pixel, sample, depth and replay mark, read without unpacking it.
     pub fn place(&self) -> (u32, u32, u32, bool) {
-        let r = &self.ray;
-        (
-            r.pixel,
-            r.sample & !REPLAY_BIT,
-            r.depth,
-            r.sample & REPLAY_BIT != 0,
-        )
+        self.ray.place.get()
     }
 
     /// Clears the replay mark, as [`RayWorkItem::keep`] does.
     pub fn keep(&mut self) {
-        self.ray.sample &= !REPLAY_BIT;
+        self.ray.place.sample &= !REPLAY_BIT;
     }
 
     /// Returns the shadow ray.
     pub fn ray(&self) -> ShadowRay {
         let r = &self.ray;
+        let (pixel, sample, depth, replay) = r.place.get();
         ShadowRay {
             origin: r.origin.into(),
             direction: r.direction.into(),
             tmax: r.tmax,
             contribution: r.contribution,
-            pixel: r.pixel,
-            sample: r.sample & !REPLAY_BIT,
-            depth: r.depth,
-            replay: r.sample & REPLAY_BIT != 0,
+            pixel,
+            sample,
+            depth,
+            replay,
         }
     }
 }
