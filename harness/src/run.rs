@@ -401,6 +401,15 @@ pub fn run_with_blocks(
                 ),
             });
         }
+        Some(schedule) if request.settings.max_depth > 64 => {
+            return Err(HarnessError::Argument {
+                name: "faults".into(),
+                message: format!(
+                    "`{}`: recovery follows paths of at most 64 segments, not {}",
+                    schedule.text, request.settings.max_depth
+                ),
+            });
+        }
         Some(schedule) => Some(schedule.resolve(&instance, fault_free_s)?),
         None => None,
     };

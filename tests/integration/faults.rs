@@ -6,8 +6,10 @@
 
 use harness::faults::{FaultSchedule, fastest_gpu};
 use harness::run::{RunRequest, RunResult, run_with_blocks};
+use harness::scale::Knobs;
 use harness::tracer::shading::RenderSettings;
 use scenes::{BlockSet, Scene, Subdivision};
+use schedulers::dcg::Placement;
 use schedulers::platform::{Overrides, Platform, SceneSize};
 use schedulers::registry::POLICIES;
 
@@ -23,12 +25,26 @@ const SETTINGS: RenderSettings = RenderSettings {
 const BLOCKS: usize = 16;
 
 fn run(scene: &Scene, blocks: &BlockSet, platform: &str, policy: &str, faults: &str) -> RunResult {
+    run_as(
+        scene,
+        blocks,
+        RunRequest::new(SETTINGS, BLOCKS, platform, policy),
+        faults,
+    )
+}
+
+/// Runs `request` with the faults of `faults` (none when empty).
+fn run_as(scene: &Scene, blocks: &BlockSet, request: RunRequest, faults: &str) -> RunResult {
     let request = RunRequest {
         faults: (!faults.is_empty()).then(|| FaultSchedule::parse(faults).unwrap()),
-        ..RunRequest::new(SETTINGS, BLOCKS, platform, policy)
+        ..request
     };
-    run_with_blocks(scene, blocks, &request, 0.0)
-        .unwrap_or_else(|e| panic!("{policy} on {platform} with `{faults}`: {e}"))
+    run_with_blocks(scene, blocks, &request, 0.0).unwrap_or_else(|e| {
+        panic!(
+            "{} on {} with `{faults}`: {e}",
+            request.scheduler, request.platform
+        )
+    })
 }
 
 /// Runs every policy fault-free and with each schedule; returns the rays and contributions
@@ -102,6 +118,103 @@ fn every_policy_survives_losing_a_node_of_cluster8h() {
         ],
     );
     assert!(lost > 0, "the faults lost nothing: the test shows nothing");
+}
+
+#[test]
+fn every_policy_survives_a_lost_cpu_faults_at_one_instant_and_a_device_lost_twice() {
+    let lost = survives(
+        "cluster8h",
+        &[
+            "device a1/cpu @ 50%".to_owned(),
+            "device a2/titan @ 40%; device a3/cpu @ 40%; node b @ 40%".to_owned(),
+            "device a1/titan @ 30%; device a1/titan @ 60%".to_owned(),
+        ],
+    );
+    assert!(lost > 0, "the faults lost nothing: the test shows nothing");
+}
+
+/// Runs every policy on `platform` as `with` changes its request, fault-free and with
+/// `schedule`: the images must be equal.
+fn same_image_with(platform: &str, schedule: &str, with: impl Fn(RunRequest) -> RunRequest) {
+    let atrium = scene("atrium", 6_000);
+    let blocks = BlockSet::build(&atrium, BLOCKS, Subdivision::KdTree).unwrap();
+    for policy in POLICIES.iter().map(|p| p.name) {
+        let request = with(RunRequest::new(SETTINGS, BLOCKS, platform, policy));
+        let clean = run_as(&atrium, &blocks, request.clone(), "");
+        let faulty = run_as(&atrium, &blocks, request, schedule);
+        assert_eq!(
+            faulty.summary.image_hash, clean.summary.image_hash,
+            "{policy} on {platform} with `{schedule}` changed the image"
+        );
+        assert_eq!(
+            faulty.summary.pass_end_s.len(),
+            clean.summary.pass_end_s.len()
+        );
+    }
+}
+
+#[test]
+fn blocks_whose_only_home_is_lost_keep_their_last_copy_or_the_frame_says_so() {
+    // Blocks dealt over the disks: a node's blocks live on its disk alone. Those a cache still
+    // holds are kept there; the frame fails, naming the block, when one has no copy left.
+    let atrium = scene("atrium", 6_000);
+    let blocks = BlockSet::build(&atrium, BLOCKS, Subdivision::KdTree).unwrap();
+    let spread = |policy| RunRequest {
+        overrides: Overrides {
+            placement: Some(Placement::Spread),
+            ..Overrides::default()
+        },
+        ..RunRequest::new(SETTINGS, BLOCKS, "cluster8h", policy)
+    };
+    for policy in POLICIES.iter().map(|p| p.name) {
+        let clean = run_as(&atrium, &blocks, spread(policy), "");
+        let request = RunRequest {
+            faults: Some(FaultSchedule::parse("node a3 @ 50%").unwrap()),
+            ..spread(policy)
+        };
+        match run_with_blocks(&atrium, &blocks, &request, 0.0) {
+            Ok(faulty) => assert_eq!(
+                faulty.summary.image_hash, clean.summary.image_hash,
+                "{policy}: the image changed"
+            ),
+            Err(e) => assert!(e.to_string().contains("no copy of block"), "{policy}: {e}"),
+        }
+    }
+}
+
+#[test]
+fn weighted_rays_and_progressive_passes_survive_a_lost_gpu() {
+    same_image_with("workstation", "device fastest-gpu @ 50%", |r| RunRequest {
+        knobs: Knobs {
+            ray_weight: 4,
+            ..Knobs::default()
+        },
+        ..r
+    });
+    same_image_with("workstation", "device fastest-gpu @ 50%", |r| RunRequest {
+        progressive: true,
+        ..r
+    });
+}
+
+#[test]
+fn a_fault_after_the_frame_changes_nothing() {
+    let atrium = scene("atrium", 6_000);
+    let blocks = BlockSet::build(&atrium, BLOCKS, Subdivision::KdTree).unwrap();
+    for policy in POLICIES.iter().map(|p| p.name) {
+        let clean = run(&atrium, &blocks, "workstation", policy, "");
+        let after = format!("device fastest-gpu @ {}s", clean.summary.frame_time_s * 2.0);
+        let late = run(&atrium, &blocks, "workstation", policy, &after);
+        assert_eq!(
+            late.summary.frame_time_s, clean.summary.frame_time_s,
+            "{policy}"
+        );
+        assert_eq!(
+            late.summary.image_hash, clean.summary.image_hash,
+            "{policy}"
+        );
+        assert_eq!(late.summary.faults.unwrap().recovery.faults, 0, "{policy}");
+    }
 }
 
 #[test]

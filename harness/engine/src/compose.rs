@@ -113,10 +113,10 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     }
 
     /// Lands a hop of `device`'s framebuffer; at the client it is summed into the image.
-    pub(crate) fn land_film_hop(&mut self, device: DeviceId) {
+    /// Returns false for a framebuffer lost with its device on the way.
+    pub(crate) fn land_film_hop(&mut self, device: DeviceId) -> bool {
         let Some(f) = self.compose.films.iter().position(|(d, _)| *d == device) else {
-            // The device was lost on the way.
-            return;
+            return false;
         };
         let film = &mut self.compose.films[f].1;
         film.in_flight = false;
@@ -126,6 +126,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
             self.compose.film.add_film(&self.devices[d].film);
             self.composed(d);
         }
+        true
     }
 
     /// A device's framebuffer is summed into the image. With recovery, its contributions are
@@ -140,8 +141,16 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     /// After a loss during the compose: the lost devices' framebuffers not yet at the client
     /// are lost with them (recovery counts them from their ledgers).
     pub(crate) fn compose_after_loss(&mut self, lost: &[DeviceId]) {
+        let in_flight = self
+            .compose
+            .films
+            .iter()
+            .filter(|(d, f)| lost.contains(d) && f.in_flight)
+            .count();
         self.compose
             .films
             .retain(|(d, f)| !lost.contains(d) || f.hop == f.path.len());
+        // Their hops in flight land for nothing.
+        self.stale += in_flight;
     }
 }

@@ -3,7 +3,7 @@
 
 use schedulers::dcg::MemoryKind;
 use schedulers::platform::PlatformInstance;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use schedulers::{BlockId, Calls, MemoryId, Residency, Scheduler, SimTime, TimingModel};
 
@@ -67,11 +67,16 @@ pub(crate) struct Engine<'a, W: Workload, B: Backend<W>> {
     pub(crate) recovery: Option<Recovery>,
     /// Fault steps not yet handled.
     pub(crate) faults_waiting: usize,
+    /// Events a fault made moot, not yet handled: they are ignored, and the frame does not
+    /// wait for them.
+    pub(crate) stale: usize,
     /// The plan epoch: faults that lose something give up every plan and start a new one.
     pub(crate) epoch: u32,
     /// Block hops between memories no fault touched, in flight when their plan was given up:
     /// each lands its block, for no plan, by the event it raises (source, destination, block).
     pub(crate) orphans: BTreeMap<Event, (MemoryId, MemoryId, BlockId)>,
+    /// Blocks whose every disk copy a fault lost, and the memory that keeps one for them.
+    pub(crate) last_copies: BTreeSet<(MemoryId, BlockId)>,
 }
 
 impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
@@ -82,7 +87,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
         let workload = setup.workload;
         let recovery = setup
             .faults
-            .map(|_| Recovery::new(workload.paths(), dcg.devices.len()));
+            .map(|f| Recovery::new(workload.paths(), dcg.devices.len(), f.loses()));
         let mut events = EventQueue::default();
         for (i, step) in setup.faults.iter().flat_map(|f| f.steps.iter()).enumerate() {
             events.push(step.at, Event::Fault(i));
@@ -117,10 +122,12 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             trace: Trace::new(platform, setup.record_spans),
             handed: 0,
             faults_waiting: setup.faults.map_or(0, |f| f.steps.len()),
+            stale: 0,
             faults: setup.faults,
             recovery,
             epoch: 0,
             orphans: BTreeMap::new(),
+            last_copies: BTreeSet::new(),
         }
     }
 
@@ -135,7 +142,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 self.advance()?;
             }
             if !self.compose.started() && self.drained() {
-                if self.next_pass() {
+                if self.compose.rounds == 0 && self.next_pass() {
                     continue;
                 }
                 self.start_compose();
@@ -145,7 +152,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 && !self.compose.unfinished()
                 && self.drained()
                 && self.handed == 0
-                && self.events.waiting() == self.faults_waiting
+                && self.events.waiting() == self.faults_waiting + self.stale
             {
                 // The frame is done: faults still to come happen after it.
                 break;
@@ -197,16 +204,28 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 // A hop of a plan a fault gave up lands for nothing.
                 if epoch == self.epoch {
                     self.land_transfer_hop(device.0 as usize, job, transfer);
+                } else {
+                    self.stale -= 1;
                 }
             }
             Event::JobEnd(device) => {
                 // A lost device's job ended with it.
-                if !self.platform.dcg.device_lost(device) {
+                if self.platform.dcg.device_lost(device) {
+                    self.stale -= 1;
+                } else {
                     self.finish_job(device.0 as usize);
                 }
             }
-            Event::PrefetchHop { device, id } => self.land_prefetch_hop(device.0 as usize, id),
-            Event::FilmHop(device) => self.land_film_hop(device),
+            Event::PrefetchHop { device, id } => {
+                if !self.land_prefetch_hop(device.0 as usize, id) {
+                    self.stale -= 1;
+                }
+            }
+            Event::FilmHop(device) => {
+                if !self.land_film_hop(device) {
+                    self.stale -= 1;
+                }
+            }
             Event::Fault(step) => self.apply_fault(step)?,
         }
         Ok(())

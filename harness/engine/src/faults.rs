@@ -11,8 +11,8 @@ use schedulers::platform::PlatformInstance;
 #[derive(Clone, Debug, PartialEq)]
 pub enum Fault {
     /// A device lost at an instant: its running job, its partial framebuffer and its planned
-    /// work; its memory too when no other device computes on it and the client does not
-    /// compose there (a GPU's own memory, not a node's main memory).
+    /// work; its memory too when it is a GPU's own (a CPU's is its node's main memory, which
+    /// stays with the node's disk and other devices).
     Device {
         /// The device.
         device: DeviceId,
@@ -110,15 +110,28 @@ impl FaultPlan {
             }
         }
         changes.sort_by_key(|&(at, i, _)| (at, i));
-        let steps = changes
-            .into_iter()
-            .map(|(at, _, label)| FaultStep {
-                at,
-                platform: platform_at(base, faults, at),
-                label,
-            })
-            .collect();
+        // Faults at one instant make one step.
+        let mut steps: Vec<FaultStep> = Vec::new();
+        for (at, _, label) in changes {
+            match steps.last_mut() {
+                Some(step) if step.at == at => step.label = format!("{}, {label}", step.label),
+                _ => steps.push(FaultStep {
+                    at,
+                    platform: platform_at(base, faults, at),
+                    label,
+                }),
+            }
+        }
         Ok(Self { steps })
+    }
+
+    /// Returns true when a step loses a device or a memory (not only slows channels).
+    pub fn loses(&self) -> bool {
+        self.steps.last().is_some_and(|s| {
+            let dcg = &s.platform.dcg;
+            dcg.devices.iter().any(|d| dcg.device_lost(d.id))
+                || dcg.memories.iter().any(|m| dcg.memory_lost(m.id))
+        })
     }
 }
 
@@ -149,8 +162,7 @@ fn platform_at(base: &PlatformInstance, faults: &[Fault], at: SimTime) -> Platfo
                     .devices
                     .iter()
                     .any(|d| d.id != device && d.memory == memory);
-                let kind = dcg.memory(memory).kind;
-                if !shared && memory != dcg.client && kind != MemoryKind::Disk {
+                if !shared && memory != dcg.client && dcg.memory(memory).kind == MemoryKind::Gpu {
                     memories.push(memory);
                 }
             }

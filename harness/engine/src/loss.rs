@@ -6,7 +6,8 @@
 //! memories no fault touched still land their blocks; every other hop in flight is void and
 //! frees its medium at once.
 
-use schedulers::{Datum, DeviceId, SimTime};
+use schedulers::dcg::MemoryKind;
+use schedulers::{BlockId, Datum, DeviceId, MemoryId, SimTime};
 
 use crate::EngineError;
 use crate::backend::Backend;
@@ -44,6 +45,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         for &m in &memories {
             self.residency.lose(m);
         }
+        self.keep_last_copies();
         self.compose_after_loss(&devices);
         self.check_survivable(&step.label)?;
         let recovery = self.recovery.as_mut().expect("a run with faults recovers");
@@ -143,6 +145,8 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         {
             self.residency.cancel(c.to, block);
         }
+        // Its landing is still among the events, and comes to nothing.
+        self.stale += 1;
         let m = c.medium.0 as usize;
         self.media.busy_until[m] = self.media.busy_until[m].min(self.now);
         if let Some(gpu) = dcg.blocking_device(channel) {
@@ -156,6 +160,8 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         let d = device.0 as usize;
         let weight = self.queues.weight();
         if let Some(running) = self.devices[d].running.take() {
+            // Its end is still among the events, and comes to nothing.
+            self.stale += usize::from(!running.handed);
             for &(m, b) in &running.pins {
                 self.residency.unpin(m, b);
             }
@@ -214,28 +220,55 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         });
     }
 
-    /// Returns an error when the frame cannot finish: no device, or no copy of some block,
-    /// is left.
+    /// A block whose every disk copy is lost (its only home was on a lost node) keeps a copy
+    /// where one is left: the first memory that holds it pins it for the rest of the frame, so
+    /// that no eviction takes the last one.
+    fn keep_last_copies(&mut self) {
+        let dcg = &self.platform.dcg;
+        for b in 0..self.residency.blocks() {
+            let block = BlockId(b as u32);
+            let holders = self.residency.holders(block);
+            let kept = |m: &MemoryId| {
+                dcg.memory(*m).kind == MemoryKind::Disk || self.last_copies.contains(&(*m, block))
+            };
+            if holders.iter().any(kept) {
+                continue;
+            }
+            if let Some(&memory) = holders.first() {
+                self.residency.pin(memory, block);
+                self.last_copies.insert((memory, block));
+            }
+        }
+    }
+
+    /// Returns an error when the frame cannot finish: no device is left, or some block has no
+    /// copy left (or none that every device left can reach).
     fn check_survivable(&self, label: &str) -> Result<(), EngineError<W::Error>> {
         let dcg = &self.platform.dcg;
+        let at = self.now.secs();
         if dcg.live_devices().next().is_none() {
             return Err(EngineError::Lost(format!(
-                "{label} at {:.6} s: no device is left to finish the frame",
-                self.now.secs()
+                "{label} at {at:.6} s: no device is left to finish the frame"
             )));
         }
-        if let Some(block) = (0..self.residency.blocks()).find(|&b| {
-            let b = schedulers::BlockId(b as u32);
-            self.residency.holders(b).is_empty()
-                && !dcg
-                    .memories
-                    .iter()
-                    .any(|m| self.residency.arriving(m.id, b).is_some())
-        }) {
-            return Err(EngineError::Lost(format!(
-                "{label} at {:.6} s: no copy of block {block} is left (its only home was lost)",
-                self.now.secs()
-            )));
+        for b in 0..self.residency.blocks() {
+            let block = BlockId(b as u32);
+            let holders = self.residency.holders(block);
+            if holders.is_empty() {
+                return Err(EngineError::Lost(format!(
+                    "{label} at {at:.6} s: no copy of block {b} is left (its only home was lost)"
+                )));
+            }
+            let bytes = self.residency.block_bytes(block);
+            if let Some(device) = dcg
+                .live_devices()
+                .find(|d| dcg.fastest_path(&holders, d.memory, bytes).is_none())
+            {
+                return Err(EngineError::Lost(format!(
+                    "{label} at {at:.6} s: {} can no longer reach a copy of block {b}",
+                    device.name
+                )));
+            }
         }
         Ok(())
     }

@@ -229,11 +229,11 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         Ok(progressed)
     }
 
-    /// Lands a hop of a prefetch; one that has reached the device's memory is done.
-    pub(crate) fn land_prefetch_hop(&mut self, d: usize, id: u64) {
+    /// Lands a hop of a prefetch; one that has reached the device's memory is done. Returns
+    /// false for a prefetch given up to a fault while in flight.
+    pub(crate) fn land_prefetch_hop(&mut self, d: usize, id: u64) -> bool {
         let Some(i) = self.devices[d].prefetch.iter().position(|p| p.id == id) else {
-            // Given up to a fault while in flight.
-            return;
+            return false;
         };
         let prefetch = &mut self.devices[d].prefetch[i];
         let transfer = &mut prefetch.transfer;
@@ -253,5 +253,6 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
             self.devices[d].prefetch.remove(i);
             self.prefetches.arrived(to, block, moved);
         }
+        true
     }
 }

@@ -83,6 +83,8 @@ fn slot(place: PathPlace, shadow: bool) -> u128 {
 pub(crate) struct Recovery {
     /// Paths of the workload.
     paths: usize,
+    /// Whether the devices' ledgers are kept.
+    keep_ledgers: bool,
     /// Per device: per path, the slots of the contributions its framebuffer holds (empty until
     /// its first).
     ledgers: Vec<Vec<u128>>,
@@ -97,10 +99,13 @@ pub(crate) struct Recovery {
 }
 
 impl Recovery {
-    /// Returns the state of a run of `paths` paths on `devices` devices, nothing lost.
-    pub(crate) fn new(paths: u64, devices: usize) -> Self {
+    /// Returns the state of a run of `paths` paths on `devices` devices, nothing lost; with
+    /// `ledgers`, the devices' framebuffers are accounted for (a schedule that loses nothing
+    /// needs no ledger).
+    pub(crate) fn new(paths: u64, devices: usize, ledgers: bool) -> Self {
         Self {
             paths: paths as usize,
+            keep_ledgers: ledgers,
             ledgers: vec![Vec::new(); devices],
             needs: BTreeMap::new(),
             touched: BTreeSet::new(),
@@ -127,7 +132,7 @@ impl Recovery {
                 return false;
             }
             self.counts.deposits_recovered += u64::from(place.replay);
-            if let Some(d) = device {
+            if let Some(d) = device.filter(|_| self.keep_ledgers) {
                 let ledger = &mut self.ledgers[d];
                 if ledger.is_empty() {
                     ledger.resize(paths, 0);
