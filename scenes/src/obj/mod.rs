@@ -2,8 +2,8 @@
 //!
 //! Only `Kd` (diffuse albedo) and `Ke` (emission) are read from materials; every other term is
 //! ignored by design. Faces without a material get a grey diffuse default. Before `tobj` parses
-//! the text, [`validate`] checks it line by line, so that a malformed file is reported with the
-//! line at fault.
+//! the text of an OBJ or an MTL, [`validate`] checks it line by line, so that a malformed file
+//! is reported with the line at fault.
 
 mod validate;
 
@@ -36,21 +36,29 @@ pub fn load_obj(path: &Path) -> Result<Scene, SceneError> {
     let mtl_error = std::cell::RefCell::new(None::<SceneError>);
     let loaded = tobj::load_obj_buf(&mut Cursor::new(&text), &options, |mtl| {
         let mtl_path = dir.join(mtl);
-        match std::fs::File::open(&mtl_path) {
-            Ok(file) => tobj::load_mtl_buf(&mut BufReader::new(file)).inspect_err(|e| {
-                *mtl_error.borrow_mut() = Some(SceneError::Malformed {
-                    path: mtl_path.clone(),
-                    message: e.to_string(),
-                });
-            }),
+        let fail = |error: SceneError| {
+            *mtl_error.borrow_mut() = Some(error);
+            Err(tobj::LoadError::OpenFileFailed)
+        };
+        let bytes = match std::fs::read(&mtl_path) {
+            Ok(bytes) => bytes,
             Err(source) => {
-                *mtl_error.borrow_mut() = Some(SceneError::Io {
+                return fail(SceneError::Io {
                     path: mtl_path.clone(),
                     source,
                 });
-                Err(tobj::LoadError::OpenFileFailed)
             }
+        };
+        // tobj panics on a colour of fewer than three numbers: checked first, by line.
+        if let Err(error) = validate::validate_mtl(&mtl_path, &bytes) {
+            return fail(error);
         }
+        tobj::load_mtl_buf(&mut Cursor::new(&bytes)).inspect_err(|e| {
+            *mtl_error.borrow_mut() = Some(SceneError::Malformed {
+                path: mtl_path.clone(),
+                message: e.to_string(),
+            });
+        })
     });
     if let Some(error) = mtl_error.into_inner() {
         return Err(error);
