@@ -73,6 +73,25 @@ const SCENE_KEYS: &[&str] = &[
     "[sun]",
 ];
 
+/// Values of scene-file fields: files and materials there and not, vectors along `up`.
+const SCENE_VALUES: &[&str] = &[
+    "\"m.obj\"",
+    "\"m.obj.zst\"",
+    "\"missing.obj\"",
+    "\"m.mtl\"",
+    "\"s.toml\"",
+    "\"Lamp\"",
+    "\"white\"",
+    "\"missing\"",
+    "[0.0, 1.0, 0.0]",
+    "[0.3, 5.0, 0.0]",
+    "[0.0, 0.0, 0.0]",
+    "[1e38, 1e38, 1e38]",
+    "[-1.0, 0.0, 0.0]",
+    "{ direction = [0.0, 0.0, 0.0], irradiance = [1.0, 1.0, 1.0] }",
+    "{ direction = [0.0, 1.0, 0.0] }",
+];
+
 /// Checks a loader's error: its message is not empty and a file error names the file.
 fn named(error: &SceneError, dir: &Path) {
     let shown = error.to_string();
@@ -85,7 +104,10 @@ fn named(error: &SceneError, dir: &Path) {
             // The file at fault: one of the case's, or the one a file names (an absolute
             // name stays as it is written).
             let named = path.starts_with(dir) || path.is_absolute();
-            assert!(named, "{error:?} names neither a file in {dir:?} nor one named");
+            assert!(
+                named,
+                "{error:?} names neither a file in {dir:?} nor one named"
+            );
             assert!(shown.contains(&path.display().to_string()), "{shown}");
         }
         SceneError::NoTriangles { scene } | SceneError::Invalid { scene, .. } => {
@@ -462,7 +484,7 @@ fn scene_text() -> BoxedStrategy<String> {
             text
         });
     prop_oneof![
-        2 => mutate::mutated(vec![SCENE.to_owned()], SCENE_KEYS, 3),
+        2 => mutate::mutated(vec![SCENE.to_owned()], SCENE_KEYS, SCENE_VALUES, 3),
         2 => generated,
     ]
     .boxed()

@@ -61,6 +61,28 @@ const PLATFORM_KEYS: &[&str] = &[
     "[own]",
 ];
 
+/// Values of platform fields: models, devices, nodes and compositions known and not.
+const PLATFORM_VALUES: &[&str] = &[
+    "\"gtx-580\"",
+    "\"xeon-x5670\"",
+    "\"z80\"",
+    "\"cpu\"",
+    "\"gpu\"",
+    "\"tpu\"",
+    "[\"cpu0\"]",
+    "[\"cpu0\", \"cpu0\"]",
+    "[\"gtx580\", \"nope\"]",
+    "[\"ws/cpu0\"]",
+    "[\"node0\", \"node9\"]",
+    "[]",
+    "{ gb = 2.0 }",
+    "{ scene_fraction = 0.5, at_least_blocks = 1e300 }",
+    "{ blocks = 0.5 }",
+    "{ bandwidth_mb_s = 1.0, latency_us = 1.0, latency_ms = 1.0 }",
+    "{ bandwidth_mb_s = 1e-300 }",
+    "300",
+];
+
 /// Models of each kind (the catalog's, and a platform's own `own`), and names that are none.
 const CPU_MODELS: &[&str] = &["xeon-x5670", "i7-4770k", "local-core", "own-cpu"];
 const GPU_MODELS: &[&str] = &["gtx-285", "tesla-c2075", "gtx-580", "lavapipe", "own-gpu"];
@@ -319,9 +341,9 @@ fn generated_platform() -> BoxedStrategy<String> {
 fn near_valid_platform() -> BoxedStrategy<String> {
     let shipped: Vec<String> = SHIPPED.iter().map(|(_, t)| t.to_string()).collect();
     prop_oneof![
-        2 => mutate::mutated(shipped, PLATFORM_KEYS, 4),
+        2 => mutate::mutated(shipped, PLATFORM_KEYS, PLATFORM_VALUES, 4),
         2 => generated_platform(),
-        1 => (generated_platform(), mutate::mutations(PLATFORM_KEYS, 2))
+        1 => (generated_platform(), mutate::mutations(PLATFORM_KEYS, PLATFORM_VALUES, 2))
             .prop_map(|(t, m)| mutate::apply(&t, &m)),
     ]
     .boxed()
@@ -474,7 +496,7 @@ proptest! {
 
     #[test]
     fn catalog_parse_of_near_valid_text_returns(
-        text in mutate::mutated(vec![CATALOG.to_owned()], PLATFORM_KEYS, 4),
+        text in mutate::mutated(vec![CATALOG.to_owned()], PLATFORM_KEYS, PLATFORM_VALUES, 4),
     ) {
         if let Err(e) = Catalog::parse(&text) {
             named(&e, "catalog.toml");

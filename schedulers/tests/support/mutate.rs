@@ -20,9 +20,9 @@ pub fn config(default_cases: u32) -> ProptestConfig {
 }
 
 /// Values that break a TOML field: other types, non-finite, negative, zero, huge and tiny
-/// numbers, empty and odd arrays and tables, any float or integer at all, and now and then
-/// text that is not a TOML value.
-pub fn bad_value() -> impl Strategy<Value = String> {
+/// numbers, empty, odd and deeply nested arrays and tables, any float or integer at all, and
+/// now and then text that is not a TOML value.
+pub fn bad_value() -> BoxedStrategy<String> {
     const FIXED: &[&str] = &[
         "nan",
         "+nan",
@@ -92,7 +92,13 @@ pub fn bad_value() -> impl Strategy<Value = String> {
         1 => "[a-z0-9_./ -]{0,12}".prop_map(|s| format!("{s:?}")),
         1 => prop::collection::vec(any::<f64>().prop_map(toml_float), 0..5)
             .prop_map(|v| format!("[{}]", v.join(", "))),
+        1 => (1usize..3000, any::<bool>()).prop_map(|(depth, array)| if array {
+            format!("{}1{}", "[".repeat(depth), "]".repeat(depth))
+        } else {
+            format!("{}1{}", "{ a = ".repeat(depth), " }".repeat(depth))
+        }),
     ]
+    .boxed()
 }
 
 /// Writes a float as TOML does (`nan`, `inf`, `-inf`, or a decimal with a point or exponent).
@@ -126,11 +132,22 @@ pub enum Mutation {
     Garbage(Index, String),
 }
 
-/// Returns one to `most` mutations, inserting `keys` (and any word) with bad values.
+/// Returns one to `most` mutations, inserting `keys` (and any word) with bad values, or with
+/// `values` (a document's own kinds of value: names it knows and names it does not).
 pub fn mutations(
     keys: &'static [&'static str],
+    values: &'static [&'static str],
     most: usize,
-) -> impl Strategy<Value = Vec<Mutation>> {
+) -> BoxedStrategy<Vec<Mutation>> {
+    let value = if values.is_empty() {
+        bad_value()
+    } else {
+        prop_oneof![
+            3 => bad_value(),
+            2 => prop::sample::select(values).prop_map(str::to_owned),
+        ]
+        .boxed()
+    };
     let key = prop_oneof![
         4 => prop::sample::select(keys).prop_map(str::to_owned),
         1 => "[a-z_]{1,10}",
@@ -141,11 +158,11 @@ pub fn mutations(
         1 => any::<Index>().prop_map(Mutation::Duplicate),
         1 => (any::<Index>(), any::<Index>()).prop_map(|(a, b)| Mutation::Swap(a, b)),
         1 => (any::<Index>(), any::<Index>()).prop_map(|(a, b)| Mutation::Truncate(a, b)),
-        8 => (any::<Index>(), bad_value()).prop_map(|(a, v)| Mutation::Value(a, v)),
-        4 => (any::<Index>(), key, bad_value()).prop_map(|(a, k, v)| Mutation::Insert(a, k, v)),
+        8 => (any::<Index>(), value.clone()).prop_map(|(a, v)| Mutation::Value(a, v)),
+        4 => (any::<Index>(), key, value).prop_map(|(a, k, v)| Mutation::Insert(a, k, v)),
         1 => (any::<Index>(), any::<String>()).prop_map(|(a, s)| Mutation::Garbage(a, s)),
     ];
-    prop::collection::vec(mutation, 1..=most)
+    prop::collection::vec(mutation, 1..=most).boxed()
 }
 
 /// Returns `text` with the mutations applied in turn.
@@ -199,11 +216,17 @@ pub fn apply(text: &str, mutations: &[Mutation]) -> String {
     out
 }
 
-/// Returns one of `documents`, mutated with up to `most` mutations over `keys`.
+/// Returns one of `documents`, mutated with up to `most` mutations over `keys` and `values`.
 pub fn mutated(
     documents: Vec<String>,
     keys: &'static [&'static str],
+    values: &'static [&'static str],
     most: usize,
-) -> impl Strategy<Value = String> {
-    (prop::sample::select(documents), mutations(keys, most)).prop_map(|(text, m)| apply(&text, &m))
+) -> BoxedStrategy<String> {
+    (
+        prop::sample::select(documents),
+        mutations(keys, values, most),
+    )
+        .prop_map(|(text, m)| apply(&text, &m))
+        .boxed()
 }
