@@ -327,7 +327,8 @@ fn every_policy_recovers_exactly_what_a_lost_gpu_and_a_slow_link_cost() {
         );
         assert_eq!(run.film, WALK.expected(), "{}", entry.name);
         let recovery = run.recovery.expect("a run with faults counts its recovery");
-        assert_eq!(recovery.faults, 3, "{}", entry.name);
+        // The slowdown starts; it ends when the GPU is lost: one step at that instant.
+        assert_eq!(recovery.faults, 2, "{}", entry.name);
         assert_eq!(recovery.devices_lost, 1, "{}", entry.name);
         assert!(recovery.deposits_recovered <= recovery.deposits_lost);
         check_prefetch_counts(&run, entry.name);
