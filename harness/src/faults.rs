@@ -231,8 +231,8 @@ pub fn fastest_gpu(platform: &PlatformInstance) -> Option<String> {
 
 /// Returns the platform's nodes by id and name.
 fn node_names(platform: &PlatformInstance) -> Vec<(u32, String)> {
-    let mut nodes: Vec<u32> = platform.dcg.memories.iter().map(|m| m.node).collect();
-    nodes.dedup();
+    let nodes: std::collections::BTreeSet<u32> =
+        platform.dcg.memories.iter().map(|m| m.node).collect();
     nodes
         .into_iter()
         .filter_map(|n| engine::node_name(platform, n).map(|name| (n, name)))

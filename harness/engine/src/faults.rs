@@ -190,30 +190,20 @@ fn platform_at(base: &PlatformInstance, faults: &[Fault], at: SimTime) -> Platfo
     platform
 }
 
-/// Returns the memories of `lost` not lost in `before`.
-pub(crate) fn newly_lost_memories(
+/// Returns the devices and memories lost in `after` and not in `before`.
+pub(crate) fn newly_lost(
     before: &PlatformInstance,
     after: &PlatformInstance,
-) -> Vec<MemoryId> {
-    after
-        .dcg
-        .memories
-        .iter()
-        .map(|m| m.id)
-        .filter(|&m| after.dcg.memory_lost(m) && !before.dcg.memory_lost(m))
-        .collect()
-}
-
-/// Returns the devices lost in `after` and not in `before`.
-pub(crate) fn newly_lost_devices(
-    before: &PlatformInstance,
-    after: &PlatformInstance,
-) -> Vec<DeviceId> {
-    after
-        .dcg
-        .devices
-        .iter()
-        .map(|d| d.id)
-        .filter(|&d| after.dcg.device_lost(d) && !before.dcg.device_lost(d))
-        .collect()
+) -> (Vec<DeviceId>, Vec<MemoryId>) {
+    let (b, a) = (&before.dcg, &after.dcg);
+    let devices = a.devices.iter().map(|d| d.id);
+    let memories = a.memories.iter().map(|m| m.id);
+    (
+        devices
+            .filter(|&d| a.device_lost(d) && !b.device_lost(d))
+            .collect(),
+        memories
+            .filter(|&m| a.memory_lost(m) && !b.memory_lost(m))
+            .collect(),
+    )
 }

@@ -13,7 +13,8 @@ use crate::EngineError;
 use crate::backend::Backend;
 use crate::engine::Engine;
 use crate::events::Event;
-use crate::faults::{newly_lost_devices, newly_lost_memories};
+use crate::faults::newly_lost;
+use crate::jobs::Job;
 use crate::plans::{Planned, Transfer};
 use crate::workload::Workload;
 
@@ -24,8 +25,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         let step = &plan.steps[s];
         let before = self.platform;
         self.platform = &step.platform;
-        let devices = newly_lost_devices(before, &step.platform);
-        let memories = newly_lost_memories(before, &step.platform);
+        let (devices, memories) = newly_lost(before, &step.platform);
         self.faults_waiting -= 1;
         let recovery = self.recovery.as_mut().expect("a run with faults recovers");
         recovery.counts.faults += 1;
@@ -96,18 +96,10 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                     self.end_hop(transfer, event);
                 }
             }
-            let dcg = &self.platform.dcg;
-            let (lost, kept): (Vec<_>, Vec<_>) = std::mem::take(&mut job.chunks)
-                .into_iter()
-                .partition(|c| dcg.memory_lost(c.memory));
-            let recovery = self.recovery.as_mut().expect("a run with faults recovers");
-            for chunk in &lost {
-                recovery.lose_rays(self.workload, &chunk.rays);
-            }
-            if kept.is_empty() {
+            self.lose_chunks_on_lost_memories(&mut job);
+            if job.chunks.is_empty() {
                 self.queues.close(job.kind, job.block, job.id);
             } else {
-                job.chunks = kept;
                 self.queues.pending.insert(job.id, job);
             }
         }
@@ -181,27 +173,30 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         self.plan_ends[d] = SimTime::NEVER;
     }
 
-    /// Rays of waiting jobs that lie on lost memories are lost; a job left with none is gone.
-    fn lose_pending_rays(&mut self) {
+    /// Hands a job's chunks on lost memories to recovery: their rays are lost.
+    fn lose_chunks_on_lost_memories(&mut self, job: &mut Job<W>) {
         let dcg = &self.platform.dcg;
         let recovery = self.recovery.as_mut().expect("a run with faults recovers");
-        let mut emptied = Vec::new();
-        for job in self.queues.pending.values_mut() {
-            job.chunks.retain(|chunk| {
-                let lost = dcg.memory_lost(chunk.memory);
-                if lost {
-                    recovery.lose_rays(self.workload, &chunk.rays);
-                }
-                !lost
-            });
-            if job.chunks.is_empty() {
-                emptied.push((job.kind, job.block, job.id));
+        job.chunks.retain(|chunk| {
+            let lost = dcg.memory_lost(chunk.memory);
+            if lost {
+                recovery.lose_rays(self.workload, &chunk.rays);
             }
+            !lost
+        });
+    }
+
+    /// Rays of waiting jobs that lie on lost memories are lost; a job left with none is gone.
+    fn lose_pending_rays(&mut self) {
+        let mut pending = std::mem::take(&mut self.queues.pending);
+        for job in pending.values_mut() {
+            self.lose_chunks_on_lost_memories(job);
         }
-        for (kind, block, id) in emptied {
-            self.queues.pending.remove(&id);
-            self.queues.close(kind, block, id);
+        for job in pending.values().filter(|j| j.chunks.is_empty()) {
+            self.queues.close(job.kind, job.block, job.id);
         }
+        pending.retain(|_, j| !j.chunks.is_empty());
+        self.queues.pending = pending;
     }
 
     /// Orphan hops from or to a memory now lost are void: the room one reserved on a memory

@@ -28,19 +28,9 @@ pub(super) fn validate_obj(path: &Path, text: &[u8]) -> Result<(), SceneError> {
         let mut words = line.split_whitespace();
         match words.next() {
             Some("v") => {
-                for axis in ["x", "y", "z"] {
-                    let word = words
-                        .next()
-                        .ok_or_else(|| fail(format!("vertex without a {axis} coordinate")))?;
-                    let value: f32 = word.parse().map_err(|_| {
-                        fail(format!("vertex {axis} coordinate `{word}` is not a number"))
-                    })?;
-                    if !value.is_finite() {
-                        return Err(fail(format!(
-                            "vertex {axis} coordinate `{word}` is not finite"
-                        )));
-                    }
-                }
+                let named = |axis: &str| format!("vertex {axis} coordinate");
+                let missing = |axis: &str| format!("vertex without a {axis} coordinate");
+                three_numbers(&mut words, ["x", "y", "z"], named, missing, true, fail)?;
                 vertices += 1;
             }
             Some("vt") => texcoords += 1,
@@ -114,20 +104,31 @@ pub(super) fn validate_mtl(path: &Path, text: &[u8]) -> Result<(), SceneError> {
         let Some(key @ ("Ka" | "Kd" | "Ks" | "Ke")) = words.next() else {
             continue;
         };
-        for component in ["r", "g", "b"] {
-            let word = words
-                .next()
-                .ok_or_else(|| fail(format!("colour {key} without a {component} component")))?;
-            let value: f32 = word.parse().map_err(|_| {
-                fail(format!(
-                    "colour {key} {component} component `{word}` is not a number"
-                ))
-            })?;
-            if matches!(key, "Kd" | "Ke") && !value.is_finite() {
-                return Err(fail(format!(
-                    "colour {key} {component} component `{word}` is not finite"
-                )));
-            }
+        let named = |c: &str| format!("colour {key} {c} component");
+        let missing = |c: &str| format!("colour {key} without a {c} component");
+        let finite = matches!(key, "Kd" | "Ke");
+        three_numbers(&mut words, ["r", "g", "b"], named, missing, finite, fail)?;
+    }
+    Ok(())
+}
+
+/// Reads the three numbers `names` from `words`: each must be there (`missing(name)` says
+/// otherwise) and a number, and finite when `finite` (`named(name)` names it in the error).
+fn three_numbers<'w>(
+    words: &mut impl Iterator<Item = &'w str>,
+    names: [&str; 3],
+    named: impl Fn(&str) -> String,
+    missing: impl Fn(&str) -> String,
+    finite: bool,
+    fail: impl Fn(String) -> SceneError,
+) -> Result<(), SceneError> {
+    for name in names {
+        let word = words.next().ok_or_else(|| fail(missing(name)))?;
+        let value: f32 = word
+            .parse()
+            .map_err(|_| fail(format!("{} `{word}` is not a number", named(name))))?;
+        if finite && !value.is_finite() {
+            return Err(fail(format!("{} `{word}` is not finite", named(name))));
         }
     }
     Ok(())
