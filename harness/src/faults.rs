@@ -109,24 +109,28 @@ impl FaultSchedule {
     }
 
     /// Returns the first fault's time as a share of a fault-free frame of `fault_free_s`: as
-    /// written when it is one.
-    pub fn first_at_share(&self, fault_free_s: Option<f64>) -> Option<f64> {
+    /// written when it is one; a time in seconds is taken `time_scale` times (a similar
+    /// frame's clock, [`crate::scale::similar`]).
+    pub fn first_at_share(&self, fault_free_s: Option<f64>, time_scale: f64) -> Option<f64> {
         match self.faults.first()?.at {
             When::Share(share) => Some(share),
-            When::Seconds(s) => fault_free_s.map(|f| s / f.max(1e-12)),
+            When::Seconds(s) => fault_free_s.map(|f| s * time_scale / f.max(1e-12)),
         }
     }
 
     /// Returns the schedule's fault plan on `platform`, shares of the frame taken of
-    /// `fault_free_s`. A name the platform does not have is an error that lists those it has.
+    /// `fault_free_s`, times in seconds taken `time_scale` times (1 but for a similar frame,
+    /// whose platform's fixed costs are scaled alike). A name the platform does not have is
+    /// an error that lists those it has.
     pub fn resolve(
         &self,
         platform: &PlatformInstance,
         fault_free_s: Option<f64>,
+        time_scale: f64,
     ) -> Result<FaultPlan, HarnessError> {
         let dcg = &platform.dcg;
         let time = |when: When| match (when, fault_free_s) {
-            (When::Seconds(s), _) => Ok(SimTime::from_secs(s)),
+            (When::Seconds(s), _) => Ok(SimTime::from_secs(s * time_scale)),
             (When::Share(share), Some(frame)) => Ok(SimTime::from_secs(share * frame)),
             (When::Share(_), None) => {
                 Err(bad("a share of the frame needs its fault-free time".into()))
@@ -137,7 +141,7 @@ impl FaultSchedule {
             let at = time(spec.at)?;
             faults.push(match &spec.target {
                 FaultTarget::Device(name) if name == FASTEST_GPU => Fault::Device {
-                    device: fastest_gpu(platform)
+                    device: fastest_gpu(platform, time_scale)
                         .and_then(|n| dcg.devices.iter().find(|d| d.name == n))
                         .map(|d| d.id)
                         .ok_or_else(|| bad(format!("{} has no GPU", platform.platform)))?,
@@ -213,17 +217,22 @@ impl FaultSchedule {
 pub const FASTEST_GPU: &str = "fastest-gpu";
 
 /// Returns the name of the platform's fastest GPU: the one that takes least time for a job of
-/// a thousand rays visiting fifty thousand BVH nodes and testing ten thousand triangles.
-pub fn fastest_gpu(platform: &PlatformInstance) -> Option<String> {
+/// a thousand rays visiting fifty thousand BVH nodes and testing ten thousand triangles, its
+/// setup taken as the frame's (a similar frame's platform, whose setups are `time_scale`
+/// times its frame's, ranks as that frame's does).
+pub fn fastest_gpu(platform: &PlatformInstance, time_scale: f64) -> Option<String> {
     let dcg = &platform.dcg;
     dcg.devices
         .iter()
         .filter(|d| d.kind == schedulers::dcg::DeviceKind::Gpu)
         .map(|d| {
-            (
-                platform.costs[d.id.0 as usize].duration(1_000, 50_000, 10_000),
-                d,
-            )
+            let cost = platform.costs[d.id.0 as usize];
+            // A similar frame's setup is scaled: the ranking is the large frame's.
+            let large = schedulers::platform::catalog::KernelCost {
+                setup_s: cost.setup_s / time_scale,
+                ..cost
+            };
+            (large.duration(1_000, 50_000, 10_000), d)
         })
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, d)| d.name.clone())

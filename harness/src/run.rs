@@ -6,10 +6,10 @@ use std::time::Instant;
 
 use scenes::blocks::{BlockStore, StoreReport};
 use scenes::{BlockSet, LightSet, Scene, Subdivision};
-use schedulers::platform::{Overrides, Platform};
+use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 use serde::{Deserialize, Serialize};
 
-use engine::{EngineSetup, JobSample};
+use engine::{EngineSetup, FaultPlan, JobSample, PassSample};
 
 use crate::bound::{BlockWork, BoundInput};
 use crate::error::HarnessError;
@@ -19,8 +19,10 @@ use crate::live::{LiveSetup, check_live, gpu_devices, run_live};
 use crate::mode::{Mode, default_block_dir};
 use crate::noise::duration_factor;
 use crate::pool::in_pool;
-use crate::regime::{Regime, measure};
+use crate::regime::{Regime, RegimeInput, measure};
+use crate::scale::similar::Cut;
 use crate::scale::{Knobs, scene_size};
+use crate::tracer::film::Film;
 use crate::tracer::jobs::JobContext;
 use crate::tracer::shading::{RenderSettings, ShadingContext};
 use crate::tracer::workload::FrameRun;
@@ -154,6 +156,10 @@ pub struct RunSummary {
     pub ray_block_intersections: u64,
     /// Rays per simulated second (each traced ray counted as the ray weight).
     pub throughput_rays_per_s: f64,
+    /// With progressive passes, rays per second over the passes after the first (memories
+    /// warm: the paper's peak throughput); absent with fewer than two passes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub steady_rays_per_s: Option<f64>,
     /// Rays created.
     pub rays_created: u64,
     /// Rays finished: equal to `rays_created`, or the run fails.
@@ -230,12 +236,47 @@ pub struct RunSummary {
     pub build_wall_s: f64,
     /// The scale knobs as applied (a preset's values filled in).
     pub knobs: Knobs,
-    /// The ratios the run reached.
+    /// The ratios the run reached (a similar frame's: those of the frame it stands for).
     pub regime: Regime,
+    /// A similar frame ([`crate::scale::similar`]): the frame it stands for and that frame's
+    /// times and counts; absent when the run stands for itself. The fields above are the
+    /// run as simulated, but for its bytes moved, which are already the large frame's (a ray
+    /// weighs L times its bytes on the wire), and its shares and throughput, which are the
+    /// same.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub similar: Option<SimilarSummary>,
     /// With a fault schedule: the schedule, what it lost and what recovery made again; absent
     /// without one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub faults: Option<FaultSummary>,
+}
+
+/// What a similar frame stands for: the large frame, and its figures (the run's times and
+/// ray counts times L).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct SimilarSummary {
+    /// The large frame has L times the run's paths.
+    pub l: u64,
+    /// How the frame was cut.
+    pub cut: Cut,
+    /// The large frame's width.
+    pub width: u32,
+    /// The large frame's height.
+    pub height: u32,
+    /// The large frame's samples per pixel.
+    pub spp: u32,
+    /// The large frame's frame time, in seconds.
+    pub frame_time_s: f64,
+    /// The large frame's rays (each counted once).
+    pub rays: u64,
+    /// The large frame's ray-block intersection tests.
+    pub ray_block_intersections: u64,
+    /// The large frame's fetch stall, summed over devices.
+    pub fetch_stall_s: f64,
+    /// The large frame's lower bound on its frame time.
+    pub lower_bound_s: f64,
+    /// The large frame's data bound.
+    pub data_bound_s: f64,
 }
 
 /// What a run with faults reports beside the usual counters.
@@ -326,6 +367,111 @@ pub fn wire_bytes(blocks: &BlockSet, pages: bool) -> Vec<u64> {
     }
 }
 
+/// What a request resolves to before it runs: the platform sized and scaled for the scene,
+/// the knobs with a preset's values filled in, how a similar frame is cut, and the bytes
+/// each block occupies and moves.
+struct Resolved {
+    instance: PlatformInstance,
+    knobs: Knobs,
+    cut: Cut,
+    /// The frame traced: the request's, cut L-fold for a similar frame.
+    settings: RenderSettings,
+    block_bytes: Vec<u64>,
+    size: SceneSize,
+}
+
+impl Resolved {
+    /// Resolves a request on `blocks`: checks the knobs against the mode, fills in a preset,
+    /// cuts a similar frame and scales the platform (block bytes, setups, and a similar
+    /// frame's fixed costs).
+    fn new(blocks: &BlockSet, request: &RunRequest) -> Result<Self, HarnessError> {
+        let platform = Platform::load(&request.platform)?;
+        schedulers::registry::build(&request.scheduler).map_err(HarnessError::UnknownScheduler)?;
+        if request.mode == Mode::Live && !request.knobs.neutral() {
+            return Err(HarnessError::Argument {
+                name: "mode".into(),
+                message: "the scale knobs (block and setup scales, ray weight, memories in GB, \
+                          disk, placement, regime, similar frames) change the model: simulated \
+                          runs only"
+                    .into(),
+            });
+        }
+        let stored = wire_bytes(blocks, request.pages);
+        let knobs = request.knobs.resolved(stored.iter().sum())?;
+        let cut = Cut::of(&request.settings, knobs.similar, request.progressive)?;
+        let block_bytes = knobs.scaled_bytes(stored);
+        let size = scene_size(&block_bytes);
+        let overrides = knobs.overrides(&request.overrides)?;
+        let mut instance =
+            platform.instantiate(request.composition.as_deref(), size, &overrides)?;
+        for cost in &mut instance.costs {
+            cost.setup_s *= knobs.setup_scale;
+        }
+        cut.scale(&mut instance);
+        Ok(Self {
+            instance,
+            settings: cut.frame(request.settings),
+            knobs,
+            cut,
+            block_bytes,
+            size,
+        })
+    }
+
+    /// Returns the request's fault plan on the resolved platform (`None` without faults),
+    /// shares of the frame taken of `fault_free_s`; faults are refused live and on paths
+    /// longer than recovery follows.
+    fn fault_plan(
+        &self,
+        request: &RunRequest,
+        fault_free_s: Option<f64>,
+    ) -> Result<Option<FaultPlan>, HarnessError> {
+        let Some(schedule) = &request.faults else {
+            return Ok(None);
+        };
+        let refuse = |message: String| HarnessError::Argument {
+            name: "faults".into(),
+            message: format!("`{}`: {message}", schedule.text),
+        };
+        if request.mode == Mode::Live {
+            return Err(refuse("faults are injected in simulated runs only".into()));
+        }
+        if request.settings.max_depth > 64 {
+            return Err(refuse(format!(
+                "recovery follows paths of at most 64 segments, not {}",
+                request.settings.max_depth
+            )));
+        }
+        schedule
+            .resolve(&self.instance, fault_free_s, self.cut.time_scale())
+            .map(Some)
+    }
+}
+
+/// Returns the frame time of the request without its faults, when its fault times are
+/// shares of that frame.
+fn fault_free_frame(
+    scene: &Scene,
+    blocks: &BlockSet,
+    request: &RunRequest,
+    build_wall_s: f64,
+) -> Result<Option<f64>, HarnessError> {
+    match &request.faults {
+        Some(schedule) if schedule.needs_fault_free_frame() => {
+            let fault_free = RunRequest {
+                faults: None,
+                ..request.clone()
+            };
+            Ok(Some(
+                run_with_blocks(scene, blocks, &fault_free, build_wall_s)?
+                    .summary
+                    .frame_time_s,
+            ))
+        }
+        _ => Ok(None),
+    }
+}
+
 /// Runs `scene` already cut into `blocks` (built from the request's block count and
 /// subdivision, `build_wall_s` ago) on the current rayon pool. Sweeps and benches that run
 /// many configurations on one block set build it once.
@@ -335,28 +481,12 @@ pub fn run_with_blocks(
     request: &RunRequest,
     build_wall_s: f64,
 ) -> Result<RunResult, HarnessError> {
-    let platform = Platform::load(&request.platform)?;
+    let resolved = Resolved::new(blocks, request)?;
     let scheduler =
-        schedulers::registry::build(&request.scheduler).map_err(HarnessError::UnknownScheduler)?;
-    if request.mode == Mode::Live && !request.knobs.neutral() {
-        return Err(HarnessError::Argument {
-            name: "mode".into(),
-            message: "the scale knobs (block and setup scales, ray weight, memories in GB, \
-                      disk, placement, regime) change the model: simulated runs only"
-                .into(),
-        });
-    }
-    let stored = wire_bytes(blocks, request.pages);
-    let knobs = request.knobs.resolved(stored.iter().sum())?;
-    let block_bytes = knobs.scaled_bytes(stored);
-    let size = scene_size(&block_bytes);
-    let overrides = knobs.overrides(&request.overrides)?;
-    let mut instance = platform.instantiate(request.composition.as_deref(), size, &overrides)?;
-    for cost in &mut instance.costs {
-        cost.setup_s *= knobs.setup_scale;
-    }
+        schedulers::registry::build_scaled(&request.scheduler, resolved.cut.time_scale())
+            .map_err(HarnessError::UnknownScheduler)?;
     let lights = LightSet::new(scene);
-    let shading = ShadingContext::new(scene, &lights, request.settings);
+    let shading = ShadingContext::new(scene, &lights, resolved.settings);
     // Live runs pick each device's kernel (the CPU's, the adapter's) themselves.
     let kernel = match request.mode {
         Mode::Simulate => request.kernel.open()?,
@@ -367,55 +497,18 @@ pub fn run_with_blocks(
         shading,
         kernel: kernel.as_ref(),
     };
+    let fault_free_s = fault_free_frame(scene, blocks, request, build_wall_s)?;
+    let fault_plan = resolved.fault_plan(request, fault_free_s)?;
     let setup = EngineSetup {
         workload: &ctx,
-        platform: &instance,
+        platform: &resolved.instance,
         scheduler,
         record_spans: request.record_spans,
-        block_bytes: block_bytes.clone(),
+        block_bytes: resolved.block_bytes.clone(),
         progressive: request.progressive,
-        ray_weight: knobs.ray_weight,
-        faults: None,
-    };
-    let fault_free_s = match &request.faults {
-        Some(schedule) if schedule.needs_fault_free_frame() => {
-            let fault_free = RunRequest {
-                faults: None,
-                ..request.clone()
-            };
-            Some(
-                run_with_blocks(scene, blocks, &fault_free, build_wall_s)?
-                    .summary
-                    .frame_time_s,
-            )
-        }
-        _ => None,
-    };
-    let fault_plan = match &request.faults {
-        Some(schedule) if request.mode == Mode::Live => {
-            return Err(HarnessError::Argument {
-                name: "faults".into(),
-                message: format!(
-                    "`{}`: faults are injected in simulated runs only",
-                    schedule.text
-                ),
-            });
-        }
-        Some(schedule) if request.settings.max_depth > 64 => {
-            return Err(HarnessError::Argument {
-                name: "faults".into(),
-                message: format!(
-                    "`{}`: recovery follows paths of at most 64 segments, not {}",
-                    schedule.text, request.settings.max_depth
-                ),
-            });
-        }
-        Some(schedule) => Some(schedule.resolve(&instance, fault_free_s)?),
-        None => None,
-    };
-    let setup = EngineSetup {
+        ray_weight: resolved.knobs.ray_weight,
         faults: fault_plan.as_ref(),
-        ..setup
+        wire: resolved.cut.wire(),
     };
     let noise = |job| duration_factor(request.noise, request.settings.seed, job);
     let start = Instant::now();
@@ -428,120 +521,22 @@ pub fn run_with_blocks(
         Mode::Live => live(setup, blocks, request)?,
     };
     let wall_s = start.elapsed().as_secs_f64();
-    let stats = &run.stats;
-    let frame_time_s = run.frame_time.secs();
-    let metrics = &run.metrics;
-    let homes: Vec<_> = (0..block_bytes.len() as u32)
-        .map(|b| instance.dcg.homes(b))
-        .collect();
-    let bounds = BoundInput {
-        instance: &instance,
-        work: &BlockWork::per_block(&metrics.job_samples, block_bytes.len()),
-        block_bytes: &block_bytes,
-        homes: &homes,
-    }
-    .bounds()?;
-    let settings = request.settings;
-    let summary = RunSummary {
-        scene: scene.name.clone(),
-        triangles: scene.triangles.len(),
-        platform: instance.platform.clone(),
-        composition: instance.composition.clone(),
-        scheduler: request.scheduler.clone(),
-        seed: settings.seed,
-        spp: settings.spp,
-        depth: settings.max_depth,
-        blocks: blocks.blocks.len(),
-        scene_bytes: size.total_bytes,
-        pages: request.pages,
-        width: settings.width,
-        height: settings.height,
-        noise: request.noise,
-        progressive: request.progressive,
-        kernel: kernel_name,
+    let ran = Ran {
+        scene,
+        blocks,
+        request,
+        resolved: &resolved,
+        run: &run,
+        kernel_name,
         block_files,
-        mode: request.mode.label().into(),
-        frame_time_s,
-        compose_s: run.compose_s,
-        radiance_rays: stats.radiance_created,
-        shadow_rays: stats.shadow_created,
-        rays: stats.rays(),
-        ray_block_intersections: stats.ray_block_intersections,
-        throughput_rays_per_s: (stats.rays() * knobs.ray_weight) as f64 / frame_time_s.max(1e-12),
-        rays_created: stats.radiance_created + stats.shadow_created,
-        rays_finished: stats.radiance_finished + stats.shadow_finished,
-        image_hash: run.film.hash(),
-        bytes_moved: metrics.bytes_moved.values().sum(),
-        bytes_moved_by_kind: metrics
-            .bytes_moved
-            .iter()
-            .map(|(k, v)| (k.label().to_owned(), *v))
-            .collect(),
-        fetch_stall_s: run.fetch_stall_s,
-        utilisation: run.utilisation.iter().cloned().collect(),
-        peak_resident_bytes: run.peak_resident.iter().cloned().collect(),
-        budget_bytes: instance
-            .dcg
-            .memories
-            .iter()
-            .filter(|m| m.kind != schedulers::dcg::MemoryKind::Disk)
-            .map(|m| (m.name.clone(), m.capacity))
-            .collect(),
-        measured_peak_bytes: run
-            .measured_peak
-            .map(|p| BTreeMap::from([("main".to_owned(), p.main), ("gpu".to_owned(), p.gpu)]))
-            .unwrap_or_default(),
-        evictions: metrics.evictions,
-        wasted_prefetch_bytes: run.wasted_prefetch_bytes,
-        prefetches: run.prefetches,
-        job_transfer_s: metrics.job_transfer_s,
-        hidden_transfer_share: (metrics.job_transfer_s > 0.0)
-            .then(|| metrics.hidden_transfer_s / metrics.job_transfer_s),
-        lower_bound_s: bounds.lower_bound_s,
-        efficiency: bounds.lower_bound_s / frame_time_s.max(1e-12),
-        data_bound_s: bounds.data_bound_s,
-        data_efficiency: bounds.data_bound_s / frame_time_s.max(1e-12),
-        timing_model_error: timing_model_error(&metrics.job_samples),
-        pass_end_s: run.passes.iter().map(|p| p.time_s).collect(),
-        scheduler_figures: run
-            .scheduler_figures
-            .iter()
-            .map(|&(name, value)| (name.to_owned(), value))
-            .collect(),
-        jobs: metrics.jobs,
-        events: run.events,
+        fault_plan: fault_plan.as_ref(),
+        fault_free_s,
         wall_s,
-        kernel_wall_s: metrics.kernel_wall_s,
-        job_wall_s: metrics.job_wall_s,
-        scheduler_wall_s: metrics.scheduler_wall_s,
-        scheduler_calls: metrics.scheduler_calls,
         build_wall_s,
-        regime: measure(
-            &instance,
-            &block_bytes,
-            &metrics.job_samples,
-            metrics.bytes_moved.values().sum(),
-            metrics.block_bytes_moved,
-        ),
-        knobs,
-        faults: match (&request.faults, &fault_plan, run.recovery) {
-            (Some(schedule), Some(plan), Some(recovery)) => Some(FaultSummary {
-                schedule: schedule.text.clone(),
-                steps: plan
-                    .steps
-                    .iter()
-                    .map(|s| (s.at.secs(), s.label.clone()))
-                    .collect(),
-                fault_free_frame_s: fault_free_s,
-                overhead: fault_free_s.map(|f| frame_time_s / f.max(1e-12) - 1.0),
-                first_at_share: schedule.first_at_share(fault_free_s),
-                rays_retraced: stats.retraced,
-                recovery,
-            }),
-            _ => None,
-        },
     };
-    let devices = instance
+    let summary = ran.summary()?;
+    let devices = resolved
+        .instance
         .dcg
         .devices
         .iter()
@@ -552,4 +547,183 @@ pub fn run_with_blocks(
         summary,
         devices,
     })
+}
+
+/// A finished run and what it ran: what its summary is made of.
+struct Ran<'a> {
+    scene: &'a Scene,
+    blocks: &'a BlockSet,
+    request: &'a RunRequest,
+    resolved: &'a Resolved,
+    run: &'a FrameRun,
+    kernel_name: String,
+    block_files: Option<StoreReport>,
+    fault_plan: Option<&'a FaultPlan>,
+    fault_free_s: Option<f64>,
+    wall_s: f64,
+    build_wall_s: f64,
+}
+
+impl Ran<'_> {
+    /// Returns the run's summary: what it was, what it measured, its bounds, its ratios.
+    fn summary(self) -> Result<RunSummary, HarnessError> {
+        let (run, resolved, request) = (self.run, self.resolved, self.request);
+        let instance = &resolved.instance;
+        let knobs = &resolved.knobs;
+        let stats = &run.stats;
+        let frame_time_s = run.frame_time.secs();
+        let metrics = &run.metrics;
+        let block_bytes = &resolved.block_bytes;
+        let homes: Vec<_> = (0..block_bytes.len() as u32)
+            .map(|b| instance.dcg.homes(b))
+            .collect();
+        let bounds = BoundInput {
+            instance,
+            work: &BlockWork::per_block(&metrics.job_samples, block_bytes.len()),
+            block_bytes,
+            homes: &homes,
+        }
+        .bounds()?;
+        let settings = resolved.settings;
+        let faults = self.faults(frame_time_s);
+        let pass_end_s: Vec<f64> = run.passes.iter().map(|p| p.time_s).collect();
+        let rays = stats.rays() * knobs.ray_weight;
+        let regime = measure(&RegimeInput {
+            instance,
+            block_bytes,
+            metrics,
+            frame_time_s,
+            rays,
+            pass_end_s: &pass_end_s,
+            similar: resolved.cut.l,
+        });
+        let similar = (resolved.cut.l > 1).then(|| SimilarSummary {
+            l: resolved.cut.l,
+            cut: resolved.cut,
+            width: request.settings.width,
+            height: request.settings.height,
+            spp: request.settings.spp,
+            frame_time_s: frame_time_s * resolved.cut.l as f64,
+            rays: stats.rays() * resolved.cut.l,
+            ray_block_intersections: stats.ray_block_intersections * resolved.cut.l,
+            fetch_stall_s: run.fetch_stall_s * resolved.cut.l as f64,
+            lower_bound_s: bounds.lower_bound_s * resolved.cut.l as f64,
+            data_bound_s: bounds.data_bound_s * resolved.cut.l as f64,
+        });
+        Ok(RunSummary {
+            scene: self.scene.name.clone(),
+            triangles: self.scene.triangles.len(),
+            platform: instance.platform.clone(),
+            composition: instance.composition.clone(),
+            scheduler: request.scheduler.clone(),
+            seed: settings.seed,
+            spp: settings.spp,
+            depth: settings.max_depth,
+            blocks: self.blocks.blocks.len(),
+            scene_bytes: resolved.size.total_bytes,
+            pages: request.pages,
+            width: settings.width,
+            height: settings.height,
+            noise: request.noise,
+            progressive: request.progressive,
+            kernel: self.kernel_name,
+            block_files: self.block_files,
+            mode: request.mode.label().into(),
+            frame_time_s,
+            compose_s: run.compose_s,
+            radiance_rays: stats.radiance_created,
+            shadow_rays: stats.shadow_created,
+            rays: stats.rays(),
+            ray_block_intersections: stats.ray_block_intersections,
+            throughput_rays_per_s: rays as f64 / frame_time_s.max(1e-12),
+            steady_rays_per_s: steady_rays_per_s(&run.passes, knobs.ray_weight),
+            rays_created: stats.radiance_created + stats.shadow_created,
+            rays_finished: stats.radiance_finished + stats.shadow_finished,
+            image_hash: run.film.hash(),
+            bytes_moved: metrics.bytes_moved.values().sum(),
+            bytes_moved_by_kind: metrics
+                .bytes_moved
+                .iter()
+                .map(|(k, v)| (k.label().to_owned(), *v))
+                .collect(),
+            fetch_stall_s: run.fetch_stall_s,
+            utilisation: run.utilisation.iter().cloned().collect(),
+            peak_resident_bytes: run.peak_resident.iter().cloned().collect(),
+            budget_bytes: instance
+                .dcg
+                .memories
+                .iter()
+                .filter(|m| m.kind != schedulers::dcg::MemoryKind::Disk)
+                .map(|m| (m.name.clone(), m.capacity))
+                .collect(),
+            measured_peak_bytes: run
+                .measured_peak
+                .map(|p| BTreeMap::from([("main".to_owned(), p.main), ("gpu".to_owned(), p.gpu)]))
+                .unwrap_or_default(),
+            evictions: metrics.evictions,
+            wasted_prefetch_bytes: run.wasted_prefetch_bytes,
+            prefetches: run.prefetches,
+            job_transfer_s: metrics.job_transfer_s,
+            hidden_transfer_share: (metrics.job_transfer_s > 0.0)
+                .then(|| metrics.hidden_transfer_s / metrics.job_transfer_s),
+            lower_bound_s: bounds.lower_bound_s,
+            efficiency: bounds.lower_bound_s / frame_time_s.max(1e-12),
+            data_bound_s: bounds.data_bound_s,
+            data_efficiency: bounds.data_bound_s / frame_time_s.max(1e-12),
+            timing_model_error: timing_model_error(&metrics.job_samples),
+            pass_end_s,
+            scheduler_figures: run
+                .scheduler_figures
+                .iter()
+                .map(|&(name, value)| (name.to_owned(), value))
+                .collect(),
+            jobs: metrics.jobs,
+            events: run.events,
+            wall_s: self.wall_s,
+            kernel_wall_s: metrics.kernel_wall_s,
+            job_wall_s: metrics.job_wall_s,
+            scheduler_wall_s: metrics.scheduler_wall_s,
+            scheduler_calls: metrics.scheduler_calls,
+            build_wall_s: self.build_wall_s,
+            regime,
+            knobs: knobs.clone(),
+            similar,
+            faults,
+        })
+    }
+
+    /// Returns the faults section: the schedule, its steps, what it cost against the
+    /// fault-free frame, what it lost and what recovery made again (`None` without faults).
+    fn faults(&self, frame_time_s: f64) -> Option<FaultSummary> {
+        let (schedule, plan, recovery) =
+            match (&self.request.faults, self.fault_plan, self.run.recovery) {
+                (Some(schedule), Some(plan), Some(recovery)) => (schedule, plan, recovery),
+                _ => return None,
+            };
+        let fault_free_s = self.fault_free_s;
+        Some(FaultSummary {
+            schedule: schedule.text.clone(),
+            steps: plan
+                .steps
+                .iter()
+                .map(|s| (s.at.secs(), s.label.clone()))
+                .collect(),
+            fault_free_frame_s: fault_free_s,
+            overhead: fault_free_s.map(|f| frame_time_s / f.max(1e-12) - 1.0),
+            first_at_share: schedule.first_at_share(fault_free_s, self.resolved.cut.time_scale()),
+            rays_retraced: self.run.stats.retraced,
+            recovery,
+        })
+    }
+}
+
+/// Returns the throughput over the progressive passes after the first (memories warm, as
+/// the paper's peak throughput is measured): the rays of passes 2 to n over the time from
+/// the first pass's end to the last's (each traced ray counted as the ray weight); `None`
+/// with fewer than two passes.
+fn steady_rays_per_s(passes: &[PassSample<Film>], ray_weight: u64) -> Option<f64> {
+    let (first, last) = (passes.first()?, passes.last()?);
+    let seconds = last.time_s - first.time_s;
+    (passes.len() > 1 && seconds > 0.0)
+        .then(|| (last.rays - first.rays) as f64 * ray_weight as f64 / seconds)
 }

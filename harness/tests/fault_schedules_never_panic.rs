@@ -50,7 +50,7 @@ fn check(text: &str, platforms: &[PlatformInstance]) -> Result<(), TestCaseError
         }
     };
     for platform in platforms {
-        if let Err(e) = schedule.resolve(platform, Some(0.5)) {
+        if let Err(e) = schedule.resolve(platform, Some(0.5), 1.0) {
             prop_assert_eq!(e.exit_code(), 2);
             prop_assert!(!e.to_string().is_empty());
         }

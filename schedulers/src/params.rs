@@ -14,6 +14,14 @@ pub enum Accepts {
         /// The largest value accepted.
         max: f64,
     },
+    /// A time in milliseconds in `[min, max]`: a similar frame (a frame L times smaller that
+    /// stands for a large one) divides it by L, as it does every fixed time.
+    Millis {
+        /// The least value accepted.
+        min: f64,
+        /// The largest value accepted.
+        max: f64,
+    },
     /// A whole number in `[min, max]`.
     Count {
         /// The least value accepted.
@@ -31,6 +39,7 @@ impl fmt::Display for Accepts {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Accepts::Number { min, max } => write!(f, "a number from {min} to {max}"),
+            Accepts::Millis { min, max } => write!(f, "milliseconds from {min} to {max}"),
             Accepts::Count { min, max } => write!(f, "a whole number from {min} to {max}"),
             Accepts::Switch => write!(f, "on or off"),
             Accepts::Choice(words) => write!(f, "one of {}", words.join(", ")),
@@ -55,6 +64,7 @@ pub struct Param {
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Value {
     Number(f64),
+    Millis(f64),
     Count(u64),
     Switch(bool),
     Choice(&'static str),
@@ -117,10 +127,10 @@ impl Values {
             .1
     }
 
-    /// Returns a number parameter's value.
+    /// Returns a number parameter's value (milliseconds for a time).
     pub fn number(&self, name: &str) -> f64 {
         match self.get(name) {
-            Value::Number(x) => x,
+            Value::Number(x) | Value::Millis(x) => x,
             other => panic!("parameter `{name}` is {other:?}, not a number"),
         }
     }
@@ -141,6 +151,17 @@ impl Values {
         }
     }
 
+    /// Returns the values with every time ([`Accepts::Millis`]) multiplied by `factor`: a
+    /// similar frame's policy, whose clock runs `1 / factor` times the large frame's.
+    pub fn times_scaled(mut self, factor: f64) -> Self {
+        for (_, value) in &mut self.values {
+            if let Value::Millis(ms) = value {
+                *ms *= factor;
+            }
+        }
+        self
+    }
+
     /// Returns a choice's word.
     pub fn choice(&self, name: &str) -> &'static str {
         match self.get(name) {
@@ -158,6 +179,11 @@ fn parse_value(accepts: Accepts, text: &str) -> Option<Value> {
             .ok()
             .filter(|x| (min..=max).contains(x))
             .map(Value::Number),
+        Accepts::Millis { min, max } => text
+            .parse::<f64>()
+            .ok()
+            .filter(|x| (min..=max).contains(x))
+            .map(Value::Millis),
         Accepts::Count { min, max } => text
             .parse::<u64>()
             .ok()

@@ -82,8 +82,15 @@ pub const POLICIES: &[PolicyEntry] = &[
 /// error that names what is wrong: an unknown name (listing the known ones), a parameter it
 /// does not have (listing its own), or a value it does not accept (saying what it accepts).
 pub fn build(text: &str) -> Result<Box<dyn Scheduler>, String> {
+    build_scaled(text, 1.0)
+}
+
+/// Returns a new instance of the policy `text` names, as [`build`] does, with every time
+/// parameter multiplied by `time_scale`: the policy of a similar frame, whose clock runs
+/// `time_scale` times the frame it stands for.
+pub fn build_scaled(text: &str, time_scale: f64) -> Result<Box<dyn Scheduler>, String> {
     let (entry, values) = resolve(text)?;
-    Ok((entry.build)(&values))
+    Ok((entry.build)(&values.times_scaled(time_scale)))
 }
 
 /// Returns the registered policy `text` names and its parameters' values.

@@ -565,7 +565,7 @@ fn param_value(accepts: schedulers::params::Accepts) -> BoxedStrategy<String> {
         "[^,()]{0,6}",
     ];
     match accepts {
-        Accepts::Number { min, max } => {
+        Accepts::Number { min, max } | Accepts::Millis { min, max } => {
             prop_oneof![(min..=max).prop_map(|x| x.to_string()), odd].boxed()
         }
         Accepts::Count { min, max } => {
@@ -669,7 +669,9 @@ fn accepted_setting() -> BoxedStrategy<String> {
 fn accepted_value(accepts: schedulers::params::Accepts) -> BoxedStrategy<String> {
     use schedulers::params::Accepts;
     match accepts {
-        Accepts::Number { min, max } => (min..=max).prop_map(|x| x.to_string()).boxed(),
+        Accepts::Number { min, max } | Accepts::Millis { min, max } => {
+            (min..=max).prop_map(|x| x.to_string()).boxed()
+        }
         Accepts::Count { min, max } => (min..=max).prop_map(|x| x.to_string()).boxed(),
         Accepts::Switch => prop::sample::select(&["on", "off"][..])
             .prop_map(str::to_owned)

@@ -164,6 +164,7 @@ fn simulate_policy(
         progressive: false,
         ray_weight: 1,
         faults: None,
+        wire: Default::default(),
     };
     Ok(engine::simulate(setup, &|_| 1.0)?)
 }

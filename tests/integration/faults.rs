@@ -97,7 +97,7 @@ fn every_policy_survives_losing_the_fastest_gpu_and_a_slow_disk() {
             &Overrides::default(),
         )
         .unwrap();
-    let gpu = fastest_gpu(&platform).expect("the workstation has GPUs");
+    let gpu = fastest_gpu(&platform, 1.0).expect("the workstation has GPUs");
     let lost = survives(
         "workstation",
         &[

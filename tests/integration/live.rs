@@ -199,6 +199,7 @@ fn a_policy_sees_the_same_kind_of_view_live() {
         progressive: false,
         ray_weight: 1,
         faults: None,
+        wire: Default::default(),
     };
     let live = LiveSetup {
         store: &store,

@@ -20,6 +20,8 @@ pub struct Compose<F> {
     /// Times the framebuffers have set off (more than once when a fault during the compose
     /// sent paths to be traced again).
     pub rounds: u32,
+    /// How many times its bytes a framebuffer weighs on the wire ([`crate::Wire`]).
+    wire: u64,
 }
 
 /// A framebuffer on its way to the client.
@@ -34,13 +36,15 @@ pub struct FilmTransfer {
 }
 
 impl<F> Compose<F> {
-    /// Returns the client's black image, nothing on its way.
-    pub fn new(film: F) -> Self {
+    /// Returns the client's black image, nothing on its way; a framebuffer weighs `wire`
+    /// times its bytes on the wire.
+    pub fn new(film: F, wire: u64) -> Self {
         Self {
             film,
             films: Vec::new(),
             started_at: None,
             rounds: 0,
+            wire,
         }
     }
 
@@ -63,7 +67,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         self.compose.rounds += 1;
         self.compose.films.retain(|(_, f)| f.hop < f.path.len());
         let dcg = &self.platform.dcg;
-        let bytes = self.compose.film.wire_bytes();
+        let bytes = self.compose.film.wire_bytes() * self.compose.wire;
         for device in dcg.live_devices() {
             let d = device.id.0 as usize;
             if self.compose.rounds > 1
@@ -99,7 +103,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
             return Ok(false);
         }
         let (device, channel) = (*device, film.path[film.hop]);
-        let bytes = self.compose.film.wire_bytes();
+        let bytes = self.compose.film.wire_bytes() * self.compose.wire;
         self.occupy(
             channel,
             bytes,

@@ -104,14 +104,14 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             events,
             timing: TimingModel::new(&platform.costs, blocks),
             residency: Residency::new(dcg, setup.block_bytes),
-            queues: BlockQueues::new(blocks, setup.ray_weight),
+            queues: BlockQueues::new(blocks, setup.ray_weight, setup.wire.rays),
             devices: dcg
                 .devices
                 .iter()
                 .map(|_| DeviceRuntime::new(workload.film()))
                 .collect(),
             media: Media::new(dcg.media as usize),
-            compose: Compose::new(workload.film()),
+            compose: Compose::new(workload.film(), setup.wire.framebuffers),
             passes: Passes::new(setup.progressive),
             new_jobs: false,
             fell_idle: false,

@@ -109,6 +109,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
             kind: running.view.kind,
             block: running.view.block,
             rays: running.view.rays,
+            start_s: running.start.secs(),
             seconds,
             predicted_seconds: running.predicted,
             nodes: nodes * weight,

@@ -59,6 +59,9 @@ pub struct Chunk<W: Workload + ?Sized> {
     pub rays: Rays<W>,
     /// How many rays each traced ray stands for (the run's ray weight).
     pub weight: u64,
+    /// How many times its bytes each traced ray weighs on the wire: the ray weight times
+    /// [`crate::Wire::rays`].
+    pub wire: u64,
 }
 
 impl<W: Workload + ?Sized> Chunk<W> {
@@ -67,9 +70,10 @@ impl<W: Workload + ?Sized> Chunk<W> {
         self.rays.len() as u64 * self.weight
     }
 
-    /// Returns the bytes a transfer of it moves: the rays it stands for.
+    /// Returns the bytes a transfer of it moves: the rays it stands for, as they weigh on
+    /// the wire.
     pub fn bytes(&self) -> u64 {
-        self.rays.bytes() * self.weight
+        self.rays.bytes() * self.wire
     }
 }
 
@@ -147,17 +151,20 @@ pub struct BlockQueues<W: Workload + ?Sized> {
     next_job: u64,
     next_chunk: u64,
     weight: u64,
+    wire: u64,
 }
 
 impl<W: Workload + ?Sized> BlockQueues<W> {
-    /// Returns empty queues for `blocks` blocks, each traced ray standing for `weight` rays.
-    pub fn new(blocks: usize, weight: u64) -> Self {
+    /// Returns empty queues for `blocks` blocks, each traced ray standing for `weight` rays
+    /// and weighing `wire` times its bytes on the wire besides.
+    pub fn new(blocks: usize, weight: u64, wire: u64) -> Self {
         Self {
             pending: BTreeMap::new(),
             open: [vec![None; blocks], vec![None; blocks]],
             next_job: 0,
             next_chunk: 0,
             weight,
+            wire: weight * wire,
         }
     }
 
@@ -199,6 +206,7 @@ impl<W: Workload + ?Sized> BlockQueues<W> {
             memory,
             rays,
             weight: self.weight,
+            wire: self.wire,
         }
     }
 

@@ -97,6 +97,29 @@ pub struct EngineSetup<'a, W: Workload> {
     /// Faults to inject (simulated runs): devices and nodes lost, channels slowed. A run
     /// with a schedule keeps what exact recovery needs from its start.
     pub faults: Option<&'a FaultPlan>,
+    /// What rays and framebuffers weigh on the wire, as multiples of their bytes.
+    pub wire: Wire,
+}
+
+/// What a traced ray and a framebuffer weigh on the wire, as multiples of their own bytes
+/// (1 and 1: themselves). A similar frame, which stands for one L times larger, weighs each
+/// ray L times (a chunk of L times fewer rays moves the large chunk's bytes) and each
+/// framebuffer the large frame's pixels.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Wire {
+    /// Multiple of a ray's bytes (on top of the ray weight).
+    pub rays: u64,
+    /// Multiple of a framebuffer's bytes.
+    pub framebuffers: u64,
+}
+
+impl Default for Wire {
+    fn default() -> Self {
+        Self {
+            rays: 1,
+            framebuffers: 1,
+        }
+    }
 }
 
 /// What a run measured: its image `F` (a [`Workload::Film`]), its summed counters `S` (a

@@ -15,6 +15,11 @@ pub struct Metrics {
     /// Bytes of blocks moved, every channel together (the rest of the bytes moved are rays
     /// and framebuffers).
     pub block_bytes_moved: u64,
+    /// Blocks read off a disk: block hops over disk channels.
+    pub block_reads: u64,
+    /// Seconds each medium spent moving, by medium index (as modelled: a live move counts
+    /// its modelled time).
+    pub medium_busy_s: Vec<f64>,
     /// Blocks evicted.
     pub evictions: u64,
     /// Seconds of the hops of jobs' transfers (blocks and ray chunks), summed.
@@ -49,6 +54,8 @@ pub struct JobSample {
     pub block: BlockId,
     /// Its rays (each traced ray counted as the ray weight).
     pub rays: u64,
+    /// When it started, in seconds (simulated, or measured live).
+    pub start_s: f64,
     /// Its duration in seconds (simulated, or measured live).
     pub seconds: f64,
     /// The duration the timing model predicted when the job started, in seconds.

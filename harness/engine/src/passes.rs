@@ -3,7 +3,7 @@
 
 use crate::backend::Backend;
 use crate::engine::Engine;
-use crate::workload::{Film, Workload};
+use crate::workload::{Counters, Film, Workload};
 
 /// The sample passes of a frame: all at once, or progressive.
 pub(crate) struct Passes<F> {
@@ -34,6 +34,8 @@ pub struct PassSample<F> {
     /// Simulated seconds at which the pass's last ray finished (the AdditiveCompose that
     /// would show the image is not counted).
     pub time_s: f64,
+    /// Rays created by then, this pass's and every earlier one's ([`Counters::rays`]).
+    pub rays: u64,
     /// Every device's framebuffer summed: the image after this pass.
     pub film: F,
 }
@@ -66,6 +68,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         self.passes.samples.push(PassSample {
             samples: self.passes.created,
             time_s: self.now.secs(),
+            rays: self.stats.rays(),
             film,
         });
         if self.passes.created == self.workload.samples() {

@@ -3,7 +3,7 @@
 
 use std::collections::VecDeque;
 
-use schedulers::dcg::{ChannelId, MediumId};
+use schedulers::dcg::{ChannelId, ChannelKind, MediumId};
 use schedulers::{BlockId, Fetch, MemoryId, PendingJob, SimTime};
 
 use crate::EngineError;
@@ -187,7 +187,13 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         *self.metrics.bytes_moved.entry(kind).or_default() += bytes;
         if let Cargo::Block(_) = cargo {
             self.metrics.block_bytes_moved += bytes;
+            self.metrics.block_reads += u64::from(kind == ChannelKind::Disk);
         }
+        let busy = &mut self.metrics.medium_busy_s;
+        if busy.len() <= medium {
+            busy.resize(medium + 1, 0.0);
+        }
+        busy[medium] += (end - self.now).secs();
         if let Some(gpu) = dcg.blocking_device(channel) {
             self.devices[gpu.0 as usize].copy_busy_until = free;
             self.trace

@@ -115,6 +115,9 @@ pub trait Counters: Default + Send {
     /// Returns the kernel's work: BVH nodes visited and triangles tested, which a simulated
     /// device's model turns into a duration.
     fn work(&self) -> (u64, u64);
+
+    /// Returns the rays created, of both kinds, each counted once: what throughput counts.
+    fn rays(&self) -> u64;
 }
 
 /// A job as the engine hands it over: its kind, its block and its rays (those of the job's

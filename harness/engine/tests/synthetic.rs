@@ -68,6 +68,10 @@ impl Counters for Stats {
     fn work(&self) -> (u64, u64) {
         (self.tests * 20, self.tests * 4)
     }
+
+    fn rays(&self) -> u64 {
+        self.created.iter().sum()
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -274,6 +278,7 @@ fn run_on(
         progressive: false,
         ray_weight: 1,
         faults,
+        wire: Default::default(),
     };
     engine::simulate(setup, &|_| 1.0).expect("the run finishes")
 }

@@ -159,6 +159,11 @@ pub struct KnobArgs {
     /// A preset of the paper's regime (`harness list`): it fills the knobs left neutral.
     #[arg(long)]
     regime: Option<String>,
+    /// Stand for the frame given with 1/L of its paths traced (cut in samples, then in
+    /// pixels) and every fixed cost divided by L: the large frame's schedule in time units
+    /// of 1/L (`similarity` measures its error).
+    #[arg(long, value_name = "L", default_value_t = 1)]
+    similar: u64,
 }
 
 impl KnobArgs {
@@ -174,6 +179,7 @@ impl KnobArgs {
             disk: self.disk.clone(),
             placement: self.placement.clone(),
             regime: self.regime.clone(),
+            similar: self.similar,
         };
         knobs.check()?;
         Ok(knobs)

@@ -13,11 +13,17 @@
 //!   `scale-model` experiment measures what that costs against the truth with that many
 //!   times the samples.
 //!
+//! - a similar frame ([`similar`]) stands for a frame L times larger in paths: the run traces
+//!   1/L of the frame's paths with every fixed cost divided by L, which is the large frame's
+//!   schedule in time units of 1/L (throughput the large frame's); the `similarity`
+//!   experiment measures its error against the truth.
+//!
 //! A preset ([`presets`]) sets the exact knobs from stated assumptions about the paper's
 //! setup. Every knob at its neutral value (scales 1, weight 1, the platform's own memories,
 //! disks and placement, no preset) leaves a run as it was.
 
 pub mod presets;
+pub mod similar;
 
 use schedulers::dcg::Placement;
 use schedulers::platform::{Capacity, Overrides, SceneSize, disks};
@@ -79,6 +85,14 @@ pub struct Knobs {
     pub placement: Option<String>,
     /// A preset of [`presets`] that sets the exact knobs (none when `None`).
     pub regime: Option<String>,
+    /// The run stands for this frame cut L-fold ([`similar`]): 1 runs the frame itself.
+    #[serde(default = "one")]
+    pub similar: u64,
+}
+
+/// The neutral L of a similar frame, for summaries written before it existed.
+fn one() -> u64 {
+    1
 }
 
 impl Default for Knobs {
@@ -93,6 +107,7 @@ impl Default for Knobs {
             disk: None,
             placement: None,
             regime: None,
+            similar: 1,
         }
     }
 }
@@ -122,6 +137,12 @@ impl Knobs {
         }
         if self.ray_weight == 0 {
             return Err(bad("ray-weight", "must be at least 1"));
+        }
+        if !(1..=similar::SIMILAR_MAX).contains(&self.similar) {
+            return Err(bad(
+                "similar",
+                &format!("must be a whole number from 1 to {}", similar::SIMILAR_MAX),
+            ));
         }
         if let Some(disk) = &self.disk {
             disks::figures(disk).map_err(|e| bad("disk", &e.to_string()))?;

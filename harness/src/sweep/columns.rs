@@ -37,7 +37,7 @@ impl Column {
 }
 
 /// The columns that say what ran, in the CSV's order; detail tables repeat them.
-pub static PARAMETERS: [Column; 28] = [
+pub static PARAMETERS: [Column; 29] = [
     Column {
         name: "experiment",
         doc: "The experiment's name.",
@@ -174,6 +174,11 @@ pub static PARAMETERS: [Column; 28] = [
         read: Read::Record(|r| r.knobs.regime.as_deref().into()),
     },
     Column {
+        name: "similar",
+        doc: "L of a similar frame: the run traced 1/L of the frame's paths with every fixed cost divided by L (1: the frame itself). The run's parameters are the frame it stands for.",
+        read: Read::Record(|r| r.knobs.similar.into()),
+    },
+    Column {
         name: "mode",
         doc: "`simulate`, or `live` on this machine's devices.",
         read: Read::Record(|r| r.mode.into()),
@@ -181,7 +186,7 @@ pub static PARAMETERS: [Column; 28] = [
 ];
 
 /// The columns that say what a run gave, in the CSV's order (the figures come after them).
-pub static MEASURES: [Column; 54] = [
+pub static MEASURES: [Column; 62] = [
     Column {
         name: "status",
         doc: "`ok`, or why the run failed.",
@@ -196,6 +201,21 @@ pub static MEASURES: [Column; 54] = [
         name: "throughput_rays_per_s",
         doc: "Rays shot per second of frame time.",
         read: Read::Summary(|s| s.throughput_rays_per_s.into()),
+    },
+    Column {
+        name: "similar_frame_time_s",
+        doc: "The frame time of the frame the run stands for: frame_time_s times the similar frame's L (frame_time_s itself when L is 1).",
+        read: Read::Summary(|s| {
+            s.similar
+                .as_ref()
+                .map_or(s.frame_time_s, |f| f.frame_time_s)
+                .into()
+        }),
+    },
+    Column {
+        name: "steady_rays_per_s",
+        doc: "With progressive passes: rays per second over the passes after the first, memories warm (empty with fewer than two passes).",
+        read: Read::Summary(|s| s.steady_rays_per_s.into()),
     },
     Column {
         name: "rays",
@@ -438,8 +458,38 @@ pub static MEASURES: [Column; 54] = [
     },
     Column {
         name: "regime_rays_per_job",
-        doc: "Mean rays per E-job (each traced ray counted as the ray weight).",
+        doc: "Mean rays per E-job (each traced ray counted as the ray weight; a similar frame's, the large frame's).",
         read: Read::Summary(|s| s.regime.rays_per_job.into()),
+    },
+    Column {
+        name: "regime_compute_over_data",
+        doc: "The devices' summed busy time over the busiest medium's busy time (empty: nothing moved).",
+        read: Read::Summary(|s| s.regime.compute_over_data.into()),
+    },
+    Column {
+        name: "regime_computing_share",
+        doc: "Share of the frame during which some device computes.",
+        read: Read::Summary(|s| s.regime.computing_share.into()),
+    },
+    Column {
+        name: "regime_reads_per_block",
+        doc: "Times the average block is read off a disk (disk bytes over the scene's bytes).",
+        read: Read::Summary(|s| s.regime.reads_per_block.into()),
+    },
+    Column {
+        name: "regime_rays_per_block_read",
+        doc: "Rays shot per block read off a disk (empty: no read).",
+        read: Read::Summary(|s| s.regime.rays_per_block_read.into()),
+    },
+    Column {
+        name: "regime_main_working_set_over_memory",
+        doc: "Distinct blocks a pass touches over the blocks a main memory holds.",
+        read: Read::Summary(|s| s.regime.working_set_over_memory.get("main").copied().into()),
+    },
+    Column {
+        name: "regime_gpu_working_set_over_memory",
+        doc: "Distinct blocks a pass touches over the blocks a GPU memory holds (empty: no GPU).",
+        read: Read::Summary(|s| s.regime.working_set_over_memory.get("gpu").copied().into()),
     },
     Column {
         name: "timing_model_error",

@@ -229,6 +229,10 @@ pub struct Grid {
     /// Presets of the paper's regime (`none`: a run without one); empty for none.
     #[serde(default)]
     pub regimes: Vec<String>,
+    /// Similar frames: each run stands for the frame with 1/L of its paths traced (1: the
+    /// frame itself).
+    #[serde(default = "unit_weight")]
+    pub similar: Vec<u64>,
 }
 
 /// `[1]`: no scaling of the samples.
@@ -501,6 +505,7 @@ fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessErro
         ("grid.block_scale", grid.block_scale.is_empty()),
         ("grid.setup_scale", grid.setup_scale.is_empty()),
         ("grid.ray_weight", grid.ray_weight.is_empty()),
+        ("grid.similar", grid.similar.is_empty()),
     ];
     if let Some((name, _)) = empty.iter().find(|(_, e)| *e) {
         return Err(field(name, "needs at least one value".into()));
@@ -574,6 +579,7 @@ fn knob_values(grid: &Grid) -> impl Iterator<Item = Knobs> + '_ {
             .map(|&v| one(&|k| k.setup_scale = v)),
     );
     all.extend(grid.ray_weight.iter().map(|&v| one(&|k| k.ray_weight = v)));
+    all.extend(grid.similar.iter().map(|&v| one(&|k| k.similar = v)));
     all.extend(
         grid.main_memory_gb
             .iter()
@@ -614,6 +620,7 @@ fn check_knobs(grid: &Grid) -> Result<(), (&'static str, HarnessError)> {
         ("block-scale", "grid.block_scale"),
         ("setup-scale", "grid.setup_scale"),
         ("ray-weight", "grid.ray_weight"),
+        ("similar", "grid.similar"),
         ("main-memory-gb", "grid.main_memory_gb"),
         ("gpu-memory-gb", "grid.gpu_memory_gb"),
         ("memory-scene-gb", "grid.memory_scene_gb"),

@@ -6,6 +6,7 @@ use schedulers::registry::POLICIES;
 use super::experiment::{Experiment, Grid};
 use crate::error::HarnessError;
 use crate::mode::Mode;
+use crate::scale::similar::Cut;
 use crate::scale::{Knobs, NO_PRESET};
 use crate::tracer::shading::RenderSettings;
 
@@ -169,12 +170,16 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         |r, v| r.progressive = v,
     )?;
     let runs = expand(runs, |_| Ok(grid.modes.clone()), |r, v| r.mode = v)?;
-    knob_runs(runs, grid)
+    knob_runs(experiment, runs, grid)
 }
 
 /// Returns each run once for every combination of the grid's samples scale and scale knobs
 /// (the last varies fastest).
-fn knob_runs(runs: Vec<RunSpec>, grid: &Grid) -> Result<Vec<RunSpec>, HarnessError> {
+fn knob_runs(
+    experiment: &Experiment,
+    runs: Vec<RunSpec>,
+    grid: &Grid,
+) -> Result<Vec<RunSpec>, HarnessError> {
     let runs = expand(
         runs,
         |_| Ok(grid.spp_scale.clone()),
@@ -195,6 +200,19 @@ fn knob_runs(runs: Vec<RunSpec>, grid: &Grid) -> Result<Vec<RunSpec>, HarnessErr
         |_| Ok(grid.ray_weight.clone()),
         |r, v| r.knobs.ray_weight = v,
     )?;
+    let runs = expand(
+        runs,
+        |_| Ok(grid.similar.clone()),
+        |r, v| r.knobs.similar = v,
+    )?;
+    for run in &runs {
+        Cut::of(&run.settings, run.knobs.similar, run.progressive).map_err(|e| {
+            HarnessError::Experiment {
+                experiment: experiment.name.clone(),
+                message: format!("field `grid.similar`: {e}"),
+            }
+        })?;
+    }
     let runs = expand(
         runs,
         |_| Ok(or_platform(&grid.main_memory_gb)),

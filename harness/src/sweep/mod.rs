@@ -21,7 +21,9 @@ pub mod part;
 pub(crate) mod plots;
 pub mod record;
 pub mod shard;
+pub mod similarity;
 pub mod tables;
+pub mod truth;
 pub mod weights;
 
 use std::collections::BTreeMap;
@@ -282,7 +284,9 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran 
         .map(Vec::as_slice);
     match result {
         Ok(run) => {
-            let rmse = reference.map(|r| run.run.film.rmse(spec.settings.spp, r));
+            // A similar frame traces fewer samples, or pixels (then it has no reference).
+            let reference = reference.filter(|r| run.run.film.measurable_against(r));
+            let rmse = reference.map(|r| run.run.film.rmse(run.summary.spp, r));
             let record = RunRecord::new(&experiment.name, spec, Ok(&run.summary), rmse);
             let details = TableKind::of(experiment)
                 .into_iter()

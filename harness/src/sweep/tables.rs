@@ -9,7 +9,9 @@
 //!   bounce (the paper's Fig. 4);
 //! - `weights`: derived from every run rather than one run's own: each run at the frame's
 //!   samples against its truth, the run with its ray weight times the samples unweighted
-//!   ([`super::weights`]).
+//!   ([`super::weights`]);
+//! - `similarity`: derived likewise: each similar frame against its truth, the frame it
+//!   stands for run whole ([`super::similarity`]).
 
 use glam::Vec3;
 use serde::{Deserialize, Serialize};
@@ -30,15 +32,18 @@ pub enum TableKind {
     Bounces,
     /// One row per run at the frame's samples that has a truth, derived from every run.
     Weights,
+    /// One row per similar frame that has a truth, derived from every run.
+    Similarity,
 }
 
 impl TableKind {
     /// Every kind.
-    pub const ALL: [TableKind; 4] = [
+    pub const ALL: [TableKind; 5] = [
         TableKind::Jobs,
         TableKind::Passes,
         TableKind::Bounces,
         TableKind::Weights,
+        TableKind::Similarity,
     ];
 
     /// Its name in experiment files and in the CSV's name (`<experiment>-<name>.csv`).
@@ -48,6 +53,7 @@ impl TableKind {
             TableKind::Passes => "passes",
             TableKind::Bounces => "bounces",
             TableKind::Weights => "weights",
+            TableKind::Similarity => "similarity",
         }
     }
 
@@ -85,6 +91,7 @@ impl TableKind {
                 "rays_per_s",
             ],
             TableKind::Weights => &super::weights::COLUMNS,
+            TableKind::Similarity => &super::similarity::COLUMNS,
         }
     }
 
@@ -155,14 +162,14 @@ impl TableKind {
                     })
                     .collect()
             }
-            TableKind::Weights => Vec::new(),
+            TableKind::Weights | TableKind::Similarity => Vec::new(),
         }
     }
 
     /// Whether its rows are each run's own rather than derived from every run (a shard's part
     /// writes these; the merge derives the others).
     pub fn of_each_run(self) -> bool {
-        !matches!(self, TableKind::Weights)
+        !matches!(self, TableKind::Weights | TableKind::Similarity)
     }
 
     /// Returns the rows of a table derived from every run of the experiment (`None` for a
@@ -170,6 +177,7 @@ impl TableKind {
     pub fn derived(self, experiment: &Experiment, records: &[RunRecord]) -> Option<Vec<DetailRow>> {
         match self {
             TableKind::Weights => Some(super::weights::rows(records, experiment.render.spp)),
+            TableKind::Similarity => Some(super::similarity::rows(records)),
             TableKind::Jobs | TableKind::Passes | TableKind::Bounces => None,
         }
     }

@@ -18,11 +18,11 @@
 //! 1 is its own truth (the baseline row). Runs that failed, and runs without a truth, have no
 //! row.
 
-use super::record::{PARAMETERS, RunRecord};
+use super::record::RunRecord;
 use super::tables::{DetailRow, TableKind};
+use super::truth::{Keyed, Pair, error, pairs, swapped_pairs};
 
-/// The policy every policy's frame time is set against.
-pub const REFERENCE_POLICY: &str = "budge2009";
+pub use super::truth::REFERENCE_POLICY;
 
 /// The table's own columns (after the weighted run's parameters).
 pub const COLUMNS: [&str; 13] = [
@@ -45,101 +45,39 @@ pub const COLUMNS: [&str; 13] = [
 /// the experiment, the same in every row).
 const NOT_CONFIGURATION: [&str; 4] = ["experiment", "scheduler", "spp", "ray_weight"];
 
-/// A successful run: its record, weight, samples and times.
-struct Timed<'a> {
-    record: &'a RunRecord,
-    configuration: Vec<String>,
-    weight: u64,
-    frame_s: f64,
-    wall_s: f64,
-}
-
-impl<'a> Timed<'a> {
-    /// Returns the run's times, if it succeeded.
-    fn of(record: &'a RunRecord) -> Option<Self> {
-        let summary = record.summary.as_ref()?;
-        let configuration = PARAMETERS
-            .iter()
-            .filter(|c| !NOT_CONFIGURATION.contains(&c.name))
-            .map(|c| c.cell(record).text())
-            .collect();
-        Some(Self {
-            record,
-            configuration,
-            weight: record.knobs.ray_weight,
-            frame_s: summary.frame_time_s,
-            wall_s: summary.wall_s,
-        })
-    }
-
-    /// Returns whether `other` is this run's truth: the same configuration and policy, W
-    /// times the samples, weight 1.
-    fn truth_is(&self, other: &Timed) -> bool {
-        other.configuration == self.configuration
-            && other.record.scheduler == self.record.scheduler
-            && other.weight == 1
-            && u64::from(other.record.settings.spp)
-                == u64::from(self.record.settings.spp) * self.weight
-    }
-}
-
-/// A weighted run and its truth.
-struct Pair<'a> {
-    weighted: &'a Timed<'a>,
-    truth: &'a Timed<'a>,
-}
-
-impl Pair<'_> {
-    /// Returns whether the other pair is of the same configuration and weight.
-    fn beside(&self, other: &Pair) -> bool {
-        other.weighted.configuration == self.weighted.configuration
-            && other.weighted.weight == self.weighted.weight
-    }
-}
-
-/// Returns |a - b| / b.
-fn error(a: f64, b: f64) -> f64 {
-    (a - b).abs() / b
-}
-
 /// Returns the table's rows: one per successful run at `frame_spp` samples (the frame's) with
-/// a truth among `records`, in the records' order.
+/// a truth among `records`, in the records' order. A run's truth is of the same configuration
+/// and policy, W times the samples, weight 1.
 pub fn rows(records: &[RunRecord], frame_spp: u32) -> Vec<DetailRow> {
-    let timed: Vec<Timed> = records.iter().filter_map(Timed::of).collect();
-    let pairs: Vec<Pair> = timed
+    let keyed: Vec<Keyed> = records
         .iter()
-        .filter(|w| w.record.settings.spp == frame_spp)
-        .filter_map(|w| {
-            let truth = timed.iter().find(|t| w.truth_is(t))?;
-            Some(Pair { weighted: w, truth })
+        .filter_map(|r| {
+            let frame_s = r.summary.as_ref()?.frame_time_s;
+            Keyed::of(r, &NOT_CONFIGURATION, r.knobs.ray_weight, frame_s)
         })
         .collect();
+    let pairs: Vec<Pair> = pairs(
+        &keyed,
+        |w| w.record.settings.spp == frame_spp,
+        |w, t| {
+            w.alike(t)
+                && t.factor == 1
+                && u64::from(t.record.settings.spp) == u64::from(w.record.settings.spp) * w.factor
+        },
+    );
     pairs
         .iter()
         .map(|p| {
             let beside: Vec<&Pair> = pairs.iter().filter(|q| p.beside(q)).collect();
-            let reference = beside
-                .iter()
-                .find(|q| q.weighted.record.scheduler == REFERENCE_POLICY);
-            let ratios = reference.map(|r| {
-                let weighted = p.weighted.frame_s / r.weighted.frame_s;
-                let truth = p.truth.frame_s / r.truth.frame_s;
-                (weighted, truth, error(weighted, truth))
-            });
+            let ratios = p.ratios(&beside);
             let swapped = swapped_pairs(&beside);
             let real = |x: f64| x.to_string();
             let ratio = |pick: fn((f64, f64, f64)) -> f64| ratios.map(pick).map(real);
-            let over_truth = |column: &str| {
-                let (w, t) = (
-                    p.weighted.record.number(column),
-                    p.truth.record.number(column),
-                );
-                w.zip(t.filter(|&t| t > 0.0)).map(|(w, t)| real(w / t))
-            };
+            let over_truth = |column: &str| p.over_truth(column).map(real);
             let own = vec![
-                real(p.weighted.frame_s),
-                real(p.truth.frame_s),
-                real(error(p.weighted.frame_s, p.truth.frame_s)),
+                real(p.scaled.figure),
+                real(p.truth.figure),
+                real(error(p.scaled.figure, p.truth.figure)),
                 ratio(|r| r.0).unwrap_or_default(),
                 ratio(|r| r.1).unwrap_or_default(),
                 ratio(|r| r.2).unwrap_or_default(),
@@ -147,27 +85,13 @@ pub fn rows(records: &[RunRecord], frame_spp: u32) -> Vec<DetailRow> {
                 u8::from(swapped == 0).to_string(),
                 over_truth("jobs").unwrap_or_default(),
                 over_truth("disk_bytes").unwrap_or_default(),
-                real(p.weighted.wall_s),
+                real(p.scaled.wall_s),
                 real(p.truth.wall_s),
-                real(p.truth.wall_s / p.weighted.wall_s),
+                real(p.truth.wall_s / p.scaled.wall_s),
             ];
-            DetailRow::new(TableKind::Weights, p.weighted.record, own)
+            DetailRow::new(TableKind::Weights, p.scaled.record, own)
         })
         .collect()
-}
-
-/// Returns how many pairs of policies are strictly ordered one way by frame time under the
-/// weight and strictly the other way in the truth.
-fn swapped_pairs(pairs: &[&Pair]) -> usize {
-    let mut swapped = 0;
-    for (i, p) in pairs.iter().enumerate() {
-        for q in &pairs[i + 1..] {
-            let weighted = p.weighted.frame_s - q.weighted.frame_s;
-            let truth = p.truth.frame_s - q.truth.frame_s;
-            swapped += usize::from(weighted * truth < 0.0);
-        }
-    }
-    swapped
 }
 
 #[cfg(test)]

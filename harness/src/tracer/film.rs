@@ -132,6 +132,12 @@ impl Film {
         (squares / (3 * reference.len().max(1)) as f64).sqrt()
     }
 
+    /// Returns true when the reference is an image of the film's size (a similar frame cut
+    /// in pixels is not).
+    pub fn measurable_against(&self, reference: &[Vec3]) -> bool {
+        self.sums.len() == reference.len()
+    }
+
     /// Returns the SHA-256 of the size and the fixed-point sums, in hex: equal images, equal digests.
     pub fn hash(&self) -> String {
         let mut hasher = Sha256::new();

@@ -131,4 +131,8 @@ impl Counters for RayStats {
     fn work(&self) -> (u64, u64) {
         (self.work.nodes, self.work.triangles)
     }
+
+    fn rays(&self) -> u64 {
+        RayStats::rays(self)
+    }
 }

@@ -42,6 +42,7 @@ use crate::params::{Accepts, Param, Values};
 use crate::scheduler::{Calls, DevicePlan, PendingJob, RayChunk, Scheduler, SchedulerView};
 use crate::time::SimTime;
 
+mod fetch_unit;
 mod planner;
 mod routes;
 mod tables;
@@ -52,12 +53,20 @@ pub(crate) use tables::Tables;
 /// The horizon k, in milliseconds after now.
 const HORIZON: Param = Param {
     name: "horizon_ms",
-    accepts: Accepts::Number {
+    accepts: Accepts::Millis {
         min: 1e-3,
         max: 1e6,
     },
     default: "2",
     doc: "the horizon k in milliseconds: timelines are filled until now + k, and gmb asks to be called again once its first timeline ends within k/2",
+};
+
+/// The horizon k in units of the regime: mean block fetch times.
+const HORIZON_FETCHES: Param = Param {
+    name: "horizon_fetches",
+    accepts: Accepts::Number { min: 0.0, max: 1e6 },
+    default: "0",
+    doc: "above 0: the horizon k is this many mean block fetch times (a block of the mean bytes from its disks to a device's memory over the fastest path, averaged over the devices), in place of horizon_ms",
 };
 
 /// Prefetching on or off.
@@ -79,9 +88,20 @@ const PATHS: Param = Param {
 /// How data arrivals tie in NextJob.
 const TIES: Param = Param {
     name: "ties",
-    accepts: Accepts::Choice(&["start", "literal"]),
+    accepts: Accepts::Choice(&["start", "literal", "within"]),
     default: "start",
-    doc: "start: jobs compare by max(data arrival, the device's end), so all whose data are there in time tie and the larger TExec wins; literal: by the exact arrival",
+    doc: "start: jobs compare by max(data arrival, the device's end), so all whose data are there in time tie and the larger TExec wins; literal: by the exact arrival; within: as start, and every job whose key is within tie_share mean block fetch times of the earliest ties",
+};
+
+/// How close arrivals tie under `ties=within`.
+const TIE_SHARE: Param = Param {
+    name: "tie_share",
+    accepts: Accepts::Number {
+        min: 0.0,
+        max: 100.0,
+    },
+    default: "0.5",
+    doc: "ties=within: jobs whose keys are within this share of a mean block fetch time of the earliest have the same fetching overhead, and the larger TExec wins among them",
 };
 
 /// Job prediction on or off.
@@ -93,10 +113,18 @@ const PREDICT: Param = Param {
 };
 
 /// gmb's parameters: the paper's components, each switchable for ablation.
-pub const PARAMS: &[Param] = &[HORIZON, PREFETCH, PATHS, TIES, PREDICT];
+pub const PARAMS: &[Param] = &[
+    HORIZON,
+    HORIZON_FETCHES,
+    PREFETCH,
+    PATHS,
+    TIES,
+    TIE_SHARE,
+    PREDICT,
+];
 
 /// gmb-predict's parameters: gmb's, prediction being on.
-pub const PREDICT_PARAMS: &[Param] = &[HORIZON, PREFETCH, PATHS, TIES];
+pub const PREDICT_PARAMS: &[Param] = &[HORIZON, HORIZON_FETCHES, PREFETCH, PATHS, TIES, TIE_SHARE];
 
 /// How FindPath routes data.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -108,20 +136,32 @@ pub(crate) enum Paths {
 }
 
 /// What NextJob compares first.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Ties {
     /// max(data arrival, EndTime(p_d)): a job whose data are there before the device is free
     /// ties with one whose data are there already.
     Start,
     /// The data arrival itself (Algorithm 2 to the letter).
     Literal,
+    /// As `Start`, and every job whose key is within this share of a mean block fetch time of
+    /// the earliest key has the same fetching overhead.
+    Within(f64),
+}
+
+/// How far ahead Schedule fills the timelines.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Horizon {
+    /// k - now in seconds.
+    Seconds(f64),
+    /// k - now in mean block fetch times ([`fetch_unit::mean_block_fetch_s`]).
+    Fetches(f64),
 }
 
 /// What a call of Schedule is set to do.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Settings {
-    /// The horizon k - now, in seconds.
-    pub horizon_s: f64,
+    /// The horizon k - now.
+    pub horizon: Horizon,
     /// Whether planned jobs' data leave ahead (prefetching).
     pub prefetch: bool,
     /// How data are routed.
@@ -133,8 +173,13 @@ pub(crate) struct Settings {
 impl Settings {
     /// Returns the settings of `values` (of [`PARAMS`] or [`PREDICT_PARAMS`]).
     pub fn new(values: &Values) -> Self {
+        let fetches = values.number("horizon_fetches");
         Self {
-            horizon_s: values.number("horizon_ms") * 1e-3,
+            horizon: if fetches > 0.0 {
+                Horizon::Fetches(fetches)
+            } else {
+                Horizon::Seconds(values.number("horizon_ms") * 1e-3)
+            },
             prefetch: values.switch("prefetch"),
             paths: match values.choice("paths") {
                 "static" => Paths::Static,
@@ -142,28 +187,48 @@ impl Settings {
             },
             ties: match values.choice("ties") {
                 "literal" => Ties::Literal,
+                "within" => Ties::Within(values.number("tie_share")),
                 _ => Ties::Start,
             },
         }
     }
 
-    /// Returns the planned work below which a device wants more: half the horizon, so that
-    /// a call adds about half a horizon of work to each device.
-    fn lead_s(&self) -> f64 {
-        self.horizon_s / 2.0
+    /// Returns true when a call needs the mean block fetch time: a horizon or ties measured
+    /// in it.
+    pub fn needs_fetch_unit(&self) -> bool {
+        matches!(self.horizon, Horizon::Fetches(_)) || matches!(self.ties, Ties::Within(_))
     }
 
-    /// Returns when the engine calls the policy: as a planner, from [`Settings::recall`].
+    /// Returns k - now in seconds, for a mean block fetch of `fetch_s` (`None`: not known,
+    /// and a horizon in fetches falls back to `horizon_ms`'s default).
+    pub fn horizon_s(&self, fetch_s: Option<f64>) -> f64 {
+        match (self.horizon, fetch_s) {
+            (Horizon::Seconds(s), _) => s,
+            (Horizon::Fetches(k), Some(f)) => k * f,
+            (Horizon::Fetches(_), None) => Settings::default_horizon_s(),
+        }
+    }
+
+    /// Returns the default horizon, in seconds.
+    fn default_horizon_s() -> f64 {
+        HORIZON.default.parse::<f64>().expect("a number") * 1e-3
+    }
+
+    /// Returns when the engine calls the policy: as a planner, from [`Settings::recall`]
+    /// after every call; the lead here (half a horizon in seconds, or half the default one
+    /// for a horizon in fetches) counts only before the first.
     pub fn calls(&self) -> Calls {
         Calls::Ahead {
-            lead_s: self.lead_s(),
+            lead_s: self.horizon_s(None) / 2.0,
         }
     }
 
     /// Returns when to call again after a call whose first timeline ends at `first_end`
-    /// (its predicted jobs' reservations included): once it ends within the lead.
-    pub fn recall(&self, first_end: SimTime) -> SimTime {
-        SimTime::from_secs((first_end.secs() - self.lead_s()).max(0.0))
+    /// (its predicted jobs' reservations included) and whose horizon was `horizon_s`: once
+    /// it ends within half the horizon, so that a call adds about half a horizon of work to
+    /// each device.
+    pub fn recall(first_end: SimTime, horizon_s: f64) -> SimTime {
+        SimTime::from_secs((first_end.secs() - horizon_s / 2.0).max(0.0))
     }
 }
 
@@ -289,7 +354,7 @@ pub(crate) fn schedule<'v>(
         planner.consider(&predicted);
         candidates.extend(predicted);
     }
-    let recall = settings.recall(planner.first_end());
+    let recall = planner.recall();
     let (plans, kept) = planner.into_plans();
     *tables = kept;
     (plans, recall)

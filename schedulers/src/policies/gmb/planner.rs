@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 use std::collections::btree_map::Entry;
 
+use super::fetch_unit::mean_block_fetch_s;
 use super::tables::{Arrivals, Reach, Tables};
 use super::{Candidate, Origin, Settings, Ties};
 use crate::DeviceId;
@@ -30,14 +31,15 @@ pub(crate) struct Fetch {
 pub(super) type BlockFetch = (Vec<ChannelId>, MemoryId, SimTime);
 
 /// NextJob's answer: the candidate, how its data come, and the candidates whose data could
-/// be there at the same instant (the choice among them fell to the TExec tie-break).
+/// be there at the same instant, or within the tolerance of `ties=within` (the choice among
+/// them fell to the TExec tie-break).
 #[derive(Clone, Debug)]
 pub(crate) struct Choice {
     /// Index of the chosen candidate.
     pub index: usize,
     /// Its fetch.
     pub fetch: Fetch,
-    /// Indices of the others with the same data arrival.
+    /// Indices of the others with the same fetching overhead.
     pub tied: Vec<usize>,
 }
 
@@ -55,6 +57,10 @@ pub(crate) struct Planner<'v> {
     pub(super) view: &'v SchedulerView<'v>,
     pub(super) settings: Settings,
     pub(super) horizon: SimTime,
+    /// k - now, in seconds.
+    horizon_s: f64,
+    /// How far apart keys may be and still tie (zero but for `ties=within`).
+    tolerance: SimTime,
     /// EndTime(p_d), by device.
     pub(super) device_end: Vec<SimTime>,
     /// EndTime of each medium's timeline (channels sharing a medium share it).
@@ -75,7 +81,9 @@ pub(crate) struct Planner<'v> {
 
 impl<'v> Planner<'v> {
     /// Starts the timelines where the engine's planned work is believed to end (the plans of
-    /// earlier calls are kept), with the horizon [`Settings::horizon_s`] ahead of now.
+    /// earlier calls are kept), with the horizon [`Settings::horizon_s`] ahead of now (in
+    /// mean block fetch times where the settings measure it so, as `ties=within` does its
+    /// tolerance).
     pub fn new(
         view: &'v SchedulerView<'v>,
         candidates: &[Candidate<'v>],
@@ -97,12 +105,23 @@ impl<'v> Planner<'v> {
             reach.prepare(dcg, device.memory);
         }
         arrivals.start(view);
+        let fetch_s = settings
+            .needs_fetch_unit()
+            .then(|| mean_block_fetch_s(view))
+            .flatten();
+        let horizon_s = settings.horizon_s(fetch_s);
+        let tolerance = match (settings.ties, fetch_s) {
+            (Ties::Within(share), Some(f)) => SimTime::from_secs(share * f),
+            _ => SimTime::ZERO,
+        };
         let mut planner = Self {
             view,
             arrivals,
             reach,
             settings: *settings,
-            horizon: view.now.after(settings.horizon_s),
+            horizon: view.now.after(horizon_s),
+            horizon_s,
+            tolerance,
             // A lost device's timeline never ends: no job is placed on it.
             device_end: view
                 .devices
@@ -154,7 +173,7 @@ impl<'v> Planner<'v> {
     pub(super) fn key(&self, device: DeviceId, ready: SimTime) -> SimTime {
         match self.settings.ties {
             Ties::Literal => ready,
-            Ties::Start => ready.max(self.device_end[device.0 as usize]),
+            Ties::Start | Ties::Within(_) => ready.max(self.device_end[device.0 as usize]),
         }
     }
 
@@ -169,8 +188,10 @@ impl<'v> Planner<'v> {
     }
 
     /// NextJob: the candidate whose data can be on the device soonest (by [`Planner::key`]),
-    /// ties by the larger TExec, then the lower index. With `ties`, every candidate whose key
-    /// equals the chosen one's is found and named (prediction's mis-ordering needs them);
+    /// ties by the larger TExec, then the lower index. Under `ties=within`, every candidate
+    /// whose key is within the tolerance of the earliest ties, and among them the larger
+    /// TExec wins, then the earlier key, then the lower index. With `ties`, every candidate
+    /// tied with the chosen one is found and named (prediction's mis-ordering needs them);
     /// without, the search stops as soon as no candidate left can beat the best, which under
     /// `ties=start` is often the first (the device's end is most candidates' key).
     pub fn next_job(
@@ -200,44 +221,21 @@ impl<'v> Planner<'v> {
             }
         });
         let mut cache = BTreeMap::new();
-        // The best so far: its index, fetch, key and TExec.
-        let mut best: Option<(usize, Fetch, SimTime, f64)> = None;
-        let mut evaluated: Vec<(usize, SimTime)> = Vec::new();
+        let mut found = Found::new(self.tolerance);
         for (bound, exec, i) in order {
-            if let Some(&(b, _, k, e)) = best.as_ref() {
-                // A candidate's key is at least its bound: past the best key none can tie;
-                // past the best (key, TExec, index) none can win.
-                let done = if ties {
-                    bound > k
-                } else {
-                    !better((bound, exec, i), (k, e, b))
-                };
-                if done {
-                    break;
-                }
+            if found.done(bound, exec, i, ties) {
+                break;
             }
-            // A candidate whose data land after the best key loses: its key is later.
-            let limit = best.as_ref().map_or(SimTime::NEVER, |b| b.2);
-            let Some(fetch) = self.evaluate(&candidates[i], target, &mut cache, limit, floor)
+            // A candidate whose data land past the window loses: its key is later.
+            let Some(fetch) =
+                self.evaluate(&candidates[i], target, &mut cache, found.limit(), floor)
             else {
                 continue;
             };
             let key = self.key(device, fetch.ready);
-            evaluated.push((i, key));
-            if best
-                .as_ref()
-                .is_none_or(|&(b, _, k, e)| better((key, exec, i), (k, e, b)))
-            {
-                best = Some((i, fetch, key, exec));
-            }
+            found.add(i, fetch, key, exec);
         }
-        let (index, fetch, key, _) = best?;
-        let tied = evaluated
-            .iter()
-            .filter(|&&(i, k)| i != index && k == key)
-            .map(|&(i, _)| i)
-            .collect();
-        Some(Choice { index, fetch, tied })
+        found.choice()
     }
 
     /// Merges a chosen candidate's T-jobs onto the channel timelines (its block's, then its
@@ -364,16 +362,19 @@ impl<'v> Planner<'v> {
         end
     }
 
-    /// Returns every device's new plan, and the tables for the next call.
-    /// Returns when the first device's timeline, as this call left it, ends.
-    pub fn first_end(&self) -> SimTime {
-        self.device_end
+    /// Returns when the policy wants its next call: once the first device's timeline, as
+    /// this call left it, ends within half the horizon.
+    pub fn recall(&self) -> SimTime {
+        let first_end = self
+            .device_end
             .iter()
             .copied()
             .min()
-            .unwrap_or(self.view.now)
+            .unwrap_or(self.view.now);
+        Settings::recall(first_end, self.horizon_s)
     }
 
+    /// Returns every device's new plan, and the tables for the next call.
     pub fn into_plans(self) -> (Vec<DevicePlan>, Tables) {
         let plans = self
             .jobs
@@ -413,4 +414,106 @@ pub(super) fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool
         .then(b.1.total_cmp(&a.1))
         .then(a.2.cmp(&b.2))
         .is_lt()
+}
+
+/// The candidates NextJob has evaluated: the best by [`better`] (keys tie when equal), or,
+/// with a tolerance, every one, the window being fixed by the earliest key at the end.
+struct Found {
+    tolerance: SimTime,
+    /// The earliest key found.
+    earliest: SimTime,
+    /// Without a tolerance: the best so far (index, fetch, key, TExec).
+    best: Option<(usize, Fetch, SimTime, f64)>,
+    /// Every candidate evaluated: index and key; with a tolerance, its fetch and TExec too.
+    evaluated: Vec<(usize, SimTime, Option<(Fetch, f64)>)>,
+}
+
+impl Found {
+    fn new(tolerance: SimTime) -> Self {
+        Self {
+            tolerance,
+            earliest: SimTime::NEVER,
+            best: None,
+            evaluated: Vec::new(),
+        }
+    }
+
+    /// Returns true when no candidate of this bound (or a later one in the order) can be
+    /// chosen, or, with `ties`, tie with the choice.
+    fn done(&self, bound: SimTime, exec: f64, i: usize, ties: bool) -> bool {
+        if self.evaluated.is_empty() {
+            return false;
+        }
+        match &self.best {
+            // A candidate's key is at least its bound: past the best key none can tie;
+            // past the best (key, TExec, index) none can win.
+            Some((b, _, k, e)) if self.tolerance == SimTime::ZERO && !ties => {
+                !better((bound, exec, i), (*k, *e, *b))
+            }
+            _ => bound > self.limit(),
+        }
+    }
+
+    /// Returns the latest data arrival that can still be chosen or tie.
+    fn limit(&self) -> SimTime {
+        self.earliest + self.tolerance
+    }
+
+    fn add(&mut self, i: usize, fetch: Fetch, key: SimTime, exec: f64) {
+        self.earliest = self.earliest.min(key);
+        if self.tolerance > SimTime::ZERO {
+            self.evaluated.push((i, key, Some((fetch, exec))));
+            return;
+        }
+        self.evaluated.push((i, key, None));
+        if self
+            .best
+            .as_ref()
+            .is_none_or(|&(b, _, k, e)| better((key, exec, i), (k, e, b)))
+        {
+            self.best = Some((i, fetch, key, exec));
+        }
+    }
+
+    /// Returns the choice and the candidates tied with it.
+    fn choice(self) -> Option<Choice> {
+        let limit = self.limit();
+        let (index, fetch, key) = match self.best {
+            Some((i, fetch, key, _)) => (i, fetch, key),
+            None => {
+                // Within the window, the larger TExec, then the earlier key, then the lower
+                // index.
+                let (i, key, chosen) = self
+                    .evaluated
+                    .iter()
+                    .filter(|(_, k, _)| *k <= limit)
+                    .min_by(|a, b| {
+                        let (ea, eb) = (
+                            a.2.as_ref().map_or(0.0, |c| c.1),
+                            b.2.as_ref().map_or(0.0, |c| c.1),
+                        );
+                        eb.total_cmp(&ea).then(a.1.cmp(&b.1)).then(a.0.cmp(&b.0))
+                    })?;
+                (
+                    *i,
+                    chosen.as_ref().expect("kept with a tolerance").0.clone(),
+                    *key,
+                )
+            }
+        };
+        let tied = self
+            .evaluated
+            .iter()
+            .filter(|&&(i, k, _)| {
+                i != index
+                    && if self.tolerance > SimTime::ZERO {
+                        k <= limit
+                    } else {
+                        k == key
+                    }
+            })
+            .map(|&(i, _, _)| i)
+            .collect();
+        Some(Choice { index, fetch, tied })
+    }
 }
