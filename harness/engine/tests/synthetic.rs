@@ -5,7 +5,7 @@
 
 use engine::{
     Counters, EngineSetup, Fault, FaultPlan, Film, GivenUp, JobInput, JobOutput, PathPlace,
-    RayQueue, Run, Workload,
+    RayQueue, Run, Wire, Workload,
 };
 use schedulers::platform::{Capacity, Overrides, Platform, SceneSize};
 use schedulers::registry::POLICIES;
@@ -38,9 +38,11 @@ struct Drop {
 }
 
 /// Rays that walk `hops` blocks each, then end; each sends one shadow ray when it starts.
+/// Paths `p` and `p + routes` walk the same blocks.
 struct Walk {
     paths: u32,
     hops: u32,
+    routes: u32,
 }
 
 /// Returns the block a ray of `path` waits for with `hops` hops left.
@@ -96,6 +98,11 @@ impl Film for Sums {
 }
 
 impl Walk {
+    /// Returns the block a ray of `path` waits for with `hops` hops left: its route's.
+    fn block(&self, path: u32, hops: u32) -> usize {
+        block_of(path % self.routes, hops)
+    }
+
     /// Returns the camera rays of `paths`: each path's ray and shadow ray.
     fn rays_of(&self, paths: impl Iterator<Item = u32>, replay: bool) -> JobOutput<Self> {
         let mut output = self.output();
@@ -105,8 +112,8 @@ impl Walk {
                 hops: self.hops,
                 replay,
             };
-            output.rays[block_of(path, ray.hops)].push(ray);
-            output.shadows[block_of(path, u32::MAX)].push(ray);
+            output.rays[self.block(path, ray.hops)].push(ray);
+            output.shadows[self.block(path, u32::MAX)].push(ray);
             output.stats.created = [output.stats.created[0] + 1, output.stats.created[1] + 1];
         }
         output
@@ -202,9 +209,9 @@ impl Workload for Walk {
         for ray in queue.iter() {
             output.stats.tests += 1;
             let at = if k == 0 {
-                block_of(ray.path, ray.hops)
+                self.block(ray.path, ray.hops)
             } else {
-                block_of(ray.path, u32::MAX)
+                self.block(ray.path, u32::MAX)
             };
             if at != job.block.0 as usize {
                 return Err(format!("ray of path {} ran on the wrong block", ray.path));
@@ -214,7 +221,7 @@ impl Workload for Walk {
                     hops: ray.hops - 1,
                     ..*ray
                 };
-                output.rays[block_of(ray.path, next.hops)].push(next);
+                output.rays[self.block(ray.path, next.hops)].push(next);
             } else {
                 output.stats.finished[k] += 1;
                 output.deposits.push(Drop {
@@ -269,6 +276,17 @@ fn run_on(
     platform: &schedulers::platform::PlatformInstance,
     faults: Option<&FaultPlan>,
 ) -> Run<Walk> {
+    run_wired(walk, scheduler, platform, faults, Wire::default())
+}
+
+/// Runs `walk` as [`run_on`] does, its rays and framebuffers weighing `wire` on the wire.
+fn run_wired(
+    walk: &Walk,
+    scheduler: Box<dyn Scheduler>,
+    platform: &schedulers::platform::PlatformInstance,
+    faults: Option<&FaultPlan>,
+    wire: Wire,
+) -> Run<Walk> {
     let setup = EngineSetup {
         workload: walk,
         platform,
@@ -278,14 +296,60 @@ fn run_on(
         progressive: false,
         ray_weight: 1,
         faults,
-        wire: Default::default(),
+        wire,
     };
     engine::simulate(setup, &|_| 1.0).expect("the run finishes")
+}
+
+/// A similar frame whose queues are exactly 1/L of the large frame's (every route walked by
+/// L times fewer paths) is the large frame's schedule in time units of 1/L: the same jobs,
+/// the same bytes moved, L times less time. This is the argument of similar frames without
+/// the statistics of small queues, which is what the `similarity` experiment measures.
+#[test]
+fn a_frame_with_every_queue_cut_l_fold_and_its_fixed_costs_divided_is_the_schedule_in_units_of_1_over_l()
+ {
+    const L: u32 = 4;
+    let large = Walk {
+        paths: 2000 * L,
+        hops: 5,
+        routes: 2000,
+    };
+    let small = Walk {
+        paths: 2000,
+        ..large
+    };
+    let memories = Overrides {
+        gpu_memory: Some(Capacity::blocks(2.0)),
+        main_memory: Some(Capacity::blocks(3.0)),
+        ..Overrides::default()
+    };
+    let platform = workstation(&memories);
+    let mut scaled = platform.clone();
+    scaled.divide_fixed_costs(f64::from(L));
+    let wire = Wire {
+        rays: u64::from(L),
+        framebuffers: 1,
+    };
+    for entry in POLICIES {
+        let policy = |scale: f64| schedulers::registry::build_scaled(entry.name, scale).unwrap();
+        let truth = run_on(&large, policy(1.0), &platform, None);
+        let similar = run_wired(&small, policy(1.0 / f64::from(L)), &scaled, None, wire);
+        let error = (similar.frame_time.secs() * f64::from(L) - truth.frame_time.secs()).abs()
+            / truth.frame_time.secs();
+        assert!(error < 1e-4, "{}: frame time off by {error}", entry.name);
+        assert_eq!(similar.metrics.jobs, truth.metrics.jobs, "{}", entry.name);
+        assert_eq!(
+            similar.metrics.bytes_moved, truth.metrics.bytes_moved,
+            "{}",
+            entry.name
+        );
+    }
 }
 
 const WALK: Walk = Walk {
     paths: 3000,
     hops: 5,
+    routes: 3000,
 };
 
 #[test]

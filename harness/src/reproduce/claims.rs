@@ -29,6 +29,8 @@ pub enum Comparison {
     Last,
     /// Like `mean`, each column's largest value.
     Max,
+    /// Like `mean`, each column's least value.
+    Min,
     /// Each series' mean of the first column at each value of `along`, over its mean at the
     /// first value; ranked by the last value's.
     Growth,
@@ -48,10 +50,11 @@ pub enum Comparison {
 
 impl Comparison {
     /// Every comparison, with its name in experiment files.
-    pub const ALL: [(Comparison, &'static str); 9] = [
+    pub const ALL: [(Comparison, &'static str); 10] = [
         (Comparison::Mean, "mean"),
         (Comparison::Last, "last"),
         (Comparison::Max, "max"),
+        (Comparison::Min, "min"),
         (Comparison::Growth, "growth"),
         (Comparison::Fit, "fit"),
         (Comparison::Versus, "versus"),
@@ -67,7 +70,9 @@ impl Comparison {
     /// Returns how many columns it takes (least, most).
     fn columns(self) -> (usize, usize) {
         match self {
-            Comparison::Mean | Comparison::Last | Comparison::Max => (0, usize::MAX),
+            Comparison::Mean | Comparison::Last | Comparison::Max | Comparison::Min => {
+                (0, usize::MAX)
+            }
             Comparison::Growth | Comparison::Versus => (1, usize::MAX),
             Comparison::Fit | Comparison::Within => (2, 2),
             Comparison::Constant | Comparison::Reach => (1, 1),
@@ -265,7 +270,12 @@ impl RawClaim {
         if kind == Comparison::Versus && self.pair.len() != 2 {
             return Err(("pair", "needs two values".into()));
         }
-        let aggregates = [Comparison::Mean, Comparison::Last, Comparison::Max];
+        let aggregates = [
+            Comparison::Mean,
+            Comparison::Last,
+            Comparison::Max,
+            Comparison::Min,
+        ];
         if self.ratio.is_some() && !aggregates.contains(&kind) {
             return Err(("ratio", format!("`{}` takes no `ratio`", self.kind)));
         }

@@ -7,7 +7,7 @@
 //! `ranked` changes from group to group). A group holds its `by` values by column, `runs`
 //! (its rows) and its comparison's figures:
 //!
-//! - `mean`, `last`, `max`: `values` (each column over the group), `series` (in the order they
+//! - `mean`, `last`, `max`, `min`: `values` (each column over the group), `series` (in the order they
 //!   first appear, each with `name`, `runs`, `values` and `value`, its first column, and with
 //!   `mean` `interval`, its 95% half-width), `of`
 //!   (series by name), `ranked` (series by `value`, largest first) and `ratio`;
@@ -145,7 +145,9 @@ fn group(claim: &Claim, key: &[String], rows: &[&dyn Row], series: &[String]) ->
         .filter(|(_, rows)| !rows.is_empty())
         .collect();
     let mut figures = match claim.kind {
-        Comparison::Mean | Comparison::Last | Comparison::Max => aggregates(claim, rows, &members),
+        Comparison::Mean | Comparison::Last | Comparison::Max | Comparison::Min => {
+            aggregates(claim, rows, &members)
+        }
         Comparison::Growth => growth(claim, rows, &members),
         Comparison::Fit => line(claim, rows),
         Comparison::Versus => versus(claim, &members),
@@ -193,6 +195,7 @@ fn aggregate(kind: Comparison, rows: &[&dyn Row], column: &str) -> Option<f64> {
     Some(match kind {
         Comparison::Last => values[values.len() - 1],
         Comparison::Max => values.iter().copied().fold(f64::MIN, f64::max),
+        Comparison::Min => values.iter().copied().fold(f64::MAX, f64::min),
         _ => mean_and_interval(&values).0,
     })
 }

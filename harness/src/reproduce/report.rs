@@ -13,6 +13,7 @@ use super::machine::Machine;
 use super::prose;
 use crate::error::HarnessError;
 use crate::mode::Mode;
+use crate::scale::similar::{SIMILAR_BOUND, SIMILAR_TOLERANCE};
 use crate::scale::{RAY_WEIGHT_BOUND, RAY_WEIGHT_TOLERANCE};
 use crate::sweep::map;
 use crate::sweep::plots::{Row, distinct, in_paper_regime};
@@ -332,8 +333,10 @@ fn section(md: &mut String, f: &Finished) -> Result<Vec<ClaimRow>, HarnessError>
         e.render.blocks,
         csvs.join(", ")
     );
-    if let Some(line) = ray_weight_bound(f, RAY_WEIGHT_BOUND) {
-        let _ = writeln!(md, "{line}\n");
+    for s in &SHORTCUTS {
+        if let Some(line) = shortcut_bound(f, s, s.bound) {
+            let _ = writeln!(md, "{line}\n");
+        }
     }
     for file in f
         .files
@@ -385,33 +388,80 @@ fn section(md: &mut String, f: &Finished) -> Result<Vec<ClaimRow>, HarnessError>
     Ok(table)
 }
 
-/// Returns, for an experiment that writes the `weights` table, how far its rows keep every
-/// frame-time error within [`RAY_WEIGHT_TOLERANCE`] against `bound` (the shipped
-/// experiments' [`RAY_WEIGHT_BOUND`]): a warning when this run measured less.
-fn ray_weight_bound(f: &Finished, bound: u64) -> Option<String> {
-    let rows = f.tables.get(TableKind::Weights.name())?;
+/// A shortcut whose reach an experiment measures against the truth, and the bound every
+/// other shipped experiment keeps to.
+struct Shortcut {
+    /// The table the measuring experiment writes.
+    table: TableKind,
+    /// Its factor's column.
+    along: &'static str,
+    /// Its factor's symbol in prose.
+    symbol: &'static str,
+    /// The error column held within the tolerance, and its words.
+    column: &'static str,
+    error: &'static str,
+    tolerance: f64,
+    /// What the bound limits, and where it is set.
+    held: &'static str,
+    bound: u64,
+    constant: &'static str,
+    file: &'static str,
+}
+
+/// The ray weight and the similar frame.
+const SHORTCUTS: [Shortcut; 2] = [
+    Shortcut {
+        table: TableKind::Weights,
+        along: "ray_weight",
+        symbol: "W",
+        column: "frame_time_error",
+        error: "frame-time error",
+        tolerance: RAY_WEIGHT_TOLERANCE,
+        held: "weigh rays",
+        bound: RAY_WEIGHT_BOUND,
+        constant: "RAY_WEIGHT_BOUND",
+        file: "harness/src/scale/mod.rs",
+    },
+    Shortcut {
+        table: TableKind::Similarity,
+        along: "similar",
+        symbol: "L",
+        column: "throughput_error",
+        error: "throughput error",
+        tolerance: SIMILAR_TOLERANCE,
+        held: "cut frames",
+        bound: SIMILAR_BOUND,
+        constant: "SIMILAR_BOUND",
+        file: "harness/src/scale/similar.rs",
+    },
+];
+
+/// Returns, for an experiment that writes a shortcut's table, how far its rows keep every
+/// error within the shortcut's tolerance against `bound` (the shipped experiments' bound):
+/// a warning when this run measured less.
+fn shortcut_bound(f: &Finished, s: &Shortcut, bound: u64) -> Option<String> {
+    let rows = f.tables.get(s.table.name())?;
     let rows: Vec<&dyn Row> = rows.iter().map(|r| r as &dyn Row).collect();
-    let reached = comparisons::reach(
-        &rows,
-        "ray_weight",
-        "frame_time_error",
-        RAY_WEIGHT_TOLERANCE,
-    );
+    let reached = comparisons::reach(&rows, s.along, s.column, s.tolerance);
     let measured = reached.value.as_deref().and_then(|v| v.parse::<u64>().ok());
-    let beyond = (reached.beyond).map_or(String::new(), |b| format!(" (W = {b} is not)"));
+    let symbol = s.symbol;
+    let beyond = (reached.beyond).map_or(String::new(), |b| format!(" ({symbol} = {b} is not)"));
     let within = format!(
-        "every frame-time error stays within {:.0}% of its truth",
-        RAY_WEIGHT_TOLERANCE * 100.0
+        "every {} stays within {:.0}% of its truth",
+        s.error,
+        s.tolerance * 100.0
     );
     let held = format!(
-        "the shipped experiments weigh rays at most `RAY_WEIGHT_BOUND` = {bound} \
-         (harness/src/scale/mod.rs)"
+        "the shipped experiments {} at most `{}` = {bound} ({})",
+        s.held, s.constant, s.file
     );
     Some(match measured {
-        Some(w) if w >= bound => format!("At this size {within} up to W = {w}{beyond}; {held}."),
+        Some(w) if w >= bound => {
+            format!("At this size {within} up to {symbol} = {w}{beyond}; {held}.")
+        }
         _ => format!(
-            "> **Warning:** at this size {within} only up to W = {}{beyond}, below the bound: \
-             {held}. Lower the bound, or measure at the size the experiments run.",
+            "> **Warning:** at this size {within} only up to {symbol} = {}{beyond}, below the \
+             bound: {held}. Lower the bound, or measure at the size the experiments run.",
             measured.map_or("none".into(), |w| w.to_string())
         ),
     })
@@ -479,7 +529,7 @@ text = '''
             .collect();
         let within = errors.iter().all(|&e| e <= RAY_WEIGHT_TOLERANCE);
         let finished = finished(experiment, outcome);
-        let line = |bound| ray_weight_bound(&finished, bound).unwrap();
+        let line = |bound| shortcut_bound(&finished, &SHORTCUTS[0], bound).unwrap();
         assert!(line(3).starts_with("> **Warning:**"), "{}", line(3));
         assert!(line(3).contains("`RAY_WEIGHT_BOUND` = 3"), "{}", line(3));
         assert_eq!(
@@ -496,7 +546,11 @@ text = '''
             tables: BTreeMap::new(),
             ..finished
         };
-        assert_eq!(ray_weight_bound(&runs, 1), None, "no weights table");
+        assert_eq!(
+            shortcut_bound(&runs, &SHORTCUTS[0], 1),
+            None,
+            "no weights table"
+        );
     }
 
     #[test]

@@ -142,16 +142,8 @@ impl Cut {
     /// channel's latency; multiplies each channel's bandwidth by L, so that a block (whose
     /// bytes stay) moves in 1/L of its time. A cut of 1 changes nothing.
     pub fn scale(&self, instance: &mut PlatformInstance) {
-        if self.l == 1 {
-            return;
-        }
-        let l = self.l as f64;
-        for cost in &mut instance.costs {
-            cost.setup_s /= l;
-        }
-        for channel in &mut instance.dcg.channels {
-            channel.latency /= l;
-            channel.bandwidth *= l;
+        if self.l > 1 {
+            instance.divide_fixed_costs(self.l as f64);
         }
     }
 }
@@ -206,6 +198,27 @@ mod tests {
             assert!(error.starts_with("--similar: "), "{error}");
         }
         assert!(Cut::of(&frame(96, 64, 2), 8, true).is_err());
+    }
+
+    #[test]
+    fn shipped_experiments_cut_frames_within_the_measured_bound() {
+        use crate::sweep::experiment::{Experiment, SHIPPED};
+        for (name, text) in SHIPPED {
+            let experiment = Experiment::parse(name, text).unwrap();
+            let cuts: Vec<u64> = experiment
+                .grids
+                .iter()
+                .flat_map(|g| g.similar.iter().copied())
+                .collect();
+            if name == "similarity" {
+                assert!(cuts.iter().any(|&l| l > SIMILAR_BOUND), "{cuts:?}");
+            } else {
+                assert!(
+                    cuts.iter().all(|&l| l <= SIMILAR_BOUND),
+                    "{name} cuts frames by {cuts:?}, beyond SIMILAR_BOUND = {SIMILAR_BOUND}"
+                );
+            }
+        }
     }
 
     #[test]

@@ -17,7 +17,7 @@ use crate::mode::Mode;
 use crate::scale::{Knobs, NO_PRESET};
 
 /// The experiments shipped with the harness, with their files.
-pub const SHIPPED: [(&str, &str); 14] = [
+pub const SHIPPED: [(&str, &str); 15] = [
     (
         "fig1-workstation",
         include_str!("../../experiments/fig1-workstation.toml"),
@@ -59,6 +59,10 @@ pub const SHIPPED: [(&str, &str); 14] = [
     (
         "scale-model",
         include_str!("../../experiments/scale-model.toml"),
+    ),
+    (
+        "similarity",
+        include_str!("../../experiments/similarity.toml"),
     ),
     (
         "regime-map",

@@ -282,6 +282,23 @@ pub struct PlatformInstance {
     pub costs: Vec<KernelCost>,
 }
 
+impl PlatformInstance {
+    /// Divides every fixed cost by `l`: each device's per-job setup and each channel's
+    /// latency; multiplies each channel's bandwidth by `l`, so that data whose bytes stay (a
+    /// block) move in 1/l of their time. Per-ray, per-node and per-triangle costs and every
+    /// capacity stay. The platform of a frame with 1/l of the paths that stands for the
+    /// whole one (a similar frame).
+    pub fn divide_fixed_costs(&mut self, l: f64) {
+        for cost in &mut self.costs {
+            cost.setup_s /= l;
+        }
+        for channel in &mut self.dcg.channels {
+            channel.latency /= l;
+            channel.bandwidth *= l;
+        }
+    }
+}
+
 impl Platform {
     /// Loads a shipped platform by name, or a platform file by path (ending in `.toml`).
     pub fn load(name: &str) -> Result<Self, PlatformError> {
