@@ -2,14 +2,12 @@
 //! files one unsharded sweep writes, the same but for the wall-clock columns; bad shards and
 //! bad sets of parts are refused with exit code 2, nothing written.
 
-use std::collections::BTreeSet;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-/// The wall-clock columns: the only cells a merge may hold differently from the unsharded
-/// sweep (the shards measured their own runs). Runs' CSV: `wall_s`, `scheduler_wall_s`;
-/// table `weights`: `wall_s`, `truth_wall_s`, `wall_saved`.
-const WALL_CLOCK: [&str; 4] = ["wall_s", "scheduler_wall_s", "truth_wall_s", "wall_saved"];
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use common::{WALL_CLOCK, assert_ok, assert_same_sweep, experiment, names, sweep};
 
 /// Every kind of output: each detail table (`weights` derived from every run), a map, plots of
 /// the runs and of a table, failed runs (GPU memory below a block) and progressive passes.
@@ -45,61 +43,6 @@ render = { width = 4, height = 4, spp = 1, blocks = 2 }
 grid = [{ scenes = ["cornell"], platforms = ["serial"], schedulers = ["work-queue"], depths = [2], seeds = [1, 2, 3, 4] }]
 "#;
 
-fn harness(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_harness"))
-        .args(args)
-        .output()
-        .expect("harness runs")
-}
-
-/// Writes `body` as `dir/<name>.toml` and returns its path.
-fn experiment(dir: &Path, name: &str, body: &str) -> String {
-    let file = dir.join(format!("{name}.toml"));
-    std::fs::write(&file, body).unwrap();
-    file.to_str().unwrap().to_owned()
-}
-
-/// Runs `harness sweep EXPERIMENT --out OUT --quiet ARGS...`.
-fn sweep(experiment: &str, out: &Path, args: &[&str]) -> Output {
-    let out = out.to_str().unwrap();
-    let mut all = vec!["sweep", experiment, "--out", out, "--quiet"];
-    all.extend(args);
-    harness(&all)
-}
-
-fn assert_ok(output: &Output) {
-    assert!(
-        output.status.success(),
-        "{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-}
-
-/// Returns the names of the files in a directory.
-fn names(dir: &Path) -> BTreeSet<String> {
-    (std::fs::read_dir(dir).unwrap())
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect()
-}
-
-/// Returns a CSV's rows without its wall-clock columns, and the wall-clock columns it had.
-fn simulated(path: &Path) -> (Vec<Vec<String>>, Vec<String>) {
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(false)
-        .from_path(path)
-        .unwrap();
-    let rows: Vec<Vec<String>> = (reader.records())
-        .map(|r| r.unwrap().iter().map(str::to_owned).collect())
-        .collect();
-    let wall = |c: &String| WALL_CLOCK.contains(&c.as_str());
-    let keep: Vec<usize> = (0..rows[0].len()).filter(|&i| !wall(&rows[0][i])).collect();
-    let dropped = rows[0].iter().filter(|c| wall(c)).cloned().collect();
-    let kept = (rows.iter())
-        .map(|r| keep.iter().map(|&i| r[i].clone()).collect())
-        .collect();
-    (kept, dropped)
-}
-
 #[test]
 fn three_shards_merged_are_the_unsharded_sweep() {
     let dir = tempfile::tempdir().unwrap();
@@ -116,8 +59,9 @@ fn three_shards_merged_are_the_unsharded_sweep() {
     let (a, b) = (parts[0].to_str().unwrap(), parts[2].to_str().unwrap());
     assert_ok(&sweep(&file, &merged, &["--merge", a, b]));
 
+    // No plot here draws a wall-clock column: plots are the same to the byte.
+    let wall_clock = assert_same_sweep(&whole, &merged);
     let files = names(&whole);
-    assert_eq!(files, names(&merged), "the same files");
     for table in ["jobs", "passes", "bounces", "weights", "points"] {
         assert!(files.contains(&format!("shards-{table}.csv")), "{files:?}");
     }
@@ -125,22 +69,6 @@ fn three_shards_merged_are_the_unsharded_sweep() {
         files.iter().any(|f| f.starts_with("shards-winner-")),
         "{files:?}"
     );
-    let mut wall_clock = BTreeSet::new();
-    for name in &files {
-        let (a, b) = (whole.join(name), merged.join(name));
-        if name.ends_with(".csv") {
-            let (rows, dropped) = simulated(&a);
-            assert_eq!(rows, simulated(&b).0, "{name}: simulated columns");
-            assert!(rows.len() > 1, "{name} has rows");
-            wall_clock.extend(dropped);
-        } else {
-            // No plot here draws a wall-clock column: plots are the same to the byte.
-            assert!(
-                std::fs::read(&a).unwrap() == std::fs::read(&b).unwrap(),
-                "{name}"
-            );
-        }
-    }
     assert_eq!(
         wall_clock,
         WALL_CLOCK.map(str::to_owned).into(),
