@@ -220,6 +220,10 @@ pub struct RunSummary {
     pub scheduler_figures: BTreeMap<String, f64>,
     /// E-jobs run.
     pub jobs: u64,
+    /// E-jobs by their rays, in powers of two: entry k counts the jobs of 2^k to 2^(k+1) - 1
+    /// rays (each traced ray counted as the ray weight).
+    #[serde(default)]
+    pub jobs_by_rays_log2: Vec<u64>,
     /// Events handled.
     pub events: u64,
     /// Wall seconds of the run (engine, kernels and scheduler).
@@ -678,6 +682,7 @@ impl Ran<'_> {
                 .map(|&(name, value)| (name.to_owned(), value))
                 .collect(),
             jobs: metrics.jobs,
+            jobs_by_rays_log2: jobs_by_rays_log2(&metrics.job_samples),
             events: run.events,
             wall_s: self.wall_s,
             kernel_wall_s: metrics.kernel_wall_s,
@@ -714,6 +719,33 @@ impl Ran<'_> {
             rays_retraced: self.run.stats.retraced,
             recovery,
         })
+    }
+}
+
+/// Returns the jobs counted by their rays in powers of two (a job of no ray counts as one).
+fn jobs_by_rays_log2(jobs: &[JobSample]) -> Vec<u64> {
+    let mut counts = Vec::new();
+    for job in jobs {
+        let k = job.rays.max(1).ilog2() as usize;
+        if counts.len() <= k {
+            counts.resize(k + 1, 0);
+        }
+        counts[k] += 1;
+    }
+    counts
+}
+
+impl RunSummary {
+    /// Returns the share of the jobs with fewer than `rays` rays, counted in powers of two
+    /// (`rays` rounded down to one); `None` without jobs.
+    pub fn share_of_jobs_below(&self, rays: u64) -> Option<f64> {
+        let total: u64 = self.jobs_by_rays_log2.iter().sum();
+        let below: u64 = self
+            .jobs_by_rays_log2
+            .iter()
+            .take(rays.max(1).ilog2() as usize)
+            .sum();
+        (total > 0).then(|| below as f64 / total as f64)
     }
 }
 

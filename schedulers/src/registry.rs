@@ -52,6 +52,9 @@ pub const POLICIES: &[PolicyEntry] = &[
             "prefetch=off",
             "paths=static",
             "ties=literal",
+            "ties=within",
+            "ties=within, tie_share=0.05, horizon_fetches=2",
+            "horizon_fetches=0.5",
             "predict=on, horizon_ms=20",
         ],
         build: |values| {
@@ -66,7 +69,11 @@ pub const POLICIES: &[PolicyEntry] = &[
         name: "gmb-predict",
         description: "gmb plus job prediction: queues predicted from per-block outflow averages, their blocks prefetched ahead of time",
         params: policies::gmb::PREDICT_PARAMS,
-        tested: &["horizon_ms=20", "prefetch=off, ties=literal"],
+        tested: &[
+            "horizon_ms=20",
+            "prefetch=off, ties=literal",
+            "ties=within, horizon_fetches=1",
+        ],
         build: |values| Box::new(policies::gmb_predict::GmbPredict::new(values)),
     },
     PolicyEntry {

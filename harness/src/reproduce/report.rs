@@ -13,10 +13,11 @@ use super::machine::Machine;
 use super::prose;
 use crate::error::HarnessError;
 use crate::mode::Mode;
+use crate::scale::paper_frame;
 use crate::scale::similar::{SIMILAR_BOUND, SIMILAR_TOLERANCE};
 use crate::scale::{RAY_WEIGHT_BOUND, RAY_WEIGHT_TOLERANCE};
 use crate::sweep::map;
-use crate::sweep::plots::{Row, distinct, in_paper_regime};
+use crate::sweep::plots::{Row, at_paper_frame, distinct, in_paper_regime};
 use crate::sweep::record::RunRecord;
 use crate::sweep::tables::TableKind;
 
@@ -70,6 +71,7 @@ pub fn write(
         claims.extend(section(&mut sections, f)?);
     }
     claims_table(&mut md, &claims);
+    paper_frame_section(&mut md);
     md.push_str(&sections);
     policy_cost(&mut md, finished);
     let _ = writeln!(md, "## Timelines\n");
@@ -254,44 +256,92 @@ fn this_machine(md: &mut String, machine: &Machine) {
     let _ = writeln!(md);
 }
 
-/// Writes one experiment's section: description, plots, and its claims.
 /// A row of the table of claims: the experiment, the paper's statement, and the claim's
-/// `cell` over our rows at our size and over the paper-regime rows (`None`: no such rows).
+/// `cell` over our rows at our size, over the paper-regime rows at our frame (`None`: no such
+/// rows), and over the rows of each paper frame that ran (its name and cell).
 struct ClaimRow {
     experiment: String,
     paper: String,
     small: String,
     regime: Option<String>,
+    frames: Vec<(&'static str, String)>,
 }
 
-/// The table of claims: per claim of the paper, its figure, ours at our size and ours in the
-/// paper's regime (the runs under a `regimes` preset).
+/// The table of claims: per claim of the paper, its figure, ours at our size, ours with the
+/// paper's bytes at our queues (the runs under a `regimes` preset at the experiment's frame),
+/// and ours at the paper's frame (a preset at the frames the paper is assumed to render).
 fn claims_table(md: &mut String, rows: &[ClaimRow]) {
     if rows.is_empty() {
         return;
     }
     let _ = writeln!(
         md,
-        "## The paper's claims at our size and in the paper's regime\n\n\
-         Each claim as the paper states it, our figure at the experiment's own size, and our \
-         figure in the paper's regime: the same runs under a preset of the paper's scene \
-         bytes, memories and disks (`regime` column; see the README's \"Scale\"). Intervals \
-         are 95% over seeds where an experiment has several. The sections below give each \
-         claim in full.\n\n\
-         | experiment | the paper | ours | ours, paper regime |\n|---|---|---|---|"
+        "## The paper's claims at our size, with the paper's bytes, and at the paper's frame\n\n\
+         Each claim as the paper states it; our figure at the experiment's own size; our \
+         figure with the paper's bytes and our queues (the same runs under a preset of the \
+         paper's scene bytes, memories and disks: `regime` column); and our figure at the \
+         paper's frame (a preset and the frame the paper is assumed to render, at the ends \
+         and middle of its assumed paths: `paper_frame` column; the assumptions are in the \
+         section \"The paper's frame\"). Intervals are 95% over seeds where an experiment \
+         has several. The sections below give each claim in full.\n\n\
+         | experiment | the paper | ours | the paper's bytes, our queues | the paper's frame \
+         |\n|---|---|---|---|---|"
     );
     let cell = |t: &str| t.trim().replace('|', "/").replace('\n', " ");
     for r in rows {
+        let frames: Vec<String> = r
+            .frames
+            .iter()
+            .map(|(frame, text)| format!("**{}**: {}", frame_label(frame), cell(text)))
+            .collect();
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} |",
             r.experiment,
             cell(&r.paper),
             cell(&r.small),
-            r.regime.as_deref().map_or("not run".into(), cell)
+            r.regime.as_deref().map_or("not run".into(), cell),
+            if frames.is_empty() {
+                "not run".into()
+            } else {
+                frames.join("; ")
+            }
         );
     }
     md.push('\n');
+}
+
+/// The paper's frame and scene as assumed, and the ratios they imply on the paper's
+/// workstation.
+fn paper_frame_section(md: &mut String) {
+    let _ = writeln!(
+        md,
+        "## The paper's frame\n\n\
+         The excerpt gives the paper's hardware but not its frame or its scene's bytes; these \
+         are assumed (`harness/src/scale/paper_frame.rs`). The \"paper's frame\" column \
+         above renders the frames `{}` under the `paper-boeing777` preset. Below them, the \
+         ratios the assumptions imply on the paper's workstation, nominal and over every \
+         end of the ranges. A similar frame would stand for the paper's frame with fewer \
+         paths traced only within `SIMILAR_BOUND` = {} (section \"similarity\").\n",
+        paper_frame::frame_names()
+            .iter()
+            .map(|n| frame_label(n))
+            .collect::<Vec<_>>()
+            .join(", "),
+        SIMILAR_BOUND
+    );
+    let _ = writeln!(md, "{}", paper_frame::markdown());
+}
+
+/// Returns a paper frame's name with its size.
+fn frame_label(name: &str) -> String {
+    match paper_frame::frame(name) {
+        Some((w, h, spp)) => format!(
+            "{name} ({w}x{h} x {spp} spp, {:.2} M paths)",
+            f64::from(w) * f64::from(h) * f64::from(spp) / 1e6
+        ),
+        None => name.to_owned(),
+    }
 }
 
 /// Renders a claim's template over figures, naming the field at fault.
@@ -355,6 +405,8 @@ fn section(md: &mut String, f: &Finished) -> Result<Vec<ClaimRow>, HarnessError>
             None if claim.table == map::TABLE => f.points.iter().map(|r| r as &dyn Row).collect(),
             None => Vec::new(),
         };
+        let (framed, rows): (Vec<&dyn Row>, Vec<&dyn Row>) =
+            rows.into_iter().partition(|r| at_paper_frame(*r));
         let (paper, small): (Vec<&dyn Row>, Vec<&dyn Row>) =
             rows.into_iter().partition(|r| in_paper_regime(*r));
         let figures = comparisons::figures(claim, &small);
@@ -374,11 +426,27 @@ fn section(md: &mut String, f: &Finished) -> Result<Vec<ClaimRow>, HarnessError>
                 let figures = comparisons::figures(claim, &paper);
                 Some(render(e, i, "cell", &claim.cell, with_named(&figures))?)
             };
+            let mut frames = Vec::new();
+            for name in paper_frame::frame_names() {
+                let rows: Vec<&dyn Row> = framed
+                    .iter()
+                    .copied()
+                    .filter(|r| r.text("paper_frame").as_deref() == Some(name))
+                    .collect();
+                if !rows.is_empty() {
+                    let figures = comparisons::figures(claim, &rows);
+                    frames.push((
+                        name,
+                        render(e, i, "cell", &claim.cell, with_named(&figures))?,
+                    ));
+                }
+            }
             table.push(ClaimRow {
                 experiment: e.name.clone(),
                 paper: claim.paper.clone(),
                 small: render(e, i, "cell", &claim.cell, with_named(&figures))?,
                 regime,
+                frames,
             });
         }
         if !claim.name.is_empty() {

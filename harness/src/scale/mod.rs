@@ -22,6 +22,7 @@
 //! setup. Every knob at its neutral value (scales 1, weight 1, the platform's own memories,
 //! disks and placement, no preset) leaves a run as it was.
 
+pub mod paper_frame;
 pub mod presets;
 pub mod similar;
 

@@ -38,8 +38,33 @@ use serde::{Deserialize, Serialize};
 use crate::error::HarnessError;
 use crate::tracer::shading::RenderSettings;
 
-/// The largest L a shipped experiment may use (`similarity`, which measures it, aside).
-pub const SIMILAR_BOUND: u64 = 16;
+/// The largest L a shipped experiment may use (`similarity`, which measures it, aside): the
+/// largest L up to which every throughput error of `similarity` stayed within
+/// [`SIMILAR_TOLERANCE`] of its truth (L and every smaller one), for every policy, scene,
+/// platform and regime.
+///
+/// Measured with `harness sweep similarity` (truths of 256x256 x 4 spp, 64 blocks, depth 5:
+/// the quick size), the largest throughput error over the six policies and the kitchen and
+/// the atrium:
+///
+/// | L   | workstation | workstation, paper-boeing777 | cluster8h | cluster8h, paper-boeing777 |
+/// |-----|-------------|------------------------------|-----------|----------------------------|
+/// | 4   | 50.1%       | 83.4%                        | 93.2%     | 72.8%                      |
+/// | 16  | 98.6%       | 233.1%                       | 261.4%    | 80.9%                      |
+/// | 64  | 273.0%      | 530.4%                       | 434.7%    | 124.3%                     |
+/// | 256 | 525.6%      | 1750.2%                      | 746.3%    | 189.2%                     |
+///
+/// The median error at L = 4 is 20%, at 16 49%. With a truth eight times larger (1024x1024 x
+/// 2 spp, the kitchen on the workstation, five policies), L = 4 is within 0.6% for budge2009
+/// and 5.2% for work-queue but 10-12% for gmb, greedy-locality and dmda, and L = 16 within 3%
+/// for budge2009 but 14-49% for the others. The similar frames are always faster than their
+/// truths, with fewer jobs and fewer block reads: at 256x256 x 4 spp a third of gmb's and
+/// dmda's jobs hold fewer than 4 rays (a quarter of their device time), and a frame 4 times
+/// smaller cannot hold those queues. No L above 1 is within 5% (nor 10%) for every policy,
+/// so the bound is 1: no shipped experiment uses a similar frame. The argument itself is
+/// exact where queues scale exactly (a synthetic test holds frame times to 1e-6).
+/// `harness reproduce` warns in `REPORT.md` when its run of `similarity` measures less.
+pub const SIMILAR_BOUND: u64 = 1;
 
 /// The throughput error against the truth that [`SIMILAR_BOUND`] keeps within.
 pub const SIMILAR_TOLERANCE: f64 = 0.05;

@@ -37,7 +37,7 @@ impl Column {
 }
 
 /// The columns that say what ran, in the CSV's order; detail tables repeat them.
-pub static PARAMETERS: [Column; 29] = [
+pub static PARAMETERS: [Column; 30] = [
     Column {
         name: "experiment",
         doc: "The experiment's name.",
@@ -177,6 +177,11 @@ pub static PARAMETERS: [Column; 29] = [
         name: "similar",
         doc: "L of a similar frame: the run traced 1/L of the frame's paths with every fixed cost divided by L (1: the frame itself). The run's parameters are the frame it stands for.",
         read: Read::Record(|r| r.knobs.similar.into()),
+    },
+    Column {
+        name: "paper_frame",
+        doc: "The paper's frame as assumed (`low`, `nominal`, `high`) that the run renders in place of the experiment's (empty: the experiment's).",
+        read: Read::Record(|r| r.paper_frame.as_deref().into()),
     },
     Column {
         name: "mode",

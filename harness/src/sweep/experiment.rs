@@ -14,7 +14,7 @@ use serde::Deserialize;
 
 use crate::error::HarnessError;
 use crate::mode::Mode;
-use crate::scale::{Knobs, NO_PRESET};
+use crate::scale::{Knobs, NO_PRESET, paper_frame};
 
 /// The experiments shipped with the harness, with their files.
 pub const SHIPPED: [(&str, &str); 15] = [
@@ -120,6 +120,8 @@ pub struct FullSize {
     pub spp: Option<u32>,
     /// Seeds of every grid.
     pub seeds: Option<Vec<u64>>,
+    /// The paper frames of every grid that has some.
+    pub paper_frames: Option<Vec<String>>,
 }
 
 /// The frame of every run.
@@ -237,6 +239,10 @@ pub struct Grid {
     /// frame itself).
     #[serde(default = "unit_weight")]
     pub similar: Vec<u64>,
+    /// The paper's frame as assumed (`low`, `nominal`, `high`: [`paper_frame::FRAMES`]) in
+    /// place of the experiment's; empty for the experiment's frame. Needs a preset.
+    #[serde(default)]
+    pub paper_frames: Vec<String>,
 }
 
 /// `[1]`: no scaling of the samples.
@@ -425,6 +431,11 @@ impl Experiment {
                 grid.seeds = seeds.clone();
             }
         }
+        if let Some(frames) = &f.paper_frames {
+            for grid in full.grids.iter_mut().filter(|g| !g.paper_frames.is_empty()) {
+                grid.paper_frames = frames.clone();
+            }
+        }
         full
     }
 
@@ -513,6 +524,27 @@ fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessErro
     ];
     if let Some((name, _)) = empty.iter().find(|(_, e)| *e) {
         return Err(field(name, "needs at least one value".into()));
+    }
+    for frame in &grid.paper_frames {
+        if paper_frame::frame(frame).is_none() {
+            return Err(field(
+                "grid.paper_frames",
+                format!(
+                    "`{frame}` is not one of {}",
+                    paper_frame::frame_names().join(", ")
+                ),
+            ));
+        }
+    }
+    if !grid.paper_frames.is_empty()
+        && (grid.regimes.is_empty() || grid.regimes.iter().any(|r| r == NO_PRESET))
+    {
+        return Err(field(
+            "grid.paper_frames",
+            "the paper's frame runs under a preset of the paper's regime: give `regimes` \
+             without `none`"
+                .into(),
+        ));
     }
     for schedule in &grid.faults {
         crate::faults::FaultSchedule::parse(schedule)

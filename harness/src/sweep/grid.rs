@@ -7,7 +7,7 @@ use super::experiment::{Experiment, Grid};
 use crate::error::HarnessError;
 use crate::mode::Mode;
 use crate::scale::similar::Cut;
-use crate::scale::{Knobs, NO_PRESET};
+use crate::scale::{Knobs, NO_PRESET, paper_frame};
 use crate::tracer::shading::RenderSettings;
 
 /// One run of a sweep.
@@ -43,6 +43,9 @@ pub struct RunSpec {
     pub mode: Mode,
     /// The scale knobs.
     pub knobs: Knobs,
+    /// The paper's frame this run renders in place of the experiment's (`None`: the
+    /// experiment's).
+    pub paper_frame: Option<String>,
 }
 
 impl RunSpec {
@@ -94,8 +97,8 @@ pub fn runs(experiment: &Experiment) -> Result<Vec<RunSpec>, HarnessError> {
 }
 
 /// Returns the runs of one grid, scene by scene, then platform, composition, scheduler,
-/// depth, seed, GPU memory, main memory, LAN, noise, faults, pages, progressive passes and
-/// mode.
+/// depth, seed, GPU memory, main memory, LAN, noise, faults, pages, progressive passes, mode
+/// and paper frame.
 fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, HarnessError> {
     let r = &experiment.render;
     let base = RunSpec {
@@ -120,6 +123,7 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         progressive: false,
         mode: Mode::Simulate,
         knobs: Knobs::default(),
+        paper_frame: None,
     };
     let schedulers: Vec<String> = if grid.schedulers.iter().any(|s| s == "all") {
         POLICIES.iter().map(|p| p.name.to_owned()).collect()
@@ -170,6 +174,21 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
         |r, v| r.progressive = v,
     )?;
     let runs = expand(runs, |_| Ok(grid.modes.clone()), |r, v| r.mode = v)?;
+    let runs = expand(
+        runs,
+        |_| Ok(or_platform(&grid.paper_frames)),
+        |r, frame| {
+            if let Some((width, height, spp)) = frame.as_deref().and_then(paper_frame::frame) {
+                r.settings = RenderSettings {
+                    width,
+                    height,
+                    spp,
+                    ..r.settings
+                };
+            }
+            r.paper_frame = frame;
+        },
+    )?;
     knob_runs(experiment, runs, grid)
 }
 

@@ -96,14 +96,22 @@ pub fn in_paper_regime(row: &dyn Row) -> bool {
     row.text("regime").is_some_and(|r| !r.is_empty())
 }
 
+/// Returns whether a row renders the paper's frame (its `paper_frame` column names one).
+pub fn at_paper_frame(row: &dyn Row) -> bool {
+    row.text("paper_frame").is_some_and(|f| !f.is_empty())
+}
+
 /// Returns the rows a plot selects: of successful runs, matching its `where`, with an x value;
-/// unless its `where` names a `regime`, the rows without a paper-regime preset.
+/// unless its `where` names a `regime`, the rows without a paper-regime preset, and unless it
+/// names a `paper_frame`, the rows at the experiment's frame.
 fn selected<'a>(spec: &PlotSpec, rows: &[&'a dyn Row]) -> Vec<&'a dyn Row> {
     let any_regime = spec.filter.contains_key("regime");
+    let any_frame = spec.filter.contains_key("paper_frame");
     rows.iter()
         .copied()
         .filter(|r| r.succeeded() && !text(*r, &spec.x).is_empty())
         .filter(|r| any_regime || !in_paper_regime(*r))
+        .filter(|r| any_frame || !at_paper_frame(*r))
         .filter(|r| {
             spec.filter
                 .iter()

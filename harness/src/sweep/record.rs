@@ -158,6 +158,7 @@ mod tests {
             pages: false,
             progressive: false,
             mode: Mode::Simulate,
+            paper_frame: None,
             knobs: Default::default(),
         };
         let record = RunRecord::new("test", &spec, Err("failed".into()), None);

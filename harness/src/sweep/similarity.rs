@@ -14,6 +14,8 @@
 //!   (what its queues held, the statistics that break similarity) and of the truth's;
 //! - `jobs_over_truth`, `disk_bytes_over_truth`: the similar frame's E-jobs and disk bytes
 //!   over the truth's (jobs and block reads are invariant: below 1, small queues vanished);
+//! - `truth_jobs_below_l`: the share of the truth's jobs with fewer than L rays (in powers
+//!   of two), the queues that a frame L times smaller cannot hold;
 //! - `wall_saved`: the truth's wall seconds over the similar frame's.
 //!
 //! A configuration is every parameter but the policy and L. L = 1 is its own truth (the
@@ -24,7 +26,7 @@ use super::tables::{DetailRow, TableKind};
 use super::truth::{Keyed, Pair, error, pairs, swapped_pairs};
 
 /// The table's own columns (after the similar frame's parameters).
-pub const COLUMNS: [&str; 18] = [
+pub const COLUMNS: [&str; 19] = [
     "similar_frame_time_s",
     "truth_frame_time_s",
     "frame_time_error",
@@ -40,6 +42,7 @@ pub const COLUMNS: [&str; 18] = [
     "truth_rays_per_job",
     "jobs_over_truth",
     "disk_bytes_over_truth",
+    "truth_jobs_below_l",
     "wall_s",
     "truth_wall_s",
     "wall_saved",
@@ -100,6 +103,13 @@ pub fn rows(records: &[RunRecord]) -> Vec<DetailRow> {
                 text(own_rays_per_job(p.truth.record)),
                 text(p.over_truth("jobs")),
                 text(p.over_truth("disk_bytes")),
+                text(
+                    p.truth
+                        .record
+                        .summary
+                        .as_ref()
+                        .and_then(|s| s.share_of_jobs_below(p.scaled.factor)),
+                ),
                 real(p.scaled.wall_s),
                 real(p.truth.wall_s),
                 real(p.truth.wall_s / p.scaled.wall_s),

@@ -20,11 +20,18 @@
 //! once a device's planned work ends within half the horizon.
 //!
 //! The paper's components are parameters ([`PARAMS`]), so each can be ablated: the horizon
-//! in time, prefetching, FindPath over timelines or static paths, how arrivals tie, and
+//! in time (`horizon_ms`) or in the regime's unit (`horizon_fetches`: mean block fetch
+//! times), prefetching, FindPath over timelines or static paths, how arrivals tie, and
 //! prediction. The defaults read the paper: FindPath (Algorithm 3), prefetching (the key
-//! component on the workstation), ties by start (Algorithm 2's "same fetching overhead": data
-//! that arrive before the device is free cost the device nothing, so the larger job wins; the
-//! exact arrival is `ties=literal`), prediction off (`gmb-predict` turns it on).
+//! component on the workstation), prediction off (`gmb-predict` turns it on), and ties by
+//! start. Algorithm 2 ties jobs whose arrivals are equal (`=`), and the text calls them jobs
+//! "with the same fetching overhead": the overhead a job's data put on the device is how long
+//! it waits for them, nothing when they arrive before the device is free, so `ties=start`
+//! compares max(arrival, the device's end) for equality and the larger TExec wins among jobs
+//! whose data are there in time. Two other readings are parameters, measured by the
+//! `ablation` experiment: `ties=literal` (the arrival itself, equality as written) and
+//! `ties=within` (overheads within `tie_share` of a mean block fetch time are "the same":
+//! the reading that does not hang on float ties between blocks a few percent apart in bytes).
 //!
 //! The search is exact but pruned: a cheap lower bound on each job's data arrival (now, plus
 //! the fastest single hop into the device's memory for each datum not there) orders the jobs,
