@@ -7,13 +7,14 @@
 //! - `wgpu`: a whole wgpu call (rays up, dispatch, hits back), timed on the host;
 //! - `wgpu-dispatch`: the dispatch alone, timed by GPU timestamp queries (adapters with them).
 //!
-//! A GPU gets 1024 x 1024 camera rays; a CPU adapter (lavapipe) 256 x 256, which keeps the
-//! bench to a minute or two there.
+//! A GPU gets batches of 1024 x 1024 rays of each kind; a CPU adapter (lavapipe) 256 x 256,
+//! which keeps the bench to a minute or two there. `scripts/gpu-check.sh` (through
+//! `harness kernel-bench`) times the same batches from 1k to 4M rays within a time budget.
 
 use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use kernels::sample_rays::camera_and_bounce_rays;
+use kernels::sample_rays::camera_and_bounce_batches;
 use kernels::{CpuKernel, IntersectKernel, KernelHit, WgpuKernel};
 use scenes::kitchen::kitchen;
 use scenes::{BlockSet, Subdivision};
@@ -26,11 +27,7 @@ const CPU_ADAPTER_SIDE: u32 = 256;
 fn wgpu_kernel() -> Option<WgpuKernel> {
     match WgpuKernel::new() {
         Ok(kernel) => {
-            let info = kernel.adapter_info();
-            println!(
-                "adapter: {} ({:?}, {:?}, {})",
-                info.name, info.backend, info.device_type, info.driver_info
-            );
+            println!("adapter: {}", kernel.adapter_description());
             Some(kernel)
         }
         Err(e) => {
@@ -56,7 +53,8 @@ fn bench(c: &mut Criterion) {
     if let Some(gpu) = &gpu {
         gpu.make_resident(block).unwrap();
     }
-    let (camera, diffuse) = camera_and_bounce_rays(&scene.camera, block, side, side).unwrap();
+    let count = (side * side) as usize;
+    let (camera, diffuse) = camera_and_bounce_batches(&scene.camera, block, count).unwrap();
     for (kind, rays) in [("camera", camera), ("diffuse", diffuse)] {
         let mut hits = vec![KernelHit::MISS; rays.len()];
         println!("{kind}: {} rays", rays.len());

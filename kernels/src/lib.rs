@@ -6,6 +6,7 @@
 //! triangles tested) and returned with its hit, so that a simulator can turn work into time.
 #![warn(missing_docs)]
 
+pub mod compare;
 pub mod cpu;
 mod ray;
 pub mod sample_rays;

@@ -81,10 +81,49 @@ pub fn camera_and_bounce_rays(
     height: u32,
 ) -> Result<(Vec<KernelRay>, Vec<KernelRay>), KernelError> {
     let camera = camera_rays(camera, width, height);
-    let mut hits = vec![KernelHit::MISS; camera.len()];
-    CpuKernel.closest_hit(block, &camera, &mut hits)?;
+    let hits = cpu_closest_hits(block, &camera)?;
     let bounce = bounce_rays(block, &camera, &hits, 0);
     Ok((camera, bounce))
+}
+
+/// Returns `count` camera rays of `camera` and `count` diffuse bounce rays from their closest
+/// hits in `block` found by the CPU kernel: a batch of each kind, for timing a kernel on
+/// batches of a given size.
+///
+/// The camera rays are those of a square frame of side `ceil(sqrt(count))`, in row-major order,
+/// cut at `count` (a whole frame when `count` is a square). The bounce rays are
+/// [`bounce_rays`]' sets of seeds 0, 1, 2, ... in turn, cut at `count`; there are fewer only
+/// when no camera ray hits.
+pub fn camera_and_bounce_batches(
+    camera: &Camera,
+    block: &SceneBlock,
+    count: usize,
+) -> Result<(Vec<KernelRay>, Vec<KernelRay>), KernelError> {
+    let side = count.isqrt() + usize::from(count.isqrt().pow(2) < count);
+    let side = u32::try_from(side).expect("a frame side fits in u32");
+    let mut camera = camera_rays(camera, side, side);
+    camera.truncate(count);
+    let hits = cpu_closest_hits(block, &camera)?;
+    let mut bounce = Vec::with_capacity(count);
+    for seed in 0.. {
+        let more = bounce_rays(block, &camera, &hits, seed);
+        if more.is_empty() {
+            break;
+        }
+        bounce.extend(more);
+        if bounce.len() >= count {
+            break;
+        }
+    }
+    bounce.truncate(count);
+    Ok((camera, bounce))
+}
+
+/// Returns the CPU kernel's closest hits of `rays` in `block`.
+fn cpu_closest_hits(block: &SceneBlock, rays: &[KernelRay]) -> Result<Vec<KernelHit>, KernelError> {
+    let mut hits = vec![KernelHit::MISS; rays.len()];
+    CpuKernel.closest_hit(block, rays, &mut hits)?;
+    Ok(hits)
 }
 
 /// Groups `rays` by the first block on their block list: entry `b` holds, in the order of
@@ -108,6 +147,22 @@ pub fn block_local(blocks: &BlockSet, rays: &[KernelRay]) -> Vec<Vec<KernelRay>>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn batches_have_the_rays_asked_for() {
+        let scene = scenes::cornell::cornell();
+        let blocks = BlockSet::build(&scene, 1, scenes::Subdivision::KdTree).unwrap();
+        let block = &blocks.blocks[0];
+        for count in [1, 10, 1024] {
+            let (camera, bounce) = camera_and_bounce_batches(&scene.camera, block, count).unwrap();
+            assert_eq!((camera.len(), bounce.len()), (count, count));
+        }
+        // A square count is a whole frame, and its first bounce rays are seed 0's.
+        let (camera, bounce) = camera_and_bounce_batches(&scene.camera, block, 32 * 32).unwrap();
+        let (frame, seed0) = camera_and_bounce_rays(&scene.camera, block, 32, 32).unwrap();
+        assert_eq!(camera, frame);
+        assert_eq!(bounce[..seed0.len()], seed0[..]);
+    }
 
     #[test]
     fn unit_hash_keeps_its_values() {

@@ -4,7 +4,7 @@
 //!
 //! What "agrees" means, per scene, block count and ray kind:
 //! - closest hit: the same triangle (or the same miss) for every ray, and on the same triangle
-//!   distances within 1e-4 relative;
+//!   distances within `DISTANCE_TOLERANCE` (1e-4) relative;
 //! - any hit (the same rays, `tmax` drawn between half and one and a half times the CPU's
 //!   closest distance): the same occluded-or-not answer;
 //! - in both, a disagreement is excused only near an edge, and at most 0.1% of rays may be
@@ -24,6 +24,7 @@
 //! unless `REQUIRE_WGPU=1`, which makes the missing adapter a failure.
 
 use glam::{DVec3, Vec3, Vec3A};
+use kernels::compare::DISTANCE_TOLERANCE;
 use kernels::sample_rays::{block_local, camera_and_bounce_rays, unit_hash};
 use kernels::{CpuKernel, IntersectKernel, KernelError, KernelHit, KernelRay, WgpuKernel};
 use scenes::procedural::{ProceduralParams, atrium};
@@ -42,9 +43,6 @@ const COUNTER_TOLERANCE: f64 = 1e-2;
 /// Smallest share of rays whose node and triangle counts are exactly the CPU's: a float
 /// difference in a box test changes a ray's count only where the ray grazes a box.
 const EXACT_COUNTER_SHARE: f64 = 0.95;
-
-/// Largest relative difference of distances on the same triangle.
-const DISTANCE_TOLERANCE: f32 = 1e-4;
 
 /// Returns the wgpu kernel, or `None` after printing why when there is no adapter and
 /// `REQUIRE_WGPU` is not 1.

@@ -51,6 +51,27 @@ impl WgpuKernel {
         &self.gpu.info
     }
 
+    /// Returns the adapter in one line: name, then backend, device type and driver
+    /// (`llvmpipe (LLVM 15.0.6, 256 bits) (Vulkan, Cpu, llvmpipe Mesa 22.3.6 (LLVM 15.0.6))`).
+    pub fn adapter_description(&self) -> String {
+        let info = &self.gpu.info;
+        format!(
+            "{} ({:?}, {:?}, {})",
+            info.name,
+            info.backend,
+            info.device_type,
+            self.driver()
+        )
+    }
+
+    /// Returns the driver's name and version as the adapter gives them.
+    pub fn driver(&self) -> String {
+        let info = &self.gpu.info;
+        format!("{} {}", info.driver, info.driver_info)
+            .trim()
+            .to_owned()
+    }
+
     /// Uploads the block's nodes and triangles unless they are resident already.
     pub fn make_resident(&self, block: &SceneBlock) -> Result<(), KernelError> {
         self.resident(block).map(drop)
