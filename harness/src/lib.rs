@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod cli;
 pub mod error;
 pub mod faults;
+pub mod kernel_bench;
 pub mod kernel_choice;
 pub mod live;
 pub mod mode;

@@ -418,6 +418,29 @@ fn wgpu_without_an_adapter_is_refused_naming_the_option() {
 }
 
 #[test]
+fn bad_kernel_bench_arguments_are_refused_naming_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("kernel.csv");
+    let csv = csv.to_str().unwrap();
+    let cases: [(&[&str], &[&str]); 5] = [
+        (&["--sizes", "0,64"], &["--sizes", "0: a batch has 1 to"]),
+        (&["--sizes", "99999999"], &["--sizes", "99999999"]),
+        (&["--min-seconds=-1"], &["--min-seconds", "-1"]),
+        (&["--min-seconds", "NaN"], &["--min-seconds", "NaN"]),
+        (&["--out", "kernel.txt"], &["--out", "does not end in .csv"]),
+    ];
+    for (args, needles) in cases {
+        let mut line = vec!["kernel-bench"];
+        line.extend(args);
+        if !args.contains(&"--out") {
+            line.extend(["--out", csv]);
+        }
+        assert_refused(&harness(&line), needles);
+    }
+    assert!(!dir.path().join("kernel.csv").exists(), "nothing written");
+}
+
+#[test]
 fn bad_scale_knobs_are_refused_naming_them() {
     let base = [
         "run", "--scene", "cornell", "--width", "8", "--height", "8", "--spp", "1",

@@ -2,6 +2,7 @@
 
 mod args;
 mod calibrate;
+mod kernel_bench;
 mod list;
 mod render;
 mod reproduce;
@@ -34,6 +35,9 @@ enum Command {
     Sweep(sweep::SweepArgs),
     /// Times this machine's devices (jobs, disk reads, uploads) and writes a platform file.
     Calibrate(calibrate::CalibrateArgs),
+    /// Times the wgpu kernel beside the CPU kernel on batches of the kitchen's camera and
+    /// diffuse rays; writes rays/s and the hits' agreement as CSV and a plot.
+    KernelBench(kernel_bench::KernelBenchArgs),
     /// Lists what can be chosen: scenes, schedulers, platforms, experiments and subdivisions.
     List,
 }
@@ -58,6 +62,7 @@ where
         Command::Sweep(args) => sweep::run(&args),
         Command::Reproduce(args) => reproduce::run(&args),
         Command::Calibrate(args) => calibrate::run(&args),
+        Command::KernelBench(args) => kernel_bench::run(&args),
         Command::List => {
             list::print(&mut std::io::stdout().lock());
             Ok(())
