@@ -20,6 +20,7 @@ fn gpu_flag() -> Option<&'static str> {
 fn calibrate(dir: &Path, overrides: &[(&str, &str)]) -> Output {
     let out = dir.join("local-calibrated.toml");
     let summary = dir.join("calibration.json");
+    let jobs = dir.join("jobs.csv");
     let defaults = [
         ("--scene", "cornell"),
         ("--blocks", "4"),
@@ -31,6 +32,7 @@ fn calibrate(dir: &Path, overrides: &[(&str, &str)]) -> Output {
         ("--scratch", dir.to_str().unwrap()),
         ("--out", out.to_str().unwrap()),
         ("--summary", summary.to_str().unwrap()),
+        ("--jobs", jobs.to_str().unwrap()),
     ];
     let blocks = dir.join("blocks");
     let mut args = vec!["calibrate", "--block-dir", blocks.to_str().unwrap()];
@@ -118,6 +120,18 @@ fn calibration_writes_a_platform_the_simulator_runs() {
         assert!(device["jobs"].as_array().unwrap().len() >= 3);
     }
     assert!(summary["disk"]["bandwidth_b_s"].as_f64().unwrap() > 0.0);
+    // A row per job timed, and their plot beside the CSV.
+    let jobs = std::fs::read_to_string(dir.path().join("jobs.csv")).unwrap();
+    let timed: usize = summary["devices"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["jobs"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(jobs.lines().count(), 1 + timed);
+    for plot in ["jobs.svg", "jobs.png"] {
+        assert!(dir.path().join(plot).metadata().unwrap().len() > 0);
+    }
     // The live frames measured the CPU devices' jobs and the block reads.
     let in_frame = &summary["in_frame"];
     assert!(in_frame["cpu"]["jobs"].as_u64().unwrap() > 0, "{in_frame}");
@@ -156,6 +170,11 @@ fn bad_calibration_arguments_are_refused() {
         ("--sizes", "64", "two sizes"),
         ("--out", "platform.txt", "does not end in .toml"),
         ("--scene", "kichen", "kitchen"),
+        (
+            "--jobs",
+            "jobs.txt",
+            "--jobs: jobs.txt does not end in .csv",
+        ),
     ] {
         let out = calibrate(dir.path(), &[(flag, value)]);
         let args = (flag, value);

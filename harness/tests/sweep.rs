@@ -201,3 +201,97 @@ fn unknown_names_are_refused_before_any_run() {
         assert_refused(dir, &TINY.replacen(from, to, 1), needles);
     }
 }
+
+/// A `calibrated = true` experiment with a `[full]` size.
+const CALIBRATED: &str = r#"
+description = "calibrated"
+calibrated = true
+
+[render]
+width = 8
+height = 8
+spp = 1
+blocks = 4
+
+[full]
+width = 12
+
+[[grid]]
+scenes = ["cornell"]
+platforms = ["local"]
+compositions = ["2cpu"]
+schedulers = ["work-queue"]
+depths = [3]
+seeds = [1]
+"#;
+
+/// Returns a copy of the shipped platform `name`'s file in `dir`, as a calibration would write.
+fn platform_copy(dir: &Path, name: &str, copy: &str) -> String {
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../schedulers/platforms")
+        .join(format!("{name}.toml"));
+    let path = dir.join(copy);
+    std::fs::copy(shipped, &path).unwrap();
+    path.to_str().unwrap().to_owned()
+}
+
+/// `--calibrated FILE` puts the file in place of `local` (at `--full` the `[full]` size); a
+/// file that is not .toml or lacks a composition of the grid, and an experiment that is not
+/// calibrated, are refused naming the option, before any run.
+#[test]
+fn a_calibrated_sweep_runs_on_the_platform_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let dir = dir.path();
+    let experiment = dir.join("cal.toml");
+    std::fs::write(&experiment, CALIBRATED).unwrap();
+    let measured = platform_copy(dir, "local", "measured.toml");
+    let run = |experiment: &Path, calibrated: &str, out: &str| {
+        harness(&[
+            "sweep",
+            experiment.to_str().unwrap(),
+            "--full",
+            "--calibrated",
+            calibrated,
+            "--out",
+            dir.join(out).to_str().unwrap(),
+            "--quiet",
+        ])
+    };
+    let o = run(&experiment, &measured, "out");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(dir.join("out/cal.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
+    let column = |name: &str| rows[0].iter().position(|c| *c == name).unwrap();
+    assert_eq!(rows.len(), 2, "{csv}");
+    assert_eq!(rows[1][column("platform")], measured);
+    assert_eq!(rows[1][column("width_px")], "12");
+    assert_eq!(rows[1][column("status")], "ok");
+    let tiny = dir.join("tiny.toml");
+    std::fs::write(&tiny, TINY).unwrap();
+    let one_cpu = platform_copy(dir, "serial", "one-cpu.toml");
+    for (experiment, calibrated, needles) in [
+        (
+            &experiment,
+            "measured.txt",
+            &["--calibrated", "does not end in .toml"][..],
+        ),
+        (
+            &experiment,
+            one_cpu.as_str(),
+            &["--calibrated", "no composition `2cpu`"],
+        ),
+        (
+            &tiny,
+            measured.as_str(),
+            &["--calibrated", "field `calibrated`"],
+        ),
+    ] {
+        let o = run(experiment, calibrated, "refused");
+        let message = String::from_utf8_lossy(&o.stderr).into_owned();
+        assert_eq!(o.status.code(), Some(2), "{message}");
+        for needle in needles {
+            assert!(message.contains(needle), "`{needle}` not in:\n{message}");
+        }
+        assert!(!dir.join("refused").exists(), "nothing runs");
+    }
+}

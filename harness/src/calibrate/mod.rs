@@ -14,6 +14,7 @@
 mod in_frame;
 mod jobs;
 mod links;
+mod table;
 
 use std::fmt::Write as _;
 use std::io::Write as _;
@@ -28,6 +29,7 @@ use serde::Serialize;
 pub use in_frame::InFrame;
 pub use jobs::JobTiming;
 pub use links::LinkFit;
+pub use table::write_jobs;
 
 use crate::error::HarnessError;
 use crate::pool::in_pool;

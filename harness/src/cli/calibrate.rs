@@ -7,7 +7,7 @@ use kernels::WgpuKernel;
 use scenes::Subdivision;
 use scenes::catalog::{SceneOptions, load_scene};
 
-use crate::calibrate::{CalibrateRequest, calibrate};
+use crate::calibrate::{CalibrateRequest, calibrate, write_jobs};
 use crate::error::HarnessError;
 use crate::mode::default_block_dir;
 use crate::output::write_atomically;
@@ -64,6 +64,10 @@ pub struct CalibrateArgs {
     /// A JSON file of every job timed and every fit.
     #[arg(long)]
     summary: Option<PathBuf>,
+    /// A CSV of every job timed, and beside it their plot against rays with each line (the
+    /// same name, .svg and .png).
+    #[arg(long, value_name = "FILE.csv")]
+    jobs: Option<PathBuf>,
 }
 
 /// Measures, prints the fits, and writes the platform file (and the summary).
@@ -72,6 +76,16 @@ pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
         return Err(HarnessError::Argument {
             name: "out".into(),
             message: format!("{} does not end in .toml", args.out.display()),
+        });
+    }
+    if let Some(jobs) = args
+        .jobs
+        .as_ref()
+        .filter(|j| j.extension().is_none_or(|e| e != "csv"))
+    {
+        return Err(HarnessError::Argument {
+            name: "jobs".into(),
+            message: format!("{} does not end in .csv", jobs.display()),
         });
     }
     if let Some(&bad) = args.sizes.iter().find(|&&n| n == 0) {
@@ -187,6 +201,9 @@ pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
             path,
             &serde_json::to_vec_pretty(&calibration).expect("calibrations serialise"),
         )?;
+    }
+    if let Some(path) = &args.jobs {
+        write_jobs(&calibration, path)?;
     }
     eprintln!(
         "wrote {}; run it with `harness run --platform {}`",

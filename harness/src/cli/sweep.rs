@@ -1,5 +1,6 @@
 //! `harness sweep`: an experiment's grid of runs, as CSV and plots; or one part of it
-//! (`--shard K/N`), or the parts joined (`--merge`).
+//! (`--shard K/N`), or the parts joined (`--merge`); at its full size (`--full`), on a
+//! calibrated platform file (`--calibrated`).
 
 use std::path::PathBuf;
 
@@ -26,13 +27,35 @@ pub struct SweepArgs {
     /// K once, none missing.
     #[arg(long, value_name = "DIR", num_args = 1..)]
     merge: Vec<PathBuf>,
+    /// Runs the experiment at its full size (its `[full]`: `reproduce` without --quick).
+    #[arg(long)]
+    full: bool,
+    /// Runs a `calibrated = true` experiment on this platform file (what `harness calibrate`
+    /// wrote) in place of `local`, as `reproduce` runs it on its own calibration.
+    #[arg(long, value_name = "FILE.toml")]
+    calibrated: Option<PathBuf>,
     #[command(flatten)]
     batch: BatchArgs,
 }
 
 /// Checks the experiment, runs it (or its part, or merges its parts), and writes its outputs.
 pub fn run(args: &SweepArgs) -> Result<(), HarnessError> {
-    let experiment = check::load(&args.experiment)?;
+    let mut experiment = check::load(&args.experiment)?;
+    if args.full {
+        experiment = experiment.at_full_size();
+    }
+    if let Some(file) = &args.calibrated {
+        let refuse = |message: String| HarnessError::Argument {
+            name: "calibrated".into(),
+            message,
+        };
+        if file.extension().is_none_or(|e| e != "toml") {
+            return Err(refuse(format!("{} does not end in .toml", file.display())));
+        }
+        experiment = experiment
+            .on_platform_file(&file.to_string_lossy())
+            .map_err(|e| refuse(e.to_string()))?;
+    }
     let out = &args.batch.out;
     let (outcome, what) = match args.shard {
         Some(part) => (

@@ -436,6 +436,21 @@ impl Experiment {
         measured
     }
 
+    /// Returns the experiment on the platform file `path` (one `harness calibrate` wrote) in
+    /// place of `local`, as `reproduce` runs it, checked again against that file's
+    /// compositions. Refused when the experiment is not [`Experiment::calibrated`].
+    pub fn on_platform_file(&self, path: &str) -> Result<Self, HarnessError> {
+        if !self.calibrated {
+            return Err(bad(
+                &self.name,
+                "field `calibrated`: not true, so it runs on no measured machine".into(),
+            ));
+        }
+        let measured = self.on_measured_machine(path);
+        measured.check(&self.name)?;
+        Ok(measured)
+    }
+
     /// Returns the subdivision the file names.
     pub fn subdivision(&self) -> Option<Subdivision> {
         match self.render.subdivision.as_str() {
