@@ -55,23 +55,17 @@ pub const POLICIES: &[PolicyEntry] = &[
             "ties=within",
             "ties=within, tie_share=0.05, horizon_fetches=2",
             "horizon_fetches=0.5",
-            "predict=on, horizon_ms=20",
         ],
-        build: |values| {
-            if values.switch("predict") {
-                Box::new(policies::gmb_predict::GmbPredict::new(values))
-            } else {
-                Box::new(policies::gmb::Gmb::new(values))
-            }
-        },
+        build: |values| Box::new(policies::gmb::Gmb::new(values)),
     },
     PolicyEntry {
         name: "gmb-predict",
         description: "gmb plus job prediction: queues predicted from per-block outflow averages, their blocks prefetched ahead of time",
-        params: policies::gmb::PREDICT_PARAMS,
+        params: policies::gmb::PARAMS,
         tested: &[
             "horizon_ms=20",
             "prefetch=off, ties=literal",
+            "horizon_ms=20, paths=static",
             "ties=within, horizon_fetches=1",
         ],
         build: |values| Box::new(policies::gmb_predict::GmbPredict::new(values)),

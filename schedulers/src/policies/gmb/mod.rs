@@ -54,7 +54,7 @@ mod planner;
 mod routes;
 mod tables;
 
-pub(crate) use planner::{Placed, Planner};
+pub(crate) use planner::{Choice, Placed, Planner};
 pub(crate) use tables::Tables;
 
 /// The horizon k, in milliseconds after now.
@@ -111,27 +111,9 @@ const TIE_SHARE: Param = Param {
     doc: "ties=within: jobs whose keys are within this share of a mean block fetch time of the earliest have the same fetching overhead, and the larger TExec wins among them",
 };
 
-/// Job prediction on or off.
-const PREDICT: Param = Param {
-    name: "predict",
-    accepts: Accepts::Switch,
-    default: "off",
-    doc: "on: gmb-predict's job prediction (predicted queues' blocks prefetched)",
-};
-
-/// gmb's parameters: the paper's components, each switchable for ablation.
-pub const PARAMS: &[Param] = &[
-    HORIZON,
-    HORIZON_FETCHES,
-    PREFETCH,
-    PATHS,
-    TIES,
-    TIE_SHARE,
-    PREDICT,
-];
-
-/// gmb-predict's parameters: gmb's, prediction being on.
-pub const PREDICT_PARAMS: &[Param] = &[HORIZON, HORIZON_FETCHES, PREFETCH, PATHS, TIES, TIE_SHARE];
+/// gmb's parameters: the paper's components, each switchable for ablation (prediction is
+/// `gmb-predict`, which takes the same).
+pub const PARAMS: &[Param] = &[HORIZON, HORIZON_FETCHES, PREFETCH, PATHS, TIES, TIE_SHARE];
 
 /// How FindPath routes data.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -178,7 +160,7 @@ pub(crate) struct Settings {
 }
 
 impl Settings {
-    /// Returns the settings of `values` (of [`PARAMS`] or [`PREDICT_PARAMS`]).
+    /// Returns the settings of `values` (of [`PARAMS`]).
     pub fn new(values: &Values) -> Self {
         let fetches = values.number("horizon_fetches");
         Self {
@@ -301,14 +283,16 @@ pub(crate) enum Origin<'v> {
 
 /// Extra candidates and bookkeeping around Schedule; `gmb` has none.
 pub(crate) trait Prediction<'v> {
-    /// Returns true when [`Prediction::chose`] needs every candidate tied with the chosen
-    /// one (NextJob then searches further); the default does not.
-    fn wants_ties(&self) -> bool {
-        false
+    /// Told of each choice NextJob made among `candidates` on `device`, before the chosen
+    /// candidate is placed; [`Planner::tied`] names the candidates tied with it.
+    fn chose(
+        &mut self,
+        _planner: &Planner<'v>,
+        _device: DeviceId,
+        _candidates: &[Candidate<'v>],
+        _choice: &Choice,
+    ) {
     }
-
-    /// Told of each choice before the candidate is placed.
-    fn chose(&mut self, _device: DeviceId, _chosen: &Candidate<'v>, _tied: &[&Candidate<'v>]) {}
 
     /// Told of each placed candidate; returns the jobs it is expected to produce.
     fn placed(
@@ -350,11 +334,10 @@ pub(crate) fn schedule<'v>(
         let Some(device) = planner.next_device() else {
             break;
         };
-        let Some(choice) = planner.next_job(device, &candidates, prediction.wants_ties()) else {
+        let Some(choice) = planner.next_job(device, &candidates) else {
             break;
         };
-        let tied: Vec<&Candidate> = choice.tied.iter().map(|&i| &candidates[i]).collect();
-        prediction.chose(device, &candidates[choice.index], &tied);
+        prediction.chose(&planner, device, &candidates, &choice);
         let chosen = candidates.remove(choice.index);
         let placed = planner.place(device, &chosen, choice.fetch);
         let predicted = prediction.placed(&chosen, device, placed);

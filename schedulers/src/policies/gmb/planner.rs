@@ -30,17 +30,16 @@ pub(crate) struct Fetch {
 /// A block's way to a memory: its hops, the memory they start from, and its arrival.
 pub(super) type BlockFetch = (Vec<ChannelId>, MemoryId, SimTime);
 
-/// NextJob's answer: the candidate, how its data come, and the candidates whose data could
-/// be there at the same instant, or within the tolerance of `ties=within` (the choice among
-/// them fell to the TExec tie-break).
+/// NextJob's answer: the candidate, how its data come, and the latest key that tied with
+/// it (its own, or the window of `ties=within`).
 #[derive(Clone, Debug)]
 pub(crate) struct Choice {
     /// Index of the chosen candidate.
     pub index: usize,
     /// Its fetch.
     pub fetch: Fetch,
-    /// Indices of the others with the same fetching overhead.
-    pub tied: Vec<usize>,
+    /// Candidates whose key is at most this had the same fetching overhead.
+    pub window: SimTime,
 }
 
 /// What placing a candidate did.
@@ -190,16 +189,10 @@ impl<'v> Planner<'v> {
     /// NextJob: the candidate whose data can be on the device soonest (by [`Planner::key`]),
     /// ties by the larger TExec, then the lower index. Under `ties=within`, every candidate
     /// whose key is within the tolerance of the earliest ties, and among them the larger
-    /// TExec wins, then the earlier key, then the lower index. With `ties`, every candidate
-    /// tied with the chosen one is found and named (prediction's mis-ordering needs them);
-    /// without, the search stops as soon as no candidate left can beat the best, which under
-    /// `ties=start` is often the first (the device's end is most candidates' key).
-    pub fn next_job(
-        &self,
-        device: DeviceId,
-        candidates: &[Candidate<'v>],
-        ties: bool,
-    ) -> Option<Choice> {
+    /// TExec wins, then the earlier key, then the lower index. The search stops as soon as
+    /// no candidate left can beat the best, which under `ties=start` is often the first (the
+    /// device's end is most candidates' key).
+    pub fn next_job(&self, device: DeviceId, candidates: &[Candidate<'v>]) -> Option<Choice> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
         // Each candidate's bound on its (key, TExec, index), in the order `better` ranks them.
@@ -223,7 +216,7 @@ impl<'v> Planner<'v> {
         let mut cache = BTreeMap::new();
         let mut found = Found::new(self.tolerance);
         for (bound, exec, i) in order {
-            if found.done(bound, exec, i, ties) {
+            if found.done(bound, exec, i) {
                 break;
             }
             // A candidate whose data land past the window loses: its key is later.
@@ -236,6 +229,30 @@ impl<'v> Planner<'v> {
             found.add(i, fetch, key, exec);
         }
         found.choice()
+    }
+
+    /// Returns the candidates other than the chosen one whose keys tied with it, those with
+    /// the same fetching overhead (what prediction's mis-ordering counts), in their order.
+    pub fn tied(
+        &self,
+        device: DeviceId,
+        candidates: &[Candidate<'v>],
+        choice: &Choice,
+    ) -> Vec<usize> {
+        let target = self.view.dcg.device(device).memory;
+        let floor = self.floor(device);
+        let mut cache = BTreeMap::new();
+        let mut tied = Vec::new();
+        for (i, c) in candidates.iter().enumerate() {
+            if i == choice.index || self.key(device, self.lower_bound(c, target)) > choice.window {
+                continue;
+            }
+            let fetch = self.evaluate(c, target, &mut cache, choice.window, floor);
+            if fetch.is_some_and(|f| self.key(device, f.ready) <= choice.window) {
+                tied.push(i);
+            }
+        }
+        tied
     }
 
     /// Merges a chosen candidate's T-jobs onto the channel timelines (its block's, then its
@@ -424,8 +441,8 @@ struct Found {
     earliest: SimTime,
     /// Without a tolerance: the best so far (index, fetch, key, TExec).
     best: Option<(usize, Fetch, SimTime, f64)>,
-    /// Every candidate evaluated: index and key; with a tolerance, its fetch and TExec too.
-    evaluated: Vec<(usize, SimTime, Option<(Fetch, f64)>)>,
+    /// With a tolerance: every candidate evaluated (index, fetch, key, TExec).
+    evaluated: Vec<(usize, Fetch, SimTime, f64)>,
 }
 
 impl Found {
@@ -439,22 +456,17 @@ impl Found {
     }
 
     /// Returns true when no candidate of this bound (or a later one in the order) can be
-    /// chosen, or, with `ties`, tie with the choice.
-    fn done(&self, bound: SimTime, exec: f64, i: usize, ties: bool) -> bool {
-        if self.evaluated.is_empty() {
-            return false;
-        }
+    /// chosen.
+    fn done(&self, bound: SimTime, exec: f64, i: usize) -> bool {
         match &self.best {
-            // A candidate's key is at least its bound: past the best key none can tie;
-            // past the best (key, TExec, index) none can win.
-            Some((b, _, k, e)) if self.tolerance == SimTime::ZERO && !ties => {
-                !better((bound, exec, i), (*k, *e, *b))
-            }
-            _ => bound > self.limit(),
+            // A candidate's key is at least its bound: past the best (key, TExec, index)
+            // none can win.
+            Some((b, _, k, e)) => !better((bound, exec, i), (*k, *e, *b)),
+            None => self.earliest != SimTime::NEVER && bound > self.limit(),
         }
     }
 
-    /// Returns the latest data arrival that can still be chosen or tie.
+    /// Returns the latest data arrival that can still be chosen.
     fn limit(&self) -> SimTime {
         self.earliest + self.tolerance
     }
@@ -462,11 +474,8 @@ impl Found {
     fn add(&mut self, i: usize, fetch: Fetch, key: SimTime, exec: f64) {
         self.earliest = self.earliest.min(key);
         if self.tolerance > SimTime::ZERO {
-            self.evaluated.push((i, key, Some((fetch, exec))));
-            return;
-        }
-        self.evaluated.push((i, key, None));
-        if self
+            self.evaluated.push((i, fetch, key, exec));
+        } else if self
             .best
             .as_ref()
             .is_none_or(|&(b, _, k, e)| better((key, exec, i), (k, e, b)))
@@ -475,45 +484,23 @@ impl Found {
         }
     }
 
-    /// Returns the choice and the candidates tied with it.
+    /// Returns the choice: the best, or within the window the larger TExec, then the earlier
+    /// key, then the lower index.
     fn choice(self) -> Option<Choice> {
-        let limit = self.limit();
-        let (index, fetch, key) = match self.best {
-            Some((i, fetch, key, _)) => (i, fetch, key),
-            None => {
-                // Within the window, the larger TExec, then the earlier key, then the lower
-                // index.
-                let (i, key, chosen) = self
-                    .evaluated
-                    .iter()
-                    .filter(|(_, k, _)| *k <= limit)
-                    .min_by(|a, b| {
-                        let (ea, eb) = (
-                            a.2.as_ref().map_or(0.0, |c| c.1),
-                            b.2.as_ref().map_or(0.0, |c| c.1),
-                        );
-                        eb.total_cmp(&ea).then(a.1.cmp(&b.1)).then(a.0.cmp(&b.0))
-                    })?;
-                (
-                    *i,
-                    chosen.as_ref().expect("kept with a tolerance").0.clone(),
-                    *key,
-                )
-            }
+        let window = self.limit();
+        let (index, fetch) = match self.best {
+            Some((i, fetch, ..)) => (i, fetch),
+            None => self
+                .evaluated
+                .into_iter()
+                .filter(|e| e.2 <= window)
+                .min_by(|a, b| b.3.total_cmp(&a.3).then(a.2.cmp(&b.2)).then(a.0.cmp(&b.0)))
+                .map(|(i, fetch, ..)| (i, fetch))?,
         };
-        let tied = self
-            .evaluated
-            .iter()
-            .filter(|&&(i, k, _)| {
-                i != index
-                    && if self.tolerance > SimTime::ZERO {
-                        k <= limit
-                    } else {
-                        k == key
-                    }
-            })
-            .map(|&(i, _, _)| i)
-            .collect();
-        Some(Choice { index, fetch, tied })
+        Some(Choice {
+            index,
+            fetch,
+            window,
+        })
     }
 }

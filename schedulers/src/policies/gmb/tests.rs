@@ -47,9 +47,9 @@ fn plain_next_job(
     planner: &Planner,
     device: DeviceId,
     candidates: &[Candidate],
-) -> (usize, SimTime, Vec<ChannelId>) {
+) -> (usize, SimTime, Vec<ChannelId>, Vec<usize>) {
     let target = planner.view.dcg.device(device).memory;
-    let (index, ready, _, path) = candidates
+    let evaluated: Vec<(usize, SimTime, f64, Vec<ChannelId>)> = candidates
         .iter()
         .enumerate()
         .map(|(i, c)| {
@@ -68,6 +68,10 @@ fn plain_next_job(
             }
             (i, ready, planner.exec(device, c), path)
         })
+        .collect();
+    let (index, ready, _, path) = evaluated
+        .iter()
+        .cloned()
         .reduce(|a, b| {
             let key = |ready| planner.key(device, ready);
             if better((key(b.1), b.2, b.0), (key(a.1), a.2, a.0)) {
@@ -77,7 +81,13 @@ fn plain_next_job(
             }
         })
         .expect("candidates");
-    (index, ready, path)
+    let key = planner.key(device, ready);
+    let tied = evaluated
+        .iter()
+        .filter(|e| e.0 != index && planner.key(device, e.1) == key)
+        .map(|e| e.0)
+        .collect();
+    (index, ready, path, tied)
 }
 
 #[test]
@@ -125,22 +135,14 @@ fn the_pruned_search_decides_as_the_plain_one() {
                 if candidates.is_empty() {
                     break;
                 }
-                let choice = planner
-                    .next_job(device, &candidates, false)
-                    .expect("candidates");
-                let with_ties = planner
-                    .next_job(device, &candidates, true)
-                    .expect("candidates");
-                assert_eq!(
-                    (choice.index, choice.fetch.ready),
-                    (with_ties.index, with_ties.fetch.ready)
-                );
-                let plain = plain_next_job(&planner, device, &candidates);
+                let choice = planner.next_job(device, &candidates).expect("candidates");
+                let (index, ready, path, tied) = plain_next_job(&planner, device, &candidates);
                 assert_eq!(
                     (choice.index, choice.fetch.ready, choice.fetch.block.clone()),
-                    plain,
+                    (index, ready, path),
                     "call {call}, decision {decisions}"
                 );
+                assert_eq!(planner.tied(device, &candidates, &choice), tied);
                 let chosen = candidates.remove(choice.index);
                 planner.place(device, &chosen, choice.fetch);
                 decisions += 1;
@@ -291,7 +293,7 @@ fn next_job_takes_the_job_whose_data_arrive_first_and_find_path_its_way() {
         let view = view_of(now, &dcg, &timing, &residency, &devices, &media, &pending);
         let candidates = waiting(&view);
         let planner = Planner::new(&view, &candidates, Tables::default(), &Settings::default());
-        let choice = planner.next_job(DeviceId(1), &candidates, true).unwrap();
+        let choice = planner.next_job(DeviceId(1), &candidates).unwrap();
         assert_eq!((choice.index, choice.fetch.ready), expected);
         assert_eq!(choice.fetch.block, path);
     }
@@ -324,7 +326,7 @@ fn ties_by_start_let_the_larger_job_win_when_both_arrive_before_the_device_is_fr
             ..Settings::default()
         };
         let planner = Planner::new(&view, &candidates, Tables::default(), &settings);
-        let choice = planner.next_job(DeviceId(1), &candidates, true).unwrap();
+        let choice = planner.next_job(DeviceId(1), &candidates).unwrap();
         // Literal: the few rays on the block already in main memory arrive first. Start:
         // both are there before the device is free, and the larger TExec wins the tie.
         assert_eq!(choice.index, expected, "{ties:?}");
@@ -406,7 +408,7 @@ fn static_paths_take_the_fastest_link_however_busy_and_find_path_goes_around() {
             ..Settings::default()
         };
         let planner = Planner::new(&view, &candidates, Tables::default(), &settings);
-        let choice = planner.next_job(DeviceId(0), &candidates, false).unwrap();
+        let choice = planner.next_job(DeviceId(0), &candidates).unwrap();
         assert_eq!(
             (choice.fetch.block, choice.fetch.ready),
             expected,

@@ -1,6 +1,7 @@
 //! gmb-predict's own tests: predicted queues, and the paper's miss rates on hand-fed views.
 
 use super::*;
+use crate::MemoryId;
 use crate::job::Datum;
 use crate::scheduler::DeviceState;
 use crate::synthetic::Fixture;
@@ -58,10 +59,10 @@ fn predicted_queues_are_the_blocks_outflow_per_ray_times_the_jobs_rays() {
     assert_eq!(predicted.len(), PREDICTED_PER_JOB);
     assert_eq!(predicted[0], (queue(Ray, 29), 29));
     assert_eq!(predicted[PREDICTED_PER_JOB - 1], (queue(Ray, 22), 22));
-    assert_eq!(policy.actual((JobId(1), Ray, BlockId(9))), Some(1));
-    assert_eq!(policy.actual((JobId(1), Ray, BlockId(11))), Some(0));
+    assert_eq!(policy.misses.actual((JobId(1), Ray, BlockId(9))), Some(1));
+    assert_eq!(policy.misses.actual((JobId(1), Ray, BlockId(11))), Some(0));
     assert_eq!(
-        policy.actual((JobId(7), Ray, BlockId(5))),
+        policy.misses.actual((JobId(7), Ray, BlockId(5))),
         None,
         "not finished"
     );
@@ -116,7 +117,11 @@ fn one_tjob() -> (GmbPredict, Fixture, MemoryId) {
         1,
         "one prefetch of the predicted job's block"
     );
-    assert_eq!(policy.fetching_misses(), (0, 0), "issued, not landed");
+    assert_eq!(
+        policy.misses.fetching_misses(),
+        (0, 0),
+        "issued, not landed"
+    );
     (policy, fixture, fetched[0])
 }
 
@@ -152,11 +157,15 @@ fn a_tjob_is_a_hit_when_a_job_of_its_queue_appears_from_any_source_before_it_lan
     source_ends_elsewhere(&mut policy);
     later(&mut fixture);
     policy.schedule(&fixture.view());
-    assert_eq!(policy.fetching_misses(), (0, 0), "not landed: not settled");
+    assert_eq!(
+        policy.misses.fetching_misses(),
+        (0, 0),
+        "not landed: not settled"
+    );
     land(&mut fixture, memory, TARGET);
     later(&mut fixture);
     policy.schedule(&fixture.view());
-    assert_eq!(policy.fetching_misses(), (0, 1));
+    assert_eq!(policy.misses.fetching_misses(), (0, 1));
     assert_eq!(figure(&policy, "mis_fetching_rate"), 0.0);
 }
 
@@ -173,12 +182,12 @@ fn a_tjob_is_a_miss_when_its_block_lands_and_no_job_of_its_queue_was_seen() {
     land(&mut fixture, memory, TARGET);
     later(&mut fixture);
     policy.schedule(&fixture.view());
-    assert_eq!(policy.fetching_misses(), (1, 1));
+    assert_eq!(policy.misses.fetching_misses(), (1, 1));
     assert_eq!(figure(&policy, "mis_fetching_rate"), 1.0);
     // Settled once: later calls do not count it again.
     later(&mut fixture);
     policy.schedule(&fixture.view());
-    assert_eq!(policy.fetching_misses(), (1, 1));
+    assert_eq!(policy.misses.fetching_misses(), (1, 1));
 }
 
 #[test]
@@ -189,7 +198,7 @@ fn a_job_of_the_queue_in_the_view_that_first_shows_the_landing_counts_as_before_
     later(&mut fixture);
     fixture.pending = vec![job(6, JobKind::RayIntersect, TARGET, 30)];
     policy.schedule(&fixture.view());
-    assert_eq!(policy.fetching_misses(), (0, 1));
+    assert_eq!(policy.misses.fetching_misses(), (0, 1));
 }
 
 #[test]
@@ -197,18 +206,13 @@ fn a_job_of_the_queue_in_the_view_that_issues_the_tjob_counts() {
     let mut fixture = Fixture::new(3, 0);
     let memory = fixture.dcg.devices[0].memory;
     let mut policy = GmbPredict::default();
-    let view = fixture.view();
-    let mut calls = Calls {
-        policy: &mut policy,
-        view: &view,
-        queues: Queues::from([(BlockId(TARGET), JobKind::RayIntersect)]),
-    };
-    calls.issued(memory, JobKind::RayIntersect, BlockId(TARGET));
+    let queues = Queues::from([(BlockId(TARGET), JobKind::RayIntersect)]);
+    (policy.misses).issued(memory, JobKind::RayIntersect, BlockId(TARGET), &queues);
     // The job runs and ends before the next call: no later view shows it.
     land(&mut fixture, memory, TARGET);
     later(&mut fixture);
     policy.schedule(&fixture.view());
-    assert_eq!(policy.fetching_misses(), (0, 1));
+    assert_eq!(policy.misses.fetching_misses(), (0, 1));
 }
 
 #[test]
@@ -224,11 +228,15 @@ fn a_tjob_seen_on_its_way_then_gone_landed_and_one_never_seen_there_is_not_count
         .unwrap();
     later(&mut fixture);
     policy.schedule(&fixture.view());
-    assert_eq!(policy.fetching_misses(), (0, 0), "on its way: not settled");
+    assert_eq!(
+        policy.misses.fetching_misses(),
+        (0, 0),
+        "on its way: not settled"
+    );
     fixture.residency = unloaded.clone();
     later(&mut fixture);
     policy.schedule(&fixture.view());
-    assert_eq!(policy.fetching_misses(), (1, 1));
+    assert_eq!(policy.misses.fetching_misses(), (1, 1));
     // A T-job never seen on the memory stays unsettled, however many calls pass.
     let (mut policy, mut fixture, _) = one_tjob();
     source_ends_elsewhere(&mut policy);
@@ -236,7 +244,7 @@ fn a_tjob_seen_on_its_way_then_gone_landed_and_one_never_seen_there_is_not_count
         later(&mut fixture);
         policy.schedule(&fixture.view());
     }
-    assert_eq!(policy.fetching_misses(), (0, 0));
+    assert_eq!(policy.misses.fetching_misses(), (0, 0));
     assert_eq!(figure(&policy, "mis_fetching_rate"), 0.0);
 }
 
@@ -272,31 +280,32 @@ fn a_selection_is_wrong_when_the_actual_rays_give_a_tied_job_the_larger_texec() 
         rays_from: Vec::new(),
     };
     let device = DeviceId(0);
-    let queues = Queues::new();
-    let mut calls = Calls {
-        policy: &mut policy,
-        view: &view,
-        queues,
+    let mut chose = |chosen: &Candidate, tied: &[&Candidate]| {
+        policy.misses.chose(view.timing, device, chosen, tied);
     };
     // Every job is of one kind on one device: seconds per ray are the same, and the
     // actual rays decide.
     // Wrong: 30 actual rays chosen over a job that brings 80.
-    calls.chose(device, &predicted(10, 5, 100), &[&predicted(11, 6, 50)]);
+    chose(&predicted(10, 5, 100), &[&predicted(11, 6, 50)]);
     // Chosen again in a later call, on another tie: its first selection stands.
-    calls.chose(device, &predicted(10, 5, 100), &[&wait(2)]);
+    chose(&predicted(10, 5, 100), &[&wait(2)]);
     // Right: 60 over a waiting job of 40.
-    calls.chose(device, &predicted(10, 7, 90), &[&wait(0)]);
+    chose(&predicted(10, 7, 90), &[&wait(0)]);
     // Wrong: a waiting job of 50 chosen over a predicted one that brings 70.
-    calls.chose(device, &wait(1), &[&predicted(12, 4, 20)]);
+    chose(&wait(1), &[&predicted(12, 4, 20)]);
     // Wrong: a predicted job whose source sends it nothing, over one of 5.
-    calls.chose(device, &predicted(11, 12, 40), &[&predicted(12, 13, 30)]);
+    chose(&predicted(11, 12, 40), &[&predicted(12, 13, 30)]);
     // No tie: no selection.
-    calls.chose(device, &predicted(10, 3, 500), &[]);
+    chose(&predicted(10, 3, 500), &[]);
     // Waiting jobs alone: no selection (fed in the wrong order, it would be a miss).
-    calls.chose(device, &wait(2), &[&wait(3)]);
+    chose(&wait(2), &[&wait(3)]);
     // Source 13 never ends: never decided.
-    calls.chose(device, &predicted(13, 2, 10), &[&predicted(10, 14, 10)]);
-    assert_eq!(policy.ordering_misses(), (0, 0), "no source has ended");
+    chose(&predicted(13, 2, 10), &[&predicted(10, 14, 10)]);
+    assert_eq!(
+        policy.misses.ordering_misses(),
+        (0, 0),
+        "no source has ended"
+    );
     let finish = |policy: &mut GmbPredict, id, outputs: &[(u32, u64)]| {
         let outputs: Vec<_> = outputs.iter().map(|&(b, n)| (Ray, BlockId(b), n)).collect();
         policy.job_finished(&job(id, Ray, 1, 1000), device, &outputs);
@@ -304,7 +313,7 @@ fn a_selection_is_wrong_when_the_actual_rays_give_a_tied_job_the_larger_texec() 
     finish(&mut policy, 10, &[(5, 30), (7, 60), (3, 1), (14, 900)]);
     finish(&mut policy, 11, &[(6, 80)]);
     finish(&mut policy, 12, &[(4, 70), (13, 5)]);
-    assert_eq!(policy.ordering_misses(), (3, 4));
+    assert_eq!(policy.misses.ordering_misses(), (3, 4));
     assert_eq!(figure(&policy, "mis_ordering_rate"), 0.75);
     assert_eq!(figure(&policy, "predicted_jobs"), 5.0);
 }

@@ -1,0 +1,296 @@
+//! The paper's Table 2 as an instrument beside gmb-predict: its two kinds of prediction
+//! misses (the text of the table), measured on what the policy sees. It decides nothing: the
+//! policy tells it of each choice, each prefetch for a predicted job, each view and each
+//! finished job, and it reports the rates as the policy's figures.
+//!
+//! **Mis-ordering**, "the ratio of wrong choices on the predicted E-job selection": predicted
+//! ray counts can make NextJob prefer a job of lower granularity among jobs with the same
+//! fetching overhead.
+//! - A *selection* is a NextJob choice that fell to the TExec tie-break (other candidates'
+//!   data could be on the device's memory at the same instant as the chosen one's) with a
+//!   predicted job among the tied ones, chosen or not. A tie of waiting jobs alone is no
+//!   selection: their counts are known, so the tie-break cannot get it wrong.
+//! - Its jobs' actual rays: a waiting job's rays; a predicted job's, what its source job
+//!   produced for that kind and block (none if it produced none), known once the source has
+//!   finished. A selection is *decided* once every job in it is known.
+//! - It is *wrong* when one of the others has the larger actual TExec on the device chosen
+//!   for (the timing model's seconds per ray at the choice, times the actual rays; TSetup is
+//!   the device's, the same for all).
+//! - `mis_ordering_rate` is the wrong selections over the decided ones. Each chosen job (a
+//!   waiting job, or a predicted one: source, kind, block) counts once, at its first
+//!   selection, however many calls choose it again (each call replans). Selections not
+//!   decided by the frame's end are not counted.
+//!
+//! **Mis-fetching**, "the ratio of T-jobs for predicted E-jobs that are non-existent":
+//! imaginary queues make the policy fetch blocks no job needs.
+//! - A *T-job* is a placed predicted job's block transfer to its device's memory (a block
+//!   already on, or bound for, that memory needs none, and is not counted). It is one per
+//!   (memory, block), from its first issue until its landing is seen: a later call that plans
+//!   the block to that memory again for a predicted job re-issues the same T-job, adding the
+//!   job's kind to the kinds it is for.
+//! - It is a *hit* when a job of one of its kinds on its block, from any source, existed at
+//!   some point from its issue to its landing: in a call's view (pending, planned or running)
+//!   or reported as an output to `job_finished` (rays of any job, at its end).
+//! - Its *landing* is seen by a later call: the block is on the memory, or a call saw it on
+//!   its way there and it is gone now (the residency's only way from arriving to absent is
+//!   landing, then eviction). It is a *miss* when it landed with no such queue seen.
+//! - Between two calls the policy cannot tell whether a queue or the landing came first: the
+//!   queues in the view of the call that first sees the landing, and the outputs reported
+//!   since the call before, count as before it (a hit: the engine reports outputs when their
+//!   job ends, and the block is there for them).
+//! - The policy cannot tell which transfer brought the block: any landing on the memory
+//!   settles the T-job, another job's fetch of the block included.
+//! - `mis_fetching_rate` is the misses over the T-jobs settled. T-jobs not seen landed by the
+//!   frame's last call (never started, replaced, landed after it, or landed and evicted
+//!   between two calls before any call saw them on their way) are counted neither way.
+//!
+//! `prediction_miss_rate` is the sum of the two rates; `predicted_jobs` the predicted jobs
+//! (source, kind, block) NextJob chose at least once.
+
+use std::collections::btree_map::Entry;
+use std::collections::{BTreeMap, BTreeSet};
+
+use super::{Key, Queues};
+use crate::dcg::{DeviceId, MemoryId};
+use crate::job::{BlockId, JobId, JobKind};
+use crate::policies::gmb::{Candidate, Origin};
+use crate::scheduler::{PendingJob, SchedulerView};
+use crate::timing::TimingModel;
+
+/// A job NextJob chose: a waiting one, or a predicted one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+enum Pick {
+    /// A pending or planned job.
+    Waiting(JobId),
+    /// A predicted job.
+    Predicted(Key),
+}
+
+/// One side of a selection: rays known now, or a predicted job's (known later).
+#[derive(Clone, Copy, Debug)]
+enum Rays {
+    /// A waiting job's rays.
+    Known(u64),
+    /// A predicted job's: what its source produces for its kind and block.
+    Predicted(Key),
+}
+
+/// One side of a selection: its rays, and the timing model's seconds per ray for it on the
+/// device chosen for (so that sides compare by TExec, as the tie-break did).
+#[derive(Clone, Copy, Debug)]
+struct Side {
+    /// Its rays.
+    rays: Rays,
+    /// Seconds per ray on the device chosen for, at the choice.
+    per_ray: f64,
+}
+
+/// A choice on the TExec tie-break with a predicted job in it: the chosen side and the others.
+#[derive(Clone, Debug)]
+struct Selection {
+    /// The chosen job.
+    chosen: Side,
+    /// The jobs tied with it.
+    others: Vec<Side>,
+}
+
+/// A T-job for predicted jobs on one memory, from its issue until its landing is seen.
+#[derive(Clone, Debug, Default)]
+struct TJob {
+    /// The kinds of the predicted jobs it was issued for.
+    kinds: BTreeSet<JobKind>,
+    /// The kinds of the jobs on its block seen since its issue.
+    seen: BTreeSet<JobKind>,
+    /// True once a call saw the block on its way to the memory.
+    in_flight: bool,
+}
+
+/// The ledger of the paper's misses.
+#[derive(Debug, Default)]
+pub(super) struct Misses {
+    /// What finished RayIntersect jobs produced.
+    produced: BTreeMap<JobId, BTreeMap<(JobKind, BlockId), u64>>,
+    /// Predicted jobs chosen.
+    chosen: BTreeSet<Key>,
+    /// Each chosen job's first selection.
+    selections: BTreeMap<Pick, Selection>,
+    /// T-jobs not yet seen landed, by block, then memory.
+    tjobs: BTreeMap<BlockId, BTreeMap<MemoryId, TJob>>,
+    /// T-jobs seen landed: (misses, settled).
+    fetches: (u64, u64),
+}
+
+/// Returns a candidate's predicted-job key, if it is predicted.
+pub(super) fn key(c: &Candidate) -> Option<Key> {
+    match c.origin {
+        Origin::Predicted { source, .. } => Some((source, c.kind, c.block)),
+        Origin::Waiting(_) => None,
+    }
+}
+
+impl Misses {
+    /// Returns the actual rays of a predicted job, once its source has finished.
+    pub(super) fn actual(&self, key: Key) -> Option<u64> {
+        let (source, kind, block) = key;
+        self.produced
+            .get(&source)
+            .map(|out| out.get(&(kind, block)).copied().unwrap_or(0))
+    }
+
+    /// Returns the actual rays of one side of a selection, once known.
+    fn rays(&self, rays: Rays) -> Option<u64> {
+        match rays {
+            Rays::Known(n) => Some(n),
+            Rays::Predicted(key) => self.actual(key),
+        }
+    }
+
+    /// Returns (wrong, decided) of the selections: decided once every side's actual rays are
+    /// known, wrong when another side's actual TExec exceeds the chosen one's.
+    pub(super) fn ordering_misses(&self) -> (u64, u64) {
+        let (mut misses, mut decided) = (0, 0);
+        let exec = |side: &Side| self.rays(side.rays).map(|n| n as f64 * side.per_ray);
+        for selection in self.selections.values() {
+            let Some(chosen) = exec(&selection.chosen) else {
+                continue;
+            };
+            let Some(others) = selection
+                .others
+                .iter()
+                .map(exec)
+                .collect::<Option<Vec<_>>>()
+            else {
+                continue;
+            };
+            decided += 1;
+            if others.iter().any(|&other| other > chosen) {
+                misses += 1;
+            }
+        }
+        (misses, decided)
+    }
+
+    /// Returns (misses, settled) of the T-jobs.
+    pub(super) fn fetching_misses(&self) -> (u64, u64) {
+        self.fetches
+    }
+
+    /// Records that a job of `kind` on `block` exists: a queue for the T-jobs of the block.
+    fn queue_seen(&mut self, kind: JobKind, block: BlockId) {
+        for tjob in self
+            .tjobs
+            .get_mut(&block)
+            .into_iter()
+            .flat_map(|m| m.values_mut())
+        {
+            tjob.seen.insert(kind);
+        }
+    }
+
+    /// Takes in a call's view: first the queues in it, then the landings it shows, which
+    /// settle their T-jobs.
+    pub(super) fn observe(&mut self, view: &SchedulerView, queues: &Queues) {
+        for &(block, kind) in queues {
+            self.queue_seen(kind, block);
+        }
+        let (misses, settled) = &mut self.fetches;
+        self.tjobs.retain(|&block, by_memory| {
+            by_memory.retain(|&memory, tjob| {
+                let arriving = view.residency.arriving(memory, block).is_some();
+                let landed = view.residency.holds(memory, block) || (tjob.in_flight && !arriving);
+                tjob.in_flight |= arriving;
+                if landed {
+                    *settled += 1;
+                    if tjob.kinds.is_disjoint(&tjob.seen) {
+                        *misses += 1;
+                    }
+                }
+                !landed
+            });
+            !by_memory.is_empty()
+        });
+    }
+
+    /// Records a T-job of `block` to `memory` for a predicted job of `kind`, issued now: a
+    /// new one, or the re-issue of one not yet seen landed; `queues` are the call's view's.
+    pub(super) fn issued(
+        &mut self,
+        memory: MemoryId,
+        kind: JobKind,
+        block: BlockId,
+        queues: &Queues,
+    ) {
+        let by_memory = self.tjobs.entry(block).or_default();
+        let tjob = by_memory.entry(memory).or_default();
+        tjob.kinds.insert(kind);
+        tjob.seen.extend(
+            JobKind::ALL
+                .into_iter()
+                .filter(|&k| queues.contains(&(block, k))),
+        );
+    }
+
+    /// Records a NextJob choice on `device` and the candidates tied with it: a selection when
+    /// a predicted job is among them (its first, for each chosen job).
+    pub(super) fn chose(
+        &mut self,
+        timing: &TimingModel,
+        device: DeviceId,
+        chosen: &Candidate,
+        tied: &[&Candidate],
+    ) {
+        let chosen_key = key(chosen);
+        if let Some(k) = chosen_key {
+            self.chosen.insert(k);
+        }
+        if tied.is_empty() || (chosen_key.is_none() && tied.iter().all(|c| key(c).is_none())) {
+            return;
+        }
+        let pick = match chosen.origin {
+            Origin::Waiting(job) => Pick::Waiting(job.id),
+            Origin::Predicted { source, .. } => {
+                Pick::Predicted((source, chosen.kind, chosen.block))
+            }
+        };
+        let side = |c: &Candidate| Side {
+            rays: key(c).map_or(Rays::Known(c.rays), Rays::Predicted),
+            per_ray: timing.per_ray(device, c.kind, c.block),
+        };
+        if let Entry::Vacant(slot) = self.selections.entry(pick) {
+            slot.insert(Selection {
+                chosen: side(chosen),
+                others: tied.iter().map(|c| side(c)).collect(),
+            });
+        }
+    }
+
+    /// Records a finished job's outputs: the queues they make, and for a RayIntersect job
+    /// what it produced for each (kind, block).
+    pub(super) fn job_finished(&mut self, job: &PendingJob, outputs: &[(JobKind, BlockId, u64)]) {
+        for &(kind, block, rays) in outputs {
+            if rays > 0 {
+                self.queue_seen(kind, block);
+            }
+        }
+        if job.kind != JobKind::RayIntersect {
+            return;
+        }
+        let produced = self.produced.entry(job.id).or_default();
+        for &(kind, block, rays) in outputs {
+            *produced.entry((kind, block)).or_default() += rays;
+        }
+    }
+
+    /// Returns the figures: predicted jobs chosen, and the miss rates.
+    pub(super) fn figures(&self) -> Vec<(&'static str, f64)> {
+        let rate = |(misses, decided): (u64, u64)| misses as f64 / decided.max(1) as f64;
+        let ordering = rate(self.ordering_misses());
+        let fetching = rate(self.fetching_misses());
+        vec![
+            ("predicted_jobs", self.chosen.len() as f64),
+            ("mis_ordering_rate", ordering),
+            ("mis_fetching_rate", fetching),
+            ("prediction_miss_rate", ordering + fetching),
+        ]
+    }
+}
