@@ -8,7 +8,7 @@ use schedulers::{DeviceId, JobId, SimTime};
 
 /// Something that happens at an instant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Event {
+pub(crate) enum Event {
     /// The job running on the device ends.
     JobEnd(DeviceId),
     /// A hop of a job's transfer lands.
@@ -38,7 +38,7 @@ pub enum Event {
 
 /// Events ordered by (time, scheduling order).
 #[derive(Default)]
-pub struct EventQueue {
+pub(crate) struct EventQueue {
     heap: BinaryHeap<Reverse<(SimTime, u64, Event)>>,
     sequence: u64,
     handled: u64,
@@ -46,18 +46,18 @@ pub struct EventQueue {
 
 impl EventQueue {
     /// Schedules an event.
-    pub fn push(&mut self, time: SimTime, event: Event) {
+    pub(crate) fn push(&mut self, time: SimTime, event: Event) {
         self.heap.push(Reverse((time, self.sequence, event)));
         self.sequence += 1;
     }
 
     /// Returns the time of the next event.
-    pub fn next_time(&self) -> Option<SimTime> {
+    pub(crate) fn next_time(&self) -> Option<SimTime> {
         self.heap.peek().map(|Reverse((t, _, _))| *t)
     }
 
     /// Removes and returns the next event if it happens at `time`.
-    pub fn pop_at(&mut self, time: SimTime) -> Option<Event> {
+    pub(crate) fn pop_at(&mut self, time: SimTime) -> Option<Event> {
         if self.next_time() == Some(time) {
             self.handled += 1;
             self.heap.pop().map(|Reverse((_, _, e))| e)
@@ -67,12 +67,12 @@ impl EventQueue {
     }
 
     /// Returns the number of events waiting to be handled.
-    pub fn waiting(&self) -> usize {
+    pub(crate) fn waiting(&self) -> usize {
         self.heap.len()
     }
 
     /// Returns the number of events handled so far.
-    pub fn handled(&self) -> u64 {
+    pub(crate) fn handled(&self) -> u64 {
         self.handled
     }
 }

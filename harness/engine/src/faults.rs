@@ -1,209 +1,242 @@
-//! A run's fault schedule, resolved against its platform: devices and nodes lost at instants,
-//! channels slowed over intervals. It becomes a list of steps, each the platform as it stands
-//! from its instant on (what is lost marked in its graph, slowed channels at their reduced
-//! bandwidth), which the engine switches to when the step's instant comes.
+//! What a run with a fault schedule keeps, and only such a run: the schedule's steps and how
+//! many are still to come, the plan epoch (faults that lose something give up every plan and
+//! start a new one), the events a fault made moot, the hops that still land their blocks for
+//! no plan (orphans), the last copies of blocks whose every disk copy was lost, and exact
+//! recovery's state ([`Recovery`]).
 
-use schedulers::SimTime;
-use schedulers::dcg::{ChannelId, DeviceId, MemoryId, MemoryKind};
-use schedulers::platform::PlatformInstance;
+use std::collections::{BTreeMap, BTreeSet};
 
-/// One fault, by the platform's ids.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Fault {
-    /// A device lost at an instant: its running job, its partial framebuffer and its planned
-    /// work; its memory too when it is a GPU's own (a CPU's is its node's main memory, which
-    /// stays with the node's disk and other devices).
-    Device {
-        /// The device.
-        device: DeviceId,
-        /// When.
-        at: SimTime,
-    },
-    /// A node lost at an instant: every device, memory (its disk's copies included) and
-    /// channel of it.
-    Node {
-        /// The node.
-        node: u32,
-        /// When.
-        at: SimTime,
-    },
-    /// A channel's bandwidth divided by `factor` from `from` until `until`. A hop takes the
-    /// bandwidth of the instant it starts.
-    Slow {
-        /// The channel.
-        channel: ChannelId,
-        /// The factor, above 0.
-        factor: f64,
-        /// From when.
-        from: SimTime,
-        /// Until when.
-        until: SimTime,
-    },
+use schedulers::dcg::{Dcg, MemoryKind};
+use schedulers::{BlockId, MemoryId, Residency, SimTime};
+
+use crate::events::{Event, EventQueue};
+use crate::jobs::Job;
+use crate::recovery::{Recovery, RecoveryCounts};
+use crate::schedule::{FaultPlan, FaultStep};
+use crate::workload::{JobOutput, Workload};
+
+/// The state of a run with a fault schedule.
+pub(crate) struct Faults<'a> {
+    /// The schedule's steps.
+    plan: &'a FaultPlan,
+    /// Exact recovery's state.
+    recovery: Recovery,
+    /// Fault steps not yet handled.
+    waiting: usize,
+    /// Events a fault made moot, not yet handled: they are ignored, and the frame does not
+    /// wait for them.
+    stale: usize,
+    /// The plan epoch.
+    epoch: u32,
+    /// Block hops between memories no fault touched, in flight when their plan was given up:
+    /// each lands its block, for no plan, by the event it raises (source, destination, block).
+    orphans: BTreeMap<Event, (MemoryId, MemoryId, BlockId)>,
+    /// Blocks whose every disk copy a fault lost, and the memory that keeps one for them.
+    last_copies: BTreeSet<(MemoryId, BlockId)>,
 }
 
-/// A change of the platform at an instant.
-#[derive(Debug)]
-pub struct FaultStep {
-    /// When it happens.
-    pub at: SimTime,
-    /// The platform from then on.
-    pub platform: PlatformInstance,
-    /// What happens, in words (`lost ws/gtx580`).
-    pub label: String,
-}
-
-/// A run's faults as steps in time order.
-#[derive(Debug, Default)]
-pub struct FaultPlan {
-    /// The steps, by time (ties in the schedule's order).
-    pub steps: Vec<FaultStep>,
-}
-
-/// Why a fault schedule cannot apply to a platform.
-#[derive(Debug, thiserror::Error, PartialEq)]
-pub enum FaultError {
-    /// The client composes the image on this node's memory: losing it loses the frame.
-    #[error("node {0} holds the client's memory, where the image is composed: it cannot be lost")]
-    ClientNode(String),
-    /// The fault names nothing of the platform.
-    #[error("{0}")]
-    Unknown(String),
-}
-
-impl FaultPlan {
-    /// Returns the steps `faults` make of `base`: after each one, the devices and memories
-    /// lost so far are gone and the slowdowns under way apply.
-    pub fn new(base: &PlatformInstance, faults: &[Fault]) -> Result<Self, FaultError> {
-        let dcg = &base.dcg;
-        let mut changes: Vec<(SimTime, usize, String)> = Vec::new();
-        for (i, fault) in faults.iter().enumerate() {
-            match fault {
-                Fault::Device { device, at } => {
-                    let d = dcg
-                        .devices
-                        .get(device.0 as usize)
-                        .ok_or_else(|| FaultError::Unknown(format!("no device {}", device.0)))?;
-                    changes.push((*at, i, format!("lost {}", d.name)));
-                }
-                Fault::Node { node, at } => {
-                    let name = node_name(base, *node)
-                        .ok_or_else(|| FaultError::Unknown(format!("no node {node}")))?;
-                    if dcg.memory(dcg.client).node == *node {
-                        return Err(FaultError::ClientNode(name));
-                    }
-                    changes.push((*at, i, format!("lost node {name}")));
-                }
-                Fault::Slow {
-                    channel,
-                    factor,
-                    from,
-                    until,
-                } => {
-                    let c = dcg
-                        .channels
-                        .get(channel.0 as usize)
-                        .ok_or_else(|| FaultError::Unknown(format!("no channel {}", channel.0)))?;
-                    let name = format!("{}->{}", dcg.memory(c.from).name, dcg.memory(c.to).name);
-                    changes.push((*from, i, format!("{name} slowed x{factor}")));
-                    changes.push((*until, i, format!("{name} back to speed")));
-                }
-            }
+impl<'a> Faults<'a> {
+    /// Returns the state of a run of `paths` paths on `devices` devices with fault schedule
+    /// `plan`, nothing lost; each step's event is queued on `events`.
+    pub(crate) fn new(
+        plan: &'a FaultPlan,
+        paths: u64,
+        devices: usize,
+        events: &mut EventQueue,
+    ) -> Self {
+        let recovery = Recovery::new(paths, devices, plan.loses());
+        for (i, step) in plan.steps.iter().enumerate() {
+            events.push(step.at, Event::Fault(i));
         }
-        changes.sort_by_key(|&(at, i, _)| (at, i));
-        // Faults at one instant make one step.
-        let mut steps: Vec<FaultStep> = Vec::new();
-        for (at, _, label) in changes {
-            match steps.last_mut() {
-                Some(step) if step.at == at => step.label = format!("{}, {label}", step.label),
-                _ => steps.push(FaultStep {
-                    at,
-                    platform: platform_at(base, faults, at),
-                    label,
-                }),
-            }
-        }
-        Ok(Self { steps })
-    }
-
-    /// Returns true when a step loses a device or a memory (not only slows channels).
-    pub fn loses(&self) -> bool {
-        self.steps.last().is_some_and(|s| {
-            let dcg = &s.platform.dcg;
-            dcg.devices.iter().any(|d| dcg.device_lost(d.id))
-                || dcg.memories.iter().any(|m| dcg.memory_lost(m.id))
-        })
-    }
-}
-
-/// Returns a node's name: what its memories' names begin with (`a3` of `a3/main`).
-pub fn node_name(platform: &PlatformInstance, node: u32) -> Option<String> {
-    let memory = platform.dcg.memories.iter().find(|m| m.node == node)?;
-    Some(
-        memory
-            .name
-            .split_once('/')
-            .map_or(memory.name.as_str(), |(n, _)| n)
-            .to_owned(),
-    )
-}
-
-/// Returns the platform at `at`: every device and node lost at or before it gone, every
-/// slowdown under way then applied (in the schedule's order).
-fn platform_at(base: &PlatformInstance, faults: &[Fault], at: SimTime) -> PlatformInstance {
-    let dcg = &base.dcg;
-    let mut devices = Vec::new();
-    let mut memories = Vec::new();
-    for fault in faults {
-        match *fault {
-            Fault::Device { device, at: t } if t <= at => {
-                devices.push(device);
-                let memory = dcg.device(device).memory;
-                let shared = dcg
-                    .devices
-                    .iter()
-                    .any(|d| d.id != device && d.memory == memory);
-                if !shared && memory != dcg.client && dcg.memory(memory).kind == MemoryKind::Gpu {
-                    memories.push(memory);
-                }
-            }
-            Fault::Node { node, at: t } if t <= at => {
-                memories.extend(dcg.memories.iter().filter(|m| m.node == node).map(|m| m.id));
-            }
-            _ => {}
+        Self {
+            plan,
+            recovery,
+            waiting: plan.steps.len(),
+            stale: 0,
+            epoch: 0,
+            orphans: BTreeMap::new(),
+            last_copies: BTreeSet::new(),
         }
     }
-    let mut platform = base.clone();
-    platform.dcg = dcg.without(&devices, &memories);
-    for fault in faults {
-        if let Fault::Slow {
-            channel,
-            factor,
-            from,
-            until,
-        } = *fault
-            && from <= at
-            && at < until
+
+    /// Returns step `s` of the schedule, now handled.
+    pub(crate) fn step(&mut self, s: usize) -> &'a FaultStep {
+        self.waiting -= 1;
+        &self.plan.steps[s]
+    }
+
+    /// A step lost `devices` devices (and maybe memories): every plan is given up. Returns the
+    /// epoch of the plans given up.
+    pub(crate) fn lose(&mut self, devices: usize) -> u32 {
+        self.recovery.count_step(devices);
+        self.epoch += 1;
+        self.epoch - 1
+    }
+
+    /// A step lost nothing (it only changed channels' speeds).
+    pub(crate) fn lose_nothing(&mut self) {
+        self.recovery.count_step(0);
+    }
+
+    /// Returns the plan epoch.
+    pub(crate) fn epoch(&self) -> u32 {
+        self.epoch
+    }
+
+    /// Returns the events the frame does not wait for: steps still to come, and moot events.
+    pub(crate) fn ignored_events(&self) -> usize {
+        self.waiting + self.stale
+    }
+
+    /// `n` events queued became moot.
+    pub(crate) fn moot(&mut self, n: usize) {
+        self.stale += n;
+    }
+
+    /// A moot event was handled.
+    pub(crate) fn moot_handled(&mut self) {
+        self.stale -= 1;
+    }
+
+    /// A hop from `from` to `to` of `block` lands for no plan, by `event`.
+    pub(crate) fn orphan(&mut self, event: Event, from: MemoryId, to: MemoryId, block: BlockId) {
+        self.orphans.insert(event, (from, to, block));
+    }
+
+    /// Returns where the orphan hop `event` lands, and its block, if it is one.
+    pub(crate) fn take_orphan(&mut self, event: &Event) -> Option<(MemoryId, BlockId)> {
+        if self.orphans.is_empty() {
+            return None;
+        }
+        self.orphans.remove(event).map(|(_, to, block)| (to, block))
+    }
+
+    /// Orphan hops from or to a memory now lost are void: the room one reserved on a memory
+    /// still there is given back.
+    pub(crate) fn settle_orphans(&mut self, dcg: &Dcg, residency: &mut Residency) {
+        self.orphans.retain(|_, &mut (from, to, block)| {
+            if !dcg.memory_lost(from) && !dcg.memory_lost(to) {
+                return true;
+            }
+            if !dcg.memory_lost(to) {
+                residency.cancel(to, block);
+            }
+            false
+        });
+    }
+
+    /// A block whose every disk copy is lost (its only home was on a lost node) keeps a copy
+    /// where one is left: the first memory that holds it pins it for the rest of the frame, so
+    /// that no eviction takes the last one.
+    pub(crate) fn keep_last_copies(&mut self, dcg: &Dcg, residency: &mut Residency) {
+        for b in 0..residency.blocks() {
+            let block = BlockId(b as u32);
+            let holders = residency.holders(block);
+            let kept = |m: &MemoryId| {
+                dcg.memory(*m).kind == MemoryKind::Disk || self.last_copies.contains(&(*m, block))
+            };
+            if holders.iter().any(kept) {
+                continue;
+            }
+            if let Some(&memory) = holders.first() {
+                residency.pin(memory, block);
+                self.last_copies.insert((memory, block));
+            }
+        }
+    }
+
+    /// Keeps of a job's output only what recovery needs (see [`Recovery::filter`]).
+    pub(crate) fn filter<W: Workload>(
+        &mut self,
+        workload: &W,
+        output: &mut JobOutput<W>,
+        device: Option<usize>,
+    ) {
+        self.recovery.filter(workload, output, device);
+    }
+
+    /// Hands a job's chunks on lost memories to recovery: their rays are lost.
+    pub(crate) fn lose_chunks<W: Workload>(&mut self, workload: &W, dcg: &Dcg, job: &mut Job<W>) {
+        let recovery = &mut self.recovery;
+        job.chunks.retain(|chunk| {
+            let lost = dcg.memory_lost(chunk.memory);
+            if lost {
+                recovery.lose_rays(workload, &chunk.rays);
+            }
+            !lost
+        });
+    }
+
+    /// The output of a job a lost device ran is lost, with its `rays` rays (radiance ones if
+    /// `radiance`).
+    pub(crate) fn lose_output<W: Workload>(
+        &mut self,
+        workload: &W,
+        output: &JobOutput<W>,
+        radiance: bool,
+        rays: u64,
+    ) {
+        self.recovery.lose_output(workload, output, radiance, rays);
+    }
+
+    /// Device `d`'s framebuffer is lost.
+    pub(crate) fn lose_film(&mut self, d: usize) {
+        self.recovery.lose_film(d);
+    }
+
+    /// Device `d`'s framebuffer reached the client: its contributions are safe there.
+    pub(crate) fn film_composed(&mut self, d: usize) {
+        self.recovery.film_composed(d);
+    }
+
+    /// Returns true when device `d`'s framebuffer holds a contribution not yet composed.
+    pub(crate) fn film_holds_any(&self, d: usize) -> bool {
+        self.recovery.film_holds_any(d)
+    }
+
+    /// Returns the paths to trace again for what the faults so far lost, ascending.
+    pub(crate) fn take_replays(&mut self) -> Vec<u64> {
+        self.recovery.take_replays()
+    }
+
+    /// Returns what the faults lost and recovery made again.
+    pub(crate) fn counts(&self) -> RecoveryCounts {
+        self.recovery.counts()
+    }
+}
+
+/// Returns why the frame cannot finish after step `label` at `now`: no device is left, or
+/// some block has no copy left (or none that every device left can reach).
+pub(crate) fn unsurvivable(
+    label: &str,
+    now: SimTime,
+    dcg: &Dcg,
+    residency: &Residency,
+) -> Option<String> {
+    let at = now.secs();
+    if dcg.live_devices().next().is_none() {
+        return Some(format!(
+            "{label} at {at:.6} s: no device is left to finish the frame"
+        ));
+    }
+    for b in 0..residency.blocks() {
+        let block = BlockId(b as u32);
+        let holders = residency.holders(block);
+        if holders.is_empty() {
+            return Some(format!(
+                "{label} at {at:.6} s: no copy of block {b} is left (its only home was lost)"
+            ));
+        }
+        let bytes = residency.block_bytes(block);
+        if let Some(device) = dcg
+            .live_devices()
+            .find(|d| dcg.fastest_path(&holders, d.memory, bytes).is_none())
         {
-            platform.dcg = platform.dcg.slowed(channel, factor);
+            return Some(format!(
+                "{label} at {at:.6} s: {} can no longer reach a copy of block {b}",
+                device.name
+            ));
         }
     }
-    platform
-}
-
-/// Returns the devices and memories lost in `after` and not in `before`.
-pub(crate) fn newly_lost(
-    before: &PlatformInstance,
-    after: &PlatformInstance,
-) -> (Vec<DeviceId>, Vec<MemoryId>) {
-    let (b, a) = (&before.dcg, &after.dcg);
-    let devices = a.devices.iter().map(|d| d.id);
-    let memories = a.memories.iter().map(|m| m.id);
-    (
-        devices
-            .filter(|&d| a.device_lost(d) && !b.device_lost(d))
-            .collect(),
-        memories
-            .filter(|&m| a.memory_lost(m) && !b.memory_lost(m))
-            .collect(),
-    )
+    None
 }

@@ -2,28 +2,50 @@
 //! devices as a [`Scheduler`] plans them, moving blocks and rays over the platform's channels,
 //! and measures the frame.
 //!
-//! Its parts, in the manner of a discrete-event simulator's kernel (one file each):
-//! - `queue` and `jobs`: rays waiting in per-block queues ([`RayQueue`]), and the E-jobs made
-//!   of them; `arrivals`: a job's outputs queued at their blocks;
-//! - `resources`: compute devices, and media (what moves one transfer at a time);
-//! - `view`: the scheduler's view and its call, its answer checked by
-//!   [`schedulers::contract`]; `projection`: the truthful timelines the view gives (committed
-//!   work with its waits for data); `plans`: that answer applied, each device's head promoted
-//!   (its block pinned); `holds`: later plans' blocks held, and yielded to a head that needs
-//!   the room; `hops`: the planned transfers' hops; `prefetch`: blocks brought ahead of jobs
-//!   that do not exist yet;
-//! - `execution`: jobs started and finished; `passes` and `compose`: the frame's first rays
-//!   and its end (AdditiveCompose);
-//! - `backend`: what differs between a simulated run ([`Simulated`]: virtual time, durations
-//!   from the device models) and a live one (wall-clock time, real devices, implemented by the
-//!   harness): the clock, and how a job and a block's hop complete ([`Backend`]);
-//! - `metrics`, `trace`: what a run counted ([`Metrics`]), and its spans ([`Span`]);
-//!   `diagnosis`: what a run that cannot go on waits for.
+//! `Engine` (`engine`) keeps the loop: events in time order, the policy called when a
+//! decision is due, and the heartbeat that starts what can start after each. Its parts own
+//! their state behind methods that take what they need and return their effects; none of them
+//! sees the loop:
+//! - `BlockQueues` (`jobs`): rays waiting in per-block queues ([`RayQueue`], `queue`), the
+//!   E-jobs made of them that no device has taken, each kind and block's open job, and the ids
+//!   of jobs and ray chunks;
+//! - `Policy` (`policy`): the scheduler; when it is due a call (new jobs, an idle device, the
+//!   instant a planning policy asked for, or its planned work running short); the view it is
+//!   handed, built in buffers kept between calls, and its answer checked against it by
+//!   [`schedulers::contract`]; what it learns of finished jobs and lost devices; its figures
+//!   and its own wall time;
+//! - `Devices` (`devices`): each compute device's planned jobs with their transfers, pins and
+//!   holds (later plans hold their blocks and yield them to a head that needs the room), its
+//!   prefetches, its running job and what it spent computing and waiting; the timing model of
+//!   their jobs; the prefetch ledger; the hops of planned transfers and prefetches as the plans
+//!   see them (prepared, left, landed); the truthful timelines of the policy's view
+//!   (`devices::projection`: committed work with its waits for data); what a stalled run's
+//!   devices wait for;
+//! - `Media` (`media`): when each medium (what moves one hop at a time) is busy, and the hop it
+//!   moves for the backend;
+//! - `Frame` (`frame`): the client's image and every device's partial framebuffer, the jobs'
+//!   counters, the sample passes, and AdditiveCompose's framebuffers on their way;
+//! - `Faults` (`faults`), held only by a run with a fault schedule: the steps still to come,
+//!   the plan epoch, events made moot, orphan hops, the last copies of blocks, and exact
+//!   recovery's state (`recovery`); `schedule`: the schedule resolved against the platform
+//!   ([`FaultPlan`]);
+//! - `backend`: what differs between a simulated run ([`Simulated`], `sim`: virtual time,
+//!   durations from the device models) and a live one (wall-clock time, real devices,
+//!   implemented by the harness): the clock, and how a job and a block's hop complete
+//!   ([`Backend`]);
+//! - `metrics`, `trace`: what a run counted ([`Metrics`]), and its spans ([`Span`]); `events`:
+//!   the event queue. The loop holds these, the residency ([`schedulers::Residency`]), the
+//!   clock and the backend, and lends them to the parts.
+//!
+//! The loop's own files are under `engine/`: `mod.rs` (the loop, its heartbeat and the events'
+//! handling), `starts` (jobs and hops started on the devices, the media and the backend; jobs
+//! finished; completions), `arrivals` (outputs delivered to the frame and the queues, the
+//! passes' camera rays, the compose started) and `loss` (a fault step, across the parts).
 //!
 //! Same-time events are handled in the order they were scheduled; within an instant the
 //! engine goes device by device in id order, starting a ready job and then its next job's
 //! transfers, then starts the later plans' transfers by their job's place in its device's
-//! list, then by device. The scheduler is called
+//! list, then by device, then the prefetches, then the framebuffers. The scheduler is called
 //! after the events of an instant, when its [`schedulers::Calls`] make a call due; plans are
 //! kept between calls.
 //!
@@ -32,29 +54,21 @@
 //! (devices, memories and the channels between them) of [`schedulers::dcg`].
 #![warn(missing_docs)]
 
-mod arrivals;
 mod backend;
-mod compose;
-mod diagnosis;
+mod devices;
 mod engine;
 mod events;
-mod execution;
 mod faults;
-mod holds;
-mod hops;
+mod frame;
 mod jobs;
-mod loss;
+mod media;
 mod metrics;
-mod passes;
-mod plans;
-mod prefetch;
-mod projection;
+mod policy;
 mod queue;
 mod recovery;
-mod resources;
+mod schedule;
 mod sim;
 mod trace;
-mod view;
 mod workload;
 
 use schedulers::platform::PlatformInstance;
@@ -63,12 +77,12 @@ use schedulers::{Scheduler, SimTime};
 pub use backend::{
     Backend, Cargo, Completion, Completions, JobStart, MeasuredPeak, MoveStart, TransferSample,
 };
-pub use faults::{Fault, FaultError, FaultPlan, FaultStep, node_name};
+pub use devices::PrefetchCounts;
+pub use frame::PassSample;
 pub use metrics::{JobSample, Metrics};
-pub use passes::PassSample;
-pub use prefetch::PrefetchCounts;
 pub use queue::RayQueue;
 pub use recovery::RecoveryCounts;
+pub use schedule::{Fault, FaultError, FaultPlan, FaultStep, node_name};
 pub use sim::Simulated;
 pub use trace::{Span, chrome_trace};
 pub use workload::{Counters, Film, GivenUp, JobInput, JobOutput, PathPlace, Workload};
@@ -176,7 +190,5 @@ pub fn run<W: Workload, B: Backend<W>>(
     setup: EngineSetup<W>,
     backend: B,
 ) -> Result<Run<W>, EngineError<W::Error>> {
-    let mut engine = engine::Engine::new(setup, backend);
-    engine.run()?;
-    engine.finish()
+    engine::run(setup, backend)
 }

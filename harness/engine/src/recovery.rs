@@ -95,7 +95,7 @@ pub(crate) struct Recovery {
     /// True once a fault has lost something: traced-again rays may be about.
     active: bool,
     /// What it did.
-    pub(crate) counts: RecoveryCounts,
+    counts: RecoveryCounts,
 }
 
 impl Recovery {
@@ -184,6 +184,17 @@ impl Recovery {
                 kept
             });
         }
+    }
+
+    /// Counts a fault step applied, and the devices it lost.
+    pub(crate) fn count_step(&mut self, devices_lost: usize) {
+        self.counts.faults += 1;
+        self.counts.devices_lost += devices_lost as u64;
+    }
+
+    /// Returns what recovery did so far.
+    pub(crate) fn counts(&self) -> RecoveryCounts {
+        self.counts
     }
 
     /// Applies `take` to a path's need, if it has one; forgets the need once it is met.

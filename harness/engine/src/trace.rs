@@ -9,9 +9,9 @@ use serde::Serialize;
 pub(crate) struct Trace {
     record: bool,
     /// Track names: devices, then media.
-    pub(crate) tracks: Vec<String>,
+    tracks: Vec<String>,
     /// Spans recorded so far.
-    pub(crate) spans: Vec<Span>,
+    spans: Vec<Span>,
 }
 
 impl Trace {
@@ -45,6 +45,11 @@ impl Trace {
                 end_s: end.secs(),
             });
         }
+    }
+
+    /// Returns the track names and the spans recorded.
+    pub(crate) fn finish(self) -> (Vec<String>, Vec<Span>) {
+        (self.tracks, self.spans)
     }
 }
 

@@ -1,19 +1,23 @@
 //! What a run that cannot go on says: what each device's next job waits for, and what each
 //! memory holds.
 
-use schedulers::BlockId;
-use schedulers::dcg::MemoryKind;
+use schedulers::dcg::{Dcg, MemoryKind};
+use schedulers::{BlockId, Residency, SimTime};
 
-use crate::EngineError;
-use crate::backend::Backend;
-use crate::engine::Engine;
+use super::Devices;
 use crate::workload::Workload;
 
-impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
-    /// Returns the error of a run that cannot go on, naming what each device's next job
-    /// waits for.
-    pub(crate) fn stuck(&self, why: &str) -> EngineError<W::Error> {
-        let dcg = &self.platform.dcg;
+impl<W: Workload> Devices<W> {
+    /// Returns what a run that cannot go on at `now` says (`why`, with `waiting` jobs no
+    /// device has taken), naming what each device's next job waits for.
+    pub(crate) fn stalled(
+        &self,
+        why: &str,
+        now: SimTime,
+        waiting: usize,
+        dcg: &Dcg,
+        residency: &Residency,
+    ) -> String {
         let planned: usize = self.devices.iter().map(|d| d.plan.len()).sum();
         let mut waits = Vec::new();
         for (device, rt) in dcg.devices.iter().zip(&self.devices) {
@@ -45,7 +49,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 device.name,
                 head.job.id.0,
                 b.0,
-                self.residency.holds(device.memory, b),
+                residency.holds(device.memory, b),
                 transfers.join(", ")
             ));
         }
@@ -55,9 +59,9 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
             .filter(|m| m.kind != MemoryKind::Disk)
             .map(|m| {
                 let blocks = |pick: &dyn Fn(BlockId) -> bool| {
-                    (0..self.residency.blocks() as u32)
+                    (0..residency.blocks() as u32)
                         .map(BlockId)
-                        .filter(|&b| self.residency.holds_or_awaits(m.id, b) && pick(b))
+                        .filter(|&b| residency.holds_or_awaits(m.id, b) && pick(b))
                         .map(|b| format!("b{}", b.0))
                         .collect::<Vec<_>>()
                         .join(" ")
@@ -65,24 +69,22 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 format!(
                     "{} {}/{} bytes (pinned: {}; held: {}; arriving: {})",
                     m.name,
-                    self.residency.used(m.id),
+                    residency.used(m.id),
                     m.capacity,
-                    blocks(&|b| self.residency.is_pinned(m.id, b)),
-                    blocks(&|b| self.residency.is_held(m.id, b)),
-                    blocks(&|b| self.residency.arriving(m.id, b).is_some()),
+                    blocks(&|b| residency.is_pinned(m.id, b)),
+                    blocks(&|b| residency.is_held(m.id, b)),
+                    blocks(&|b| residency.arriving(m.id, b).is_some()),
                 )
             })
             .collect();
-        EngineError::Stalled(format!(
-            "run stalled at {}: {why}, but {} jobs wait and {planned} are planned; {}; memories: {}",
-            self.now,
-            self.queues.pending.len(),
+        format!(
+            "run stalled at {now}: {why}, but {waiting} jobs wait and {planned} are planned; {}; memories: {}",
             if waits.is_empty() {
                 "no device has a job planned (the scheduler left them idle)".to_owned()
             } else {
                 waits.join("; ")
             },
             memories.join(", ")
-        ))
+        )
     }
 }

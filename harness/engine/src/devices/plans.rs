@@ -1,35 +1,37 @@
-//! A policy's answer applied: each device's planned jobs with their transfers, the unstarted
-//! plans past the kept ones replaced, the head of each device's list promoted (its block
-//! pinned), and rays that arrive for a planned job joining it.
+//! A device's planned jobs: a policy's answer applied (the unstarted plans past the kept ones
+//! replaced), the head of each device's list promoted (its block pinned), rays that arrive for
+//! a planned job joining it, and every plan given up to a fault.
 
-use schedulers::dcg::MediumId;
+use schedulers::dcg::{ChannelId, Dcg, MediumId};
 use schedulers::scheduler::block_fetch_path;
-use schedulers::{BlockId, Datum, DevicePlan, Fetch, JobId, MemoryId, SimTime, TransferPlan};
+use schedulers::{
+    BlockId, Datum, DeviceId, DevicePlan, Fetch, JobId, MemoryId, Residency, SimTime, TransferPlan,
+};
 
-use crate::backend::Backend;
-use crate::engine::Engine;
-use crate::jobs::{Chunk, Job, Rays};
+use super::Devices;
+use crate::events::Event;
+use crate::jobs::{BlockQueues, Chunk, Job, Rays};
 use crate::workload::Workload;
 
 /// A transfer of a planned job: the plan and how far along its path it is.
 #[derive(Debug)]
-pub struct Transfer {
+pub(super) struct Transfer {
     /// The datum and its path.
-    pub plan: TransferPlan,
+    pub(super) plan: TransferPlan,
     /// Index of the next hop to start (the path's length once it has arrived).
-    pub hop: usize,
+    pub(super) hop: usize,
     /// True while a hop is on its channel.
-    pub in_flight: bool,
+    pub(super) in_flight: bool,
     /// For a planned job's block: it left ahead of its job (the job was not its device's
     /// next, or the device was busy), so it is counted with the prefetches.
-    pub ahead: bool,
+    pub(super) ahead: bool,
     /// Bytes its hops have moved so far.
-    pub moved: u64,
+    pub(super) moved: u64,
 }
 
 impl Transfer {
     /// Returns a transfer along `plan` that has not started.
-    pub fn new(plan: TransferPlan) -> Self {
+    pub(super) fn new(plan: TransferPlan) -> Self {
         Self {
             plan,
             hop: 0,
@@ -40,49 +42,49 @@ impl Transfer {
     }
 
     /// Returns true once the datum is on the device's memory.
-    pub fn arrived(&self) -> bool {
+    pub(super) fn arrived(&self) -> bool {
         !self.in_flight && self.hop == self.plan.path.len()
     }
 
     /// Returns true once any hop has left.
-    pub fn started(&self) -> bool {
+    pub(super) fn started(&self) -> bool {
         self.in_flight || self.hop > 0
     }
 
     /// Returns true while a hop is left to start: it is neither on a channel nor arrived.
-    pub fn waits(&self) -> bool {
+    pub(super) fn waits(&self) -> bool {
         !self.in_flight && self.hop < self.plan.path.len()
     }
 }
 
 /// A job assigned to a device and not yet running.
-pub struct Planned<W: Workload> {
+pub(super) struct Planned<W: Workload> {
     /// The job.
-    pub job: Job<W>,
+    pub(super) job: Job<W>,
     /// Its transfers, added with [`Planned::push_transfer`] (events name them by index).
-    pub transfers: Vec<Transfer>,
+    pub(super) transfers: Vec<Transfer>,
     /// Its transfers that may have a hop to start, by ascending index: every transfer that
     /// [`Transfer::waits`] is among them (others are dropped when next tried), so that the
     /// engine tries these only.
-    pub waiting: Vec<Waiting>,
+    pub(super) waiting: Vec<Waiting>,
     /// Simulated runs: until when none of the waiting transfers can start a hop, every one a
     /// ray chunk whose hop's medium is busy until then at least (a simulated medium's end
     /// never moves earlier); `SimTime::ZERO` when not known. Reset when the list changes.
-    pub blocked_until: SimTime,
+    pub(super) blocked_until: SimTime,
     /// Pins this plan holds, released when it ends or is replaced: (memory, block). Only the
     /// head of a device's plan holds pins.
-    pub pins: Vec<(MemoryId, BlockId)>,
+    pub(super) pins: Vec<(MemoryId, BlockId)>,
     /// True once it has been its device's head and taken its pins.
-    pub promoted: bool,
+    pub(super) promoted: bool,
     /// A later plan (not the head): true while it holds its block on its device's memory
     /// (there or on its way), which only a head's load that finds no other room evicts (the
     /// plan then fetches it again).
-    pub held: bool,
+    pub(super) held: bool,
 }
 
 impl<W: Workload> Planned<W> {
     /// Returns a job's plan with its transfers, none started, and no pins.
-    pub fn new(job: Job<W>, transfers: Vec<Transfer>) -> Self {
+    pub(super) fn new(job: Job<W>, transfers: Vec<Transfer>) -> Self {
         Self {
             job,
             waiting: (0..transfers.len()).map(Waiting::new).collect(),
@@ -95,7 +97,7 @@ impl<W: Workload> Planned<W> {
     }
 
     /// Adds a transfer that has not started.
-    pub fn push_transfer(&mut self, transfer: Transfer) {
+    pub(super) fn push_transfer(&mut self, transfer: Transfer) {
         self.blocked_until = SimTime::ZERO;
         self.waiting.push(Waiting::new(self.transfers.len()));
         self.transfers.push(transfer);
@@ -103,7 +105,7 @@ impl<W: Workload> Planned<W> {
 
     /// Counts transfer `t` among those that may have a hop to start (it has one again, or a
     /// new one), with nothing known of that hop.
-    pub fn wait(&mut self, t: usize) {
+    pub(super) fn wait(&mut self, t: usize) {
         self.blocked_until = SimTime::ZERO;
         match self.waiting.binary_search_by_key(&t, |w| w.transfer) {
             Ok(i) => self.waiting[i] = Waiting::new(t),
@@ -112,24 +114,24 @@ impl<W: Workload> Planned<W> {
     }
 
     /// Returns true once any of its transfers has left: it can no longer be replaced.
-    pub fn started(&self) -> bool {
+    pub(super) fn started(&self) -> bool {
         self.transfers.iter().any(Transfer::started)
     }
 }
 
 /// A transfer of a planned job that may have a hop to start.
 #[derive(Clone, Copy, Debug)]
-pub struct Waiting {
+pub(super) struct Waiting {
     /// Its index in the plan's transfers.
-    pub transfer: usize,
+    pub(super) transfer: usize,
     /// For a ray chunk whose hop could not start, the medium of that hop: the hop cannot start
     /// while the medium is busy. A chunk's next hop changes only once it has left.
-    pub medium: Option<MediumId>,
+    pub(super) medium: Option<MediumId>,
 }
 
 impl Waiting {
     /// Returns transfer `t`, nothing known of its next hop.
-    pub fn new(t: usize) -> Self {
+    pub(super) fn new(t: usize) -> Self {
         Self {
             transfer: t,
             medium: None,
@@ -137,13 +139,32 @@ impl Waiting {
     }
 }
 
-impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
+/// A hop in flight of a plan or prefetch given up: the event its landing raises, the channel
+/// it crosses and what it moves.
+pub(crate) struct InFlight {
+    /// The event its landing raises.
+    pub(crate) event: Event,
+    /// The channel it crosses.
+    pub(crate) channel: ChannelId,
+    /// What it moves.
+    pub(crate) datum: Datum,
+}
+
+impl<W: Workload> Devices<W> {
     /// Replaces the unstarted plans of the devices named by an answer that keeps the
-    /// contract (checked against the view it answered).
-    pub(crate) fn apply(&mut self, plans: Vec<DevicePlan>) {
+    /// contract (checked against the view it answered); the jobs they name leave `queues`,
+    /// those of the plans replaced wait there again.
+    pub(crate) fn apply(
+        &mut self,
+        plans: Vec<DevicePlan>,
+        now: SimTime,
+        dcg: &Dcg,
+        residency: &mut Residency,
+        queues: &mut BlockQueues<W>,
+    ) {
         for plan in &plans {
             let d = plan.device.0 as usize;
-            let memory = self.platform.dcg.devices[d].memory;
+            let memory = dcg.devices[d].memory;
             let old = std::mem::take(&mut self.devices[d].plan);
             let mut kept = plan.kept;
             // Started plans and the kept ones stay, in their order.
@@ -154,28 +175,25 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                     continue;
                 }
                 for &(m, b) in &planned.pins {
-                    self.residency.unpin(m, b);
+                    residency.unpin(m, b);
                 }
                 if planned.held {
-                    self.residency.release(memory, planned.job.block);
+                    residency.release(memory, planned.job.block);
                 }
-                self.queues.pending.insert(planned.job.id, planned.job);
+                queues.give_back(planned.job);
             }
             self.devices[d].fetch = plan.fetch;
         }
         for plan in plans {
-            let platform = self.platform;
-            let device = platform.dcg.device(plan.device);
+            let device = dcg.device(plan.device);
             let prefetch = match plan.fetch {
                 Fetch::Ahead => plan.prefetch,
                 Fetch::OnDemand => Vec::new(),
             };
-            self.replace_prefetches(device, prefetch);
+            self.replace_prefetches(device, prefetch, residency);
             for assignment in plan.jobs {
-                let mut job = self
-                    .queues
-                    .pending
-                    .remove(&assignment.job)
+                let mut job = queues
+                    .take(assignment.job)
                     .expect("the contract was checked: every job assigned waits");
                 job.chunks.sort_by_key(|c| c.id);
                 let transfers = assignment
@@ -186,9 +204,9 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 let d = device.id.0 as usize;
                 self.devices[d].plan.push_back(Planned::new(job, transfers));
                 let p = self.devices[d].plan.len() - 1;
-                self.settle_hold(d, p);
+                self.settle_hold(d, p, dcg, residency);
             }
-            self.promote(plan.device.0 as usize);
+            self.promote(plan.device.0 as usize, dcg, residency);
         }
         // A device left with nothing to do no longer waits for data: it is idle.
         for rt in &mut self.devices {
@@ -196,7 +214,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 && rt.plan.is_empty()
                 && let Some(since) = rt.waiting_since.take()
             {
-                rt.stall_s += (self.now - since).secs();
+                rt.stall_s += (now - since).secs();
             }
         }
     }
@@ -205,8 +223,8 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     /// if it is there or on its way, or the copy its block transfer brought part way. A
     /// transfer that cannot go on (what it brought was evicted while the job was not the
     /// head) is replaced by a fetch over the statically fastest path.
-    pub(crate) fn promote(&mut self, d: usize) {
-        let target = self.platform.dcg.devices[d].memory;
+    pub(super) fn promote(&mut self, d: usize, dcg: &Dcg, residency: &mut Residency) {
+        let target = dcg.devices[d].memory;
         let Some(head) = self.devices[d].plan.front() else {
             return;
         };
@@ -216,13 +234,13 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         let block = head.job.block;
         if head.held {
             // Its hold becomes a pin (taken below: the block is there or on its way).
-            self.residency.release(target, block);
+            residency.release(target, block);
             self.devices[d].plan[0].held = false;
         }
         let mut pins = Vec::new();
         let mut transfers: Vec<Transfer> = Vec::new();
         let mut refetch = false;
-        let there = self.residency.holds_or_awaits(target, block);
+        let there = residency.holds_or_awaits(target, block);
         for transfer in &self.devices[d].plan[0].transfers {
             if transfer.plan.datum != Datum::Block(block) {
                 continue;
@@ -234,18 +252,18 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 .plan
                 .path
                 .get(transfer.hop)
-                .map(|&c| self.platform.dcg.channel(c).from);
+                .map(|&c| dcg.channel(c).from);
             match next {
                 // A copy this transfer brought part way is pinned for the next hop; the copy
                 // it starts from is not (a hop from it re-routes if it is evicted), so that no
                 // device's plan holds room in another device's memory.
-                Some(from) if self.residency.holds(from, block) => {
+                Some(from) if residency.holds(from, block) => {
                     if transfer.hop > 0 {
                         pins.push((from, block));
                     }
                 }
                 // On its way there: the hop waits for it.
-                Some(from) if self.residency.arriving(from, block).is_some() => {}
+                Some(from) if residency.arriving(from, block).is_some() => {}
                 _ => refetch = true,
             }
         }
@@ -256,14 +274,14 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         if there {
             pins.push((target, block));
         } else if refetch || !has_block_transfer {
-            let path = block_fetch_path(&self.platform.dcg, &self.residency, block, target);
+            let path = block_fetch_path(dcg, residency, block, target);
             transfers.push(Transfer::new(TransferPlan {
                 datum: Datum::Block(block),
                 path,
             }));
         }
         for &(m, b) in &pins {
-            self.residency.pin(m, b);
+            residency.pin(m, b);
         }
         let head = &mut self.devices[d].plan[0];
         for transfer in transfers {
@@ -286,13 +304,15 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     }
 
     /// Adds rays on `memory` to the planned job `id`: to its chunk there if that one is not
-    /// moving, or as a chunk with a transfer to the device's memory unless the job is its
-    /// device's head (the rays are handed back).
+    /// moving, or as a chunk (made by `queues`) with a transfer to the device's memory unless
+    /// the job is its device's head (the rays are handed back).
     pub(crate) fn join_planned(
         &mut self,
         id: JobId,
         memory: MemoryId,
         rays: Rays<W>,
+        dcg: &Dcg,
+        queues: &mut BlockQueues<W>,
     ) -> Option<Rays<W>> {
         let (d, p) = self
             .devices
@@ -316,12 +336,11 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
             planned.job.chunks[i].rays.append(rays);
             return None;
         }
-        let dcg = &self.platform.dcg;
         let target = dcg.devices[d].memory;
         if planned.promoted && memory != target {
             return Some(rays);
         }
-        let chunk = self.queues.chunk(memory, rays);
+        let chunk = queues.chunk(memory, rays);
         let planned = &mut self.devices[d].plan[p];
         if chunk.memory != target {
             let (path, _) = dcg
@@ -334,5 +353,76 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         }
         planned.job.chunks.push(chunk);
         None
+    }
+
+    /// Gives up device `d`'s plans and prefetches to a fault: their pins and holds are
+    /// released, and the device no longer waits for data. Returns their jobs, and their hops in
+    /// flight (events of plan epoch `epoch`), for the loop to settle.
+    pub(crate) fn give_up(
+        &mut self,
+        d: usize,
+        epoch: u32,
+        now: SimTime,
+        dcg: &Dcg,
+        residency: &mut Residency,
+    ) -> (Vec<Job<W>>, Vec<InFlight>) {
+        let memory = dcg.devices[d].memory;
+        let device = DeviceId(d as u32);
+        let mut jobs = Vec::new();
+        let mut hops = Vec::new();
+        for planned in std::mem::take(&mut self.devices[d].plan) {
+            let Planned {
+                job,
+                transfers,
+                pins,
+                held,
+                ..
+            } = planned;
+            for (m, b) in pins {
+                residency.unpin(m, b);
+            }
+            if held {
+                residency.release(memory, job.block);
+            }
+            for (t, transfer) in transfers.iter().enumerate() {
+                self.prefetches.abandoned(transfer);
+                if transfer.in_flight {
+                    let event = Event::TransferHop {
+                        device,
+                        job: job.id,
+                        transfer: t,
+                        epoch,
+                    };
+                    hops.push(InFlight::of(transfer, event));
+                }
+            }
+            jobs.push(job);
+        }
+        for prefetch in std::mem::take(&mut self.devices[d].prefetch) {
+            self.prefetches.dropped(prefetch.transfer.moved);
+            if prefetch.transfer.in_flight {
+                let event = Event::PrefetchHop {
+                    device,
+                    id: prefetch.id,
+                };
+                hops.push(InFlight::of(&prefetch.transfer, event));
+            }
+        }
+        let rt = &mut self.devices[d];
+        if let Some(since) = rt.waiting_since.take() {
+            rt.stall_s += (now - since).secs();
+        }
+        (jobs, hops)
+    }
+}
+
+impl InFlight {
+    /// Returns the hop of `transfer` on its channel, whose landing raises `event`.
+    fn of(transfer: &Transfer, event: Event) -> Self {
+        Self {
+            event,
+            channel: transfer.plan.path[transfer.hop],
+            datum: transfer.plan.datum,
+        }
     }
 }

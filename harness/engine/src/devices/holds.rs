@@ -3,34 +3,37 @@
 //! it; a load for some device's next job that finds no other room takes it, and the plan that
 //! held it fetches it again.
 
+use schedulers::dcg::Dcg;
 use schedulers::scheduler::block_fetch_path;
-use schedulers::{BlockId, Datum, MemoryId, TransferPlan};
+use schedulers::{BlockId, Datum, MemoryId, Residency, TransferPlan};
 
-use crate::backend::Backend;
-use crate::engine::Engine;
-use crate::plans::Transfer;
+use super::Devices;
+use super::plans::Transfer;
 use crate::workload::Workload;
 
-impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
+impl<W: Workload> Devices<W> {
     /// Makes plan `p` of device `d` hold its block if it is a later plan (not promoted), holds
     /// nothing yet, and the block is on the device's memory or on its way there.
-    pub(crate) fn settle_hold(&mut self, d: usize, p: usize) {
-        let memory = self.platform.dcg.devices[d].memory;
+    pub(super) fn settle_hold(&mut self, d: usize, p: usize, dcg: &Dcg, residency: &mut Residency) {
+        let memory = dcg.devices[d].memory;
         let planned = &mut self.devices[d].plan[p];
-        if planned.promoted
-            || planned.held
-            || !self.residency.holds_or_awaits(memory, planned.job.block)
+        if planned.promoted || planned.held || !residency.holds_or_awaits(memory, planned.job.block)
         {
             return;
         }
-        self.residency.hold(memory, planned.job.block);
+        residency.hold(memory, planned.job.block);
         planned.held = true;
     }
 
     /// Settles the plans that held blocks a load evicted from `memory`: each gives up its hold
     /// and fetches its block again, over the statically fastest path from where it is now.
-    pub(crate) fn yield_holds(&mut self, memory: MemoryId, evicted: &[BlockId]) {
-        let dcg = &self.platform.dcg;
+    pub(super) fn yield_holds(
+        &mut self,
+        memory: MemoryId,
+        evicted: &[BlockId],
+        dcg: &Dcg,
+        residency: &mut Residency,
+    ) {
         for d in 0..self.devices.len() {
             if dcg.devices[d].memory != memory {
                 continue;
@@ -41,8 +44,8 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 if !planned.held || !evicted.contains(&block) {
                     continue;
                 }
-                self.residency.release(memory, block);
-                let path = block_fetch_path(dcg, &self.residency, block, memory);
+                residency.release(memory, block);
+                let path = block_fetch_path(dcg, residency, block, memory);
                 let fetch = Transfer::new(TransferPlan {
                     datum: Datum::Block(block),
                     path,

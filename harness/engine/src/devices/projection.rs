@@ -1,0 +1,207 @@
+//! The timelines the scheduler's view gives: each device's planned jobs and each medium's
+//! planned hops placed as the engine is expected to run them, so that a device's planned end
+//! includes its jobs' waits for their data and a medium's the transfers already placed on it.
+//!
+//! Hops are placed in the engine's order (by their job's place in its device's list, then by
+//! device): each leaves when its datum is on the hop's source (now, the arrival of a load on
+//! its way, or of a hop placed before it), its medium is free and, for a device that fetches
+//! on demand, the device is free for its job; it takes the channel's latency and bytes over
+//! bandwidth. A block hop to where the block is, or is bound by another transfer, moves
+//! nothing: it waits for that copy, as the engine does. A job starts when its device is free and its last
+//! transfer has landed, and takes the timing model's TExec. A GPU that cannot overlap copies
+//! is not held up by its copies here (the engine does hold it).
+
+use std::collections::BTreeMap;
+
+use schedulers::dcg::Dcg;
+use schedulers::{BlockId, Datum, Fetch, MemoryId, PlannedLoad, Residency, SimTime};
+
+use super::Devices;
+use super::plans::{Planned, Transfer};
+use crate::media::Media;
+use crate::workload::Workload;
+
+/// Which planned jobs a projection places.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Placing {
+    /// Those a plan can no longer replace (one of their transfers has left).
+    Committed,
+    /// Every planned job.
+    Everything,
+}
+
+/// Placed timelines: when each device and medium is expected free, and the blocks expected on
+/// memories by planned transfers.
+#[derive(Debug, Default)]
+pub(crate) struct Projection {
+    /// By device.
+    pub(crate) devices: Vec<SimTime>,
+    /// By medium.
+    pub(crate) media: Vec<SimTime>,
+    /// (memory, block) -> the earliest expected landing of a planned hop there.
+    loads: BTreeMap<(MemoryId, BlockId), SimTime>,
+}
+
+impl Projection {
+    /// Returns the planned loads of blocks not yet on, nor on their way to, their memory.
+    pub(crate) fn planned_loads(&self, residency: &Residency) -> Vec<PlannedLoad> {
+        self.loads
+            .iter()
+            .filter(|&(&(memory, block), _)| !residency.holds_or_awaits(memory, block))
+            .map(|(&(memory, block), &arrival)| PlannedLoad {
+                memory,
+                block,
+                arrival,
+            })
+            .collect()
+    }
+}
+
+/// What a projection reads besides the devices: the instant, the graph, where blocks are and
+/// when the media are free.
+#[derive(Clone, Copy)]
+pub(crate) struct Snapshot<'v> {
+    /// The instant.
+    pub(crate) now: SimTime,
+    /// The platform's graph.
+    pub(crate) dcg: &'v Dcg,
+    /// Where blocks are and are bound.
+    pub(crate) residency: &'v Residency,
+    /// The media.
+    pub(crate) media: &'v Media,
+}
+
+impl<W: Workload> Devices<W> {
+    /// Places the planned jobs `placing` names on the devices' and media's timelines.
+    pub(crate) fn project(&self, placing: Placing, at: Snapshot) -> Projection {
+        let mut projection = Projection {
+            devices: self
+                .devices
+                .iter()
+                .map(|d| {
+                    if d.running.is_some() {
+                        d.estimated_end.max(at.now)
+                    } else {
+                        at.now
+                    }
+                })
+                .collect(),
+            media: at.media.free_from(at.now),
+            loads: BTreeMap::new(),
+        };
+        for p in 0..self.deepest() {
+            for d in 0..self.devices.len() {
+                let Some(planned) = self.devices[d].plan.get(p) else {
+                    continue;
+                };
+                if placing == Placing::Committed && !planned.started() {
+                    continue;
+                }
+                self.place_job(d, planned, at, &mut projection);
+            }
+        }
+        projection
+    }
+
+    /// Places one planned job of device `d`: its transfers' remaining hops, then the job.
+    fn place_job(&self, d: usize, planned: &Planned<W>, at: Snapshot, projection: &mut Projection) {
+        let device = &at.dcg.devices[d];
+        let block = planned.job.block;
+        // On demand, a job's transfers leave once the device is free for it.
+        let floor = match self.devices[d].fetch {
+            Fetch::Ahead => at.now,
+            Fetch::OnDemand => projection.devices[d],
+        };
+        let mut ready = at.now;
+        for transfer in &planned.transfers {
+            ready = ready.max(place_transfer(planned, transfer, floor, at, projection));
+        }
+        if let Some(arrival) = at.residency.arriving(device.memory, block) {
+            ready = ready.max(arrival);
+        } else if !at.residency.holds(device.memory, block)
+            && let Some(&arrival) = projection.loads.get(&(device.memory, block))
+        {
+            ready = ready.max(arrival);
+        }
+        let exec = self
+            .timing
+            .exec(device.id, planned.job.kind, block, planned.job.rays());
+        let free = &mut projection.devices[d];
+        *free = (*free).max(ready).after(exec);
+    }
+}
+
+/// Places a transfer's remaining hops; returns when its datum is expected on the device's
+/// memory.
+fn place_transfer<W: Workload>(
+    planned: &Planned<W>,
+    transfer: &Transfer,
+    floor: SimTime,
+    at: Snapshot,
+    projection: &mut Projection,
+) -> SimTime {
+    let Snapshot {
+        now,
+        dcg,
+        residency,
+        media,
+    } = at;
+    if transfer.arrived() {
+        return now;
+    }
+    let path = &transfer.plan.path;
+    let (bytes, block) = match transfer.plan.datum {
+        Datum::Block(b) => (residency.block_bytes(b), Some(b)),
+        Datum::RayChunk(id) => (
+            planned
+                .job
+                .chunks
+                .iter()
+                .find(|c| c.id == id)
+                .map_or(0, |c| c.bytes()),
+            None,
+        ),
+    };
+    let mut hop = transfer.hop;
+    let mut t = if transfer.in_flight {
+        // The hop on its channel ends when its medium's hop does.
+        let medium = dcg.channel(path[hop]).medium;
+        hop += 1;
+        media.busy_until(medium).max(now)
+    } else {
+        let from = dcg.channel(path[hop]).from;
+        match block {
+            Some(b) if !residency.holds(from, b) => residency
+                .arriving(from, b)
+                .or_else(|| projection.loads.get(&(from, b)).copied())
+                .unwrap_or(now),
+            _ => now,
+        }
+    };
+    t = t.max(floor);
+    for &c in &path[hop..] {
+        let channel = dcg.channel(c);
+        if let Some(b) = block {
+            // The block on (or bound for) where this hop leads by another transfer: the
+            // engine waits for that copy and moves nothing.
+            let there = if residency.holds(channel.to, b) {
+                Some(now)
+            } else {
+                residency
+                    .arriving(channel.to, b)
+                    .or_else(|| projection.loads.get(&(channel.to, b)).copied())
+            };
+            if let Some(at) = there {
+                t = t.max(at);
+                continue;
+            }
+        }
+        let medium = &mut projection.media[channel.medium.0 as usize];
+        t = t.max(*medium).after(channel.transfer_time(bytes));
+        *medium = t;
+        if let Some(b) = block {
+            projection.loads.insert((channel.to, b), t);
+        }
+    }
+    t
+}

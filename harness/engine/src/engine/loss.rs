@@ -1,0 +1,135 @@
+//! The loop's handler of a fault step. Every step switches the engine to the step's platform;
+//! one that loses devices or memories also gives up every device's plan and prefetches (their
+//! jobs wait again, to be planned on what is left), ends the lost devices' running jobs, hands
+//! what the lost memories held (rays, framebuffers, those jobs' outputs) to recovery, and
+//! creates on the client the camera rays of the paths recovery traces again. Hops in flight
+//! between memories no fault touched still land their blocks; every other hop in flight is
+//! void and frees its medium at once.
+
+use schedulers::{Datum, DeviceId, JobKind};
+
+use super::Engine;
+use crate::EngineError;
+use crate::backend::Backend;
+use crate::devices::InFlight;
+use crate::faults::{Faults, unsurvivable};
+use crate::schedule::newly_lost;
+use crate::workload::Workload;
+
+impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
+    /// Applies step `s` of the fault plan.
+    pub(super) fn apply_fault(&mut self, s: usize) -> Result<(), EngineError<W::Error>> {
+        let faults = self.faults();
+        let step = faults.step(s);
+        let before = self.platform;
+        self.platform = &step.platform;
+        let (devices, memories) = newly_lost(before, &step.platform);
+        if devices.is_empty() && memories.is_empty() {
+            self.faults().lose_nothing();
+            return Ok(());
+        }
+        let epoch = self.faults().lose(devices.len());
+        for d in 0..self.devices.len() {
+            self.give_up_plans(d, epoch);
+        }
+        for &device in &devices {
+            self.lose_device(device);
+        }
+        let (workload, platform) = (self.workload, self.platform);
+        let dcg = &platform.dcg;
+        let faults = self.faults.as_mut().expect("a run with faults has them");
+        self.queues
+            .lose_rays(|job| faults.lose_chunks(workload, dcg, job));
+        faults.settle_orphans(dcg, &mut self.residency);
+        for &m in &memories {
+            self.residency.lose(m);
+        }
+        faults.keep_last_copies(dcg, &mut self.residency);
+        faults.moot(self.frame.lose_films(&devices));
+        if let Some(why) = unsurvivable(&step.label, self.now, dcg, &self.residency) {
+            return Err(EngineError::Lost(why));
+        }
+        let paths = self.faults().take_replays();
+        if !paths.is_empty() {
+            let output = self.workload.replay(&paths);
+            let client = self.platform.dcg.client;
+            self.deliver(output, client, None);
+        }
+        if self.frame.compose_started() && !self.drained() {
+            // The frame goes on: it is composed again once the paths traced again are done.
+            self.frame.compose_again();
+        }
+        self.policy.devices_lost(&devices, self.now);
+        Ok(())
+    }
+
+    /// Returns the faults' state: only a run with a fault schedule handles fault steps.
+    fn faults(&mut self) -> &mut Faults<'a> {
+        self.faults.as_mut().expect("a run with faults has them")
+    }
+
+    /// Gives up device `d`'s plans and prefetches (of plan epoch `epoch`): their jobs wait
+    /// again (the rays on lost memories are recovery's), their hops in flight end.
+    fn give_up_plans(&mut self, d: usize, epoch: u32) {
+        let platform = self.platform;
+        let dcg = &platform.dcg;
+        let (jobs, hops) = self
+            .devices
+            .give_up(d, epoch, self.now, dcg, &mut self.residency);
+        for hop in hops {
+            self.end_hop(hop);
+        }
+        let faults = self.faults.as_mut().expect("a run with faults has them");
+        for mut job in jobs {
+            faults.lose_chunks(self.workload, dcg, &mut job);
+            self.queues.give_back(job);
+        }
+    }
+
+    /// Ends a hop in flight whose plan was given up: a block moving between memories that are
+    /// still there lands for no plan (an orphan); any other hop is void, its block's room given
+    /// back and its medium (and a GPU that cannot overlap copies) free now.
+    fn end_hop(&mut self, hop: InFlight) {
+        let dcg = &self.platform.dcg;
+        let c = dcg.channel(hop.channel);
+        let faults = self.faults.as_mut().expect("a run with faults has them");
+        if let Datum::Block(block) = hop.datum
+            && !dcg.channel_lost(hop.channel)
+        {
+            faults.orphan(hop.event, c.from, c.to, block);
+            return;
+        }
+        if let Datum::Block(block) = hop.datum
+            && self.residency.arriving(c.to, block).is_some()
+        {
+            self.residency.cancel(c.to, block);
+        }
+        // Its landing is still among the events, and comes to nothing.
+        faults.moot(1);
+        self.media.free(c.medium, self.now);
+        if let Some(gpu) = dcg.blocking_device(hop.channel) {
+            self.devices.end_copy(gpu, self.now);
+        }
+    }
+
+    /// A lost device's running job ends with its output, and its framebuffer is lost.
+    fn lose_device(&mut self, device: DeviceId) {
+        let d = device.0 as usize;
+        let weight = self.queues.weight();
+        let faults = self.faults.as_mut().expect("a run with faults has them");
+        if let Some(running) = self.devices.lose(d, self.now, &mut self.residency) {
+            // Its end is still among the events, and comes to nothing.
+            faults.moot(usize::from(!running.handed));
+            let radiance = running.view.kind == JobKind::RayIntersect;
+            faults.lose_output(
+                self.workload,
+                &running.output,
+                radiance,
+                running.view.rays / weight,
+            );
+        }
+        faults.lose_film(d);
+        self.frame.clear_film(d, self.workload);
+        self.policy.device_lost(d);
+    }
+}

@@ -1,0 +1,198 @@
+//! The policy as the engine calls it: when a call is due, the view it is handed (built in
+//! buffers kept from call to call) and its answer checked against that view, when it asked
+//! to be called again, what it learns of finished jobs and lost devices, and its figures.
+
+use std::time::Instant;
+
+use schedulers::contract::check_answer;
+use schedulers::dcg::Dcg;
+use schedulers::{
+    BlockId, Calls, DeviceId, DevicePlan, DeviceState, JobKind, PendingJob, Scheduler,
+    SchedulerView, SimTime,
+};
+
+use crate::devices::{Devices, Placing, Snapshot};
+use crate::jobs::{BlockQueues, Job};
+use crate::workload::Workload;
+
+/// The scheduler, when it is called, and what it was told since its last call.
+pub(crate) struct Policy {
+    scheduler: Box<dyn Scheduler>,
+    /// When it is called.
+    calls: Calls,
+    /// A planning policy's devices: when each one's planned work was expected to end, as
+    /// placed after the last call (when the policy asked for no instant).
+    plan_ends: Vec<SimTime>,
+    /// The instant a planning policy asked for its next call, if it did.
+    recall: Option<SimTime>,
+    /// New jobs arrived since its last call.
+    new_jobs: bool,
+    /// A device ran out of work since its last call.
+    fell_idle: bool,
+    /// Its view, kept for its room.
+    views: ViewBuffers,
+    /// Wall seconds inside its calls.
+    wall_s: f64,
+    /// Its calls.
+    called: u64,
+}
+
+/// The jobs and devices of the scheduler's view, kept from call to call so that building the
+/// next view reuses their room.
+#[derive(Debug, Default)]
+struct ViewBuffers {
+    /// Jobs not assigned to any device.
+    pending: Vec<PendingJob>,
+    /// Jobs assigned and not started.
+    planned: Vec<PendingJob>,
+    /// Each device's state.
+    devices: Vec<DeviceState>,
+}
+
+/// Writes the views of `jobs` over `views`, reusing the room of those there.
+fn refill<'j, W: Workload + 'j>(
+    views: &mut Vec<PendingJob>,
+    jobs: impl Iterator<Item = &'j Job<W>>,
+) {
+    let mut n = 0;
+    for job in jobs {
+        match views.get_mut(n) {
+            Some(view) => job.view_into(view),
+            None => views.push(job.view()),
+        }
+        n += 1;
+    }
+    views.truncate(n);
+}
+
+impl Policy {
+    /// Returns `scheduler` for a platform of `devices` devices, not yet called.
+    pub(crate) fn new(scheduler: Box<dyn Scheduler>, devices: usize) -> Self {
+        Self {
+            calls: scheduler.calls(),
+            plan_ends: vec![SimTime::ZERO; devices],
+            recall: None,
+            scheduler,
+            new_jobs: false,
+            fell_idle: false,
+            views: ViewBuffers::default(),
+            wall_s: 0.0,
+            called: 0,
+        }
+    }
+
+    /// Returns true when the policy is due a call at `now`, after the instant's events: with
+    /// jobs `waiting` for a device, and an `idle` device (one neither lost nor with work).
+    pub(crate) fn due(&self, now: SimTime, dcg: &Dcg, waiting: bool, idle: bool) -> bool {
+        match self.calls {
+            Calls::OnEvents => self.new_jobs || self.fell_idle || (idle && waiting),
+            Calls::Ahead { lead_s } => {
+                let short = match self.recall {
+                    Some(at) => now >= at,
+                    None => self
+                        .plan_ends
+                        .iter()
+                        .zip(&dcg.devices)
+                        .any(|(&end, c)| end < now.after(lead_s) && !dcg.device_lost(c.id)),
+                };
+                waiting && (idle || short)
+            }
+        }
+    }
+
+    /// New jobs arrived.
+    pub(crate) fn jobs_arrived(&mut self) {
+        self.new_jobs = true;
+    }
+
+    /// A device ran out of work.
+    pub(crate) fn device_fell_idle(&mut self) {
+        self.fell_idle = true;
+    }
+
+    /// Calls the policy at `now` with the view of the waiting jobs and the devices (built in
+    /// the buffers kept from the last call), and checks its answer against that view. Its own
+    /// wall time is counted; the view's building is the engine's.
+    pub(crate) fn call<W: Workload>(
+        &mut self,
+        at: Snapshot,
+        queues: &BlockQueues<W>,
+        devices: &Devices<W>,
+    ) -> Result<Vec<DevicePlan>, String> {
+        self.new_jobs = false;
+        self.fell_idle = false;
+        let mut views = std::mem::take(&mut self.views);
+        refill(&mut views.pending, queues.jobs());
+        refill(&mut views.planned, devices.unstarted_jobs());
+        let committed = devices.project(Placing::Committed, at);
+        let everything = devices.project(Placing::Everything, at);
+        devices.fill_states(
+            &mut views.devices,
+            at.now,
+            &committed.devices,
+            &everything.devices,
+        );
+        let planned_loads = everything.planned_loads(at.residency);
+        let view = SchedulerView {
+            now: at.now,
+            dcg: at.dcg,
+            timing: devices.timing(),
+            residency: at.residency,
+            devices: &views.devices,
+            media_busy_until: &committed.media,
+            media_planned_until: &everything.media,
+            planned_loads: &planned_loads,
+            pending: &views.pending,
+            planned_jobs: &views.planned,
+        };
+        let start = Instant::now();
+        let plans = self.scheduler.schedule(&view);
+        self.wall_s += start.elapsed().as_secs_f64();
+        self.called += 1;
+        let checked = check_answer(&view, &plans);
+        self.views = views;
+        checked.map(|()| plans)
+    }
+
+    /// The policy's answer was applied: a planning policy says when to call it again or, if it
+    /// does not, when each device's planned work is now expected to end (`ends`).
+    pub(crate) fn planned(&mut self, ends: impl FnOnce() -> Vec<SimTime>) {
+        if let Calls::Ahead { .. } = self.calls {
+            self.recall = self.scheduler.recall_at();
+            if self.recall.is_none() {
+                self.plan_ends = ends();
+            }
+        }
+    }
+
+    /// Tells the policy that `job` finished on `device`, with the rays it sent to each kind
+    /// and block.
+    pub(crate) fn job_finished(
+        &mut self,
+        job: &PendingJob,
+        device: DeviceId,
+        outputs: &[(JobKind, BlockId, u64)],
+    ) {
+        self.scheduler.job_finished(job, device, outputs);
+    }
+
+    /// Device `d` is lost: its planned work never ends.
+    pub(crate) fn device_lost(&mut self, d: usize) {
+        self.plan_ends[d] = SimTime::NEVER;
+    }
+
+    /// Tells the policy that `devices` were lost at `now` and every plan given up: it is due a
+    /// call now.
+    pub(crate) fn devices_lost(&mut self, devices: &[DeviceId], now: SimTime) {
+        self.scheduler.devices_lost(devices);
+        self.new_jobs = true;
+        self.fell_idle = true;
+        self.recall = Some(now);
+    }
+
+    /// Returns the policy's own figures (name, value), the wall seconds inside its calls, and
+    /// its calls.
+    pub(crate) fn figures(&self) -> (Vec<(&'static str, f64)>, f64, u64) {
+        (self.scheduler.figures(), self.wall_s, self.called)
+    }
+}
