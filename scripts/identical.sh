@@ -5,10 +5,10 @@
 #
 # Builds BASE (in a git worktree kept at target/identical-base/tree, with its own target
 # directory beside it, so that reruns are incremental; the first one builds every dependency)
-# and the work tree (release),
-# runs each configuration below with both binaries, and compares, per configuration: the
-# whole `--summary` JSON without its wall-clock fields (every key ending in `wall_s`), the
-# `--trace` JSON and the `--image-out` PNG and PFM, byte for byte.
+# and the work tree (release), runs each configuration below with both binaries, and
+# compares, per configuration: the whole `--summary` JSON without its wall-clock fields
+# (every key ending in `wall_s`), the `--trace` JSON and the `--image-out` PNG and PFM, byte
+# for byte.
 #
 # With --quick it also runs `harness reproduce --quick` with the work tree's binary and
 # compares every CSV of it against the committed results/, column by column, except what
@@ -18,7 +18,9 @@
 # and machine-jobs.csv (that calibration's own jobs).
 #
 # Prints one line per item (OK, DIFFERS or FAILED, with what differs) and exits 1 if any item
-# is not OK (2 on bad usage). Runs N configurations at once (default 2).
+# is not OK (2 on bad usage). Runs N runs at once (default 2); --only runs the named
+# configurations alone; --keep DIR keeps the binaries and outputs in DIR; --list names the
+# configurations. `git worktree remove --force target/identical-base/tree` undoes the worktree.
 set -euo pipefail
 
 usage() {
@@ -39,7 +41,7 @@ while [ $# -gt 0 ]; do
     --only) only="${2:?}"; shift ;;
     --keep) keep="${2:?}"; shift ;;
     --list) list=1 ;;
-    -h | --help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+    -h | --help) sed -n '2,/^set /p' "$0" | sed '$d; s/^# \{0,1\}//'; exit 0 ;;
     -*) usage ;;
     *) [ -z "$base" ] || usage; base="$1" ;;
   esac
@@ -99,9 +101,15 @@ sha="$(git rev-parse --verify --quiet "$base^{commit}")" || {
 }
 start=$(date +%s)
 if [ -n "$keep" ]; then
+  # Only a directory this script made is emptied.
+  if [ -e "$keep" ] && [ ! -e "$keep/.identical" ]; then
+    echo "identical.sh: --keep $keep exists and was not made by identical.sh" >&2
+    exit 2
+  fi
   tmp="$keep"
   rm -rf "$tmp"
   mkdir -p "$tmp"
+  touch "$tmp/.identical"
 else
   tmp="$(mktemp -d)"
   trap 'rm -rf "$tmp"' EXIT

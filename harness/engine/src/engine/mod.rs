@@ -41,22 +41,34 @@ const MAX_EVENTS: u64 = 200_000_000;
 
 /// One frame's run: the parts, and what they share.
 struct Engine<'a, W: Workload, B: Backend<W>> {
+    /// What runs.
     workload: &'a W,
     /// The platform as it stands (a fault step switches it).
     platform: &'a PlatformInstance,
+    /// How jobs run and data move.
     backend: B,
+    /// The clock.
     now: SimTime,
+    /// Events to come, by time and scheduling order.
     events: EventQueue,
     /// Jobs and moves handed to the backend that have not completed.
     handed: usize,
+    /// Which blocks each memory holds and awaits, with pins and holds: the policy reads it,
+    /// the parts the loop lends it to change it.
     residency: Residency,
     /// Rays waiting in per-block queues, as jobs no device has taken.
     queues: BlockQueues<W>,
+    /// The scheduler, and when it is called.
     policy: Policy,
+    /// The devices' plans, prefetches and running jobs.
     devices: Devices<W>,
+    /// The media's hops.
     media: Media,
+    /// The images, counters, passes and compose.
     frame: Frame<W>,
+    /// What the run counted.
     metrics: Metrics,
+    /// The spans, if kept.
     trace: Trace,
     /// A run with a fault schedule: what faults need kept.
     faults: Option<Faults<'a>>,
