@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The identity check: does the work tree compute exactly what commit BASE computes?
 #
-#   scripts/identical.sh [--quick] [-j N] [--only NAME[,NAME...]] [--keep DIR] [--list] BASE
+#   scripts/identical.sh [--quick] [--added] [-j N] [--only NAME[,NAME...]] [--keep DIR] [--list] BASE
 #
 # Builds BASE (in a git worktree kept at target/identical-base/tree, with its own target
 # directory beside it, so that reruns are incremental; the first one builds every dependency)
@@ -17,6 +17,11 @@
 # (harness/experiments/*.toml: they run on the platform this machine's calibration measured)
 # and machine-jobs.csv (that calibration's own jobs).
 #
+# With --added, what the work tree adds on purpose is allowed and everything else held to the
+# same bytes: summary keys BASE does not write, CSV columns results/ does not have, CSVs that
+# results/ does not have, and CSV rows whose parameters (the columns up to `mode`) no
+# committed row has; rows are then matched by their parameters, not by their place.
+#
 # Prints one line per item (OK, DIFFERS or FAILED, with what differs) and exits 1 if any item
 # is not OK (2 on bad usage). Runs N runs at once (default 2); --only runs the named
 # configurations alone; --keep DIR keeps the binaries and outputs in DIR; --list names the
@@ -29,6 +34,7 @@ usage() {
 }
 
 quick=0
+added=0
 jobs=2
 only=""
 keep=""
@@ -37,6 +43,7 @@ base=""
 while [ $# -gt 0 ]; do
   case "$1" in
     --quick | --reproduce) quick=1 ;;
+    --added) added=1 ;;
     -j) jobs="${2:?}"; shift ;;
     --only) only="${2:?}"; shift ;;
     --keep) keep="${2:?}"; shift ;;
@@ -182,10 +189,10 @@ ran=$(date +%s)
 status=0
 names=()
 for c in "${selected[@]}"; do names+=("${c%% *}"); done
-python3 - "$tmp" "${names[@]}" <<'EOF' || status=1
+python3 - "$tmp" "$added" "${names[@]}" <<'EOF' || status=1
 import json, os, sys
 
-tmp, names = sys.argv[1], sys.argv[2:]
+tmp, added, names = sys.argv[1], sys.argv[2] == "1", sys.argv[3:]
 
 def strip(value):
     """The summary without its wall-clock fields (keys ending in wall_s), at any depth."""
@@ -198,6 +205,14 @@ def strip(value):
 def read(path):
     with open(path, "rb") as f:
         return f.read()
+
+def only_known(new, old):
+    """The new summary with only the keys the old one has, at any depth (--added)."""
+    if isinstance(new, dict) and isinstance(old, dict):
+        return {k: only_known(v, old[k]) for k, v in new.items() if k in old}
+    if isinstance(new, list) and isinstance(old, list) and len(new) == len(old):
+        return [only_known(v, o) for v, o in zip(new, old)]
+    return new
 
 bad = 0
 for name in names:
@@ -213,6 +228,8 @@ for name in names:
         continue
     differs = []
     a, b = (strip(json.loads(read(p + ".json"))) for p in (base, work))
+    if added:
+        b = only_known(b, a)
     if json.dumps(a, indent=1) != json.dumps(b, indent=1):
         keys = [k for k in a.keys() | b.keys() if json.dumps(a.get(k)) != json.dumps(b.get(k))]
         differs.append("summary (" + ", ".join(sorted(keys)) + ")")
@@ -236,10 +253,11 @@ if [ "$quick" = 1 ]; then
   else
     calibrated=$(grep -l -E '^calibrated *= *true' harness/experiments/*.toml |
       xargs -r -n1 basename | sed 's/\.toml$//' | tr '\n' ' ')
-    python3 - "$root/results" "$tmp/reproduce" "$calibrated" <<'EOF' || status=1
+    python3 - "$root/results" "$tmp/reproduce" "$calibrated" "$added" <<'EOF' || status=1
 import csv, os, sys
 
 committed, fresh, calibrated = sys.argv[1], sys.argv[2], sys.argv[3].split()
+added = sys.argv[4] == "1"
 
 def machine(name):
     """True for the CSVs whose numbers depend on this machine's calibration."""
@@ -262,6 +280,9 @@ for name in sorted(set(files)):
         print(f"SKIPPED  {name}: depends on this machine's calibration")
         continue
     a_path, b_path = os.path.join(committed, name), os.path.join(fresh, name)
+    if added and not os.path.exists(a_path):
+        print(f"ADDED    {name}")
+        continue
     if not os.path.exists(a_path) or not os.path.exists(b_path):
         bad += 1
         print(f"DIFFERS  {name}: only in {'results/' if os.path.exists(a_path) else 'the new run'}")
@@ -269,17 +290,36 @@ for name in sorted(set(files)):
     a, b = rows(a_path), rows(b_path)
     (ha, *ra), (hb, *rb) = a, b
     problems = []
-    if ha != hb:
+    if ha != hb and not (added and set(ha) <= set(hb)):
         problems.append(
             f"columns only in results/: {sorted(set(ha) - set(hb))}, only new: {sorted(set(hb) - set(ha))}"
         )
-    if len(ra) != len(rb):
-        problems.append(f"{len(ra)} rows in results/, {len(rb)} new")
     mode_a = ha.index("mode") if "mode" in ha else None
     mode_b = hb.index("mode") if "mode" in hb else None
     columns = [c for c in ha if c in hb and not wall(c)]
+    if added and mode_a is not None:
+        # Rows by their parameters (each with its place among rows of the same ones).
+        keys = [c for c in ha[: mode_a + 1] if c in hb]
+        def keyed(header, table):
+            seen, out = {}, {}
+            for row in table:
+                k = tuple(row[header.index(c)] for c in keys)
+                seen[k] = seen.get(k, 0) + 1
+                out[k + (seen[k],)] = row
+            return out
+        ka, kb = keyed(ha, ra), keyed(hb, rb)
+        missing = [k for k in ka if k not in kb]
+        if missing:
+            problems.append(f"{len(missing)} rows of results/ not run, e.g. {missing[0]}")
+        pairs = [(ka[k], kb[k]) for k in ka if k in kb]
+        new_rows = len(kb) - len(pairs)
+    else:
+        if len(ra) != len(rb):
+            problems.append(f"{len(ra)} rows in results/, {len(rb)} new")
+        pairs = list(zip(ra, rb))
+        new_rows = 0
     differing = {}
-    for i, (x, y) in enumerate(zip(ra, rb)):
+    for i, (x, y) in enumerate(pairs):
         if (mode_a is not None and x[mode_a] == "live") or (mode_b is not None and y[mode_b] == "live"):
             continue
         for c in columns:
@@ -293,7 +333,8 @@ for name in sorted(set(files)):
         bad += 1
         print(f"DIFFERS  {name}: {'; '.join(problems)}")
     else:
-        print(f"OK       {name}")
+        extra = f" ({new_rows} rows added)" if new_rows else ""
+        print(f"OK       {name}{extra}")
 sys.exit(1 if bad else 0)
 EOF
   fi
