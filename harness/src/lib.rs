@@ -19,6 +19,7 @@ pub mod regime;
 pub mod render;
 pub mod reproduce;
 pub mod run;
+pub mod runtime_dir;
 pub mod scale;
 pub mod sweep;
 pub mod tracer;

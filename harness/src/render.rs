@@ -6,7 +6,6 @@ use std::time::Instant;
 
 use scenes::blocks::SceneBlock;
 use scenes::{BlockId, LightSet, Scene, Subdivision};
-use schedulers::platform::Overrides;
 
 use crate::error::HarnessError;
 use crate::kernel_choice::KernelChoice;
@@ -97,23 +96,10 @@ pub fn render_scene(
             let run = run_scene(
                 scene,
                 &RunRequest {
-                    settings,
-                    blocks: count,
                     subdivision: request.subdivision,
-                    platform: "serial".into(),
-                    composition: None,
-                    scheduler: "work-queue".into(),
-                    overrides: Overrides::default(),
-                    knobs: Default::default(),
-                    noise: 0.0,
                     threads: request.threads,
                     kernel: request.kernel,
-                    record_spans: false,
-                    pages: false,
-                    progressive: false,
-                    mode: Default::default(),
-                    block_dir: None,
-                    faults: None,
+                    ..RunRequest::new(settings, count, "serial", "work-queue")
                 },
             )?;
             let s = &run.summary;

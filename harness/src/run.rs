@@ -64,6 +64,8 @@ pub struct RunRequest {
     pub knobs: Knobs,
     /// Faults to inject (simulated runs only): none when `None`.
     pub faults: Option<FaultSchedule>,
+    /// Whether to show a progress line on stderr while the run goes (a terminal's).
+    pub progress: bool,
 }
 
 impl RunRequest {
@@ -89,6 +91,7 @@ impl RunRequest {
             block_dir: None,
             knobs: Knobs::default(),
             faults: None,
+            progress: false,
         }
     }
 }
@@ -215,9 +218,10 @@ pub struct RunSummary {
     pub timing_model_error: f64,
     /// With progressive passes, the simulated second each pass's last ray finished.
     pub pass_end_s: Vec<f64>,
-    /// The policy's own figures (for `gmb-predict`: its prediction misses), by name.
-    #[serde(flatten)]
-    pub scheduler_figures: BTreeMap<String, f64>,
+    /// The policy's own figures (for `gmb-predict`: its prediction misses), by name; each
+    /// declared with a line in the policy's registry entry.
+    #[serde(default)]
+    pub figures: BTreeMap<String, f64>,
     /// E-jobs run.
     pub jobs: u64,
     /// E-jobs by their rays, in powers of two: entry k counts the jobs of 2^k to 2^(k+1) - 1
@@ -513,6 +517,9 @@ pub fn run_with_blocks(
         ray_weight: resolved.knobs.ray_weight,
         faults: fault_plan.as_ref(),
         wire: resolved.cut.wire(),
+        progress: request
+            .progress
+            .then_some(&show_progress as &dyn Fn(engine::Progress)),
     };
     let noise = |job| duration_factor(request.noise, request.settings.seed, job);
     let start = Instant::now();
@@ -676,7 +683,7 @@ impl Ran<'_> {
             data_efficiency: bounds.data_bound_s / frame_time_s.max(1e-12),
             timing_model_error: timing_model_error(&metrics.job_samples),
             pass_end_s,
-            scheduler_figures: run
+            figures: run
                 .scheduler_figures
                 .iter()
                 .map(|&(name, value)| (name.to_owned(), value))
@@ -720,6 +727,16 @@ impl Ran<'_> {
             recovery,
         })
     }
+}
+
+/// Shows how a long run stands on one line of stderr, written over each time.
+fn show_progress(p: engine::Progress) {
+    eprint!(
+        "\r  simulated {:.4} s, {:.2} M rays finished, {} events ",
+        p.time_s,
+        p.rays_finished as f64 / 1e6,
+        p.events
+    );
 }
 
 /// Returns the jobs counted by their rays in powers of two (a job of no ray counts as one).

@@ -60,6 +60,27 @@ pub struct Param {
     pub doc: &'static str,
 }
 
+/// A figure a policy reports of itself ([`crate::Scheduler::figures`]): its name (the
+/// summary's `figures.<name>`, the CSV's `figure.<name>`) and one line saying what it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Figure {
+    /// Its name.
+    pub name: &'static str,
+    /// One line saying what it measures.
+    pub doc: &'static str,
+}
+
+/// A parameter's value as a table shows it: a number, or a word (`on`, a choice).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shown {
+    /// A number (a real, or milliseconds).
+    Number(f64),
+    /// A whole number.
+    Count(u64),
+    /// A switch's `on`/`off`, or a choice's word.
+    Word(&'static str),
+}
+
 /// A parameter's value.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Value {
@@ -125,6 +146,18 @@ impl Values {
             .find(|(n, _)| *n == name)
             .unwrap_or_else(|| panic!("parameter `{name}` is declared"))
             .1
+    }
+
+    /// Returns the value of a declared parameter as a table shows it; `None` for a name the
+    /// policy does not declare.
+    pub fn shown(&self, name: &str) -> Option<Shown> {
+        let (_, value) = self.values.iter().find(|(n, _)| *n == name)?;
+        Some(match *value {
+            Value::Number(x) | Value::Millis(x) => Shown::Number(x),
+            Value::Count(n) => Shown::Count(n),
+            Value::Switch(on) => Shown::Word(if on { "on" } else { "off" }),
+            Value::Choice(word) => Shown::Word(word),
+        })
     }
 
     /// Returns a number parameter's value (milliseconds for a time).

@@ -2,7 +2,7 @@
 //! policy registered here is runnable by name, with its parameters set as `name(key=value,
 //! ...)`, and goes through the conformance suite with no other change.
 
-use crate::params::{self, Param, Values};
+use crate::params::{self, Figure, Param, Values};
 use crate::policies;
 use crate::scheduler::Scheduler;
 
@@ -16,6 +16,8 @@ pub struct PolicyEntry {
     pub params: &'static [Param],
     /// Settings besides the defaults that the conformance suite also runs, as `key=value, ...`.
     pub tested: &'static [&'static str],
+    /// The figures it reports of itself (none for most): each declared here, with a line.
+    pub figures: &'static [Figure],
     /// Builds a fresh instance for one run, set by its parameters' values.
     pub build: fn(&Values) -> Box<dyn Scheduler>,
 }
@@ -27,6 +29,7 @@ pub const POLICIES: &[PolicyEntry] = &[
         description: "one global FIFO; an idle device takes the oldest job; data fetched on demand over the statically fastest path",
         params: &[],
         tested: &[],
+        figures: &[],
         build: |_| Box::new(policies::work_queue::WorkQueue),
     },
     PolicyEntry {
@@ -34,6 +37,7 @@ pub const POLICIES: &[PolicyEntry] = &[
         description: "an idle device takes the job whose block it holds, most rays first, else the largest; fetch on demand",
         params: &[],
         tested: &[],
+        figures: &[],
         build: |_| Box::new(policies::greedy_locality::GreedyLocality),
     },
     PolicyEntry {
@@ -41,6 +45,7 @@ pub const POLICIES: &[PolicyEntry] = &[
         description: "Budge et al. 2009: priority from queue size and residency, GPUs wait for batches that pay their launch, next job's data prefetched",
         params: policies::budge2009::PARAMS,
         tested: &["launch_share=1", "resident_weight=1, depth=4"],
+        figures: &[],
         build: |values| Box::new(policies::budge2009::Budge2009::new(values)),
     },
     PolicyEntry {
@@ -56,6 +61,7 @@ pub const POLICIES: &[PolicyEntry] = &[
             "ties=within, tie_share=0.05, horizon_fetches=2",
             "horizon_fetches=0.5",
         ],
+        figures: &[],
         build: |values| Box::new(policies::gmb::Gmb::new(values)),
     },
     PolicyEntry {
@@ -68,6 +74,7 @@ pub const POLICIES: &[PolicyEntry] = &[
             "horizon_ms=20, paths=static",
             "ties=within, horizon_fetches=1",
         ],
+        figures: policies::gmb_predict::FIGURES,
         build: |values| Box::new(policies::gmb_predict::GmbPredict::new(values)),
     },
     PolicyEntry {
@@ -75,6 +82,7 @@ pub const POLICIES: &[PolicyEntry] = &[
         description: "StarPU's dmda: each job, oldest first, to the device of least expected end (availability + transfers + execution)",
         params: &[],
         tested: &[],
+        figures: &[],
         build: |_| Box::new(policies::dmda::Dmda),
     },
 ];

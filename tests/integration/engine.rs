@@ -165,6 +165,7 @@ fn simulate_policy(
         ray_weight: 1,
         faults: None,
         wire: Default::default(),
+        progress: None,
     };
     Ok(engine::simulate(setup, &|_| 1.0)?)
 }

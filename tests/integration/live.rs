@@ -200,6 +200,7 @@ fn a_policy_sees_the_same_kind_of_view_live() {
         ray_weight: 1,
         faults: None,
         wire: Default::default(),
+        progress: None,
     };
     let live = LiveSetup {
         store: &store,

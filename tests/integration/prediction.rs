@@ -28,11 +28,7 @@ fn gmb_predict_reports_its_misses_and_its_prefetches() {
         .unwrap()
         .unwrap();
     let s = &run.summary;
-    let figure = |name: &str| {
-        *s.scheduler_figures
-            .get(name)
-            .unwrap_or_else(|| panic!("{name}"))
-    };
+    let figure = |name: &str| *s.figures.get(name).unwrap_or_else(|| panic!("{name}"));
     assert!(figure("predicted_jobs") > 0.0);
     let (ordering, fetching) = (figure("mis_ordering_rate"), figure("mis_fetching_rate"));
     assert!((0.0..=1.0).contains(&ordering) && (0.0..=1.0).contains(&fetching));

@@ -154,6 +154,11 @@ impl<W: Workload> Frame<W> {
         self.created != samples
     }
 
+    /// Returns the rays finished so far.
+    pub(crate) fn rays_finished(&self) -> u64 {
+        self.stats.finished()
+    }
+
     /// Returns true once the framebuffers have set off.
     pub(crate) fn compose_started(&self) -> bool {
         self.compose_started.is_some()

@@ -113,6 +113,23 @@ pub struct EngineSetup<'a, W: Workload> {
     pub faults: Option<&'a FaultPlan>,
     /// What rays and framebuffers weigh on the wire, as multiples of their bytes.
     pub wire: Wire,
+    /// Told how the run stands every [`PROGRESS_EVERY`] of wall time, if given (a long run's
+    /// progress line).
+    pub progress: Option<&'a dyn Fn(Progress)>,
+}
+
+/// Wall time between two reports of a run's progress.
+pub const PROGRESS_EVERY: std::time::Duration = std::time::Duration::from_secs(2);
+
+/// How a run stands: its simulated time, the rays finished and the events handled so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Progress {
+    /// Simulated (or, live, wall-clock) seconds so far.
+    pub time_s: f64,
+    /// Rays finished so far ([`Counters::finished`]).
+    pub rays_finished: u64,
+    /// Events handled so far.
+    pub events: u64,
 }
 
 /// What a traced ray and a framebuffer weigh on the wire, as multiples of their own bytes

@@ -118,6 +118,9 @@ pub trait Counters: Default + Send {
 
     /// Returns the rays created, of both kinds, each counted once: what throughput counts.
     fn rays(&self) -> u64;
+
+    /// Returns the rays finished, of both kinds.
+    fn finished(&self) -> u64;
 }
 
 /// A job as the engine hands it over: its kind, its block and its rays (those of the job's

@@ -74,6 +74,10 @@ impl Counters for Stats {
     fn rays(&self) -> u64 {
         self.created.iter().sum()
     }
+
+    fn finished(&self) -> u64 {
+        self.finished.iter().sum()
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -297,6 +301,7 @@ fn run_wired(
         ray_weight: 1,
         faults,
         wire,
+        progress: None,
     };
     engine::simulate(setup, &|_| 1.0).expect("the run finishes")
 }

@@ -1,5 +1,6 @@
 //! `harness run`: one scheduler on one platform composition, simulated or live.
 
+use std::io::IsTerminal;
 use std::path::PathBuf;
 
 use clap::Args;
@@ -134,10 +135,15 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         mode: args.mode,
         block_dir: args.block_dir.clone(),
         faults,
+        progress: std::io::stderr().is_terminal(),
     };
     let result = run_scene(&scene, &request)?;
+    if request.progress {
+        // The progress line is written over; clear it before the result.
+        eprint!("\r\x1b[K");
+    }
     let s = &result.summary;
-    eprintln!(
+    println!(
         "{} on {}/{} with {}: frame {:.4} s {}, {:.2} M rays/s; {} jobs, {:.1} MB moved, stall {:.4} s; wall {:.2} s; image {}",
         s.scene,
         s.platform,

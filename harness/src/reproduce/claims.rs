@@ -215,17 +215,13 @@ impl RawClaim {
         })?;
         // The points table's columns depend on the experiment's map: checked with it.
         let known: Option<Vec<String>> = if self.table == "runs" {
-            // A run's columns, with the figures any registered policy reports.
+            // A run's columns, with the figures and parameters of any registered policy.
             let policies = schedulers::registry::POLICIES.iter();
-            let figures: Vec<&str> = policies
-                .flat_map(|p| {
-                    schedulers::registry::build(p.name)
-                        .expect("registered")
-                        .figures()
-                })
-                .map(|(name, _)| name)
-                .collect();
-            Some(columns(figures))
+            let figures = policies
+                .clone()
+                .flat_map(|p| p.figures.iter().map(|f| f.name));
+            let params = policies.flat_map(|p| p.params.iter().map(|p| p.name));
+            Some(columns(figures, params))
         } else if self.table == map::TABLE {
             None
         } else {

@@ -62,7 +62,9 @@ use crate::tracer::shading::RenderSettings;
 /// dmda's jobs hold fewer than 4 rays (a quarter of their device time), and a frame 4 times
 /// smaller cannot hold those queues. No L above 1 is within 5% (nor 10%) for every policy,
 /// so the bound is 1: no shipped experiment uses a similar frame. The argument itself is
-/// exact where queues scale exactly (a synthetic test holds frame times to 1e-6).
+/// exact where queues scale exactly: a synthetic test with every queue cut exactly L-fold
+/// finds the same jobs and bytes and frame times within 1e-6 of L times (the nanosecond's
+/// rounding; the test holds them within 1e-4).
 /// `harness reproduce` warns in `REPORT.md` when its run of `similarity` measures less.
 pub const SIMILAR_BOUND: u64 = 1;
 

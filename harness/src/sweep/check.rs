@@ -38,7 +38,8 @@ pub fn check(experiment: &Experiment, source: &str) -> Result<(), HarnessError> 
         .iter()
         .map(|spec| RunRecord::new(&experiment.name, spec, Err(String::new()), None))
         .collect();
-    let run_columns = record::columns(figures(&runs).iter().copied());
+    let params: BTreeSet<&str> = runs.iter().flat_map(RunRecord::params).collect();
+    let run_columns = record::columns(figures(&runs).iter().copied(), params.iter().copied());
     for (i, plot) in experiment.plots.iter().enumerate() {
         let field =
             |f: &str, message: String| bad(source, format!("field `plot[{i}].{f}`: {message}"));
@@ -52,6 +53,9 @@ pub fn check(experiment: &Experiment, source: &str) -> Result<(), HarnessError> 
         };
         check_columns(plot, &columns).map_err(|(what, message)| field(what, message))?;
         check_filters(plot, &runs).map_err(|message| field("where", message))?;
+        if plot.table == "runs" {
+            check_parameter_x(plot, &runs).map_err(|message| field("x", message))?;
+        }
     }
     for (i, claim) in experiment.report.claims.iter().enumerate() {
         // A figure is a column only of the grids whose policies report it.
@@ -101,15 +105,42 @@ fn not_a_table(table: &str, experiment: &Experiment) -> String {
     )
 }
 
-/// Returns the names of the figures the runs' policies report (a fresh policy reports the
-/// names its runs will).
+/// Returns the names of the figures the runs' policies declare.
 fn figures(runs: &[RunRecord]) -> BTreeSet<&'static str> {
     let policies: BTreeSet<&str> = runs.iter().map(|r| r.scheduler.as_str()).collect();
     policies
         .into_iter()
-        .filter_map(|name| schedulers::registry::build(name).ok())
-        .flat_map(|policy| policy.figures().into_iter().map(|(name, _)| name))
+        .filter_map(|text| schedulers::registry::resolve(text).ok())
+        .flat_map(|(entry, _)| entry.figures.iter().map(|f| f.name))
         .collect()
+}
+
+/// Checks that a plot whose x is a policy's parameter draws only rows whose policy has it
+/// (a line through policies that do not share the parameter would join unrelated points);
+/// returns the message otherwise.
+fn check_parameter_x(plot: &PlotSpec, runs: &[RunRecord]) -> Result<(), String> {
+    let Some(name) = plot.x.strip_prefix(record::PARAM) else {
+        return Ok(());
+    };
+    let drawn = runs.iter().filter(|r| {
+        plot.filter.iter().all(|(column, value)| {
+            r.text(column)
+                .is_none_or(|v| v == *value || !PARAMETERS.iter().any(|c| c.name == column))
+        })
+    });
+    let lacking: BTreeSet<&str> = drawn
+        .filter(|r| !r.params().any(|p| p == name))
+        .map(|r| r.scheduler.as_str())
+        .collect();
+    if lacking.is_empty() {
+        return Ok(());
+    }
+    Err(format!(
+        "x = `{}`: {} have no parameter `{name}`; plot only policies that do (a `where` on \
+         `scheduler`, or a grid of those policies)",
+        plot.x,
+        lacking.into_iter().collect::<Vec<_>>().join(", ")
+    ))
 }
 
 /// Checks that every column the plot names is one of `columns`; returns the field and the

@@ -252,25 +252,18 @@ fn reference_image(
 /// Runs one spec; a failed run is a row with its status (and no detail rows).
 fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran {
     let request = RunRequest {
-        settings: spec.settings,
-        blocks: spec.blocks,
         subdivision: experiment.subdivision().expect("checked when parsed"),
-        platform: spec.platform.clone(),
         composition: Some(spec.composition.clone()),
-        scheduler: spec.scheduler.clone(),
         overrides: spec.overrides(),
         knobs: spec.knobs.clone(),
         noise: spec.noise,
-        threads: None,
-        kernel: Default::default(),
-        record_spans: false,
         pages: spec.pages,
         progressive: spec.progressive,
         mode: spec.mode,
-        block_dir: None,
         faults: spec.faults.as_deref().map(|text| {
             FaultSchedule::parse(text).expect("schedules are checked when the experiment is")
         }),
+        ..RunRequest::new(spec.settings, spec.blocks, &spec.platform, &spec.scheduler)
     };
     let result = run_with_blocks(
         &prepared.scene,
@@ -415,7 +408,7 @@ y_label = "share"
                 let request = RunRequest::new(spec.settings, spec.blocks, "serial", "work-queue");
                 let mut summary = crate::run::run_scene(&scene, &request).unwrap().summary;
                 let share = spec.settings.seed as f64 / 4.0;
-                summary.scheduler_figures.insert("own_share".into(), share);
+                summary.figures.insert("own_share".into(), share);
                 RunRecord::new(&experiment.name, spec, Ok(&summary), None)
             })
             .collect();

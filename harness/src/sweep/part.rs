@@ -227,7 +227,7 @@ mod tests {
             replaced: 3,
             stale_temporaries: 4,
         });
-        assert!(!summary.scheduler_figures.is_empty());
+        assert!(!summary.figures.is_empty());
         let run = PartRun {
             index: 7,
             status: "ok".into(),

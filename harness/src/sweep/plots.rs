@@ -312,8 +312,9 @@ impl Table {
                     let means = row
                         .iter()
                         .map(|ys| {
+                            // No value is no bar, not a bar of zero.
                             if ys.is_empty() {
-                                0.0
+                                f64::NAN
                             } else {
                                 mean_and_interval(ys).0
                             }

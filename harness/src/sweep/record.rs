@@ -14,6 +14,8 @@
 use std::collections::BTreeSet;
 use std::ops::Deref;
 
+use schedulers::params::Shown;
+
 use super::cell::Cell;
 pub use super::columns::{Column, MEASURES, PARAMETERS, Read};
 use super::grid::RunSpec;
@@ -46,21 +48,43 @@ impl Deref for RunRecord {
 /// What a figure's column name starts with: `figure.<name>`.
 pub const FIGURE: &str = "figure.";
 
-/// Returns the runs' columns: the parameters, the measures, then a column for each of
-/// `figures` (the figures' names), sorted by name, each once.
-pub fn columns<'a>(figures: impl IntoIterator<Item = &'a str>) -> Vec<String> {
+/// What a policy parameter's column name starts with: `param.<name>`.
+pub const PARAM: &str = "param.";
+
+/// Returns the runs' columns: the parameters, the measures, a column for each of `figures`
+/// (the figures' names), sorted by name, each once, then one for each of `params` (the
+/// parameters of the runs' policies) likewise.
+pub fn columns<'a, 'b>(
+    figures: impl IntoIterator<Item = &'a str>,
+    params: impl IntoIterator<Item = &'b str>,
+) -> Vec<String> {
     let figures: BTreeSet<&str> = figures.into_iter().collect();
+    let params: BTreeSet<&str> = params.into_iter().collect();
     PARAMETERS
         .iter()
         .chain(&MEASURES)
         .map(|c| c.name.to_owned())
         .chain(figures.into_iter().map(|f| format!("{FIGURE}{f}")))
+        .chain(params.into_iter().map(|p| format!("{PARAM}{p}")))
         .collect()
 }
 
-/// Returns the CSV header of these runs: [`columns`] with the figures any of them reported.
+/// Returns the CSV header of these runs: [`columns`] with the figures any of them reported
+/// and the parameters of their policies.
 pub fn header(records: &[RunRecord]) -> Vec<String> {
-    columns(records.iter().flat_map(RunRecord::figures))
+    columns(
+        records.iter().flat_map(RunRecord::figures),
+        records.iter().flat_map(RunRecord::params),
+    )
+}
+
+/// Returns the names of the parameters the policy of scheduler text `text` declares (none
+/// for a text that names no policy).
+pub fn params_of(text: &str) -> impl Iterator<Item = &'static str> + use<> {
+    schedulers::registry::resolve(text)
+        .ok()
+        .into_iter()
+        .flat_map(|(entry, _)| entry.params.iter().map(|p| p.name))
 }
 
 impl RunRecord {
@@ -89,19 +113,31 @@ impl RunRecord {
     pub fn figures(&self) -> impl Iterator<Item = &str> {
         self.summary
             .iter()
-            .flat_map(|s| s.scheduler_figures.keys().map(String::as_str))
+            .flat_map(|s| s.figures.keys().map(String::as_str))
     }
 
-    /// Returns a column's value (empty for a figure the run's policy did not report), or
-    /// `None` for an unknown column.
+    /// Returns the names of the parameters the run's policy declares.
+    pub fn params(&self) -> impl Iterator<Item = &'static str> + use<> {
+        params_of(&self.scheduler)
+    }
+
+    /// Returns a column's value (empty for a figure the run's policy did not report, or a
+    /// parameter it does not have), or `None` for an unknown column.
     pub fn cell(&self, column: &str) -> Option<Cell> {
+        if let Some(name) = column.strip_prefix(PARAM) {
+            let shown = schedulers::registry::resolve(&self.scheduler)
+                .ok()
+                .and_then(|(_, values)| values.shown(name));
+            return Some(match shown {
+                Some(Shown::Number(x)) => Cell::Real(x),
+                Some(Shown::Count(n)) => Cell::Count(n),
+                Some(Shown::Word(word)) => Cell::Text(word.to_owned()),
+                None => Cell::Empty,
+            });
+        }
         if let Some(figure) = column.strip_prefix(FIGURE) {
             let summary = self.summary.as_ref();
-            return Some(
-                summary
-                    .and_then(|s| s.scheduler_figures.get(figure).copied())
-                    .into(),
-            );
+            return Some(summary.and_then(|s| s.figures.get(figure).copied()).into());
         }
         let declared = PARAMETERS.iter().chain(&MEASURES);
         declared
@@ -135,9 +171,9 @@ mod tests {
     use crate::mode::Mode;
     use crate::tracer::shading::RenderSettings;
 
-    #[test]
-    fn a_failed_run_has_its_parameters_and_its_status_only() {
-        let spec = RunSpec {
+    /// Returns a run's parameters: the Cornell box on the serial platform.
+    fn spec() -> RunSpec {
+        RunSpec {
             scene: "cornell".into(),
             platform: "serial".into(),
             composition: "all".into(),
@@ -160,7 +196,12 @@ mod tests {
             mode: Mode::Simulate,
             paper_frame: None,
             knobs: Default::default(),
-        };
+        }
+    }
+
+    #[test]
+    fn a_failed_run_has_its_parameters_and_its_status_only() {
+        let spec = spec();
         let record = RunRecord::new("test", &spec, Err("failed".into()), None);
         let header = header(std::slice::from_ref(&record));
         assert_eq!(
@@ -182,10 +223,33 @@ mod tests {
     }
 
     #[test]
-    fn figure_columns_follow_the_measures_sorted_and_once() {
-        let columns = columns(["b", "a", "b"]);
+    fn figure_and_parameter_columns_follow_the_measures_sorted_and_once() {
+        let columns = columns(["b", "a", "b"], ["y", "x"]);
         let declared = PARAMETERS.len() + MEASURES.len();
         assert_eq!(columns[declared - 1], "scheduler_calls");
-        assert_eq!(columns[declared..], ["figure.a", "figure.b"]);
+        assert_eq!(
+            columns[declared..],
+            ["figure.a", "figure.b", "param.x", "param.y"]
+        );
+    }
+
+    #[test]
+    fn a_parameter_column_holds_the_policy_s_value_as_set_or_its_default() {
+        let spec = |scheduler: &str| RunSpec {
+            scheduler: scheduler.into(),
+            ..spec()
+        };
+        let record = |s: &str| RunRecord::new("test", &spec(s), Err("failed".into()), None);
+        let set = record("gmb(horizon_ms=20, ties=within)");
+        assert_eq!(set.number("param.horizon_ms"), Some(20.0));
+        assert_eq!(set.text("param.ties").as_deref(), Some("within"));
+        assert_eq!(record("gmb").number("param.horizon_ms"), Some(2.0));
+        assert_eq!(
+            record("work-queue").text("param.horizon_ms").as_deref(),
+            Some("")
+        );
+        let header = header(&[set, record("budge2009")]);
+        assert!(header.contains(&"param.launch_share".to_owned()));
+        assert!(header.contains(&"param.tie_share".to_owned()));
     }
 }

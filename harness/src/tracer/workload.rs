@@ -135,4 +135,8 @@ impl Counters for RayStats {
     fn rays(&self) -> u64 {
         RayStats::rays(self)
     }
+
+    fn finished(&self) -> u64 {
+        self.radiance_finished + self.shadow_finished
+    }
 }

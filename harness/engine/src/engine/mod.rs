@@ -24,7 +24,7 @@ use crate::metrics::Metrics;
 use crate::policy::Policy;
 use crate::trace::Trace;
 use crate::workload::Workload;
-use crate::{EngineError, EngineRun, EngineSetup, Run};
+use crate::{EngineError, EngineRun, EngineSetup, PROGRESS_EVERY, Progress, Run};
 
 /// Runs one frame on `backend`.
 pub(crate) fn run<W: Workload, B: Backend<W>>(
@@ -72,6 +72,8 @@ struct Engine<'a, W: Workload, B: Backend<W>> {
     trace: Trace,
     /// A run with a fault schedule: what faults need kept.
     faults: Option<Faults<'a>>,
+    /// Whom to tell of the run's progress, and when it was last told.
+    progress: Option<(&'a dyn Fn(Progress), std::time::Instant)>,
 }
 
 impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
@@ -97,11 +99,34 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             queues: BlockQueues::new(blocks, setup.ray_weight, setup.wire.rays),
             devices: Devices::new(devices, TimingModel::new(&platform.costs, blocks)),
             media: Media::new(dcg.media as usize),
-            frame: Frame::new(workload, devices, setup.progressive, setup.wire.framebuffers),
+            frame: Frame::new(
+                workload,
+                devices,
+                setup.progressive,
+                setup.wire.framebuffers,
+            ),
             metrics: Metrics::default(),
             trace: Trace::new(platform, setup.record_spans),
             faults,
+            progress: setup.progress.map(|p| (p, std::time::Instant::now())),
         }
+    }
+
+    /// Tells whoever asked how the run stands, once every [`PROGRESS_EVERY`] of wall time
+    /// (the clock is read every few thousand events).
+    fn report_progress(&mut self) {
+        let Some((report, last)) = &mut self.progress else {
+            return;
+        };
+        if self.events.handled() % 4096 != 0 || last.elapsed() < PROGRESS_EVERY {
+            return;
+        }
+        *last = std::time::Instant::now();
+        report(Progress {
+            time_s: self.now.secs(),
+            rays_finished: self.frame.rays_finished(),
+            events: self.events.handled(),
+        });
     }
 
     fn run(&mut self) -> Result<(), EngineError<W::Error>> {
@@ -138,6 +163,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             self.now = self.now.max(time);
             while let Some(event) = self.events.pop_at(time) {
                 self.handle(event)?;
+                self.report_progress();
             }
             if self.events.handled() > MAX_EVENTS {
                 return Err(self.stuck("the event bound was reached"));

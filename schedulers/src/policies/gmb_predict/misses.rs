@@ -53,9 +53,30 @@ use std::collections::{BTreeMap, BTreeSet};
 use super::{Key, Queues};
 use crate::dcg::{DeviceId, MemoryId};
 use crate::job::{BlockId, JobId, JobKind};
+use crate::params::Figure;
 use crate::policies::gmb::{Candidate, Origin};
 use crate::scheduler::{PendingJob, SchedulerView};
 use crate::timing::TimingModel;
+
+/// The figures the instrument reports, declared for the registry.
+pub const FIGURES: &[Figure] = &[
+    Figure {
+        name: "predicted_jobs",
+        doc: "Predicted jobs (source, kind, block) NextJob chose at least once.",
+    },
+    Figure {
+        name: "mis_ordering_rate",
+        doc: "Table 2's mis-ordering: wrong choices among jobs of the same fetching overhead with a predicted job among them, over those decided.",
+    },
+    Figure {
+        name: "mis_fetching_rate",
+        doc: "Table 2's mis-fetching: T-jobs for predicted jobs whose queue never came, over those settled.",
+    },
+    Figure {
+        name: "prediction_miss_rate",
+        doc: "Table 2's total prediction miss rate: mis-ordering plus mis-fetching.",
+    },
+];
 
 /// A job NextJob chose: a waiting one, or a predicted one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -286,11 +307,12 @@ impl Misses {
         let rate = |(misses, decided): (u64, u64)| misses as f64 / decided.max(1) as f64;
         let ordering = rate(self.ordering_misses());
         let fetching = rate(self.fetching_misses());
-        vec![
-            ("predicted_jobs", self.chosen.len() as f64),
-            ("mis_ordering_rate", ordering),
-            ("mis_fetching_rate", fetching),
-            ("prediction_miss_rate", ordering + fetching),
-        ]
+        let values = [
+            self.chosen.len() as f64,
+            ordering,
+            fetching,
+            ordering + fetching,
+        ];
+        FIGURES.iter().map(|f| f.name).zip(values).collect()
     }
 }

@@ -22,6 +22,7 @@ use crate::time::SimTime;
 
 mod misses;
 
+pub use misses::FIGURES;
 use misses::Misses;
 
 /// Predicted queues per RayIntersect job: the largest ones.
