@@ -1,5 +1,5 @@
 //! Which engine mode a run uses: simulated time on the device models, or this machine's real
-//! devices on the wall clock (the README's "Live mode").
+//! devices on the wall clock (docs/live.md).
 
 use std::path::PathBuf;
 

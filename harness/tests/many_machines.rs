@@ -1,4 +1,4 @@
-//! Sweeps over many machines as the README runs them (section "Sweeps over many machines"):
+//! Sweeps over many machines as the README and docs/sweeps.md run them:
 //! `scripts/sweep-slurm.sh` on a real single-node Slurm, and the README's GNU parallel
 //! one-liner, each on a small grid in parts whose merge must be the unsharded sweep's files
 //! but for the wall-clock cells.

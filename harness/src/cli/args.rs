@@ -127,7 +127,7 @@ impl BatchArgs {
     }
 }
 
-/// The scale knobs of a run (see the README's "Scale"): simulated runs only.
+/// The scale knobs of a run (see docs/scale.md): simulated runs only.
 #[derive(Args, Debug)]
 pub struct KnobArgs {
     /// Blocks occupy and move this many times their bytes (exact: the same geometry, heavier).

@@ -6,7 +6,8 @@
 //! moved again. Data are fetched over the statically fastest path; the engine starts a queued
 //! job's transfers while the jobs ahead of it run.
 //!
-//! This policy is the worked example of the extension guide (README, "Adding a scheduler").
+//! This policy is the worked example of the extension guide (docs/schedulers.md, "Adding a
+//! scheduler").
 
 use crate::TransferPlan;
 use crate::job::{BlockId, Datum};
