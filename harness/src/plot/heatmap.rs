@@ -56,6 +56,21 @@ pub struct Panel {
     pub y_names: Vec<String>,
     /// The cells; a position with no cell is left blank.
     pub cells: Vec<HeatCell>,
+    /// A point to mark on the panel, if any.
+    pub marker: Option<Marker>,
+}
+
+/// A point marked on a panel: a ring and its label.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Marker {
+    /// Its place in column units (0 the first column; between columns where it falls
+    /// between them; beyond the edge where it is off the map, then drawn at the edge with an
+    /// arrow toward it).
+    pub x: f64,
+    /// Its place in row units, likewise.
+    pub y: f64,
+    /// Drawn beside it.
+    pub label: String,
 }
 
 /// One cell of a panel.
@@ -193,6 +208,24 @@ impl HeatMap {
                 Text::new(c.text.clone(), (c.x as f64, c.y as f64), style)
             }))
             .map_err(e)?;
+        if let Some(m) = &panel.marker {
+            let edge = |v: f64, n: usize| v.clamp(-0.45, n as f64 - 0.55);
+            let (x, y) = (edge(m.x, nx), edge(m.y, ny));
+            let arrow = match (m.x > x, m.x < x, m.y > y, m.y < y) {
+                (true, ..) => " \u{2192}",
+                (_, true, ..) => " \u{2190}",
+                (.., true, _) => " \u{2191}",
+                (.., true) => " \u{2193}",
+                _ => "",
+            };
+            chart
+                .draw_series([Circle::new((x, y), 7, BLACK.stroke_width(3))])
+                .map_err(e)?;
+            let beside = text(TICK_SIZE).pos(Pos::new(HPos::Left, VPos::Center));
+            let label = format!("{}{arrow}", m.label);
+            let (px, py) = chart.backend_coord(&(x, y));
+            root.draw_text(&label, &beside, (px + 10, py)).map_err(e)?;
+        }
         let (xs, ys) = chart.plotting_area().get_pixel_range();
         let frame = [(xs.start, ys.start), (xs.end, ys.end)];
         root.draw(&Rectangle::new(frame, GRID.stroke_width(1)))
@@ -273,6 +306,7 @@ mod tests {
                 .collect()
         };
         let panel = |title: &str, values: &[f64]| Panel {
+            marker: None,
             title: title.into(),
             x_names: vec!["1\n(0.1)".into(), "10\n(1.2)".into()],
             y_names: vec!["1 (40)".into(), "2 (80)".into()],

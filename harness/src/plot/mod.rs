@@ -20,7 +20,7 @@ mod style;
 pub use bars::{BarChart, write_bar_chart};
 pub use font::{DEFAULT_FONT, FONT_ENV};
 pub use gantt::{Gantt, GanttSpan, write_gantt};
-pub use heatmap::{HeatCell, HeatMap, Panel, Shade, write_heat_map};
+pub use heatmap::{HeatCell, HeatMap, Marker, Panel, Shade, write_heat_map};
 pub use line::{Axis, LineChart, Point, Series, write_line_chart};
 
 #[cfg(test)]

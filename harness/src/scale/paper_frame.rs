@@ -215,6 +215,22 @@ const RATIOS: [Ratio; 8] = [
     }),
 ];
 
+/// Returns the nominal value the assumptions imply for a run's measured ratio column (a
+/// `regime_*` column of the CSV), where they imply one.
+pub fn implied_for(column: &str) -> Option<f64> {
+    let index = [
+        "regime_disk_fetch_over_job",
+        "regime_upload_fetch_over_job",
+        "regime_setup_over_job",
+        "regime_rays_per_job",
+        "regime_main_over_scene",
+        "regime_gpu_over_scene",
+    ]
+    .iter()
+    .position(|c| *c == column)?;
+    Some(implied_ratios()[index].nominal)
+}
+
 /// Returns every ratio the assumptions imply on the paper's workstation: nominal, and the
 /// least and largest over every combination of the assumptions' ends.
 pub fn implied_ratios() -> Vec<Implied> {

@@ -19,7 +19,8 @@ use super::columns::{MEASURES, PARAMETERS};
 use super::plots::{Row, distinct, mean_and_interval};
 use super::write_rows;
 use crate::error::HarnessError;
-use crate::plot::{HeatCell, HeatMap, Panel, Shade, write_heat_map};
+use crate::plot::{HeatCell, HeatMap, Marker, Panel, Shade, write_heat_map};
+use crate::scale::paper_frame;
 
 /// The name claims read the points table by.
 pub const TABLE: &str = "points";
@@ -329,8 +330,10 @@ fn panels(
     cell: impl Fn(&[&Point]) -> Option<(f64, String)>,
 ) -> Vec<Panel> {
     let panels = reached(runs, &spec.panel, &spec.panel_reached);
+    let marked = paper_panel(spec, runs, &panels);
     (panels.into_iter())
-        .map(|(panel, panel_reached)| {
+        .enumerate()
+        .map(|(i, (panel, panel_reached))| {
             let runs = with(runs, &spec.panel, &panel);
             let xs = reached(&runs, &spec.x, &spec.x_reached);
             let ys = reached(&runs, &spec.y, &spec.y_reached);
@@ -351,14 +354,85 @@ fn panels(
                     .map(|(value, reached)| format!("{}{gap}({reached})", plain(value)))
                     .collect()
             };
+            let marker = (marked == Some(i))
+                .then(|| paper_marker(spec, &runs, &xs, &ys))
+                .flatten();
             Panel {
                 title: format!("{} {} ({panel_reached})", spec.panel_label, plain(&panel)),
                 x_names: named(&xs, "\n"),
                 y_names: named(&ys, " "),
                 cells,
+                marker,
             }
         })
         .collect()
+}
+
+/// Returns the panel nearest (in log) to where the paper's frame falls on the panels'
+/// measured column, if the assumptions imply a value of it.
+fn paper_panel(spec: &MapSpec, runs: &[&dyn Row], panels: &[(String, String)]) -> Option<usize> {
+    let paper = paper_frame::implied_for(&spec.panel_reached)?;
+    (panels.iter().enumerate())
+        .filter_map(|(i, (value, _))| {
+            let at = geometric_mean(&with(runs, &spec.panel, value), &spec.panel_reached)?;
+            Some((i, (at / paper).ln().abs()))
+        })
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(i, _)| i)
+}
+
+/// Returns the marker of the paper's frame on a panel: its place between the columns and rows
+/// whose measured ratios bracket the paper's (in log; beyond the edge where none does), if
+/// the assumptions imply both axes' ratios.
+fn paper_marker(
+    spec: &MapSpec,
+    runs: &[&dyn Row],
+    xs: &[(String, String)],
+    ys: &[(String, String)],
+) -> Option<Marker> {
+    let x_paper = paper_frame::implied_for(&spec.x_reached)?;
+    let y_paper = paper_frame::implied_for(&spec.y_reached)?;
+    let at = |values: &[(String, String)], column: &str, reached: &str| -> Vec<f64> {
+        (values.iter())
+            .filter_map(|(v, _)| geometric_mean(&with(runs, column, v), reached))
+            .collect()
+    };
+    let x = place(&at(xs, &spec.x, &spec.x_reached), x_paper)?;
+    let y = place(&at(ys, &spec.y, &spec.y_reached), y_paper)?;
+    Some(Marker {
+        x,
+        y,
+        label: format!(
+            "the paper's frame ({}, {})",
+            significant(x_paper),
+            significant(y_paper)
+        ),
+    })
+}
+
+/// Returns where `value` falls among increasing `steps` (at index i, between i and i + 1
+/// by log interpolation, and beyond the ends by the last step's slope).
+fn place(steps: &[f64], value: f64) -> Option<f64> {
+    let logs: Vec<f64> = steps.iter().map(|s| s.ln()).collect();
+    let v = value.ln();
+    match logs.as_slice() {
+        [] => None,
+        [only] => Some(if v > *only {
+            1.0
+        } else if v < *only {
+            -1.0
+        } else {
+            0.0
+        }),
+        _ => {
+            let k = logs
+                .windows(2)
+                .position(|w| v <= w[1])
+                .unwrap_or(logs.len() - 2);
+            let (a, b) = (logs[k], logs[k + 1]);
+            Some(k as f64 + if b == a { 0.0 } else { (v - a) / (b - a) })
+        }
+    }
 }
 
 /// Returns the rows whose column has the value.
@@ -508,6 +582,23 @@ pair = ["gmb", "budge2009"]
         let texts: Vec<&str> = svg.lines().map(str::trim).collect();
         assert!(texts.contains(&"2.00"), "{svg}");
         assert!(texts.contains(&"main memory, blocks 4 (0.250)"), "{svg}");
+    }
+
+    #[test]
+    fn the_paper_s_frame_is_placed_between_the_steps_that_bracket_it_or_beyond_them() {
+        let steps = [1.0, 10.0, 100.0];
+        assert_eq!(place(&steps, 10.0), Some(1.0));
+        assert!((place(&steps, 31.622_776_601_683_793).unwrap() - 1.5).abs() < 1e-9);
+        assert!(
+            (place(&steps, 1000.0).unwrap() - 3.0).abs() < 1e-9,
+            "beyond the last"
+        );
+        assert!(
+            (place(&steps, 0.1).unwrap() + 1.0).abs() < 1e-9,
+            "before the first"
+        );
+        assert_eq!(place(&[], 3.0), None);
+        assert_eq!(place(&[5.0], 50.0), Some(1.0));
     }
 
     #[test]
