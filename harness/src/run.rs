@@ -608,19 +608,7 @@ impl Ran<'_> {
             pass_end_s: &pass_end_s,
             similar: resolved.cut.l,
         });
-        let similar = (resolved.cut.l > 1).then(|| SimilarSummary {
-            l: resolved.cut.l,
-            cut: resolved.cut,
-            width: request.settings.width,
-            height: request.settings.height,
-            spp: request.settings.spp,
-            frame_time_s: frame_time_s * resolved.cut.l as f64,
-            rays: stats.rays() * resolved.cut.l,
-            ray_block_intersections: stats.ray_block_intersections * resolved.cut.l,
-            fetch_stall_s: run.fetch_stall_s * resolved.cut.l as f64,
-            lower_bound_s: bounds.lower_bound_s * resolved.cut.l as f64,
-            data_bound_s: bounds.data_bound_s * resolved.cut.l as f64,
-        });
+        let similar = similar_summary(request, resolved, run, &bounds);
         Ok(RunSummary {
             scene: self.scene.name.clone(),
             triangles: self.scene.triangles.len(),
@@ -652,21 +640,11 @@ impl Ran<'_> {
             rays_finished: stats.radiance_finished + stats.shadow_finished,
             image_hash: run.film.hash(),
             bytes_moved: metrics.bytes_moved.values().sum(),
-            bytes_moved_by_kind: metrics
-                .bytes_moved
-                .iter()
-                .map(|(k, v)| (k.label().to_owned(), *v))
-                .collect(),
+            bytes_moved_by_kind: by_label(&metrics.bytes_moved),
             fetch_stall_s: run.fetch_stall_s,
             utilisation: run.utilisation.iter().cloned().collect(),
             peak_resident_bytes: run.peak_resident.iter().cloned().collect(),
-            budget_bytes: instance
-                .dcg
-                .memories
-                .iter()
-                .filter(|m| m.kind != schedulers::dcg::MemoryKind::Disk)
-                .map(|m| (m.name.clone(), m.capacity))
-                .collect(),
+            budget_bytes: budgets(instance),
             measured_peak_bytes: run
                 .measured_peak
                 .map(|p| BTreeMap::from([("main".to_owned(), p.main), ("gpu".to_owned(), p.gpu)]))
@@ -727,6 +705,46 @@ impl Ran<'_> {
             recovery,
         })
     }
+}
+
+/// Returns what a similar frame stands for (`None` for a run that stands for itself): the
+/// large frame, and its times and counts.
+fn similar_summary(
+    request: &RunRequest,
+    resolved: &Resolved,
+    run: &FrameRun,
+    bounds: &crate::bound::Bounds,
+) -> Option<SimilarSummary> {
+    let l = resolved.cut.l;
+    let times = l as f64;
+    (l > 1).then(|| SimilarSummary {
+        l,
+        cut: resolved.cut,
+        width: request.settings.width,
+        height: request.settings.height,
+        spp: request.settings.spp,
+        frame_time_s: run.frame_time.secs() * times,
+        rays: run.stats.rays() * l,
+        ray_block_intersections: run.stats.ray_block_intersections * l,
+        fetch_stall_s: run.fetch_stall_s * times,
+        lower_bound_s: bounds.lower_bound_s * times,
+        data_bound_s: bounds.data_bound_s * times,
+    })
+}
+
+/// Returns the bytes moved per channel kind, by the kind's label.
+fn by_label(bytes: &BTreeMap<schedulers::dcg::ChannelKind, u64>) -> BTreeMap<String, u64> {
+    (bytes.iter())
+        .map(|(k, v)| (k.label().to_owned(), *v))
+        .collect()
+}
+
+/// Returns each memory's capacity in bytes of blocks (disks aside): the run's budgets.
+fn budgets(instance: &PlatformInstance) -> BTreeMap<String, u64> {
+    (instance.dcg.memories.iter())
+        .filter(|m| m.kind != schedulers::dcg::MemoryKind::Disk)
+        .map(|m| (m.name.clone(), m.capacity))
+        .collect()
 }
 
 /// Shows how a long run stands on one line of stderr, written over each time.

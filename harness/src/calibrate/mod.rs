@@ -346,6 +346,16 @@ impl Calibration {
             let _ = writeln!(t, "[[node.gpu]]\nname = \"gpu\"\nmodel = \"{GPU_MODEL}\"\n");
         }
         let quoted: Vec<String> = cpus.iter().map(|c| format!("\"{c}\"")).collect();
+        self.write_compositions(&mut t, &quoted);
+        for d in &self.devices {
+            self.write_model(&mut t, d);
+        }
+        t
+    }
+
+    /// Writes the compositions of the CPU devices `quoted` (their names in quotes): one
+    /// device alone, two, all; the same with the adapter beside them.
+    fn write_compositions(&self, t: &mut String, quoted: &[String]) {
         // One CPU device alone leaves the other cores to the engine and its I/O; two are what
         // `local` has; then all. The same with the adapter beside them.
         let mut counts = vec![1, 2, self.cores];
@@ -367,59 +377,60 @@ impl Calibration {
                 );
             }
         }
-        for d in &self.devices {
-            let per_ray: Vec<String> = d
-                .per_ray
-                .iter()
-                .map(|(kind, l)| {
-                    format!(
-                        "{kind} {:.1} us + {:.1} ns/ray (R2 {:.3})",
-                        l.setup_s * 1e6,
-                        l.slope * 1e9,
-                        l.r2
-                    )
-                })
-                .collect();
-            let work = self.work_fit(d);
-            let gflops = 1e-9 / work.slope;
-            let spec = format!(
-                "{}, measured by harness calibrate: {} {}, setup {:.1} us and {:.3} GFLOPS of \
-                 weighted work (R2 {:.3}); isolated jobs' timing-model lines {}",
-                d.device,
-                work.jobs,
-                if work == d.work {
-                    "isolated jobs"
-                } else {
-                    "jobs of a live frame"
-                },
-                work.setup_s * 1e6,
-                gflops,
-                work.r2,
-                per_ray.join(", ")
-            );
+    }
+
+    /// Writes a device's model as fitted.
+    fn write_model(&self, t: &mut String, d: &DeviceCalibration) {
+        let per_ray: Vec<String> = d
+            .per_ray
+            .iter()
+            .map(|(kind, l)| {
+                format!(
+                    "{kind} {:.1} us + {:.1} ns/ray (R2 {:.3})",
+                    l.setup_s * 1e6,
+                    l.slope * 1e9,
+                    l.r2
+                )
+            })
+            .collect();
+        let work = self.work_fit(d);
+        let gflops = 1e-9 / work.slope;
+        let spec = format!(
+            "{}, measured by harness calibrate: {} {}, setup {:.1} us and {:.3} GFLOPS of \
+             weighted work (R2 {:.3}); isolated jobs' timing-model lines {}",
+            d.device,
+            work.jobs,
+            if work == d.work {
+                "isolated jobs"
+            } else {
+                "jobs of a live frame"
+            },
+            work.setup_s * 1e6,
+            gflops,
+            work.r2,
+            per_ray.join(", ")
+        );
+        let _ = writeln!(
+            t,
+            "[models.{}]\nkind = \"{}\"\nspec = {:?}\ngflops = {:?}\nefficiency = 1.0\nsetup_us = {:?}",
+            d.model,
+            d.kind,
+            spec,
+            gflops,
+            (work.setup_s * 1e6).max(0.0)
+        );
+        if d.kind == "gpu"
+            && let Some(link) = self.upload_fit()
+        {
             let _ = writeln!(
                 t,
-                "[models.{}]\nkind = \"{}\"\nspec = {:?}\ngflops = {:?}\nefficiency = 1.0\nsetup_us = {:?}",
-                d.model,
-                d.kind,
-                spec,
-                gflops,
-                (work.setup_s * 1e6).max(0.0)
+                "memory_gb = 2.0\n# {} uploads fitted, R2 {:.3}, latency {:.1} us\npcie_gb_s = {:?}",
+                link.samples,
+                link.r2,
+                link.latency_s * 1e6,
+                link.bandwidth_b_s / 1e9
             );
-            if d.kind == "gpu"
-                && let Some(link) = self.upload_fit()
-            {
-                let _ = writeln!(
-                    t,
-                    "memory_gb = 2.0\n# {} uploads fitted, R2 {:.3}, latency {:.1} us\npcie_gb_s = {:?}",
-                    link.samples,
-                    link.r2,
-                    link.latency_s * 1e6,
-                    link.bandwidth_b_s / 1e9
-                );
-            }
-            let _ = writeln!(t);
         }
-        t
+        let _ = writeln!(t);
     }
 }

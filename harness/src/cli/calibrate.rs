@@ -7,7 +7,7 @@ use kernels::WgpuKernel;
 use scenes::Subdivision;
 use scenes::catalog::{SceneOptions, load_scene};
 
-use crate::calibrate::{CalibrateRequest, calibrate, write_jobs};
+use crate::calibrate::{CalibrateRequest, Calibration, calibrate, write_jobs};
 use crate::error::HarnessError;
 use crate::mode::default_block_dir;
 use crate::output::write_atomically;
@@ -72,34 +72,7 @@ pub struct CalibrateArgs {
 
 /// Measures, prints the fits, and writes the platform file (and the summary).
 pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
-    if args.out.extension().is_none_or(|e| e != "toml") {
-        return Err(HarnessError::Argument {
-            name: "out".into(),
-            message: format!("{} does not end in .toml", args.out.display()),
-        });
-    }
-    if let Some(jobs) = args
-        .jobs
-        .as_ref()
-        .filter(|j| j.extension().is_none_or(|e| e != "csv"))
-    {
-        return Err(HarnessError::Argument {
-            name: "jobs".into(),
-            message: format!("{} does not end in .csv", jobs.display()),
-        });
-    }
-    if let Some(&bad) = args.sizes.iter().find(|&&n| n == 0) {
-        return Err(HarnessError::Argument {
-            name: "sizes".into(),
-            message: format!("{bad}: a job needs at least one ray"),
-        });
-    }
-    if args.sizes.len() < 2 {
-        return Err(HarnessError::Argument {
-            name: "sizes".into(),
-            message: "a line needs two sizes at least".into(),
-        });
-    }
+    check(args)?;
     let scene = load_scene(
         &args.scene,
         &SceneOptions {
@@ -133,6 +106,59 @@ pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
         })?)
     };
     let calibration = calibrate(&scene, &request, gpu.as_ref())?;
+    report(&calibration);
+    write_atomically(&args.out, calibration.platform_toml().as_bytes())?;
+    if let Some(path) = &args.summary {
+        write_atomically(
+            path,
+            &serde_json::to_vec_pretty(&calibration).expect("calibrations serialise"),
+        )?;
+    }
+    if let Some(path) = &args.jobs {
+        write_jobs(&calibration, path)?;
+    }
+    eprintln!(
+        "wrote {}; run it with `harness run --platform {}`",
+        args.out.display(),
+        args.out.display()
+    );
+    Ok(())
+}
+
+/// Checks the arguments: the output names, and sizes enough for a line.
+fn check(args: &CalibrateArgs) -> Result<(), HarnessError> {
+    let bad = |name: &str, message: String| HarnessError::Argument {
+        name: name.into(),
+        message,
+    };
+    if args.out.extension().is_none_or(|e| e != "toml") {
+        return Err(bad(
+            "out",
+            format!("{} does not end in .toml", args.out.display()),
+        ));
+    }
+    if let Some(jobs) = args
+        .jobs
+        .as_ref()
+        .filter(|j| j.extension().is_none_or(|e| e != "csv"))
+    {
+        return Err(bad(
+            "jobs",
+            format!("{} does not end in .csv", jobs.display()),
+        ));
+    }
+    if let Some(&n) = args.sizes.iter().find(|&&n| n == 0) {
+        return Err(bad("sizes", format!("{n}: a job needs at least one ray")));
+    }
+    if args.sizes.len() < 2 {
+        return Err(bad("sizes", "a line needs two sizes at least".into()));
+    }
+    Ok(())
+}
+
+/// Prints what the calibration measured: each device's lines, the live frames' and the
+/// links'.
+fn report(calibration: &Calibration) {
     for d in &calibration.devices {
         eprintln!(
             "{} ({}): setup {:.1} us, {:.3} GFLOPS of weighted work, R2 {:.3}",
@@ -195,20 +221,4 @@ pub fn run(args: &CalibrateArgs) -> Result<(), HarnessError> {
             );
         }
     }
-    write_atomically(&args.out, calibration.platform_toml().as_bytes())?;
-    if let Some(path) = &args.summary {
-        write_atomically(
-            path,
-            &serde_json::to_vec_pretty(&calibration).expect("calibrations serialise"),
-        )?;
-    }
-    if let Some(path) = &args.jobs {
-        write_jobs(&calibration, path)?;
-    }
-    eprintln!(
-        "wrote {}; run it with `harness run --platform {}`",
-        args.out.display(),
-        args.out.display()
-    );
-    Ok(())
 }

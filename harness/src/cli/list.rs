@@ -35,24 +35,7 @@ pub fn print(out: &mut impl Write) {
         "scenes (or a path to a .obj, .obj.zst or .toml scene file):",
         &scenes,
     );
-    let policies: Vec<_> = POLICIES
-        .iter()
-        .map(|p| {
-            let mut lines = vec![p.description.to_owned()];
-            lines.extend(p.params.iter().map(|param| {
-                format!(
-                    "  {} = {} ({}): {}",
-                    param.name, param.default, param.accepts, param.doc
-                )
-            }));
-            lines.extend(
-                p.figures
-                    .iter()
-                    .map(|f| format!("  figure {}: {}", f.name, f.doc)),
-            );
-            (p.name.to_owned(), lines)
-        })
-        .collect();
+    let policies = policy_rows();
     section(
         out,
         "schedulers (parameters set as name(key=value, ...), e.g. 'budge2009(launch_share=1)'):",
@@ -110,6 +93,50 @@ pub fn print(out: &mut impl Write) {
         "experiments (or a path to an experiment .toml file):",
         &experiments,
     );
+    let columns = column_rows();
+    section(
+        out,
+        "columns of a sweep's CSV (plots and their `where` name these):",
+        &columns,
+    );
+    let subdivisions = [
+        row(
+            "kdtree",
+            "kd-tree over triangle centroids, median splits of the largest block",
+        ),
+        row(
+            "grid",
+            "uniform grid over the scene bounds; empty cells dropped",
+        ),
+    ];
+    section(out, "subdivisions:", &subdivisions);
+}
+
+/// Returns each policy's rows: its description, its parameters and its figures.
+fn policy_rows() -> Vec<(String, Vec<String>)> {
+    POLICIES
+        .iter()
+        .map(|p| {
+            let mut lines = vec![p.description.to_owned()];
+            lines.extend(p.params.iter().map(|param| {
+                format!(
+                    "  {} = {} ({}): {}",
+                    param.name, param.default, param.accepts, param.doc
+                )
+            }));
+            lines.extend(
+                p.figures
+                    .iter()
+                    .map(|f| format!("  figure {}: {}", f.name, f.doc)),
+            );
+            (p.name.to_owned(), lines)
+        })
+        .collect()
+}
+
+/// Returns the rows of the CSV's columns: the declared ones, each policy's figures and the
+/// parameter columns.
+fn column_rows() -> Vec<(String, Vec<String>)> {
     let mut columns: Vec<_> = PARAMETERS
         .iter()
         .chain(&MEASURES)
@@ -133,20 +160,5 @@ pub fn print(out: &mut impl Write) {
         format!("{PARAM}<name>"),
         "Each parameter of the policy a row ran, its value as set or its default (empty for a policy without it).",
     ));
-    section(
-        out,
-        "columns of a sweep's CSV (plots and their `where` name these):",
-        &columns,
-    );
-    let subdivisions = [
-        row(
-            "kdtree",
-            "kd-tree over triangle centroids, median splits of the largest block",
-        ),
-        row(
-            "grid",
-            "uniform grid over the scene bounds; empty cells dropped",
-        ),
-    ];
-    section(out, "subdivisions:", &subdivisions);
+    columns
 }
