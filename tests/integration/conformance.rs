@@ -2,8 +2,10 @@
 //! its parameters it declares worth testing, on cornell and a procedural scene, on every
 //! composition of `workstation`, on `cluster4a` and `cluster8h`, on a node of GPUs with no
 //! CPU, and under memory pressure (GPU memories of one or two blocks), terminates, loses no
-//! ray, renders the image of `harness render --blocks B`, and stays within a bound on events.
-//! A policy is tested here the moment it is registered; nothing in this file names one.
+//! ray, renders the image of `harness render --blocks B`, stays within a bound on events, and
+//! reports only the figures its registry entry declares. A policy is tested here the moment it
+//! is registered; nothing in this file names one. Each test prints the policies and settings
+//! it ran (`cargo nextest run -p integration-tests conformance --no-capture` shows them).
 
 use harness::render::{RenderRequest, render_scene};
 use harness::run::{RunRequest, run_with_blocks};
@@ -106,8 +108,18 @@ fn check_policies_on(scene: &Scene) {
         .image_hash;
     let blocks = BlockSet::build(scene, BLOCKS, Subdivision::KdTree).unwrap();
     let mut failures = Vec::new();
-    for policy in schedulers() {
-        for (platform, composition, overrides, label) in configurations() {
+    let configurations = configurations();
+    let policies = schedulers();
+    println!(
+        "conformance on {}: {} policies and settings ({}) on {} configurations",
+        scene.name,
+        policies.len(),
+        policies.join(", "),
+        configurations.len()
+    );
+    for policy in policies {
+        let (entry, _) = schedulers::registry::resolve(&policy).unwrap();
+        for (platform, composition, overrides, label) in configurations.clone() {
             let request = RunRequest {
                 composition: (composition != "all").then_some(composition),
                 overrides,
@@ -131,6 +143,12 @@ fn check_policies_on(scene: &Scene) {
                     }
                     if s.events > MAX_EVENTS {
                         failures.push(format!("{what}: {} events", s.events));
+                    }
+                    let declared = |name: &str| entry.figures.iter().any(|f| f.name == name);
+                    if let Some(name) = s.figures.keys().find(|n| !declared(n)) {
+                        failures.push(format!(
+                            "{what}: reports figure `{name}`, which its registry entry does not declare"
+                        ));
                     }
                 }
             }
