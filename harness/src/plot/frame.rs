@@ -160,7 +160,8 @@ where
     let m = MARGIN as i32;
     let mut area = root.margin(m, m, m, 0);
     if !frame.title.is_empty() {
-        area = area.titled(frame.title, text(TITLE_SIZE)).map_err(e)?;
+        let style = fitted_title(&area, frame.title)?;
+        area = area.titled(frame.title, style).map_err(e)?;
     }
     let y_ticks = |y: &Range<f64>| RangedCoordf64::from(y.clone()).key_points(Y_TICKS);
     let build = |y: Range<f64>, x_area: u32, right: u32| -> Result<Chart<'a, DB, X>, String> {
@@ -253,6 +254,29 @@ where
     };
     draw_legend(root, (xs.start + x, ys.start + y), &frame.legend)
 }
+
+/// Returns the title style in the largest size, from the usual one down, at which the title
+/// fits the area's width (shrunk no further than a legible least).
+pub(super) fn fitted_title<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    title: &str,
+) -> Result<TextStyle<'static>, String> {
+    let room = area.dim_in_pixel().0;
+    let mut size = TITLE_SIZE;
+    loop {
+        let style = text(size);
+        let (w, _) = area
+            .estimate_text_size(title, &style)
+            .map_err(|e| e.to_string())?;
+        if w <= room || size <= MIN_TITLE_SIZE {
+            return Ok(style);
+        }
+        size -= 1;
+    }
+}
+
+/// The least size a title is shrunk to.
+const MIN_TITLE_SIZE: u32 = 12;
 
 /// Returns the width in pixels of the widest of `texts` in tick labels' style.
 pub(super) fn widest<DB: DrawingBackend>(

@@ -13,7 +13,9 @@ use plotters::coord::Shift;
 use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use super::frame::{BESIDE, Glyph, MARGIN, X_AREA, draw_legend, extent, legend_size, widest};
+use super::frame::{
+    BESIDE, Glyph, MARGIN, X_AREA, draw_legend, extent, fitted_title, legend_size, widest,
+};
 use super::render::{Figure, write_figure};
 use super::style::{DESC_SIZE, GRID, TICK_SIZE, TITLE_SIZE, colour, name_at, text, tick_label};
 use crate::error::HarnessError;
@@ -143,7 +145,7 @@ impl Figure for Gantt {
             .x_label_area_size(X_AREA)
             .y_label_area_size(widest(root, &rows)? + 20);
         if !self.title.is_empty() {
-            builder.caption(&self.title, text(TITLE_SIZE));
+            builder.caption(&self.title, fitted_title(root, &self.title)?);
         }
         let y_range = RangedCoordf64::from(-0.5..n.max(1) as f64 - 0.5);
         let mut chart = builder.build_cartesian_2d(t0..t1, y_range).map_err(e)?;

@@ -10,9 +10,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
 
-use super::frame::{BESIDE, Glyph, MARGIN, draw_legend, legend_size, widest};
+use super::frame::{BESIDE, Glyph, MARGIN, draw_legend, fitted_title, legend_size, widest};
 use super::render::{Figure, write_figure};
-use super::style::{DESC_SIZE, GRID, TICK_SIZE, TITLE_SIZE, colour, text};
+use super::style::{DESC_SIZE, GRID, TICK_SIZE, colour, text};
 use crate::error::HarnessError;
 
 /// Width of one panel in pixels.
@@ -264,7 +264,8 @@ impl Figure for HeatMap {
         let m = MARGIN as i32;
         let mut area = root.margin(m, m, m, m + legend_w);
         if !self.title.is_empty() {
-            area = area.titled(&self.title, text(TITLE_SIZE)).map_err(e)?;
+            let style = fitted_title(&area, &self.title)?;
+            area = area.titled(&self.title, style).map_err(e)?;
         }
         let layout = Layout {
             shade: &shade,
