@@ -461,3 +461,67 @@ fn bad_scale_knobs_are_refused_naming_them() {
         assert_refused(&harness(&args), needles);
     }
 }
+
+/// The arguments of a small simulated run of the Cornell box.
+const SMALL_RUN: [&str; 13] = [
+    "run",
+    "--scene",
+    "cornell",
+    "--platform",
+    "workstation",
+    "--width",
+    "16",
+    "--height",
+    "16",
+    "--spp",
+    "4",
+    "--depth",
+    "3",
+];
+
+/// Runs the small run with `extra` arguments and a summary in `dir`; returns the output and
+/// the summary's path.
+fn small_run(dir: &Path, name: &str, extra: &[&str]) -> (Output, std::path::PathBuf) {
+    let summary = dir.join(format!("{name}.json"));
+    let mut args: Vec<&str> = SMALL_RUN.to_vec();
+    args.extend(extra);
+    args.extend(["--summary", summary.to_str().unwrap()]);
+    (harness(&args), summary)
+}
+
+/// Returns a summary without its wall-clock fields.
+fn without_wall(path: &Path) -> serde_json::Value {
+    let mut value: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    if let serde_json::Value::Object(map) = &mut value {
+        map.retain(|k, _| !k.ends_with("wall_s"));
+    }
+    value
+}
+
+#[test]
+fn a_similar_frame_of_l_1_is_the_run_itself_and_a_bad_l_is_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let (plain, plain_summary) = small_run(dir.path(), "plain", &[]);
+    assert!(plain.status.success(), "{}", stderr(&plain));
+    let (one, one_summary) = small_run(dir.path(), "one", &["--similar", "1"]);
+    assert!(one.status.success(), "{}", stderr(&one));
+    assert_eq!(without_wall(&plain_summary), without_wall(&one_summary));
+    // The result line is on stdout.
+    assert!(String::from_utf8_lossy(&one.stdout).contains("rays/s"));
+    let (four, four_summary) = small_run(dir.path(), "four", &["--similar", "4"]);
+    assert!(four.status.success(), "{}", stderr(&four));
+    let four = without_wall(&four_summary);
+    assert_eq!(four["spp"], 1, "the frame cut in samples");
+    assert_eq!(four["similar"]["spp"], 4, "standing for the frame given");
+    for (value, needle) in [
+        ("0", "--similar"),
+        ("x", "--similar"),
+        ("3", "--similar: 3 cannot cut"),
+    ] {
+        let (o, _) = small_run(dir.path(), "bad", &["--similar", value]);
+        assert_refused(&o, &[needle]);
+    }
+    let (missing, _) = small_run(dir.path(), "bad", &["--similar"]);
+    assert_refused(&missing, &["--similar"]);
+}
