@@ -55,9 +55,6 @@ pub enum HarnessError {
     /// A run lost or duplicated rays.
     #[error(transparent)]
     LostRays(#[from] LostRays),
-    /// The linear program of the frame's data bound could not be solved.
-    #[error("the data bound's linear program: {0}")]
-    Bound(String),
 }
 
 impl HarnessError {
@@ -71,11 +68,7 @@ impl HarnessError {
             | Self::Platform(_)
             | Self::Experiment { .. }
             | Self::UnknownScheduler(_) => 2,
-            Self::Kernel(_)
-            | Self::LostRays(_)
-            | Self::Scheduler(_)
-            | Self::Engine(_)
-            | Self::Bound(_) => 1,
+            Self::Kernel(_) | Self::LostRays(_) | Self::Scheduler(_) | Self::Engine(_) => 1,
         }
     }
 }

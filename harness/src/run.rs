@@ -206,10 +206,14 @@ pub struct RunSummary {
     /// A lower bound that also counts data movement, at least `lower_bound_s`: the optimum
     /// of a linear program over which share of each block's work each device does, with the
     /// bytes those shares need on the disks, the GPUs' links and the LAN (see
-    /// [`crate::bound`]).
-    pub data_bound_s: f64,
-    /// `data_bound_s / frame_time_s`.
-    pub data_efficiency: f64,
+    /// [`crate::bound`]); absent when its program could not be solved (`data_bound_absent`
+    /// says why).
+    pub data_bound_s: Option<f64>,
+    /// `data_bound_s / frame_time_s`, absent with the data bound.
+    pub data_efficiency: Option<f64>,
+    /// Why the data bound is absent; absent when it is not.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub data_bound_absent: Option<String>,
     /// The timing model's mean relative error over the E-jobs run: the mean of
     /// |predicted - simulated| / simulated, each prediction made when its job started.
     pub timing_model_error: f64,
@@ -275,8 +279,8 @@ pub struct SimilarSummary {
     pub fetch_stall_s: f64,
     /// The large frame's lower bound on its frame time.
     pub lower_bound_s: f64,
-    /// The large frame's data bound.
-    pub data_bound_s: f64,
+    /// The large frame's data bound (absent with the run's).
+    pub data_bound_s: Option<f64>,
 }
 
 /// What a run with faults reports beside the usual counters.
@@ -583,7 +587,7 @@ impl Ran<'_> {
             block_bytes,
             homes: &homes,
         }
-        .bounds()?;
+        .bounds();
         let settings = resolved.settings;
         let faults = self.faults(frame_time_s);
         let pass_end_s: Vec<f64> = run.passes.iter().map(|p| p.time_s).collect();
@@ -608,7 +612,11 @@ impl Ran<'_> {
             ray_block_intersections: stats.ray_block_intersections * resolved.cut.l,
             fetch_stall_s: run.fetch_stall_s * resolved.cut.l as f64,
             lower_bound_s: bounds.lower_bound_s * resolved.cut.l as f64,
-            data_bound_s: bounds.data_bound_s * resolved.cut.l as f64,
+            data_bound_s: bounds
+                .data_bound_s
+                .as_ref()
+                .ok()
+                .map(|b| b * resolved.cut.l as f64),
         });
         Ok(RunSummary {
             scene: self.scene.name.clone(),
@@ -668,8 +676,13 @@ impl Ran<'_> {
                 .then(|| metrics.hidden_transfer_s / metrics.job_transfer_s),
             lower_bound_s: bounds.lower_bound_s,
             efficiency: bounds.lower_bound_s / frame_time_s.max(1e-12),
-            data_bound_s: bounds.data_bound_s,
-            data_efficiency: bounds.data_bound_s / frame_time_s.max(1e-12),
+            data_bound_s: bounds.data_bound_s.as_ref().ok().copied(),
+            data_efficiency: bounds
+                .data_bound_s
+                .as_ref()
+                .ok()
+                .map(|b| b / frame_time_s.max(1e-12)),
+            data_bound_absent: bounds.data_bound_s.as_ref().err().cloned(),
             timing_model_error: timing_model_error(&metrics.job_samples),
             pass_end_s,
             scheduler_figures: run

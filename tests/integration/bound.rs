@@ -32,20 +32,23 @@ fn every_policy_stays_above_the_data_bound_and_the_data_bound_above_the_old_one(
             let s = &result.summary;
             let what = format!("{} on {platform}", policy.name);
             assert!(s.lower_bound_s > 0.0, "{what}");
+            let data_bound_s = s.data_bound_s.expect("the data bound is computed");
             // A latency per read, more blocks than disks: strictly above the old bound's one.
             assert!(
-                s.lower_bound_s < s.data_bound_s,
-                "{what}: {} >= {}",
+                s.lower_bound_s < data_bound_s,
+                "{what}: {} >= {data_bound_s}",
                 s.lower_bound_s,
-                s.data_bound_s
             );
             assert!(
-                s.data_bound_s <= s.frame_time_s,
-                "{what}: the data bound {} beats the frame {}",
-                s.data_bound_s,
+                data_bound_s <= s.frame_time_s,
+                "{what}: the data bound {data_bound_s} beats the frame {}",
                 s.frame_time_s
             );
-            assert_eq!(s.data_efficiency, s.data_bound_s / s.frame_time_s, "{what}");
+            assert_eq!(
+                s.data_efficiency,
+                Some(data_bound_s / s.frame_time_s),
+                "{what}"
+            );
             let mut total = BlockWork::default();
             for w in BlockWork::per_block(&result.run.metrics.job_samples, s.blocks) {
                 total += w;

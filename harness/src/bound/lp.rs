@@ -41,11 +41,14 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use good_lp::{Expression, ProblemVariables, Solution, SolverModel, Variable, microlp, variable};
+use good_lp::variable::UnsolvedProblem;
+use good_lp::{
+    Constraint, Expression, ProblemVariables, Solution, SolverModel, Variable, clarabel, microlp,
+    variable,
+};
 use schedulers::dcg::{Channel, ChannelKind, Dcg, MediumId, MemoryId};
 
 use super::BoundInput;
-use crate::error::HarnessError;
 
 /// The channels into one memory of one kind: the program counts a block's transfers per group.
 struct Group<'a> {
@@ -166,18 +169,78 @@ fn media_classes(
     classes
 }
 
+/// A linear program of the data bound, as built for a solver.
+struct Program {
+    vars: ProblemVariables,
+    t: Variable,
+    constraints: Vec<Constraint>,
+}
+
+impl Program {
+    /// Returns the least `T` `solver` finds, or its error.
+    fn solve<S: SolverModel>(self, solver: impl FnMut(UnsolvedProblem) -> S) -> Result<f64, String>
+    where
+        S::Error: std::fmt::Display,
+    {
+        let t = self.t;
+        self.vars
+            .minimise(t)
+            .using(solver)
+            .with_all(self.constraints)
+            .solve()
+            .map(|solution| solution.value(t))
+            .map_err(|e| e.to_string())
+    }
+}
+
 impl BoundInput<'_> {
     /// Returns the data bound: the least frame time of the program the module describes
-    /// (0 without work). Fails if the solver does (it should not: every used block's work
-    /// can go to a device a disk reaches).
-    pub fn data_bound(&self) -> Result<f64, HarnessError> {
-        let dcg = &self.instance.dcg;
-        let used: Vec<usize> = (0..self.work.len())
-            .filter(|&b| self.work[b].used())
-            .collect();
+    /// (0 without work), or why it could not be computed. The program goes to microlp's
+    /// simplex first; a program it cannot solve (a singular basis on a degenerate program)
+    /// goes to clarabel's interior point, whose optimum is within its tolerance (1e-8) of the
+    /// exact one. Fails, saying why, only when both do.
+    pub fn data_bound(&self) -> Result<f64, String> {
+        let used = self.used();
         if used.is_empty() {
             return Ok(0.0);
         }
+        if let Some(b) = used.iter().find(|&&b| self.homes[b].is_empty()) {
+            return Err(format!("block {b} has work but no disk holds it"));
+        }
+        // The interior point stops within an absolute gap: seconds in units of the compute
+        // and I/O bound make that gap relative.
+        let unit = self.compute_bound().max(self.io_bound());
+        let unit = if unit > 0.0 { unit } else { 1.0 };
+        self.solve_with(microlp, 1.0).or_else(|simplex| {
+            self.solve_with(clarabel, unit)
+                .map_err(|interior| format!("microlp: {simplex}; clarabel: {interior}"))
+        })
+    }
+
+    /// Returns the ids of the blocks a job ran on.
+    fn used(&self) -> Vec<usize> {
+        (0..self.work.len())
+            .filter(|&b| self.work[b].used())
+            .collect()
+    }
+
+    /// Returns the least `T` of the program that `solver` finds, its times in units of
+    /// `unit` seconds (exactly the seconds with a unit of 1).
+    pub(super) fn solve_with<S: SolverModel>(
+        &self,
+        solver: impl FnMut(UnsolvedProblem) -> S,
+        unit: f64,
+    ) -> Result<f64, String>
+    where
+        S::Error: std::fmt::Display,
+    {
+        self.program(unit).solve(solver).map(|t| t * unit)
+    }
+
+    /// Returns the program of the used blocks, its times in units of `unit` seconds.
+    fn program(&self, unit: f64) -> Program {
+        let used = self.used();
+        let dcg = &self.instance.dcg;
         let groups = Group::all(dcg);
         let cuts: Vec<Vec<Cut>> = used
             .iter()
@@ -229,7 +292,7 @@ impl BoundInput<'_> {
             x.push(xs);
         }
         // Seconds of block k over group g, times its transfers: one term per (k, g) in `x`.
-        let seconds = |k: usize, g: usize| groups[g].seconds(self.block_bytes[used[k]]);
+        let seconds = |k: usize, g: usize| groups[g].seconds(self.block_bytes[used[k]]) / unit;
         let transfer_time = |members: &[usize]| -> Expression {
             x.iter()
                 .enumerate()
@@ -245,7 +308,7 @@ impl BoundInput<'_> {
             let mut busy: Expression = used
                 .iter()
                 .zip(&f[d])
-                .map(|(&b, &share)| self.work[b].seconds(cost) * share)
+                .map(|(&b, &share)| self.work[b].seconds(cost) / unit * share)
                 .sum();
             if !device.overlaps_copies {
                 let blocking: Vec<usize> = (0..groups.len())
@@ -270,13 +333,11 @@ impl BoundInput<'_> {
                 }
             }
         }
-        let solution = vars
-            .minimise(t)
-            .using(microlp)
-            .with_all(constraints)
-            .solve()
-            .map_err(|e| HarnessError::Bound(e.to_string()))?;
-        Ok(solution.value(t))
+        Program {
+            vars,
+            t,
+            constraints,
+        }
     }
 }
 
@@ -285,7 +346,6 @@ mod tests {
     use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 
     use super::super::{BlockWork, BoundInput, Bounds};
-    use crate::error::HarnessError;
 
     /// Two blocks of 10 and 20 MB, each 1e6 rays: 1 s on the CPUs below, 0.25 s on the GPU.
     const BYTES: [u64; 2] = [10_000_000, 20_000_000];
@@ -324,7 +384,6 @@ mod tests {
             homes: &[disks.clone(), disks],
         }
         .bounds()
-        .unwrap()
     }
 
     fn assert_close(value: f64, expected: f64) {
@@ -355,7 +414,7 @@ mod tests {
         // is the compute bound, 2 s of CPU work beside 0.5 s of GPU work: 0.4 s.
         let b = bounds(&workstation(100.0));
         assert_close(b.lower_bound_s, 0.4);
-        assert_close(b.data_bound_s, 0.53002 / 1.27001);
+        assert_close(b.data_bound_s.unwrap(), 0.53002 / 1.27001);
     }
 
     #[test]
@@ -364,7 +423,7 @@ mod tests {
         // the old I/O bound pays one latency (1.501 s).
         let b = bounds(&workstation(20.0));
         assert_close(b.lower_bound_s, 1.501);
-        assert_close(b.data_bound_s, 1.502);
+        assert_close(b.data_bound_s.unwrap(), 1.502);
     }
 
     #[test]
@@ -382,11 +441,11 @@ mod tests {
              [[node.cpu]]\nname = \"c\"\nmodel = \"hand-cpu\"\n",
         ));
         assert_close(b.lower_bound_s, 1.0);
-        assert_close(b.data_bound_s, 2.0 - 2.0 / 3.001);
+        assert_close(b.data_bound_s.unwrap(), 2.0 - 2.0 / 3.001);
     }
 
     #[test]
-    fn a_block_no_disk_holds_makes_an_error_not_a_panic() {
+    fn a_block_no_disk_holds_leaves_the_data_bound_absent_with_its_reason() {
         let instance = workstation(100.0);
         let result = BoundInput {
             instance: &instance,
@@ -395,6 +454,6 @@ mod tests {
             homes: &[Vec::new()],
         }
         .bounds();
-        assert!(matches!(result, Err(HarnessError::Bound(_))), "{result:?}");
+        assert!(result.data_bound_s.is_err(), "{result:?}");
     }
 }

@@ -13,14 +13,14 @@
 //!   of each block's work each device does, that also charges the bytes each share needs on
 //!   the disks, the links to the GPUs and the LAN.
 
+#[cfg(test)]
+mod degenerate;
 pub mod lp;
 
 use engine::JobSample;
 use schedulers::dcg::{ChannelKind, MemoryId};
 use schedulers::platform::PlatformInstance;
 use schedulers::platform::catalog::KernelCost;
-
-use crate::error::HarnessError;
 
 /// The work a frame's jobs did on one block, as the kernels counted it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -88,23 +88,24 @@ pub struct BoundInput<'a> {
 }
 
 /// A frame's lower bounds.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Bounds {
     /// The larger of the compute bound and the I/O bound.
     pub lower_bound_s: f64,
     /// The data bound, never below `lower_bound_s` (which it implies, up to the solver's
-    /// tolerance).
-    pub data_bound_s: f64,
+    /// tolerance), or why its program could not be solved.
+    pub data_bound_s: Result<f64, String>,
 }
 
 impl BoundInput<'_> {
-    /// Returns the frame's bounds; fails only if the linear program cannot be solved.
-    pub fn bounds(&self) -> Result<Bounds, HarnessError> {
+    /// Returns the frame's bounds. They never fail the frame: a data bound that cannot be
+    /// computed is absent, with its reason.
+    pub fn bounds(&self) -> Bounds {
         let lower_bound_s = self.compute_bound().max(self.io_bound());
-        Ok(Bounds {
+        Bounds {
             lower_bound_s,
-            data_bound_s: self.data_bound()?.max(lower_bound_s),
-        })
+            data_bound_s: self.data_bound().map(|bound| bound.max(lower_bound_s)),
+        }
     }
 
     /// Returns the compute bound: the kernels' work (setup left out) divided among the

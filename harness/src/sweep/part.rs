@@ -219,7 +219,7 @@ mod tests {
         let mut summary = run_scene(&scene, &request).unwrap().summary;
         summary.efficiency = f64::NAN;
         summary.throughput_rays_per_s = f64::INFINITY;
-        summary.data_efficiency = -0.0;
+        summary.data_efficiency = Some(-0.0);
         summary.fetch_stall_s = 0.1 + 0.2;
         summary.block_files = Some(scenes::blocks::StoreReport {
             kept: 1,
@@ -240,6 +240,9 @@ mod tests {
         let back: PartRun = ciborium::from_reader(bytes.as_slice()).unwrap();
         assert_eq!(format!("{back:?}"), format!("{run:?}"));
         let (a, b) = (run.summary.unwrap(), back.summary.unwrap());
-        assert_eq!(a.data_efficiency.to_bits(), b.data_efficiency.to_bits());
+        assert_eq!(
+            a.data_efficiency.map(f64::to_bits),
+            b.data_efficiency.map(f64::to_bits)
+        );
     }
 }
