@@ -15,8 +15,8 @@
 //! (`50%`), for which the run is first simulated without faults.
 
 use engine::{Fault, FaultPlan};
-use schedulers::SimTime;
 use schedulers::platform::PlatformInstance;
+use schedulers::{SimTime, limits};
 use serde::{Deserialize, Serialize};
 
 use crate::error::HarnessError;
@@ -257,6 +257,10 @@ fn channel_names(platform: &PlatformInstance) -> Vec<String> {
         .collect()
 }
 
+/// What the largest slowdown is.
+const SLOWDOWN: &str = "the largest slowdown (a nanosecond's hop so slowed is the longest step a \
+                        run models)";
+
 /// Parses one fault.
 fn parse_fault(item: &str) -> Result<FaultSpec, String> {
     let (what, when) = item
@@ -291,6 +295,9 @@ fn parse_fault(item: &str) -> Result<FaultSpec, String> {
                 .and_then(|f| f.parse().ok())
                 .filter(|f: &f64| f.is_finite() && *f > 0.0)
                 .ok_or_else(|| format!("`{factor}` is not a factor `xN` with N above 0"))?;
+            if let Some(why) = limits::positive_within(factor, limits::MAX_SCALE, SLOWDOWN) {
+                return Err(format!("`x{factor:e}`: {why}"));
+            }
             let (start, end) = when
                 .split_once("..")
                 .ok_or("a slowdown's time is an interval `TIME..TIME`")?;
@@ -318,6 +325,16 @@ fn parse_when(text: &str) -> Result<When, String> {
             .filter(|v| v.is_finite() && *v >= 0.0)
             .ok_or_else(|| format!("`{text}` is not a time (`0.02s`, `20ms` or `50%`)"))
     };
+    let seconds = |s: f64| {
+        if s > limits::MAX_CLOCK_S {
+            Err(format!(
+                "`{text}` is past the clock's last instant ({:e} s)",
+                limits::MAX_CLOCK_S
+            ))
+        } else {
+            Ok(When::Seconds(s))
+        }
+    };
     if let Some(share) = text.strip_suffix('%') {
         let share = number(share)?;
         if share > 100.0 {
@@ -325,9 +342,9 @@ fn parse_when(text: &str) -> Result<When, String> {
         }
         Ok(When::Share(share / 100.0))
     } else if let Some(ms) = text.strip_suffix("ms") {
-        Ok(When::Seconds(number(ms)? / 1e3))
+        seconds(number(ms)? / 1e3)
     } else if let Some(s) = text.strip_suffix('s') {
-        Ok(When::Seconds(number(s)?))
+        seconds(number(s)?)
     } else {
         Err(format!(
             "`{text}` is not a time: it needs a unit (`0.02s`, `20ms` or `50%`)"
@@ -363,6 +380,8 @@ mod tests {
             ("slow a->b x0 @ 1s..2s", "factor"),
             ("slow ab x2 @ 1s..2s", "not a channel"),
             ("slow a->b x2 @ 1s", "interval"),
+            ("slow a->b x1e18 @ 0s..1s", "the largest slowdown"),
+            ("device x @ 1e300s", "past the clock"),
         ] {
             let error = FaultSchedule::parse(text).unwrap_err().to_string();
             assert!(error.contains(says), "{text}: {error}");

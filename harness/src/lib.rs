@@ -2,12 +2,14 @@
 //! outputs, and the command line.
 #![warn(missing_docs)]
 
+pub mod black;
 pub mod bound;
 pub mod calibrate;
 pub mod cli;
 pub mod error;
 pub mod faults;
 pub mod kernel_choice;
+pub mod limits;
 pub mod live;
 pub mod mode;
 pub mod noise;

@@ -15,6 +15,7 @@ use crate::bound::{BlockWork, BoundInput};
 use crate::error::HarnessError;
 use crate::faults::FaultSchedule;
 use crate::kernel_choice::KernelChoice;
+use crate::limits;
 use crate::live::{LiveSetup, check_live, gpu_devices, run_live};
 use crate::mode::{Mode, default_block_dir};
 use crate::noise::duration_factor;
@@ -66,7 +67,46 @@ pub struct RunRequest {
     pub faults: Option<FaultSchedule>,
 }
 
+/// The most radiance rays a path may have, the camera ray included.
+pub const MAX_DEPTH: u32 = 64;
+
 impl RunRequest {
+    /// Checks what the request says on its own, as `harness run` refuses it: an image of 1
+    /// to 16,384 pixels a side, 1 to 1,000,000 samples, a depth of 1 to [`MAX_DEPTH`], noise
+    /// in [0, 10], positive finite memory and LAN overrides, and the knobs
+    /// ([`Knobs::check`]). The error names the parameter.
+    pub fn check(&self) -> Result<(), HarnessError> {
+        let s = &self.settings;
+        let bad = |name: &str, message: String| HarnessError::Argument {
+            name: name.into(),
+            message,
+        };
+        for (name, value, most) in [
+            ("width", s.width, 16_384),
+            ("height", s.height, 16_384),
+            ("spp", s.spp, 1_000_000),
+            ("depth", s.max_depth, MAX_DEPTH),
+        ] {
+            if !(1..=most).contains(&value) {
+                return Err(bad(name, format!("{value} is not in 1..={most}")));
+            }
+        }
+        if !(self.noise.is_finite() && (0.0..=10.0).contains(&self.noise)) {
+            return Err(bad("noise", format!("{} must be in [0, 10]", self.noise)));
+        }
+        let o = &self.overrides;
+        for (name, value) in [
+            ("gpu-memory-blocks", o.gpu_memory.and_then(|c| c.blocks)),
+            ("main-memory-blocks", o.main_memory.and_then(|c| c.blocks)),
+            ("lan-mb-s", o.lan_bandwidth_mb_s),
+        ] {
+            if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
+                return Err(bad(name, "must be positive".into()));
+            }
+        }
+        self.knobs.check()
+    }
+
     /// Returns a simulated request of `scheduler` on the whole of `platform`: `blocks` k-d tree
     /// blocks, the platform's own figures, no noise, all cores, the CPU kernel, no spans,
     /// exact block sizes, every sample at once. Change what differs with struct update syntax.
@@ -389,6 +429,7 @@ impl Resolved {
     /// cuts a similar frame and scales the platform (block bytes, setups, and a similar
     /// frame's fixed costs).
     fn new(blocks: &BlockSet, request: &RunRequest) -> Result<Self, HarnessError> {
+        request.check()?;
         let platform = Platform::load(&request.platform)?;
         schedulers::registry::build(&request.scheduler).map_err(HarnessError::UnknownScheduler)?;
         if request.mode == Mode::Live && !request.knobs.neutral() {
@@ -402,6 +443,7 @@ impl Resolved {
         }
         let stored = wire_bytes(blocks, request.pages);
         let knobs = request.knobs.resolved(stored.iter().sum())?;
+        limits::check_bytes(&stored, &knobs)?;
         let cut = Cut::of(&request.settings, knobs.similar, request.progressive)?;
         let block_bytes = knobs.scaled_bytes(stored);
         let size = scene_size(&block_bytes);
@@ -412,6 +454,7 @@ impl Resolved {
             cost.setup_s *= knobs.setup_scale;
         }
         cut.scale(&mut instance);
+        limits::check_steps(&instance, &block_bytes, &knobs, request.faults.as_ref())?;
         Ok(Self {
             instance,
             settings: cut.frame(request.settings),
@@ -423,8 +466,8 @@ impl Resolved {
     }
 
     /// Returns the request's fault plan on the resolved platform (`None` without faults),
-    /// shares of the frame taken of `fault_free_s`; faults are refused live and on paths
-    /// longer than recovery follows.
+    /// shares of the frame taken of `fault_free_s`; faults are refused live (paths are no
+    /// longer than recovery follows: [`MAX_DEPTH`], which every request keeps to).
     fn fault_plan(
         &self,
         request: &RunRequest,
@@ -440,16 +483,20 @@ impl Resolved {
         if request.mode == Mode::Live {
             return Err(refuse("faults are injected in simulated runs only".into()));
         }
-        if request.settings.max_depth > 64 {
-            return Err(refuse(format!(
-                "recovery follows paths of at most 64 segments, not {}",
-                request.settings.max_depth
-            )));
-        }
         schedule
             .resolve(&self.instance, fault_free_s, self.cut.time_scale())
             .map(Some)
     }
+}
+
+/// Checks a request on `blocks` as its run would before it starts, without running it: the
+/// request on its own, its platform and knobs resolved and held to the limits, its scheduler,
+/// and its faults resolved on the platform (shares of the frame taken of a frame of a
+/// second). A sweep checks every run so before the first.
+pub fn check_request(blocks: &BlockSet, request: &RunRequest) -> Result<(), HarnessError> {
+    let resolved = Resolved::new(blocks, request)?;
+    resolved.fault_plan(request, Some(1.0))?;
+    Ok(())
 }
 
 /// Returns the frame time of the request without its faults, when its fault times are
@@ -716,9 +763,11 @@ impl Ran<'_> {
         let fault_free_s = self.fault_free_s;
         Some(FaultSummary {
             schedule: schedule.text.clone(),
+            // Steps after the frame's end do not happen (one at its last instant does).
             steps: plan
                 .steps
                 .iter()
+                .filter(|s| s.at <= self.run.frame_time)
                 .map(|s| (s.at.secs(), s.label.clone()))
                 .collect(),
             fault_free_frame_s: fault_free_s,

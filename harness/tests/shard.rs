@@ -10,7 +10,8 @@ use std::process::Output;
 use common::{WALL_CLOCK, assert_ok, assert_same_sweep, experiment, names, sweep};
 
 /// Every kind of output: each detail table (`weights` derived from every run), a map, plots of
-/// the runs and of a table, failed runs (GPU memory below a block) and progressive passes.
+/// the runs and of a table, failed runs (every device lost: the frame cannot finish) and
+/// progressive passes.
 const GRID: &str = r#"
 description = "shards"
 tables = ["jobs", "passes", "bounces", "weights"]
@@ -22,7 +23,8 @@ grid = [
       block_scale = [1.0, 10.0] },
     { scenes = ["cornell"], platforms = ["workstation"], compositions = ["2cpu+1gpu"],
       schedulers = ["gmb", "budge2009"], depths = [3], seeds = [3],
-      gpu_memory_blocks = [0.1, 2.0], progressive = [true] },
+      gpu_memory_blocks = [2.0], progressive = [true],
+      faults = ["device ws/gtx285 @ 50%", "device ws/cpu0 @ 0s; device ws/cpu1 @ 0s; device ws/gtx285 @ 0s"] },
 ]
 plot = [
     { file = "shards-frame", title = "Frame time", x = "composition", x_label = "devices",

@@ -12,6 +12,7 @@
 pub mod contract;
 pub mod dcg;
 pub mod job;
+pub mod limits;
 pub mod params;
 pub mod platform;
 pub mod policies;

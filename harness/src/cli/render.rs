@@ -6,6 +6,7 @@ use std::time::Instant;
 use clap::Args;
 
 use super::args::{ImageArgs, SceneArgs, check_png};
+use crate::black;
 use crate::error::HarnessError;
 use crate::output::image::write_images;
 use crate::output::write_atomically;
@@ -67,6 +68,11 @@ pub fn run(args: &RenderArgs) -> Result<(), HarnessError> {
         s.throughput_rays_per_s / 1e6,
         &s.image_hash[..16]
     );
+    if let Some(warning) =
+        black::warning(&scene, &result.film.radiance(settings.spp), s.shadow_rays)
+    {
+        eprintln!("{warning}");
+    }
     if let Some(path) = &args.summary {
         write_atomically(
             path,

@@ -6,6 +6,7 @@ use clap::Args;
 use schedulers::platform::{Capacity, Overrides};
 
 use super::args::{ImageArgs, KnobArgs, SceneArgs, check_png};
+use crate::black;
 use crate::error::HarnessError;
 use crate::faults::FaultSchedule;
 use crate::mode::Mode;
@@ -84,24 +85,6 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
     if let Some(path) = &args.image_out {
         check_png("image-out", path)?;
     }
-    if !(args.noise.is_finite() && (0.0..=10.0).contains(&args.noise)) {
-        return Err(HarnessError::Argument {
-            name: "noise".into(),
-            message: "must be in [0, 10]".into(),
-        });
-    }
-    for (name, value) in [
-        ("gpu-memory-blocks", args.gpu_memory_blocks),
-        ("main-memory-blocks", args.main_memory_blocks),
-        ("lan-mb-s", args.lan_mb_s),
-    ] {
-        if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
-            return Err(HarnessError::Argument {
-                name: name.into(),
-                message: "must be positive".into(),
-            });
-        }
-    }
     let knobs = args.knobs.knobs()?;
     let faults = args
         .faults
@@ -110,7 +93,6 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         .transpose()?;
     schedulers::registry::build(&args.scheduler).map_err(HarnessError::UnknownScheduler)?;
     let settings = args.image.settings()?;
-    let scene = args.scene.load()?;
     let request = RunRequest {
         settings,
         blocks: args.blocks as usize,
@@ -135,6 +117,8 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         block_dir: args.block_dir.clone(),
         faults,
     };
+    request.check()?;
+    let scene = args.scene.load()?;
     let result = run_scene(&scene, &request)?;
     let s = &result.summary;
     eprintln!(
@@ -155,6 +139,10 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         s.wall_s,
         &s.image_hash[..16]
     );
+    let radiance = result.run.film.radiance(s.spp);
+    if let Some(warning) = black::warning(&scene, &radiance, s.shadow_rays) {
+        eprintln!("{warning}");
+    }
     if let Some(path) = &args.image_out {
         write_images(
             path,

@@ -26,6 +26,7 @@ pub mod presets;
 pub mod similar;
 
 use schedulers::dcg::Placement;
+use schedulers::limits;
 use schedulers::platform::{Capacity, Overrides, SceneSize, disks};
 use serde::{Deserialize, Serialize};
 
@@ -121,18 +122,42 @@ fn bad(name: &str, message: &str) -> HarnessError {
 }
 
 impl Knobs {
-    /// Checks every knob on its own: positive finite scales and memories, a weight of at
+    /// Checks every knob on its own: positive finite scales and memories within
+    /// [`limits`], a weight of at
     /// least 1, a known disk, placement and preset. The error names the knob.
     pub fn check(&self) -> Result<(), HarnessError> {
-        for (name, value) in [
-            ("block-scale", Some(self.block_scale)),
-            ("setup-scale", Some(self.setup_scale)),
-            ("main-memory-gb", self.main_memory_gb),
-            ("gpu-memory-gb", self.gpu_memory_gb),
-            ("memory-scene-gb", self.memory_scene_gb),
+        let scale = "the largest scale (a nanosecond's step so scaled is the longest step a run \
+                     models)";
+        let memory = "the most gigabytes a memory counts (2^64 bytes)";
+        for (name, value, limit, what) in [
+            (
+                "block-scale",
+                Some(self.block_scale),
+                limits::MAX_SCALE,
+                scale,
+            ),
+            (
+                "setup-scale",
+                Some(self.setup_scale),
+                limits::MAX_SCALE,
+                scale,
+            ),
+            (
+                "main-memory-gb",
+                self.main_memory_gb,
+                limits::MAX_GB,
+                memory,
+            ),
+            ("gpu-memory-gb", self.gpu_memory_gb, limits::MAX_GB, memory),
+            (
+                "memory-scene-gb",
+                self.memory_scene_gb,
+                limits::MAX_GB,
+                memory,
+            ),
         ] {
-            if value.is_some_and(|v| !(v.is_finite() && v > 0.0)) {
-                return Err(bad(name, "must be a positive number"));
+            if let Some(why) = value.and_then(|v| limits::positive_within(v, limit, what)) {
+                return Err(bad(name, &why));
             }
         }
         if self.ray_weight == 0 {

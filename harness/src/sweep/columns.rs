@@ -186,7 +186,7 @@ pub static PARAMETERS: [Column; 29] = [
 ];
 
 /// The columns that say what a run gave, in the CSV's order (the figures come after them).
-pub static MEASURES: [Column; 62] = [
+pub static MEASURES: [Column; 63] = [
     Column {
         name: "status",
         doc: "`ok`, or why the run failed.",
@@ -367,6 +367,17 @@ pub static MEASURES: [Column; 62] = [
             s.faults
                 .as_ref()
                 .and_then(|f| Some(f.fault_free_frame_s? / s.frame_time_s.max(1e-12)))
+                .into()
+        }),
+    },
+    Column {
+        name: "fault_faster",
+        doc: "Runs with faults: 1 when the frame was faster than the fault-free one, else 0.",
+        read: Read::Summary(|s| {
+            s.faults
+                .as_ref()
+                .and_then(|f| f.overhead)
+                .map(|o| f64::from(u8::from(o < 0.0)))
                 .into()
         }),
     },

@@ -165,7 +165,8 @@ pub struct Grid {
     pub scenes: Vec<String>,
     /// Platform names (or files).
     pub platforms: Vec<String>,
-    /// Composition names, or `["all"]` for every composition of each platform.
+    /// Composition names; `"*"` stands for every composition of each platform, and so does
+    /// `"all"` on a platform that has no composition of that name ([`every_composition`]).
     #[serde(default = "all")]
     pub compositions: Vec<String>,
     /// Scheduler names, or `["all"]` for every registered policy.
@@ -262,6 +263,13 @@ fn simulated() -> Vec<Mode> {
 /// `[false]`: the default of a switch.
 fn exact_sizes() -> Vec<bool> {
     vec![false]
+}
+
+/// Returns true when a grid's composition entry stands for every composition of a platform
+/// whose compositions are `known`: `"*"` always, `"all"` unless the platform has a
+/// composition named `all` (then it names that one).
+pub fn every_composition(entry: &str, known: &[String]) -> bool {
+    entry == "*" || (entry == "all" && !known.iter().any(|k| k == "all"))
 }
 
 fn all() -> Vec<String> {
@@ -478,7 +486,7 @@ fn check_grid(source: &str, index: usize, grid: &Grid) -> Result<(), HarnessErro
             Platform::load(platform).map_err(|e| field("grid.platforms", e.to_string()))?;
         let known = loaded.compositions();
         for composition in &grid.compositions {
-            if composition != "all" && !known.contains(composition) {
+            if !every_composition(composition, &known) && !known.contains(composition) {
                 return Err(field(
                     "grid.compositions",
                     format!(

@@ -3,7 +3,7 @@
 use schedulers::platform::{Capacity, Overrides, Platform};
 use schedulers::registry::POLICIES;
 
-use super::experiment::{Experiment, Grid};
+use super::experiment::{Experiment, Grid, every_composition};
 use crate::error::HarnessError;
 use crate::mode::Mode;
 use crate::scale::similar::Cut;
@@ -131,11 +131,18 @@ fn grid_runs(experiment: &Experiment, grid: &Grid) -> Result<Vec<RunSpec>, Harne
     let runs = expand(
         runs,
         |r| {
-            Ok(if grid.compositions.iter().any(|c| c == "all") {
-                Platform::load(&r.platform)?.compositions()
-            } else {
-                grid.compositions.clone()
-            })
+            let known = Platform::load(&r.platform)?.compositions();
+            Ok(
+                if grid
+                    .compositions
+                    .iter()
+                    .any(|c| every_composition(c, &known))
+                {
+                    known
+                } else {
+                    grid.compositions.clone()
+                },
+            )
         },
         |r, v| r.composition = v,
     )?;

@@ -40,7 +40,7 @@ use crate::error::HarnessError;
 use crate::faults::FaultSchedule;
 use crate::mode::Mode;
 use crate::output::write_atomically;
-use crate::run::{RunRequest, run_with_blocks};
+use crate::run::{RunRequest, check_request, run_with_blocks};
 use experiment::Experiment;
 use grid::RunSpec;
 use record::RunRecord;
@@ -112,6 +112,7 @@ fn run_specs(
 ) -> Result<Vec<Ran>, HarnessError> {
     crate::pool::in_pool(options.threads, || -> Result<_, HarnessError> {
         let prepared = prepare(experiment, specs)?;
+        check_requests(experiment, &prepared, specs)?;
         let bar = progress_bar(&experiment.name, specs.len(), options.progress);
         let run = |spec: &RunSpec| {
             let ran = run_one(experiment, &prepared[&spec.scene], spec);
@@ -251,27 +252,7 @@ fn reference_image(
 
 /// Runs one spec; a failed run is a row with its status (and no detail rows).
 fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran {
-    let request = RunRequest {
-        settings: spec.settings,
-        blocks: spec.blocks,
-        subdivision: experiment.subdivision().expect("checked when parsed"),
-        platform: spec.platform.clone(),
-        composition: Some(spec.composition.clone()),
-        scheduler: spec.scheduler.clone(),
-        overrides: spec.overrides(),
-        knobs: spec.knobs.clone(),
-        noise: spec.noise,
-        threads: None,
-        kernel: Default::default(),
-        record_spans: false,
-        pages: spec.pages,
-        progressive: spec.progressive,
-        mode: spec.mode,
-        block_dir: None,
-        faults: spec.faults.as_deref().map(|text| {
-            FaultSchedule::parse(text).expect("schedules are checked when the experiment is")
-        }),
-    };
+    let request = request(experiment, spec);
     let result = run_with_blocks(
         &prepared.scene,
         &prepared.blocks,
@@ -302,6 +283,64 @@ fn run_one(experiment: &Experiment, prepared: &Prepared, spec: &RunSpec) -> Ran 
                 .collect(),
         },
     }
+}
+
+/// Returns the request of one spec.
+fn request(experiment: &Experiment, spec: &RunSpec) -> RunRequest {
+    RunRequest {
+        settings: spec.settings,
+        blocks: spec.blocks,
+        subdivision: experiment.subdivision().expect("checked when parsed"),
+        platform: spec.platform.clone(),
+        composition: Some(spec.composition.clone()),
+        scheduler: spec.scheduler.clone(),
+        overrides: spec.overrides(),
+        knobs: spec.knobs.clone(),
+        noise: spec.noise,
+        threads: None,
+        kernel: Default::default(),
+        record_spans: false,
+        pages: spec.pages,
+        progressive: spec.progressive,
+        mode: spec.mode,
+        block_dir: None,
+        faults: spec.faults.as_deref().map(|text| {
+            FaultSchedule::parse(text).expect("schedules are checked when the experiment is")
+        }),
+    }
+}
+
+/// Checks every run's request before the first runs, as `harness run` checks its own
+/// ([`check_request`]): the first that would be refused refuses the experiment, naming the
+/// run and why.
+fn check_requests(
+    experiment: &Experiment,
+    prepared: &BTreeMap<String, Prepared>,
+    specs: &[RunSpec],
+) -> Result<(), HarnessError> {
+    for (i, spec) in specs.iter().enumerate() {
+        let request = request(experiment, spec);
+        check_request(&prepared[&spec.scene].blocks, &request).map_err(|e| {
+            HarnessError::Experiment {
+                experiment: experiment.name.clone(),
+                message: format!(
+                    "run {} of the grid ({} on {}/{} with {}, depth {}, seed {}{}) would be \
+                     refused: {e}",
+                    i + 1,
+                    spec.scene,
+                    spec.platform,
+                    spec.composition,
+                    spec.scheduler,
+                    spec.settings.max_depth,
+                    spec.settings.seed,
+                    spec.faults
+                        .as_deref()
+                        .map_or(String::new(), |f| format!(", faults `{f}`"))
+                ),
+            }
+        })?;
+    }
+    Ok(())
 }
 
 /// Returns the progress bar of a sweep (hidden when not wanted or not on a terminal).

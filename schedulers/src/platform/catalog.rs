@@ -7,6 +7,7 @@ use serde::Deserialize;
 
 use super::PlatformError;
 use crate::dcg::DeviceKind;
+use crate::limits;
 
 /// FP32 operations of one compressed 8-wide node test (8 slab tests of 12 FLOP).
 pub const NODE_FLOP: f64 = 96.0;
@@ -89,13 +90,29 @@ impl DeviceModel {
         if !(self.setup_us >= 0.0 && self.setup_us.is_finite()) {
             return Err(field("setup_us", "must be non-negative"));
         }
+        if self.setup_us * 1e-6 > limits::MAX_STEP_S {
+            return Err(field(
+                "setup_us",
+                &format!(
+                    "{:e} us is past {:e} s, the longest step a run models",
+                    self.setup_us,
+                    limits::MAX_STEP_S
+                ),
+            ));
+        }
         if self.kind == "gpu" && !self.memory_gb.is_some_and(|g| g > 0.0) {
             return Err(field(
                 "memory_gb",
                 "a GPU model needs a positive memory size",
             ));
         }
-        if self.kind == "gpu" && !self.pcie_gb_s.is_some_and(|g| g > 0.0) {
+        let memory = self.memory_gb.and_then(|g| {
+            limits::positive_within(g, limits::MAX_GB, "the most gigabytes a memory counts")
+        });
+        if let Some(why) = memory {
+            return Err(field("memory_gb", &why));
+        }
+        if self.kind == "gpu" && !self.pcie_gb_s.is_some_and(|g| g > 0.0 && g.is_finite()) {
             return Err(field("pcie_gb_s", "a GPU model needs a positive link rate"));
         }
         Ok(())

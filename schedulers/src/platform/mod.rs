@@ -11,6 +11,7 @@ use crate::dcg::{
     Channel, ChannelId, ChannelKind, ComputeDevice, Dcg, DeviceId, DeviceKind, MediumId, Memory,
     MemoryId, MemoryKind, Placement,
 };
+use crate::limits;
 use catalog::{Catalog, KernelCost};
 
 /// The platforms shipped with the harness, with their files.
@@ -111,7 +112,40 @@ impl Capacity {
         }
     }
 
+    /// Checks each field on its own: one of `gb`, `scene_fraction` and `blocks`, each a
+    /// positive number (`gb` at most what a memory counts), and a floor of no fewer than 0
+    /// blocks.
+    pub fn check(&self, source: &str, field: &str) -> Result<(), PlatformError> {
+        let bad = |key: &str, message: String| {
+            PlatformError::field(source, &format!("{field}.{key}"), &message)
+        };
+        for (key, value, limit, what) in [
+            (
+                "gb",
+                self.gb,
+                limits::MAX_GB,
+                "the most gigabytes a memory counts (2^64 bytes)",
+            ),
+            ("scene_fraction", self.scene_fraction, f64::MAX, ""),
+            ("blocks", self.blocks, f64::MAX, ""),
+        ] {
+            if let Some(why) = value.and_then(|v| limits::positive_within(v, limit, what)) {
+                return Err(bad(key, why));
+            }
+        }
+        if let Some(floor) = self.at_least_blocks
+            && !(floor.is_finite() && floor >= 0.0)
+        {
+            return Err(bad(
+                "at_least_blocks",
+                format!("{floor} must be a number of blocks, 0 or more"),
+            ));
+        }
+        Ok(())
+    }
+
     fn resolve(&self, size: &SceneSize, source: &str, field: &str) -> Result<u64, PlatformError> {
+        self.check(source, field)?;
         let given = [
             self.gb.is_some(),
             self.scene_fraction.is_some(),
@@ -135,8 +169,15 @@ impl Capacity {
             .unwrap_or_default();
         let floor = self.at_least_blocks.unwrap_or(0.0) * size.largest_block as f64;
         let bytes = value.max(floor);
-        if !(bytes.is_finite() && bytes > 0.0) {
-            return Err(PlatformError::field(source, field, "must be positive"));
+        if !(bytes.is_finite() && bytes <= limits::MAX_BYTES) {
+            return Err(PlatformError::field(
+                source,
+                field,
+                &format!(
+                    "{bytes:e} bytes are more than a memory counts ({:e}, 2^64)",
+                    limits::MAX_BYTES
+                ),
+            ));
         }
         if (bytes as u64) < size.largest_block {
             return Err(PlatformError::field(
@@ -214,6 +255,15 @@ impl LinkSpec {
             (Some(v), None) | (None, Some(v)) if !(v.is_finite() && v >= 0.0) => Err(
                 PlatformError::field(source, field, "latency must be a non-negative number"),
             ),
+            _ if self.latency_s() > limits::MAX_STEP_S => Err(PlatformError::field(
+                source,
+                field,
+                &format!(
+                    "a latency of {:e} s is past {:e} s, the longest step a run models",
+                    self.latency_s(),
+                    limits::MAX_STEP_S
+                ),
+            )),
             _ => Ok(()),
         }
     }
@@ -363,6 +413,13 @@ impl Platform {
                     ),
                 ));
             }
+            node.main_memory
+                .check(source, &format!("node[{i}].main_memory"))?;
+            for (j, gpu) in node.gpus.iter().enumerate() {
+                if let Some(memory) = &gpu.memory {
+                    memory.check(source, &format!("node[{i}].gpu[{j}].memory"))?;
+                }
+            }
             if let Some(disk) = &node.disk {
                 disk.check_latency(source, &format!("node[{i}].disk"))?;
                 if !positive(disk.bandwidth_mb_s) {
@@ -452,7 +509,21 @@ impl Platform {
         Ok(platform)
     }
 
-    /// Returns the composition names; the last is the whole platform.
+    /// Returns the composition that runs when none is named: the largest (the most devices;
+    /// of several, the last), `all` for a platform without compositions.
+    pub fn largest_composition(&self) -> String {
+        let names = self.compositions();
+        let devices = |name: &String| self.select(name).map_or(0, |d| d.len());
+        let most = names.iter().map(devices).max().unwrap_or(0);
+        names
+            .iter()
+            .rev()
+            .find(|n| devices(n) == most)
+            .cloned()
+            .unwrap_or_else(|| "all".into())
+    }
+
+    /// Returns the composition names, in the file's order (`all` without compositions).
     pub fn compositions(&self) -> Vec<String> {
         let mut names: Vec<String> = self
             .file
@@ -571,16 +642,15 @@ impl Platform {
         Ok(selected)
     }
 
-    /// Builds the graph of a composition (the whole platform when `None`) sized for a scene.
+    /// Builds the graph of a composition (the largest when `None`) sized for a scene.
     pub fn instantiate(
         &self,
         composition: Option<&str>,
         size: SceneSize,
         overrides: &Overrides,
     ) -> Result<PlatformInstance, PlatformError> {
-        let compositions = self.compositions();
-        let composition =
-            composition.unwrap_or_else(|| compositions.last().expect("at least one composition"));
+        let largest = self.largest_composition();
+        let composition = composition.unwrap_or(&largest);
         let selected = self.select(composition)?;
         let nodes = self.nodes();
         // Shares of the scene are shares of the scene the memories are sized for.
@@ -827,6 +897,58 @@ mod tests {
                 assert_eq!(instance.costs.len(), instance.dcg.devices.len());
             }
         }
+    }
+
+    #[test]
+    fn impossible_values_are_refused_at_parse_naming_the_field() {
+        let node = |main: &str, disk: &str| {
+            format!(
+                "description = \"d\"\n[[node]]\nname = \"n\"\nmain_memory = {main}\n\
+                 disk = {disk}\n[[node.cpu]]\nname = \"c\"\nmodel = \"i7-4770k\"\n"
+            )
+        };
+        let ssd = "{ bandwidth_mb_s = 500.0 }";
+        for (main, disk, field) in [
+            (
+                "{ scene_fraction = -0.5, at_least_blocks = 2 }",
+                ssd,
+                "scene_fraction",
+            ),
+            (
+                "{ scene_fraction = 0.25, at_least_blocks = -2 }",
+                ssd,
+                "at_least_blocks",
+            ),
+            ("{ gb = 1e300 }", ssd, "main_memory.gb"),
+            ("{ blocks = 0 }", ssd, "blocks"),
+            (
+                "{ gb = 1 }",
+                "{ bandwidth_mb_s = 500.0, latency_ms = 1e12 }",
+                "disk",
+            ),
+        ] {
+            let error = Platform::parse("p.toml", &node(main, disk)).unwrap_err();
+            let named = error.field.as_deref().unwrap_or_default();
+            assert!(named.contains(field), "{main} {disk}: {error}");
+        }
+    }
+
+    #[test]
+    fn the_default_composition_is_the_largest_wherever_it_stands() {
+        for (name, largest) in [("workstation", "2cpu+4gpu"), ("cluster8h", "8node")] {
+            assert_eq!(Platform::load(name).unwrap().largest_composition(), largest);
+        }
+        let text = "description = \"d\"\n[[node]]\nname = \"n\"\nmain_memory = { gb = 1.0 }\n\
+            disk = { bandwidth_mb_s = 100.0 }\n\
+            [[node.cpu]]\nname = \"c0\"\nmodel = \"i7-4770k\"\n\
+            [[node.cpu]]\nname = \"c1\"\nmodel = \"i7-4770k\"\n\
+            [[composition]]\nname = \"both\"\ndevices = [\"c0\", \"c1\"]\n\
+            [[composition]]\nname = \"one\"\ndevices = [\"c0\"]\n";
+        let platform = Platform::parse("first-largest.toml", text).unwrap();
+        let instance = platform
+            .instantiate(None, SIZE, &Overrides::default())
+            .unwrap();
+        assert_eq!(instance.composition, "both");
     }
 
     #[test]
