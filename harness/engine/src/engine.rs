@@ -161,6 +161,9 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 self.await_completions()?;
             }
             let Some(time) = self.events.next_time() else {
+                if !self.drained() && self.break_transit_wait()? {
+                    continue;
+                }
                 break;
             };
             // Completions are queued when they happen, so the clock is at or past them.

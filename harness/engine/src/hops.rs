@@ -144,7 +144,12 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
     }
 
     /// Starts the next hop of transfer `t` of planned job `p` on device `d` if it can.
-    fn try_hop(&mut self, d: usize, p: usize, t: usize) -> Result<bool, EngineError<W::Error>> {
+    pub(crate) fn try_hop(
+        &mut self,
+        d: usize,
+        p: usize,
+        t: usize,
+    ) -> Result<bool, EngineError<W::Error>> {
         let transfer = &self.devices[d].plan[p].transfers[t];
         if !transfer.waits() {
             return Ok(false);

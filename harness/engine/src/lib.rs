@@ -54,6 +54,7 @@ mod recovery;
 mod resources;
 mod sim;
 mod trace;
+mod transit;
 mod view;
 mod workload;
 
