@@ -141,10 +141,17 @@ fn check(case: &Case) -> Result<(), TestCaseError> {
     std::fs::write(&path, &text).unwrap();
     let path = path.to_string_lossy().into_owned();
     let command = case.command(&path);
-    let outcome = case.request(&path).and_then(|request| {
-        let (scene, blocks, reference) = prepared(case);
-        run_with_blocks(&scene, &blocks, &request, 0.0).map(|run| (run, reference))
+    let outcome = std::panic::catch_unwind(|| {
+        case.request(&path).and_then(|request| {
+            let (scene, blocks, reference) = prepared(case);
+            run_with_blocks(&scene, &blocks, &request, 0.0).map(|run| (run, reference))
+        })
     });
+    let Ok(outcome) = outcome else {
+        return Err(TestCaseError::fail(format!(
+            "the run panicked; repeat: {command}"
+        )));
+    };
     match outcome {
         Ok((run, reference)) => {
             let s = &run.summary;
