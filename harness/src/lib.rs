@@ -2,6 +2,7 @@
 //! outputs, and the command line.
 #![warn(missing_docs)]
 
+pub mod black;
 pub mod bound;
 pub mod calibrate;
 pub mod cli;
@@ -9,6 +10,7 @@ pub mod error;
 pub mod faults;
 pub mod kernel_bench;
 pub mod kernel_choice;
+pub mod limits;
 pub mod live;
 pub mod mode;
 pub mod noise;

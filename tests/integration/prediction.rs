@@ -40,8 +40,8 @@ fn gmb_predict_reports_its_misses_and_its_prefetches() {
         "mis_ordering_rate",
         "mis_fetching_rate",
         "prediction_miss_rate",
-        "wasted_prefetch_bytes",
     ] {
-        assert!(json.get(key).is_some(), "summary lacks {key}");
+        assert!(json["figures"].get(key).is_some(), "summary lacks figures.{key}");
     }
+    assert!(json.get("wasted_prefetch_bytes").is_some());
 }

@@ -5,7 +5,8 @@
 //! ends jobs and counts what the devices spent; `hops` starts and lands the planned transfers'
 //! hops as far as the plans are concerned (the medium and the backend are the loop's); `lost`
 //! gives plans up to a fault; `projection` places the planned work on timelines for the
-//! policy's view; `diagnosis` says what a stalled run's devices wait for.
+//! policy's view; `diagnosis` says what a stalled run's devices wait for; `transit` finds and
+//! frees a cycle of blocks in transit, the one way pins wait on each other.
 
 mod diagnosis;
 mod holds;
@@ -15,6 +16,7 @@ mod plans;
 mod prefetch;
 mod projection;
 mod running;
+mod transit;
 
 use std::collections::VecDeque;
 

@@ -132,6 +132,21 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         Ok(progressed)
     }
 
+    /// Called when no event is pending and work is left: starts the next hop of the first
+    /// head whose block waits in transit, taking the room from the copies in transit where it
+    /// leads (`devices/transit.rs` says why that is the only wait of pins on each other).
+    /// Returns true if it started (the run goes on), false if no head waits in transit or
+    /// its hop still cannot start (the run has stalled).
+    pub(super) fn break_transit_wait(&mut self) -> Result<bool, EngineError<W::Error>> {
+        let dcg = &self.platform.dcg;
+        let Some(waiting) = self.devices.first_in_transit(dcg) else {
+            return Ok(false);
+        };
+        self.devices
+            .release_transit(&waiting, dcg, &mut self.residency);
+        self.try_hop(waiting.device, 0, waiting.transfer)
+    }
+
     /// Starts the next hop of transfer `t` of planned job `p` on device `d` if it can.
     fn try_hop(&mut self, d: usize, p: usize, t: usize) -> Result<bool, EngineError<W::Error>> {
         let epoch = self.faults.as_ref().map_or(0, |f| f.epoch());
