@@ -23,6 +23,7 @@ pub mod reproduce;
 pub mod run;
 pub mod runtime_dir;
 pub mod scale;
+pub mod schema;
 pub mod sweep;
 pub mod tracer;
 

@@ -10,8 +10,8 @@
 mod mutate;
 
 use harness::HarnessError;
+use harness::schema::experiment::{Experiment, SHIPPED};
 use harness::sweep::check;
-use harness::sweep::experiment::{Experiment, SHIPPED};
 use mutate::config;
 use proptest::prelude::*;
 

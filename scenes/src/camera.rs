@@ -2,7 +2,6 @@
 
 use glam::Vec3;
 
-use crate::scene::Scene;
 use obvhs::aabb::Aabb;
 
 /// A pinhole camera looking from `eye` toward `look_at`.
@@ -75,12 +74,5 @@ impl CameraFrame {
         let sy = (1.0 - 2.0 * y / self.height) * self.half_height;
         let direction = (self.forward + sx * self.right + sy * self.up).normalize();
         (self.eye, direction)
-    }
-}
-
-impl Scene {
-    /// Replaces the camera with one that frames the scene's bounds.
-    pub fn frame_camera(&mut self) {
-        self.camera = Camera::framing(&self.bounds());
     }
 }

@@ -90,6 +90,11 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// Replaces the camera with one that frames the scene's bounds.
+    pub fn frame_camera(&mut self) {
+        self.camera = Camera::framing(&self.bounds());
+    }
+
     /// Checks the scene's invariants: at least one triangle, finite coordinates, one valid
     /// material id per triangle.
     pub fn validate(&self) -> Result<(), SceneError> {

@@ -41,7 +41,10 @@ fn gmb_predict_reports_its_misses_and_its_prefetches() {
         "mis_fetching_rate",
         "prediction_miss_rate",
     ] {
-        assert!(json["figures"].get(key).is_some(), "summary lacks figures.{key}");
+        assert!(
+            json["figures"].get(key).is_some(),
+            "summary lacks figures.{key}"
+        );
     }
     assert!(json.get("wasted_prefetch_bytes").is_some());
 }

@@ -80,10 +80,10 @@ pub fn print(out: &mut impl Write) {
         "regimes (--regime, `regimes = [...]` in grids; `none` in grids: no preset):",
         &presets,
     );
-    let experiments: Vec<_> = crate::sweep::experiment::SHIPPED
+    let experiments: Vec<_> = crate::schema::experiment::SHIPPED
         .iter()
         .map(|(name, _)| {
-            let experiment = crate::sweep::experiment::Experiment::load(name)
+            let experiment = crate::schema::experiment::Experiment::load(name)
                 .expect("shipped experiments parse");
             row(*name, experiment.description)
         })

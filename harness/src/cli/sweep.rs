@@ -8,7 +8,8 @@ use clap::Args;
 
 use super::args::BatchArgs;
 use crate::error::HarnessError;
-use crate::sweep::shard::{self, Shard};
+use crate::sweep::part::Shard;
+use crate::sweep::shard;
 use crate::sweep::{check, merge, run_experiment};
 
 /// Arguments of `harness sweep`.

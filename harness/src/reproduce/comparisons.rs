@@ -36,7 +36,7 @@ use std::collections::BTreeMap;
 use minijinja::value::{Serde, Value};
 use serde::Serialize;
 
-use super::claims::{Claim, Comparison};
+use crate::schema::claims::{Claim, Comparison};
 use crate::sweep::fit::fit;
 use crate::sweep::plots::{Row, distinct, mean_and_interval};
 
@@ -487,7 +487,7 @@ pub fn reach(rows: &[&dyn Row], along: &str, column: &str, tolerance: f64) -> Re
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::reproduce::claims::ReportSpec;
+    use crate::schema::claims::ReportSpec;
     use crate::sweep::plots::Cells;
 
     /// Returns a run's row: its policy, platform, composition, mode and frame time.

@@ -2,10 +2,8 @@
 //! timeline of one run of each policy, and `REPORT.md`, which shows the plots and sets the
 //! paper's figures beside ours.
 
-pub mod claims;
 mod comparisons;
 mod machine;
-mod prose;
 mod report;
 mod timelines;
 
@@ -20,10 +18,10 @@ use crate::error::HarnessError;
 use crate::output::write_atomically;
 use crate::pool::in_pool;
 use crate::run::{RunRequest, RunResult, run_with_blocks};
-use crate::sweep::experiment::{Experiment, SHIPPED};
+use crate::schema::experiment::{Experiment, SHIPPED};
+use crate::sweep::detail::DetailRow;
 use crate::sweep::map::Point;
 use crate::sweep::record::RunRecord;
-use crate::sweep::tables::DetailRow;
 use crate::sweep::{SweepOptions, check, run_experiment};
 use crate::tracer::shading::RenderSettings;
 

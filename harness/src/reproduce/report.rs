@@ -10,16 +10,16 @@ use minijinja::value::Value;
 use super::Finished;
 use super::comparisons::{self, Figures};
 use super::machine::Machine;
-use super::prose;
 use crate::error::HarnessError;
 use crate::mode::Mode;
 use crate::scale::paper_frame;
 use crate::scale::similar::{SIMILAR_BOUND, SIMILAR_TOLERANCE};
 use crate::scale::{RAY_WEIGHT_BOUND, RAY_WEIGHT_TOLERANCE};
+use crate::schema::TableKind;
+use crate::schema::prose;
 use crate::sweep::map;
 use crate::sweep::plots::{Row, at_paper_frame, distinct, in_paper_regime};
 use crate::sweep::record::RunRecord;
-use crate::sweep::tables::TableKind;
 
 /// Returns the report of the finished experiments.
 pub fn write(
@@ -346,7 +346,7 @@ fn frame_label(name: &str) -> String {
 
 /// Renders a claim's template over figures, naming the field at fault.
 fn render(
-    e: &crate::sweep::experiment::Experiment,
+    e: &crate::schema::experiment::Experiment,
     i: usize,
     field: &str,
     template: &str,
@@ -540,7 +540,7 @@ mod tests {
     use std::collections::BTreeMap;
 
     use super::*;
-    use crate::sweep::experiment::Experiment;
+    use crate::schema::experiment::Experiment;
     use crate::sweep::{SweepOptions, SweepOutcome, run_experiment};
 
     /// An experiment file no code knows of, with a claim of its own.

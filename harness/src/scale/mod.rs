@@ -259,7 +259,7 @@ pub fn scene_size(bytes: &[u64]) -> SceneSize {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::experiment::{Experiment, SHIPPED};
+    use crate::schema::experiment::{Experiment, SHIPPED};
 
     /// The experiment that measures the ray weight, beyond the bound.
     const MEASURES_THE_WEIGHT: &str = "scale-model";

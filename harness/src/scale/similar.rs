@@ -229,7 +229,7 @@ mod tests {
 
     #[test]
     fn shipped_experiments_cut_frames_within_the_measured_bound() {
-        use crate::sweep::experiment::{Experiment, SHIPPED};
+        use crate::schema::experiment::{Experiment, SHIPPED};
         for (name, text) in SHIPPED {
             let experiment = Experiment::parse(name, text).unwrap();
             let cuts: Vec<u64> = experiment

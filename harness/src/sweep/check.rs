@@ -5,12 +5,12 @@
 
 use std::collections::BTreeSet;
 
-use super::experiment::{Experiment, PlotSpec, bad};
 use super::grid;
 use super::map;
 use super::record::{self, PARAMETERS, RunRecord};
-use super::tables::TableKind;
 use crate::error::HarnessError;
+use crate::schema::experiment::bad;
+use crate::schema::{Claim, Experiment, PlotSpec, TableKind};
 
 /// Loads a shipped experiment by name, or an experiment file, and checks it against its grid.
 pub fn load(name: &str) -> Result<Experiment, HarnessError> {
@@ -38,6 +38,10 @@ pub fn check(experiment: &Experiment, source: &str) -> Result<(), HarnessError> 
         .iter()
         .map(|spec| RunRecord::new(&experiment.name, spec, Err(String::new()), None))
         .collect();
+    if let Some(map) = &experiment.map {
+        map::check_columns(map)
+            .map_err(|(f, message)| bad(source, format!("field `map.{f}`: {message}")))?;
+    }
     let params: BTreeSet<&str> = runs.iter().flat_map(RunRecord::params).collect();
     let run_columns = record::columns(figures(&runs).iter().copied(), params.iter().copied());
     for (i, plot) in experiment.plots.iter().enumerate() {
@@ -69,21 +73,10 @@ pub fn check(experiment: &Experiment, source: &str) -> Result<(), HarnessError> 
             let message = format!("no policy of the grid reports `{column}`");
             return Err(claim_field("columns", message));
         }
-        match &experiment.map {
-            Some(map) if claim.table == map::TABLE => claim
-                .unknown_column(&map.columns())
-                .map_err(|(f, message)| claim_field(f, message))?,
-            None if claim.table == map::TABLE => {
-                return Err(claim_field(
-                    "table",
-                    format!("`{}` needs a [map]", map::TABLE),
-                ));
-            }
-            _ if claim.table != "runs" && !experiment.tables.contains(&claim.table) => {
-                return Err(claim_field("table", not_a_table(&claim.table, experiment)));
-            }
-            _ => {}
-        }
+        let known = claim_columns(claim, experiment).map_err(|m| claim_field("table", m))?;
+        claim
+            .unknown_column(&known)
+            .map_err(|(f, message)| claim_field(f, message))?;
     }
     if let Some(map) = &experiment.map {
         let policies: BTreeSet<&str> = runs.iter().map(|r| r.scheduler.as_str()).collect();
@@ -95,6 +88,41 @@ pub fn check(experiment: &Experiment, source: &str) -> Result<(), HarnessError> 
         }
     }
     Ok(())
+}
+
+/// Returns the columns of the table a claim reads: a run's (with the figures and parameters
+/// of any registered policy), the map's points table's, or a detail table's the experiment
+/// writes; or why its table is none of them.
+fn claim_columns(claim: &Claim, experiment: &Experiment) -> Result<Vec<String>, String> {
+    if claim.table == "runs" {
+        let policies = schedulers::registry::POLICIES.iter();
+        let figures = policies
+            .clone()
+            .flat_map(|p| p.figures.iter().map(|f| f.name));
+        let params = policies.flat_map(|p| p.params.iter().map(|p| p.name));
+        return Ok(record::columns(figures, params));
+    }
+    if claim.table == map::TABLE {
+        return match &experiment.map {
+            Some(map) => Ok(map::point_columns(map)),
+            None => Err(format!("`{}` needs a [map]", map::TABLE)),
+        };
+    }
+    match TableKind::parse(&claim.table) {
+        None => {
+            let kinds: Vec<&str> = TableKind::ALL.iter().map(|k| k.name()).collect();
+            Err(format!(
+                "`{}` is not `runs`, `{}` or a table ({})",
+                claim.table,
+                map::TABLE,
+                kinds.join(", ")
+            ))
+        }
+        Some(_) if !experiment.tables.contains(&claim.table) => {
+            Err(not_a_table(&claim.table, experiment))
+        }
+        Some(kind) => Ok(kind.columns().into_iter().map(str::to_owned).collect()),
+    }
 }
 
 /// Returns why `table` is not one the experiment's rows can be read from.
@@ -187,7 +215,38 @@ fn check_filters(plot: &PlotSpec, runs: &[RunRecord]) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::experiment::SHIPPED;
+
+    /// Returns the error of the calibration experiment with `claim` as its one claim, read
+    /// and checked against its runs.
+    fn refused(claim: &str) -> String {
+        let shipped = include_str!("../../experiments/calibration.toml");
+        let text = shipped[..shipped.find("[[report.claim]]").unwrap()].to_owned();
+        let text = format!("{text}[[report.claim]]\n{claim}");
+        let experiment = Experiment::parse("bad.toml", &text).unwrap();
+        check(&experiment, "bad.toml").unwrap_err().to_string()
+    }
+
+    #[test]
+    fn a_claim_naming_a_column_its_table_lacks_is_refused_naming_the_field() {
+        let error = refused("kind = \"mean\"\ncolumns = [\"throughput\"]\n");
+        assert!(error.starts_with("bad.toml: "), "{error}");
+        assert!(error.contains("field `report.claim[0].columns`"), "{error}");
+        assert!(
+            error.contains("unknown column `throughput` of table `runs`"),
+            "{error}"
+        );
+        let error = refused(
+            "kind = \"fit\"\ntable = \"jobs\"\nby = [\"modell\"]\ncolumns = [\"rays\", \"seconds\"]\n",
+        );
+        assert!(error.contains("field `report.claim[0].by`"), "{error}");
+        let error = refused("kind = \"mean\"\ntable = \"nothing\"\ncolumns = [\"rays\"]\n");
+        assert!(error.contains("field `report.claim[0].table`"), "{error}");
+        assert!(
+            error.contains("is not `runs`, `points` or a table"),
+            "{error}"
+        );
+    }
+    use crate::schema::experiment::SHIPPED;
 
     #[test]
     fn shipped_experiments_pass_and_grow_at_full_size() {

@@ -3,11 +3,12 @@
 use schedulers::platform::{Capacity, Overrides, Platform};
 use schedulers::registry::POLICIES;
 
-use super::experiment::{Experiment, Grid, every_composition};
 use crate::error::HarnessError;
 use crate::mode::Mode;
 use crate::scale::similar::Cut;
 use crate::scale::{Knobs, NO_PRESET, paper_frame};
+use crate::schema::grid::every_composition;
+use crate::schema::{Experiment, Grid};
 use crate::tracer::shading::RenderSettings;
 
 /// One run of a sweep.

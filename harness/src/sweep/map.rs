@@ -12,8 +12,6 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use serde::Deserialize;
-
 use super::cell::Cell;
 use super::columns::{MEASURES, PARAMETERS};
 use super::plots::{Row, distinct, mean_and_interval};
@@ -21,85 +19,53 @@ use super::write_rows;
 use crate::error::HarnessError;
 use crate::plot::{HeatCell, HeatMap, Marker, Panel, Shade, write_heat_map};
 use crate::scale::paper_frame;
-
-/// The name claims read the points table by.
-pub const TABLE: &str = "points";
+pub use crate::schema::map::{MapSpec, TABLE};
 
 /// What prefixes the measured columns of the regime a run reached; the points table has
 /// each of them.
 const REGIME: &str = "regime_";
 
-/// An experiment's `[map]`.
-#[derive(Clone, Debug, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields)]
-pub struct MapSpec {
-    /// The run parameter across the panels (e.g. `block_scale`).
-    pub x: String,
-    /// The measured column that labels each x value (e.g. `regime_disk_fetch_over_job`).
-    pub x_reached: String,
-    /// The x axis' description.
-    pub x_label: String,
-    /// The run parameter up the panels (e.g. `spp`).
-    pub y: String,
-    /// The measured column that labels each y value.
-    pub y_reached: String,
-    /// The y axis' description.
-    pub y_label: String,
-    /// The run parameter whose values make the panels (e.g. `main_memory_blocks`).
-    pub panel: String,
-    /// The measured column that labels each panel.
-    pub panel_reached: String,
-    /// What a panel's title says before its value.
-    pub panel_label: String,
-    /// Two policies: the second heat map is the first's frame time over the second's.
-    pub pair: [String; 2],
+/// Checks the columns a map names: its axes' and panels' among the runs' parameters, their
+/// measured labels among the runs' measures; returns the field at fault and why.
+pub fn check_columns(spec: &MapSpec) -> Result<(), (&'static str, String)> {
+    let names = |columns: &[super::columns::Column]| -> Vec<&'static str> {
+        columns.iter().map(|c| c.name).collect()
+    };
+    let (parameters, measures) = (names(&PARAMETERS), names(&MEASURES));
+    let wanted = [
+        ("x", &spec.x, &parameters),
+        ("y", &spec.y, &parameters),
+        ("panel", &spec.panel, &parameters),
+        ("x_reached", &spec.x_reached, &measures),
+        ("y_reached", &spec.y_reached, &measures),
+        ("panel_reached", &spec.panel_reached, &measures),
+    ];
+    for (field, column, known) in wanted {
+        if !known.contains(&column.as_str()) {
+            let message = format!("unknown column `{column}`; known: {}", known.join(", "));
+            return Err((field, message));
+        }
+    }
+    Ok(())
 }
 
-impl MapSpec {
-    /// Checks the columns and policies it names; returns the field at fault and why.
-    pub fn check(&self) -> Result<(), (&'static str, String)> {
-        let names = |columns: &[super::columns::Column]| -> Vec<&'static str> {
-            columns.iter().map(|c| c.name).collect()
-        };
-        let (parameters, measures) = (names(&PARAMETERS), names(&MEASURES));
-        let wanted = [
-            ("x", &self.x, &parameters),
-            ("y", &self.y, &parameters),
-            ("panel", &self.panel, &parameters),
-            ("x_reached", &self.x_reached, &measures),
-            ("y_reached", &self.y_reached, &measures),
-            ("panel_reached", &self.panel_reached, &measures),
-        ];
-        for (field, column, known) in wanted {
-            if !known.contains(&column.as_str()) {
-                let message = format!("unknown column `{column}`; known: {}", known.join(", "));
-                return Err((field, message));
-            }
-        }
-        for policy in &self.pair {
-            schedulers::registry::build(policy).map_err(|e| ("pair", e))?;
-        }
-        Ok(())
-    }
-
-    /// Returns the points table's columns: the platform, the panel's, x's and y's
-    /// parameters, the policy and its figures, then every regime column.
-    pub fn columns(&self) -> Vec<String> {
-        let own = [
-            "platform",
-            &self.panel,
-            &self.x,
-            &self.y,
-            "scheduler",
-            "runs",
-            "frame_time_s",
-            "frame_time_over_best",
-            "efficiency",
-            "winner",
-        ];
-        let own = own.into_iter().map(str::to_owned);
-        own.chain(regime_columns().map(str::to_owned)).collect()
-    }
+/// Returns the points table's columns: the platform, the panel's, x's and y's
+/// parameters, the policy and its figures, then every regime column.
+pub fn point_columns(spec: &MapSpec) -> Vec<String> {
+    let own = [
+        "platform",
+        &spec.panel,
+        &spec.x,
+        &spec.y,
+        "scheduler",
+        "runs",
+        "frame_time_s",
+        "frame_time_over_best",
+        "efficiency",
+        "winner",
+    ];
+    let own = own.into_iter().map(str::to_owned);
+    own.chain(regime_columns().map(str::to_owned)).collect()
 }
 
 /// Returns the names of the regime columns of the runs' CSV.
@@ -248,7 +214,7 @@ pub fn write(
     let rows: Vec<&dyn Row> = rows.iter().copied().filter(|r| r.succeeded()).collect();
     let points = points(spec, &rows);
     let path = out.join(format!("{name}-{TABLE}.csv"));
-    let columns = spec.columns();
+    let columns = point_columns(spec);
     write_rows(&path, |writer| {
         writer.write_record(&columns)?;
         points.iter().try_for_each(|p| {
@@ -605,11 +571,11 @@ pair = ["gmb", "budge2009"]
     fn a_map_naming_unknown_columns_or_policies_is_refused() {
         let mut bad = spec();
         bad.y = "samples".into();
-        assert_eq!(bad.check().unwrap_err().0, "y");
+        assert_eq!(check_columns(&bad).unwrap_err().0, "y");
         let mut bad = spec();
         bad.x_reached = "block_scale".into();
         assert_eq!(
-            bad.check().unwrap_err().0,
+            check_columns(&bad).unwrap_err().0,
             "x_reached",
             "a parameter, not a measure"
         );
@@ -617,5 +583,6 @@ pair = ["gmb", "budge2009"]
         bad.pair[1] = "nobody".into();
         assert_eq!(bad.check().unwrap_err().0, "pair");
         assert_eq!(spec().check(), Ok(()));
+        assert_eq!(check_columns(&spec()), Ok(()));
     }
 }

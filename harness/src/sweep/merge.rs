@@ -11,11 +11,11 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::experiment::Experiment;
+use super::part::Shard;
 use super::part::{EXTENSION, Part, refused};
-use super::shard::Shard;
 use super::{Ran, SweepOutcome, create_out, grid, write_outcome};
 use crate::error::HarnessError;
+use crate::schema::experiment::Experiment;
 
 /// Reads the experiment's parts under `sources` (directories of part files, or part files)
 /// and writes the unsharded sweep's files into `out`.

@@ -12,7 +12,7 @@
 pub mod cell;
 pub mod check;
 pub mod columns;
-pub mod experiment;
+pub mod detail;
 pub mod fit;
 pub mod grid;
 pub mod map;
@@ -41,10 +41,10 @@ use crate::faults::FaultSchedule;
 use crate::mode::Mode;
 use crate::output::write_atomically;
 use crate::run::{RunRequest, check_request, run_with_blocks};
-use experiment::Experiment;
+use crate::schema::{Experiment, TableKind};
+use detail::DetailRow;
 use grid::RunSpec;
 use record::RunRecord;
-use tables::{DetailRow, TableKind};
 
 /// How to run a sweep.
 #[derive(Clone, Copy, Debug)]

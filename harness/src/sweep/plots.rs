@@ -5,12 +5,12 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use super::experiment::{Experiment, PlotSpec};
+use super::detail::DetailRow;
 use super::fit::fit;
 use super::record::RunRecord;
-use super::tables::DetailRow;
 use crate::error::HarnessError;
 use crate::plot::{Axis, BarChart, LineChart, Point, Series, write_bar_chart, write_line_chart};
+use crate::schema::{Experiment, PlotSpec};
 
 /// A row a plot can select: a run's, or a detail table's.
 pub trait Row {

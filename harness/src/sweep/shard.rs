@@ -9,96 +9,14 @@
 //! `<file>.part-K-of-N.csv`, for reading) and, last, `<name>.part-K-of-N.cbor`: its records
 //! whole, which [`super::merge`] joins into the unsharded sweep's files.
 
-use std::fmt;
 use std::path::Path;
-use std::str::FromStr;
 
-use serde::{Deserialize, Serialize};
-
-use super::experiment::Experiment;
+use super::part::{self, Shard};
 use super::record::RunRecord;
-use super::tables::TableKind;
-use super::{SweepOptions, SweepOutcome, create_out, grid, part, run_specs, write_csvs};
+use super::{SweepOptions, SweepOutcome, create_out, grid, run_specs, write_csvs};
 use crate::error::HarnessError;
-
-/// The K-th of N parts of a grid; K counts from 1. Stored as its text, `K/N`, and checked
-/// when read.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(try_from = "String", into = "String")]
-pub struct Shard {
-    /// K, from 1 to N.
-    pub index: u32,
-    /// N, the number of parts.
-    pub count: u32,
-}
-
-impl FromStr for Shard {
-    type Err = String;
-
-    /// Reads `K/N`: K from 1 to N, N at least 1.
-    fn from_str(text: &str) -> Result<Self, String> {
-        let whole = |part: &str| part.trim().parse::<u32>().ok();
-        let Some((Some(index), Some(count))) =
-            text.split_once('/').map(|(k, n)| (whole(k), whole(n)))
-        else {
-            return Err(format!(
-                "`{text}` is not K/N with whole numbers K and N (e.g. 2/3: the second of three parts)"
-            ));
-        };
-        if count == 0 {
-            return Err(format!(
-                "`{text}`: N, the number of parts, must be at least 1"
-            ));
-        }
-        if !(1..=count).contains(&index) {
-            return Err(format!(
-                "`{text}`: K counts from 1 to N (1/{count} to {count}/{count})"
-            ));
-        }
-        Ok(Self { index, count })
-    }
-}
-
-impl TryFrom<String> for Shard {
-    type Error = String;
-
-    fn try_from(text: String) -> Result<Self, String> {
-        text.parse()
-    }
-}
-
-impl From<Shard> for String {
-    fn from(shard: Shard) -> Self {
-        shard.to_string()
-    }
-}
-
-impl fmt::Display for Shard {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}/{}", self.index, self.count)
-    }
-}
-
-impl Shard {
-    /// Returns the grid indices of the part's runs among `runs`, in the grid's order: the
-    /// grid shuffled by a fixed hash of each index, then dealt to the parts in turn.
-    pub fn runs(self, runs: usize) -> Vec<usize> {
-        let mut shuffled: Vec<usize> = (0..runs).collect();
-        shuffled.sort_by_key(|&i| (schedulers::synthetic::mix(i as u64), i));
-        let mut mine: Vec<usize> = (shuffled.into_iter())
-            .skip(self.index as usize - 1)
-            .step_by(self.count as usize)
-            .collect();
-        mine.sort_unstable();
-        mine
-    }
-
-    /// Returns the name of the part's file for the unsharded sweep's `<stem>.<extension>`:
-    /// `<stem>.part-K-of-N.<extension>`.
-    pub fn file(self, stem: &str, extension: &str) -> String {
-        format!("{stem}.part-{}-of-{}.{extension}", self.index, self.count)
-    }
-}
+use crate::schema::TableKind;
+use crate::schema::experiment::Experiment;
 
 /// Runs the part of the experiment's grid and writes its files into `out`: its runs' CSV, its
 /// runs' rows of each detail table of their own, then its records for the merge.

@@ -21,32 +21,10 @@
 //! A configuration is every parameter but the policy and L. L = 1 is its own truth (the
 //! baseline row). Runs that failed, and runs without a truth, have no row.
 
+use super::detail::DetailRow;
 use super::record::RunRecord;
-use super::tables::{DetailRow, TableKind};
 use super::truth::{Keyed, Pair, error, pairs, swapped_pairs};
-
-/// The table's own columns (after the similar frame's parameters).
-pub const COLUMNS: [&str; 19] = [
-    "similar_frame_time_s",
-    "truth_frame_time_s",
-    "frame_time_error",
-    "throughput_rays_per_s",
-    "truth_throughput_rays_per_s",
-    "throughput_error",
-    "ratio_similar",
-    "ratio_truth",
-    "ratio_error",
-    "swapped_pairs",
-    "order_kept",
-    "rays_per_job",
-    "truth_rays_per_job",
-    "jobs_over_truth",
-    "disk_bytes_over_truth",
-    "truth_jobs_below_l",
-    "wall_s",
-    "truth_wall_s",
-    "wall_saved",
-];
+use crate::schema::TableKind;
 
 /// The columns that do not make a configuration: the policy and L (and the experiment, the
 /// same in every row).
@@ -121,7 +99,7 @@ pub fn rows(records: &[RunRecord]) -> Vec<DetailRow> {
 
 #[cfg(test)]
 mod tests {
-    use crate::sweep::experiment::Experiment;
+    use crate::schema::experiment::Experiment;
     use crate::sweep::{SweepOptions, run_experiment};
 
     #[test]

@@ -13,55 +13,13 @@
 //! - `similarity`: derived likewise: each similar frame against its truth, the frame it
 //!   stands for run whole ([`super::similarity`]).
 
-use glam::Vec3;
-use serde::{Deserialize, Serialize};
-
-use super::experiment::Experiment;
-use super::record::{PARAMETERS, RunRecord};
+use super::detail::DetailRow;
+use super::record::RunRecord;
 use crate::run::RunResult;
-
-/// A kind of detail table.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum TableKind {
-    /// One row per E-job.
-    Jobs,
-    /// One row per progressive pass.
-    Passes,
-    /// One row per bounce.
-    Bounces,
-    /// One row per run at the frame's samples that has a truth, derived from every run.
-    Weights,
-    /// One row per similar frame that has a truth, derived from every run.
-    Similarity,
-}
+use crate::schema::{Experiment, TableKind};
+use glam::Vec3;
 
 impl TableKind {
-    /// Every kind.
-    pub const ALL: [TableKind; 5] = [
-        TableKind::Jobs,
-        TableKind::Passes,
-        TableKind::Bounces,
-        TableKind::Weights,
-        TableKind::Similarity,
-    ];
-
-    /// Its name in experiment files and in the CSV's name (`<experiment>-<name>.csv`).
-    pub fn name(self) -> &'static str {
-        match self {
-            TableKind::Jobs => "jobs",
-            TableKind::Passes => "passes",
-            TableKind::Bounces => "bounces",
-            TableKind::Weights => "weights",
-            TableKind::Similarity => "similarity",
-        }
-    }
-
-    /// Returns the kind of a name.
-    pub fn parse(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|k| k.name() == name)
-    }
-
     /// Returns the detail tables an experiment writes.
     pub fn of(experiment: &Experiment) -> Vec<Self> {
         experiment
@@ -69,37 +27,6 @@ impl TableKind {
             .iter()
             .map(|t| Self::parse(t).expect("checked when loaded"))
             .collect()
-    }
-
-    /// Its own columns (after the run's parameters).
-    pub fn own_columns(self) -> &'static [&'static str] {
-        match self {
-            TableKind::Jobs => &[
-                "device",
-                "model",
-                "kind",
-                "rays",
-                "seconds",
-                "predicted_seconds",
-            ],
-            TableKind::Passes => &["samples", "time_s", "rmse"],
-            TableKind::Bounces => &[
-                "bounce",
-                "radiance_rays",
-                "shadow_rays",
-                "rays",
-                "rays_per_s",
-            ],
-            TableKind::Weights => &super::weights::COLUMNS,
-            TableKind::Similarity => &super::similarity::COLUMNS,
-        }
-    }
-
-    /// Every column: the run's parameters, then its own.
-    pub fn columns(self) -> Vec<&'static str> {
-        let mut columns: Vec<&str> = PARAMETERS.iter().map(|c| c.name).collect();
-        columns.extend(self.own_columns());
-        columns
     }
 
     /// Returns the rows of one successful run (none for a table derived from every run).
@@ -166,12 +93,6 @@ impl TableKind {
         }
     }
 
-    /// Whether its rows are each run's own rather than derived from every run (a shard's part
-    /// writes these; the merge derives the others).
-    pub fn of_each_run(self) -> bool {
-        !matches!(self, TableKind::Weights | TableKind::Similarity)
-    }
-
     /// Returns the rows of a table derived from every run of the experiment (`None` for a
     /// table of each run's own rows).
     pub fn derived(self, experiment: &Experiment, records: &[RunRecord]) -> Option<Vec<DetailRow>> {
@@ -180,57 +101,5 @@ impl TableKind {
             TableKind::Similarity => Some(super::similarity::rows(records)),
             TableKind::Jobs | TableKind::Passes | TableKind::Bounces => None,
         }
-    }
-}
-
-/// One row of a detail table, as the text of each of its kind's columns.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct DetailRow {
-    kind: TableKind,
-    cells: Vec<String>,
-}
-
-impl DetailRow {
-    /// Returns the row of `record`'s parameters and `own`, the kind's own columns.
-    pub(super) fn new(kind: TableKind, record: &RunRecord, own: Vec<String>) -> Self {
-        debug_assert_eq!(own.len(), kind.own_columns().len());
-        let mut cells: Vec<String> = PARAMETERS.iter().map(|c| c.cell(record).text()).collect();
-        cells.extend(own);
-        Self { kind, cells }
-    }
-
-    /// The text of each column, in the kind's order.
-    pub fn cells(&self) -> &[String] {
-        &self.cells
-    }
-
-    /// Returns a column's value as text, or `None` for a column the table lacks.
-    pub fn text(&self, column: &str) -> Option<String> {
-        let i = match PARAMETERS.iter().position(|c| c.name == column) {
-            Some(i) => i,
-            None => PARAMETERS.len() + self.kind.own_columns().iter().position(|c| *c == column)?,
-        };
-        Some(self.cells[i].clone())
-    }
-
-    /// Returns a column's value as a number, if it is one.
-    pub fn number(&self, column: &str) -> Option<f64> {
-        self.text(column)?.parse().ok()
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn names_parse_back_and_columns_start_with_the_parameters() {
-        for kind in TableKind::ALL {
-            assert_eq!(TableKind::parse(kind.name()), Some(kind));
-            let columns = kind.columns();
-            assert_eq!(columns[0], "experiment");
-            assert_eq!(columns.len(), PARAMETERS.len() + kind.own_columns().len());
-        }
-        assert_eq!(TableKind::parse("runs"), None);
     }
 }

@@ -18,28 +18,12 @@
 //! 1 is its own truth (the baseline row). Runs that failed, and runs without a truth, have no
 //! row.
 
+use super::detail::DetailRow;
 use super::record::RunRecord;
-use super::tables::{DetailRow, TableKind};
 use super::truth::{Keyed, Pair, error, pairs, swapped_pairs};
+use crate::schema::TableKind;
 
 pub use super::truth::REFERENCE_POLICY;
-
-/// The table's own columns (after the weighted run's parameters).
-pub const COLUMNS: [&str; 13] = [
-    "frame_time_s",
-    "truth_frame_time_s",
-    "frame_time_error",
-    "ratio_weighted",
-    "ratio_truth",
-    "ratio_error",
-    "swapped_pairs",
-    "order_kept",
-    "jobs_over_truth",
-    "disk_bytes_over_truth",
-    "wall_s",
-    "truth_wall_s",
-    "wall_saved",
-];
 
 /// The columns that do not make a configuration: the policy, the samples and the weight (and
 /// the experiment, the same in every row).
@@ -97,7 +81,7 @@ pub fn rows(records: &[RunRecord], frame_spp: u32) -> Vec<DetailRow> {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
-    use crate::sweep::experiment::Experiment;
+    use crate::schema::experiment::Experiment;
     use crate::sweep::{SweepOptions, SweepOutcome, run_experiment};
 
     /// Returns the experiment file of two policies on the Cornell box, weighted by 1 and 2,

@@ -1,15 +1,13 @@
 //! An experiment's `[report]`: the paper's claims it checks, each with the comparison that
 //! computes our figures from the rows (its kind, columns, filters and policies) and the prose
-//! that states them, a template. Everything is checked when the experiment file is read.
+//! that states them, a template. What a claim says on its own is checked when the experiment
+//! file is read; the columns it names, against its table's, with the runs (`sweep::check`).
 
 use std::collections::BTreeMap;
 
 use serde::Deserialize;
 
 use super::prose;
-use crate::sweep::map;
-use crate::sweep::record::columns;
-use crate::sweep::tables::TableKind;
 
 /// What `REPORT.md` says of an experiment after its plots.
 #[derive(Clone, Debug, Default, Deserialize, PartialEq)]
@@ -213,32 +211,6 @@ impl RawClaim {
                 format!("unknown comparison `{}`; comparisons: {names}", self.kind),
             )
         })?;
-        // The points table's columns depend on the experiment's map: checked with it.
-        let known: Option<Vec<String>> = if self.table == "runs" {
-            // A run's columns, with the figures and parameters of any registered policy.
-            let policies = schedulers::registry::POLICIES.iter();
-            let figures = policies
-                .clone()
-                .flat_map(|p| p.figures.iter().map(|f| f.name));
-            let params = policies.flat_map(|p| p.params.iter().map(|p| p.name));
-            Some(columns(figures, params))
-        } else if self.table == map::TABLE {
-            None
-        } else {
-            let kinds: Vec<&str> = TableKind::ALL.iter().map(|k| k.name()).collect();
-            let kind = TableKind::parse(&self.table).ok_or_else(|| {
-                let kinds = kinds.join(", ");
-                (
-                    "table",
-                    format!(
-                        "`{}` is not `runs`, `{}` or a table ({kinds})",
-                        self.table,
-                        map::TABLE
-                    ),
-                )
-            })?;
-            Some(kind.columns().into_iter().map(str::to_owned).collect())
-        };
         let (least, most) = kind.columns();
         if !(least..=most).contains(&self.columns.len()) {
             let many = if least == most {
@@ -309,9 +281,6 @@ impl RawClaim {
             text: self.text,
             cell: self.cell,
         };
-        if let Some(known) = known {
-            claim.unknown_column(&known)?;
-        }
         Ok(claim)
     }
 }
@@ -347,7 +316,7 @@ impl Claim {
 
 #[cfg(test)]
 mod tests {
-    use crate::sweep::experiment::Experiment;
+    use crate::schema::Experiment;
 
     /// Returns the error of the calibration experiment with `claim` as its one claim.
     fn refused(claim: &str) -> String {
@@ -365,19 +334,6 @@ mod tests {
         assert!(error.starts_with("bad.toml: "), "{error}");
         assert!(error.contains("field `report.claim[0].kind`"), "{error}");
         assert!(error.contains("comparisons: mean, last"), "{error}");
-
-        let error = refused("kind = \"mean\"\ncolumns = [\"throughput\"]\n");
-        assert!(error.contains("field `report.claim[0].columns`"), "{error}");
-        assert!(
-            error.contains("unknown column `throughput` of table `runs`"),
-            "{error}"
-        );
-
-        let error = refused(
-            "kind = \"fit\"\ntable = \"jobs\"\nby = [\"modell\"]\ncolumns = [\"rays\", \"seconds\"]\n",
-        );
-        assert!(error.contains("field `report.claim[0].by`"), "{error}");
-        assert!(error.contains("of table `jobs`"), "{error}");
 
         let error = refused("kind = \"fit\"\ncolumns = [\"rays\"]\ntable = \"jobs\"\n");
         assert!(error.contains("`fit` compares 2 columns"), "{error}");
