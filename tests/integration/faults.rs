@@ -276,3 +276,46 @@ fn a_frame_with_no_device_left_fails_and_names_the_fault() {
         assert!(error.to_string().contains(says), "{schedule}: {error}");
     }
 }
+
+/// A hop between memories a first fault left alone lands for no plan (an orphan); a second
+/// fault that loses its memory makes its landing moot, and the frame neither waits for it
+/// nor counts it twice (the whole-run suite found the case; in a build with overflow checks
+/// the landing's count went below zero).
+#[test]
+fn an_orphan_hop_whose_memory_a_second_fault_loses_lands_for_nothing() {
+    let platform = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/integration/platforms/orphan-then-lost.toml"
+    );
+    // The scene as `harness run --scene atrium --triangles 10000` loads it.
+    let options = scenes::catalog::SceneOptions {
+        triangles: Some(10_000),
+        scene_seed: 1,
+        kitchen: None,
+    };
+    let atrium = scenes::catalog::load_scene("atrium", &options).unwrap();
+    let blocks = BlockSet::build(&atrium, 4, Subdivision::KdTree).unwrap();
+    let settings = harness::tracer::shading::RenderSettings {
+        width: 2,
+        height: 3,
+        spp: 1,
+        max_depth: 3,
+        seed: 0,
+    };
+    let request = RunRequest {
+        knobs: harness::scale::Knobs {
+            block_scale: 1000.0,
+            ..Default::default()
+        },
+        ..RunRequest::new(settings, 4, platform, "work-queue")
+    };
+    let clean = run_as(&atrium, &blocks, request.clone(), "");
+    let faulty = run_as(
+        &atrium,
+        &blocks,
+        request,
+        "device n0/c0 @ 88%; device n0/g0 @ 89%",
+    );
+    // Every run checks its ray ledger; the image is the fault-free one.
+    assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
+}

@@ -114,6 +114,7 @@ impl<'a> Faults<'a> {
     /// Orphan hops from or to a memory now lost are void: the room one reserved on a memory
     /// still there is given back.
     pub(crate) fn settle_orphans(&mut self, dcg: &Dcg, residency: &mut Residency) {
+        let before = self.orphans.len();
         self.orphans.retain(|_, &mut (from, to, block)| {
             if !dcg.memory_lost(from) && !dcg.memory_lost(to) {
                 return true;
@@ -123,6 +124,8 @@ impl<'a> Faults<'a> {
             }
             false
         });
+        // A dropped orphan's landing is still among the events, and comes to nothing.
+        self.stale += before - self.orphans.len();
     }
 
     /// A block whose every disk copy is lost (its only home was on a lost node) keeps a copy
