@@ -7,6 +7,7 @@ use std::time::Instant;
 use scenes::blocks::{BlockStore, StoreReport};
 use scenes::{BlockSet, LightSet, Scene, Subdivision};
 use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
+use schedulers::registry::PolicySpec;
 use serde::{Deserialize, Serialize};
 
 use engine::{EngineSetup, FaultPlan, JobSample, PassSample};
@@ -41,8 +42,8 @@ pub struct RunRequest {
     pub platform: String,
     /// The composition (the whole platform when `None`).
     pub composition: Option<String>,
-    /// The policy's registry name.
-    pub scheduler: String,
+    /// The policy, its text read and checked once.
+    pub scheduler: PolicySpec,
     /// Changes to the platform's figures.
     pub overrides: Overrides,
     /// Relative standard deviation of the noise on job durations.
@@ -112,6 +113,11 @@ impl RunRequest {
     /// Returns a simulated request of `scheduler` on the whole of `platform`: `blocks` k-d tree
     /// blocks, the platform's own figures, no noise, all cores, the CPU kernel, no spans,
     /// exact block sizes, every sample at once. Change what differs with struct update syntax.
+    ///
+    /// # Panics
+    ///
+    /// On a `scheduler` text the registry refuses: a request names a policy checked before
+    /// (give a [`PolicySpec`] in place of the text, with struct update syntax, otherwise).
     pub fn new(settings: RenderSettings, blocks: usize, platform: &str, scheduler: &str) -> Self {
         Self {
             settings,
@@ -119,7 +125,7 @@ impl RunRequest {
             subdivision: Subdivision::KdTree,
             platform: platform.into(),
             composition: None,
-            scheduler: scheduler.into(),
+            scheduler: PolicySpec::parse(scheduler).expect("a registered policy's text"),
             overrides: Overrides::default(),
             noise: 0.0,
             threads: None,
@@ -439,7 +445,6 @@ impl Resolved {
     fn new(blocks: &BlockSet, request: &RunRequest) -> Result<Self, HarnessError> {
         request.check()?;
         let platform = Platform::load(&request.platform)?;
-        schedulers::registry::build(&request.scheduler).map_err(HarnessError::UnknownScheduler)?;
         if request.mode == Mode::Live && !request.knobs.neutral() {
             return Err(HarnessError::Argument {
                 name: "mode".into(),
@@ -541,9 +546,7 @@ pub fn run_with_blocks(
     build_wall_s: f64,
 ) -> Result<RunResult, HarnessError> {
     let resolved = Resolved::new(blocks, request)?;
-    let scheduler =
-        schedulers::registry::build_scaled(&request.scheduler, resolved.cut.time_scale())
-            .map_err(HarnessError::UnknownScheduler)?;
+    let scheduler = request.scheduler.build(resolved.cut.time_scale());
     let lights = LightSet::new(scene);
     let shading = ShadingContext::new(scene, &lights, resolved.settings);
     // Live runs pick each device's kernel (the CPU's, the adapter's) themselves.
@@ -665,7 +668,7 @@ impl Ran<'_> {
             triangles: self.scene.triangles.len(),
             platform: instance.platform.clone(),
             composition: instance.composition.clone(),
-            scheduler: request.scheduler.clone(),
+            scheduler: request.scheduler.text().to_owned(),
             seed: settings.seed,
             spp: settings.spp,
             depth: settings.max_depth,

@@ -87,19 +87,80 @@ pub const POLICIES: &[PolicyEntry] = &[
     },
 ];
 
-/// Returns a new instance of the policy `text` names, `name` or `name(key=value, ...)`, or an
-/// error that names what is wrong: an unknown name (listing the known ones), a parameter it
-/// does not have (listing its own), or a value it does not accept (saying what it accepts).
+/// A policy as a run names it, read and checked once: its text, its registry entry and its
+/// parameters' values. Two specs are equal when their texts are.
+#[derive(Clone)]
+pub struct PolicySpec {
+    text: String,
+    entry: &'static PolicyEntry,
+    values: Values,
+}
+
+impl PolicySpec {
+    /// Reads `name` or `name(key=value, ...)`, or returns the error that names what is wrong:
+    /// an unknown name (listing the known ones), a parameter it does not have (listing its
+    /// own), or a value it does not accept (saying what it accepts).
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let (entry, values) = resolve(text)?;
+        Ok(Self {
+            text: text.to_owned(),
+            entry,
+            values,
+        })
+    }
+
+    /// Returns the text as given.
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
+    /// Returns its registry entry: name, parameters, figures.
+    pub fn entry(&self) -> &'static PolicyEntry {
+        self.entry
+    }
+
+    /// Returns its parameters' values (the defaults for those not given).
+    pub fn values(&self) -> &Values {
+        &self.values
+    }
+
+    /// Returns a new instance for one run, with every time parameter multiplied by
+    /// `time_scale` (1: as given): the policy of a similar frame, whose clock runs
+    /// `time_scale` times the frame it stands for.
+    pub fn build(&self, time_scale: f64) -> Box<dyn Scheduler> {
+        (self.entry.build)(&self.values.clone().times_scaled(time_scale))
+    }
+}
+
+impl std::fmt::Debug for PolicySpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "PolicySpec({:?})", self.text)
+    }
+}
+
+/// A spec shows as its text.
+impl std::fmt::Display for PolicySpec {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+impl PartialEq for PolicySpec {
+    fn eq(&self, other: &Self) -> bool {
+        self.text == other.text
+    }
+}
+
+/// Returns a new instance of the policy `text` names, `name` or `name(key=value, ...)`, or
+/// the error [`PolicySpec::parse`] names.
 pub fn build(text: &str) -> Result<Box<dyn Scheduler>, String> {
-    build_scaled(text, 1.0)
+    Ok(PolicySpec::parse(text)?.build(1.0))
 }
 
 /// Returns a new instance of the policy `text` names, as [`build`] does, with every time
-/// parameter multiplied by `time_scale`: the policy of a similar frame, whose clock runs
-/// `time_scale` times the frame it stands for.
+/// parameter multiplied by `time_scale` ([`PolicySpec::build`]).
 pub fn build_scaled(text: &str, time_scale: f64) -> Result<Box<dyn Scheduler>, String> {
-    let (entry, values) = resolve(text)?;
-    Ok((entry.build)(&values.times_scaled(time_scale)))
+    Ok(PolicySpec::parse(text)?.build(time_scale))
 }
 
 /// Returns the registered policy `text` names and its parameters' values.

@@ -92,7 +92,8 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         .as_deref()
         .map(FaultSchedule::parse)
         .transpose()?;
-    schedulers::registry::build(&args.scheduler).map_err(HarnessError::UnknownScheduler)?;
+    let scheduler = schedulers::registry::PolicySpec::parse(&args.scheduler)
+        .map_err(HarnessError::UnknownScheduler)?;
     let settings = args.image.settings()?;
     let request = RunRequest {
         settings,
@@ -100,7 +101,7 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         subdivision: args.scene.subdivision,
         platform: args.platform.clone(),
         composition: args.composition.clone(),
-        scheduler: args.scheduler.clone(),
+        scheduler,
         overrides: Overrides {
             gpu_memory: args.gpu_memory_blocks.map(Capacity::blocks),
             main_memory: args.main_memory_blocks.map(Capacity::blocks),

@@ -185,7 +185,8 @@ fn check_names(grid: &Grid) -> Result<(), Bad> {
     }
     for scheduler in &grid.schedulers {
         if scheduler != "all" {
-            schedulers::registry::build(scheduler).map_err(|e| ("grid.schedulers", e))?;
+            schedulers::registry::PolicySpec::parse(scheduler)
+                .map_err(|e| ("grid.schedulers", e))?;
         }
     }
     Ok(())

@@ -37,7 +37,7 @@ impl MapSpec {
     /// names are checked against the runs' columns with the experiment (`sweep::check`).
     pub fn check(&self) -> Result<(), (&'static str, String)> {
         for policy in &self.pair {
-            schedulers::registry::build(policy).map_err(|e| ("pair", e))?;
+            schedulers::registry::PolicySpec::parse(policy).map_err(|e| ("pair", e))?;
         }
         Ok(())
     }

@@ -138,8 +138,8 @@ fn figures(runs: &[RunRecord]) -> BTreeSet<&'static str> {
     let policies: BTreeSet<&str> = runs.iter().map(|r| r.scheduler.as_str()).collect();
     policies
         .into_iter()
-        .filter_map(|text| schedulers::registry::resolve(text).ok())
-        .flat_map(|(entry, _)| entry.figures.iter().map(|f| f.name))
+        .filter_map(|text| schedulers::registry::PolicySpec::parse(text).ok())
+        .flat_map(|spec| spec.entry().figures.iter().map(|f| f.name))
         .collect()
 }
 

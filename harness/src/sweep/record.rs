@@ -15,6 +15,7 @@ use std::collections::BTreeSet;
 use std::ops::Deref;
 
 use schedulers::params::Shown;
+use schedulers::registry::PolicySpec;
 
 use super::cell::Cell;
 pub use super::columns::{Column, MEASURES, PARAMETERS, Read};
@@ -81,10 +82,10 @@ pub fn header(records: &[RunRecord]) -> Vec<String> {
 /// Returns the names of the parameters the policy of scheduler text `text` declares (none
 /// for a text that names no policy).
 pub fn params_of(text: &str) -> impl Iterator<Item = &'static str> + use<> {
-    schedulers::registry::resolve(text)
+    PolicySpec::parse(text)
         .ok()
         .into_iter()
-        .flat_map(|(entry, _)| entry.params.iter().map(|p| p.name))
+        .flat_map(|spec| spec.entry().params.iter().map(|p| p.name))
 }
 
 impl RunRecord {
@@ -125,9 +126,9 @@ impl RunRecord {
     /// parameter it does not have), or `None` for an unknown column.
     pub fn cell(&self, column: &str) -> Option<Cell> {
         if let Some(name) = column.strip_prefix(PARAM) {
-            let shown = schedulers::registry::resolve(&self.scheduler)
+            let shown = PolicySpec::parse(&self.scheduler)
                 .ok()
-                .and_then(|(_, values)| values.shown(name));
+                .and_then(|spec| spec.values().shown(name));
             return Some(match shown {
                 Some(Shown::Number(x)) => Cell::Real(x),
                 Some(Shown::Count(n)) => Cell::Count(n),
