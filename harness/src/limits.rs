@@ -63,7 +63,7 @@ pub fn check_steps(
             })
             .fold(1.0, f64::max);
         let seconds = channel.transfer_time(largest) * slowest;
-        if !(seconds <= MAX_STEP_S) {
+        if seconds.is_nan() || seconds > MAX_STEP_S {
             let (name, value) = if slowest > 1.0 {
                 (
                     "faults",
@@ -84,7 +84,7 @@ pub fn check_steps(
         }
     }
     for (device, cost) in dcg.devices.iter().zip(&instance.costs) {
-        if !(cost.setup_s <= MAX_STEP_S) {
+        if cost.setup_s.is_nan() || cost.setup_s > MAX_STEP_S {
             return Err(refuse(
                 "setup-scale",
                 format!(

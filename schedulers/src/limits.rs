@@ -43,8 +43,8 @@ mod tests {
 
     #[test]
     fn the_limits_fit_what_holds_them() {
-        assert!(MAX_CLOCK_S > 1.8e10 && MAX_CLOCK_S < 1.9e10);
-        assert!(MAX_CLOCK_S / MAX_STEP_S > 18_000.0);
+        const { assert!(MAX_CLOCK_S > 1.8e10 && MAX_CLOCK_S < 1.9e10) };
+        const { assert!(MAX_CLOCK_S / MAX_STEP_S > 18_000.0) };
         assert_eq!(SimTime::from_secs(MAX_STEP_S).0, 1_000_000_000_000_000);
         assert!(positive_within(1e300, MAX_GB, "the most a memory counts").is_some());
         assert!(positive_within(-1.0, MAX_GB, "").is_some());

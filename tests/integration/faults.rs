@@ -319,3 +319,44 @@ fn an_orphan_hop_whose_memory_a_second_fault_loses_lands_for_nothing() {
     // Every run checks its ray ledger; the image is the fault-free one.
     assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
 }
+
+/// A node lost with the only home of a block leaves its last copy pinned on a GPU of one
+/// block's memory, where a job planned on that GPU needs room for another block: the last copy
+/// moves out to the GPU's main memory and the frame finishes (the whole-run suite found the
+/// case; before, the run stalled with the job waiting for room nothing would free).
+#[test]
+fn a_last_copy_that_fills_a_small_gpu_moves_out_of_its_jobs_way() {
+    let platform = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/integration/platforms/last-copy-on-a-small-gpu.toml"
+    );
+    let options = scenes::catalog::SceneOptions {
+        triangles: Some(10_000),
+        scene_seed: 1,
+        kitchen: None,
+    };
+    let atrium = scenes::catalog::load_scene("atrium", &options).unwrap();
+    let blocks = BlockSet::build(&atrium, 3, Subdivision::KdTree).unwrap();
+    let settings = RenderSettings {
+        width: 3,
+        height: 6,
+        spp: 1,
+        max_depth: 4,
+        seed: 1,
+    };
+    let request = RunRequest {
+        noise: 0.3,
+        knobs: Knobs {
+            block_scale: 10.0,
+            ..Default::default()
+        },
+        overrides: Overrides {
+            placement: Some(Placement::Spread),
+            ..Default::default()
+        },
+        ..RunRequest::new(settings, 3, platform, "work-queue")
+    };
+    let clean = run_as(&atrium, &blocks, request.clone(), "");
+    let faulty = run_as(&atrium, &blocks, request, "node n1 @ 24%");
+    assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
+}

@@ -4,7 +4,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use schedulers::{DeviceId, JobId, SimTime};
+use schedulers::{BlockId, DeviceId, JobId, SimTime};
 
 /// Something that happens at an instant.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -32,6 +32,9 @@ pub(crate) enum Event {
     },
     /// A device's framebuffer hop lands (AdditiveCompose).
     FilmHop(DeviceId),
+    /// The last copy of a block, moved out of a memory a head needs room in, lands (a run with
+    /// faults only; see [`crate::faults::Faults::move_last_copy`]).
+    LastCopyHop(BlockId),
     /// Step `0` of the fault plan happens.
     Fault(usize),
 }

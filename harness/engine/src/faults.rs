@@ -103,12 +103,40 @@ impl<'a> Faults<'a> {
         self.orphans.insert(event, (from, to, block));
     }
 
-    /// Returns where the orphan hop `event` lands, and its block, if it is one.
-    pub(crate) fn take_orphan(&mut self, event: &Event) -> Option<(MemoryId, BlockId)> {
+    /// Lands the orphan hop `event`, if it is one (false if not): its block is on its
+    /// destination, and a last copy moving out of a memory ([`Faults::move_last_copy`]) is
+    /// kept there now, the copy it left an ordinary one.
+    pub(crate) fn land_orphan(&mut self, event: &Event, residency: &mut Residency) -> bool {
         if self.orphans.is_empty() {
-            return None;
+            return false;
         }
-        self.orphans.remove(event).map(|(_, to, block)| (to, block))
+        let Some((from, to, block)) = self.orphans.remove(event) else {
+            return false;
+        };
+        residency.land(to, block);
+        if let Event::LastCopyHop(_) = event
+            && self.last_copies.remove(&(from, block))
+        {
+            residency.unpin(from, block);
+            residency.pin(to, block);
+            self.last_copies.insert((to, block));
+        }
+        true
+    }
+
+    /// Returns the blocks whose last copy `memory` keeps.
+    pub(crate) fn last_copies_on(&self, memory: MemoryId) -> Vec<BlockId> {
+        self.last_copies
+            .range((memory, BlockId(0))..=(memory, BlockId(u32::MAX)))
+            .map(|&(_, block)| block)
+            .collect()
+    }
+
+    /// The last copy of `block` kept on `from` leaves for `to` (room reserved there) by the
+    /// hop whose landing raises [`Event::LastCopyHop`]: it stays kept on `from` until then, and
+    /// a fault that loses either memory meanwhile voids the hop as any orphan's.
+    pub(crate) fn move_last_copy(&mut self, from: MemoryId, to: MemoryId, block: BlockId) {
+        self.orphan(Event::LastCopyHop(block), from, to, block);
     }
 
     /// Orphan hops from or to a memory now lost are void: the room one reserved on a memory

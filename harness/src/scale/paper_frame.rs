@@ -259,35 +259,6 @@ pub fn implied_ratios() -> Vec<Implied> {
         .collect()
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn every_assumption_has_its_nominal_value_in_its_range() {
-        for a in ASSUMPTIONS {
-            assert!(a.low <= a.nominal && a.nominal <= a.high, "{}", a.what);
-        }
-        let (w, h, s) = frame("nominal").unwrap();
-        let pixels = f64::from(w * h) / 1e6;
-        assert_eq!(pixels * f64::from(s), ASSUMPTIONS[PIXELS].nominal);
-        assert!(frame("huge").is_none());
-    }
-
-    #[test]
-    fn the_implied_ratios_bracket_their_nominal_values() {
-        let ratios = implied_ratios();
-        assert_eq!(ratios.len(), RATIOS.len());
-        for r in &ratios {
-            assert!(r.low <= r.nominal && r.nominal <= r.high, "{r:?}");
-        }
-        // A 470 MB block off a 2013 hard disk is about 3 s; a job of 5,000 rays on a GTX
-        // 580 about a tenth of a millisecond.
-        let disk = &ratios[0];
-        assert!((1e4..1e5).contains(&disk.nominal), "{disk:?}");
-    }
-}
-
 /// Returns the assumptions and the ratios they imply as markdown tables.
 pub fn markdown() -> String {
     let mut md = String::from("| assumed | nominal | range | why |\n|---|---|---|---|\n");
@@ -321,5 +292,34 @@ fn number(x: f64) -> String {
         format!("{x:.digits$}")
     } else {
         format!("{x:.2e}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_assumption_has_its_nominal_value_in_its_range() {
+        for a in ASSUMPTIONS {
+            assert!(a.low <= a.nominal && a.nominal <= a.high, "{}", a.what);
+        }
+        let (w, h, s) = frame("nominal").unwrap();
+        let pixels = f64::from(w * h) / 1e6;
+        assert_eq!(pixels * f64::from(s), ASSUMPTIONS[PIXELS].nominal);
+        assert!(frame("huge").is_none());
+    }
+
+    #[test]
+    fn the_implied_ratios_bracket_their_nominal_values() {
+        let ratios = implied_ratios();
+        assert_eq!(ratios.len(), RATIOS.len());
+        for r in &ratios {
+            assert!(r.low <= r.nominal && r.nominal <= r.high, "{r:?}");
+        }
+        // A 470 MB block off a 2013 hard disk is about 3 s; a job of 5,000 rays on a GTX
+        // 580 about a tenth of a millisecond.
+        let disk = &ratios[0];
+        assert!((1e4..1e5).contains(&disk.nominal), "{disk:?}");
     }
 }

@@ -112,7 +112,7 @@ impl Cut {
         let spp = if progressive { 1 } else { u64::from(frame.spp) };
         (1..=spp.min(l))
             .rev()
-            .filter(|s| spp % s == 0 && l % s == 0)
+            .filter(|s| spp.is_multiple_of(*s) && l.is_multiple_of(*s))
             .find_map(|s| {
                 let k = integer_sqrt(l / s);
                 (k * k == l / s

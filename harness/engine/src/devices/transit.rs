@@ -3,9 +3,10 @@
 //! A head's block transfer that crosses a memory other than its device's (another node's
 //! main memory on the way over the LAN, its node's main memory on the way to a GPU) pins the
 //! copy it brought there until its next hop lands, and that hop needs room in the next
-//! memory. Every other pin is released by an event (a running job's end, a hop's landing) or
-//! is a head's block on its own device's memory, whose job starts once its device and rays
-//! allow; holds and unpinned blocks give way to a head's load. So when every event has been
+//! memory. Every other pin is released by an event (a running job's end, a hop's landing), is
+//! a head's block on its own device's memory, whose job starts once its device and rays
+//! allow, or keeps the last copy of a block a fault left without a disk copy (moved out of a
+//! head's way by `engine/stalls.rs`); holds and unpinned blocks give way to a head's load. So when every event has been
 //! handled and heads still wait for room, what they wait on is copies in transit alone, each
 //! waiting for room in a memory that other copies in transit fill: a cycle of memories (two
 //! nodes' main memories, each full of blocks bound for the other).
@@ -20,7 +21,7 @@
 //! memory and its job runs.
 
 use schedulers::dcg::Dcg;
-use schedulers::{Datum, MemoryId, Residency};
+use schedulers::{BlockId, Datum, MemoryId, Residency};
 
 use super::Devices;
 use crate::workload::Workload;
@@ -57,6 +58,25 @@ impl<W: Workload> Devices<W> {
                 })
             })
         })
+    }
+
+    /// Returns, for every device's head, the memories its waiting block transfers' next hops
+    /// need room in, with the block each brings, in device order.
+    pub(crate) fn awaited_rooms(&self, dcg: &Dcg) -> Vec<(MemoryId, BlockId)> {
+        let mut rooms = Vec::new();
+        for device in &self.devices {
+            let Some(head) = device.plan.front().filter(|h| h.promoted) else {
+                continue;
+            };
+            for transfer in head.transfers.iter().filter(|t| t.waits()) {
+                if let (Datum::Block(block), Some(&at)) =
+                    (transfer.plan.datum, transfer.plan.path.get(transfer.hop))
+                {
+                    rooms.push((dcg.channel(at).to, block));
+                }
+            }
+        }
+        rooms
     }
 
     /// Unpins the copies in transit on the memory `waiting`'s next hop leads to (a head's

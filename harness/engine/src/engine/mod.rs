@@ -2,10 +2,11 @@
 //! the heartbeat ([`Engine::advance`]) that starts what can start. [`Engine`] holds the parts
 //! and what they share (the clock, the events, the residency, the backend); the loop's other
 //! files are its handlers: `starts` (jobs and hops started, completions), `arrivals` (outputs
-//! delivered, passes and the compose) and `loss` (a fault step).
+//! delivered, passes and the compose) `loss` (a fault step) and `stalls` (the ways out of a wait no event ends).
 
 mod arrivals;
 mod loss;
+mod stalls;
 mod starts;
 
 use schedulers::dcg::MemoryKind;
@@ -118,7 +119,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
         let Some((report, last)) = &mut self.progress else {
             return;
         };
-        if self.events.handled() % 4096 != 0 || last.elapsed() < PROGRESS_EVERY {
+        if !self.events.handled().is_multiple_of(4096) || last.elapsed() < PROGRESS_EVERY {
             return;
         }
         *last = std::time::Instant::now();
@@ -157,7 +158,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 self.await_completions()?;
             }
             let Some(time) = self.events.next_time() else {
-                if !self.drained() && self.break_transit_wait()? {
+                if !self.drained() && self.break_wait()? {
                     continue;
                 }
                 break;
@@ -261,9 +262,8 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
 
     fn handle(&mut self, event: Event) -> Result<(), EngineError<W::Error>> {
         if let Some(faults) = &mut self.faults
-            && let Some((to, block)) = faults.take_orphan(&event)
+            && faults.land_orphan(&event, &mut self.residency)
         {
-            self.residency.land(to, block);
             return Ok(());
         }
         let platform = self.platform;
@@ -307,6 +307,8 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 None => self.moot_handled(),
             },
             Event::Fault(step) => self.apply_fault(step)?,
+            // One that lands is an orphan's; one a fault voided comes to nothing.
+            Event::LastCopyHop(_) => self.moot_handled(),
         }
         Ok(())
     }

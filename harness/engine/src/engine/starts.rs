@@ -132,23 +132,13 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         Ok(progressed)
     }
 
-    /// Called when no event is pending and work is left: starts the next hop of the first
-    /// head whose block waits in transit, taking the room from the copies in transit where it
-    /// leads (`devices/transit.rs` says why that is the only wait of pins on each other).
-    /// Returns true if it started (the run goes on), false if no head waits in transit or
-    /// its hop still cannot start (the run has stalled).
-    pub(super) fn break_transit_wait(&mut self) -> Result<bool, EngineError<W::Error>> {
-        let dcg = &self.platform.dcg;
-        let Some(waiting) = self.devices.first_in_transit(dcg) else {
-            return Ok(false);
-        };
-        self.devices
-            .release_transit(&waiting, dcg, &mut self.residency);
-        self.try_hop(waiting.device, 0, waiting.transfer)
-    }
-
     /// Starts the next hop of transfer `t` of planned job `p` on device `d` if it can.
-    fn try_hop(&mut self, d: usize, p: usize, t: usize) -> Result<bool, EngineError<W::Error>> {
+    pub(super) fn try_hop(
+        &mut self,
+        d: usize,
+        p: usize,
+        t: usize,
+    ) -> Result<bool, EngineError<W::Error>> {
         let epoch = self.faults.as_ref().map_or(0, |f| f.epoch());
         let leaving = match self.devices.prepare_hop(
             (d, p, t),
@@ -235,7 +225,7 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
 
     /// Puts a hop a device prepared on its channel: the blocks evicted for it are noted, then
     /// the medium is occupied. Returns how the backend started it.
-    fn leave(&mut self, leaving: Leaving) -> Result<MoveStart, EngineError<W::Error>> {
+    pub(super) fn leave(&mut self, leaving: Leaving) -> Result<MoveStart, EngineError<W::Error>> {
         if let Some((to, evicted)) = &leaving.evicted {
             self.note_evicted(*to, evicted);
         }
