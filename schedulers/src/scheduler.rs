@@ -63,11 +63,13 @@ pub struct DeviceState {
     /// When the device is believed to be free for work a plan gives it: the timing model's
     /// end of the running job, then of the planned jobs a plan can no longer replace, each
     /// started when the device is free and its data are expected there (now when it has
-    /// neither).
+    /// neither). [`SimTime::NEVER`] in the view of a policy that does not read the committed
+    /// timelines ([`Reads::committed`]).
     pub busy_until: SimTime,
     /// When the device is believed to be free after all its planned work, the jobs a plan may
     /// still replace included, each started when the device is free and its data are expected
-    /// there (see [`SchedulerView::media_planned_until`]).
+    /// there (see [`SchedulerView::media_planned_until`]). [`SimTime::NEVER`] in the view of a
+    /// policy that does not read the planned timelines ([`Reads::planned`]).
     pub planned_until: SimTime,
     /// Jobs assigned and not yet running, in order. Those none of whose transfers has left
     /// are also in [`SchedulerView::planned_jobs`], and a plan for this device replaces them;
@@ -97,15 +99,18 @@ pub struct SchedulerView<'a> {
     /// When each medium is believed free of committed work, by medium id (`now` or earlier
     /// when it is free): the hop on it now, then the hops still to go of the transfers of
     /// plans that can no longer be replaced (each placed, in plan order, when its medium is
-    /// free and its datum there).
+    /// free and its datum there). Empty in the view of a policy that does not read the
+    /// committed timelines ([`Reads::committed`]).
     pub media_busy_until: &'a [SimTime],
     /// As [`SchedulerView::media_busy_until`], with the hops of every planned transfer, those
     /// of plans that may still be replaced included: what a policy that keeps its plans
-    /// extends.
+    /// extends. Empty in the view of a policy that does not read the planned timelines
+    /// ([`Reads::planned`]).
     pub media_planned_until: &'a [SimTime],
     /// Blocks on their way to a memory by a planned transfer that has not brought them there
     /// yet, with when they are expected (from the same placement as
     /// [`SchedulerView::media_planned_until`]); one entry per memory and block, the earliest.
+    /// Empty in the view of a policy that does not read the planned timelines.
     pub planned_loads: &'a [PlannedLoad],
     /// Jobs not assigned to any device (assigned, unstarted jobs are in `planned_jobs`).
     pub pending: &'a [PendingJob],
@@ -250,6 +255,44 @@ impl DevicePlan {
     }
 }
 
+/// The timelines of a view that a policy reads ([`Scheduler::reads`]). Each costs the engine a
+/// placement of the devices' planned work at every call, so a view has only those its policy
+/// reads; the others are [`SimTime::NEVER`] (a device's) or empty (the media's and the planned
+/// loads).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Reads {
+    /// The committed work's: [`DeviceState::busy_until`] and
+    /// [`SchedulerView::media_busy_until`].
+    pub committed: bool,
+    /// All planned work's: [`DeviceState::planned_until`],
+    /// [`SchedulerView::media_planned_until`] and [`SchedulerView::planned_loads`].
+    pub planned: bool,
+}
+
+impl Reads {
+    /// Every timeline (what a policy reads unless it says otherwise).
+    pub const ALL: Self = Self {
+        committed: true,
+        planned: true,
+    };
+    /// No timeline: the jobs, the devices' plans and running jobs, the residency, the graph
+    /// and the timing model only.
+    pub const NONE: Self = Self {
+        committed: false,
+        planned: false,
+    };
+    /// The committed work's timelines only.
+    pub const COMMITTED: Self = Self {
+        committed: true,
+        planned: false,
+    };
+    /// All planned work's timelines only.
+    pub const PLANNED: Self = Self {
+        committed: false,
+        planned: true,
+    };
+}
+
 /// When the engine calls a policy.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Calls {
@@ -282,6 +325,12 @@ pub trait Scheduler: Send {
     /// Returns when the engine calls the policy; the default dispatches.
     fn calls(&self) -> Calls {
         Calls::OnEvents
+    }
+
+    /// Returns the timelines of the view the policy reads, asked once before its first
+    /// call; the default reads them all.
+    fn reads(&self) -> Reads {
+        Reads::ALL
     }
 
     /// A planning policy's ask, read after each call: the instant from which it wants its

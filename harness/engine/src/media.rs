@@ -55,8 +55,8 @@ impl Media {
     }
 
     /// Returns when each medium is free, `now` at the earliest.
-    pub(crate) fn free_from(&self, now: SimTime) -> Vec<SimTime> {
-        self.busy_until.iter().map(|&t| t.max(now)).collect()
+    pub(crate) fn free_from(&self, now: SimTime) -> impl Iterator<Item = SimTime> + '_ {
+        self.busy_until.iter().map(move |&t| t.max(now))
     }
 
     /// Occupies the medium until `end` (its end as the policies see it).

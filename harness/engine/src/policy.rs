@@ -6,12 +6,13 @@ use std::time::Instant;
 
 use schedulers::contract::check_answer;
 use schedulers::dcg::Dcg;
+use schedulers::scheduler::Reads;
 use schedulers::{
     BlockId, Calls, DeviceId, DevicePlan, DeviceState, JobKind, PendingJob, Scheduler,
     SchedulerView, SimTime,
 };
 
-use crate::devices::{Devices, Placing, Snapshot};
+use crate::devices::{Devices, Placing, Projection, Snapshot};
 use crate::jobs::{BlockQueues, Job};
 use crate::workload::Workload;
 
@@ -20,6 +21,8 @@ pub(crate) struct Policy {
     scheduler: Box<dyn Scheduler>,
     /// When it is called.
     calls: Calls,
+    /// The timelines its view has.
+    reads: Reads,
     /// A planning policy's devices: when each one's planned work was expected to end, as
     /// placed after the last call (when the policy asked for no instant).
     plan_ends: Vec<SimTime>,
@@ -37,8 +40,8 @@ pub(crate) struct Policy {
     called: u64,
 }
 
-/// The jobs and devices of the scheduler's view, kept from call to call so that building the
-/// next view reuses their room.
+/// The jobs, devices and timelines of the scheduler's view, kept from call to call so that
+/// building the next view reuses their room.
 #[derive(Debug, Default)]
 struct ViewBuffers {
     /// Jobs not assigned to any device.
@@ -47,6 +50,10 @@ struct ViewBuffers {
     planned: Vec<PendingJob>,
     /// Each device's state.
     devices: Vec<DeviceState>,
+    /// The committed work placed (if the policy reads it).
+    committed: Projection,
+    /// All planned work placed (if the policy reads it).
+    everything: Projection,
 }
 
 /// Writes the views of `jobs` over `views`, reusing the room of those there.
@@ -70,6 +77,7 @@ impl Policy {
     pub(crate) fn new(scheduler: Box<dyn Scheduler>, devices: usize) -> Self {
         Self {
             calls: scheduler.calls(),
+            reads: scheduler.reads(),
             plan_ends: vec![SimTime::ZERO; devices],
             recall: None,
             scheduler,
@@ -124,23 +132,40 @@ impl Policy {
         let mut views = std::mem::take(&mut self.views);
         refill(&mut views.pending, queues.jobs());
         refill(&mut views.planned, devices.unstarted_jobs());
-        let committed = devices.project(Placing::Committed, at);
-        let everything = devices.project(Placing::Everything, at);
+        // Only the timelines the policy reads are placed.
+        let place = |placing, read, projection: &mut Projection| {
+            if read {
+                devices.project_into(placing, at, projection);
+            }
+            read
+        };
+        let committed = place(
+            Placing::Committed,
+            self.reads.committed,
+            &mut views.committed,
+        )
+        .then_some(&views.committed);
+        let everything = place(
+            Placing::Everything,
+            self.reads.planned,
+            &mut views.everything,
+        )
+        .then_some(&views.everything);
         devices.fill_states(
             &mut views.devices,
             at.now,
-            &committed.devices,
-            &everything.devices,
+            committed.map(|p| &p.devices[..]),
+            everything.map(|p| &p.devices[..]),
         );
-        let planned_loads = everything.planned_loads(at.residency);
+        let planned_loads = everything.map_or_else(Vec::new, |p| p.planned_loads(at.residency));
         let view = SchedulerView {
             now: at.now,
             dcg: at.dcg,
             timing: devices.timing(),
             residency: at.residency,
             devices: &views.devices,
-            media_busy_until: &committed.media,
-            media_planned_until: &everything.media,
+            media_busy_until: committed.map_or(&[], |p| &p.media[..]),
+            media_planned_until: everything.map_or(&[], |p| &p.media[..]),
             planned_loads: &planned_loads,
             pending: &views.pending,
             planned_jobs: &views.planned,

@@ -6,6 +6,7 @@ mod loss;
 mod path;
 
 pub use path::Path;
+use path::PathMemo;
 
 /// A compute device, by index in [`Dcg::devices`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -172,7 +173,7 @@ pub struct Dcg {
     pub devices: Vec<ComputeDevice>,
     /// Memories.
     pub memories: Vec<Memory>,
-    /// Channels.
+    /// Channels. One changed in place after a path search needs [`Dcg::forget_paths`].
     pub channels: Vec<Channel>,
     /// Number of media (channels' `medium` ids are below it).
     pub media: u32,
@@ -188,6 +189,8 @@ pub struct Dcg {
     lost_devices: Vec<bool>,
     /// Per memory: lost to a fault.
     lost_memories: Vec<bool>,
+    /// The fastest paths found so far.
+    paths: PathMemo,
 }
 
 impl Dcg {
@@ -223,6 +226,7 @@ impl Dcg {
             outgoing,
             blocking,
             placement: Placement::EveryDisk,
+            paths: PathMemo::default(),
         }
     }
 

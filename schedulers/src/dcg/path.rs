@@ -2,18 +2,128 @@
 //! bandwidth, ignoring what else is on the channels).
 
 use std::cmp::Reverse;
-use std::collections::BinaryHeap;
+use std::collections::{BinaryHeap, HashMap};
+use std::hash::{BuildHasherDefault, Hasher};
+use std::sync::Mutex;
 
 use super::{ChannelId, Dcg, MemoryId};
 
 /// A path: the channels a datum takes, in order (empty when it is already there).
 pub type Path = Vec<ChannelId>;
 
+/// The answers [`Dcg::fastest_path`] has given, by sources (as a set of memory ids below 128),
+/// target and bytes: the graph does not change (a fault makes a new one), so an answer stays
+/// true. A clone starts empty; the memo is cleared when it grows past [`MEMO_ENTRIES`].
+#[derive(Default)]
+pub(super) struct PathMemo(
+    Mutex<HashMap<MemoKey, Option<(Path, f64)>, BuildHasherDefault<MixHasher>>>,
+);
+
+/// Answers kept at most before the memo starts again.
+const MEMO_ENTRIES: usize = 1 << 16;
+
+/// Sources (bit `m` for memory `m`), target and bytes of a fastest-path query.
+type MemoKey = (u128, u32, u64);
+
+impl Clone for PathMemo {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl std::fmt::Debug for PathMemo {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("PathMemo")
+    }
+}
+
+/// A multiplicative hasher for the memo's small keys (the standard SipHash would cost more
+/// than many of the searches it saves).
+#[derive(Default)]
+pub(super) struct MixHasher(u64);
+
+impl Hasher for MixHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u64(&mut self, n: u64) {
+        self.0 = (self.0.rotate_left(5) ^ n).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
+    }
+
+    fn write_u32(&mut self, n: u32) {
+        self.write_u64(u64::from(n));
+    }
+
+    fn write_u128(&mut self, n: u128) {
+        self.write_u64(n as u64);
+        self.write_u64((n >> 64) as u64);
+    }
+}
+
 impl Dcg {
+    /// Forgets the fastest paths found so far: a channel was changed in place.
+    pub fn forget_paths(&mut self) {
+        self.paths = PathMemo::default();
+    }
+
     /// Returns the path of least static transfer time for `bytes` from any of `sources` to
     /// `target`, with its time in seconds; `None` when no source reaches the target. Ties go to
-    /// the lower channel id, so the answer is deterministic.
+    /// the lower channel id, so the answer is deterministic. Answers are kept: the same
+    /// question (the same set of sources) is answered again without a search.
     pub fn fastest_path(
+        &self,
+        sources: &[MemoryId],
+        target: MemoryId,
+        bytes: u64,
+    ) -> Option<(Path, f64)> {
+        self.remembered(sources, target, bytes, Option::clone)
+    }
+
+    /// Returns the seconds of [`Dcg::fastest_path`]'s path, without the path.
+    pub fn fastest_time(&self, sources: &[MemoryId], target: MemoryId, bytes: u64) -> Option<f64> {
+        self.remembered(sources, target, bytes, |answer| {
+            answer.as_ref().map(|a| a.1)
+        })
+    }
+
+    /// Returns what `read` makes of [`Dcg::fastest_path`]'s answer, from the memo or searched
+    /// and kept there.
+    fn remembered<R>(
+        &self,
+        sources: &[MemoryId],
+        target: MemoryId,
+        bytes: u64,
+        read: impl FnOnce(&Option<(Path, f64)>) -> R,
+    ) -> R {
+        let Some(set) = sources
+            .iter()
+            .try_fold(0u128, |set, m| Some(set | 1u128.checked_shl(m.0)?))
+        else {
+            return read(&self.search_fastest(sources, target, bytes));
+        };
+        let key = (set, target.0, bytes);
+        let mut memo = self.paths.0.lock().expect("the memo is never poisoned");
+        if let Some(answer) = memo.get(&key) {
+            return read(answer);
+        }
+        let answer = self.search_fastest(sources, target, bytes);
+        let read = read(&answer);
+        if memo.len() >= MEMO_ENTRIES {
+            memo.clear();
+        }
+        memo.insert(key, answer);
+        read
+    }
+
+    /// Searches the path [`Dcg::fastest_path`] answers.
+    fn search_fastest(
         &self,
         sources: &[MemoryId],
         target: MemoryId,

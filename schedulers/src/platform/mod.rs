@@ -296,6 +296,7 @@ impl PlatformInstance {
             channel.latency /= l;
             channel.bandwidth *= l;
         }
+        self.dcg.forget_paths();
     }
 }
 

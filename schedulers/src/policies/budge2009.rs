@@ -31,7 +31,9 @@ use std::cmp::Reverse;
 
 use crate::dcg::{ComputeDevice, DeviceId, DeviceKind};
 use crate::params::{Accepts, Param, Values};
-use crate::scheduler::{Assignment, DevicePlan, PendingJob, Scheduler, SchedulerView, on_demand};
+use crate::scheduler::{
+    Assignment, DevicePlan, PendingJob, Reads, Scheduler, SchedulerView, on_demand,
+};
 
 /// budge2009's parameters: the numbers its rules need that Budge et al. do not give (ours).
 pub const PARAMS: &[Param] = &[
@@ -87,6 +89,10 @@ impl Budge2009 {
 }
 
 impl Scheduler for Budge2009 {
+    fn reads(&self) -> Reads {
+        Reads::NONE
+    }
+
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
         let devices: Vec<&ComputeDevice> = view.dcg.live_devices().collect();
         let has_cpu = devices.iter().any(|d| d.kind == DeviceKind::Cpu);

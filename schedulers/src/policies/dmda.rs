@@ -9,80 +9,120 @@
 //! This policy is the worked example of the extension guide (docs/schedulers.md, "Adding a
 //! scheduler").
 
-use crate::TransferPlan;
-use crate::job::{BlockId, Datum};
+use crate::dcg::ComputeDevice;
+use crate::job::BlockId;
 use crate::scheduler::{
-    Assignment, DevicePlan, Scheduler, SchedulerView, fetch_on_demand, on_demand,
+    Assignment, DevicePlan, PendingJob, Reads, Scheduler, SchedulerView, fetch_on_demand, on_demand,
 };
 
 /// The dmda policy. It keeps no state: the queues are the devices' plans.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Dmda;
 
+/// A device's queue as dmda extends it within one call.
+struct Queue<'v> {
+    /// The jobs a plan for it would replace, in order: kept, before the new ones.
+    kept: Vec<&'v PendingJob>,
+    /// Seconds from now until it is expected free after its queue.
+    available: f64,
+    /// Blocks its queue already brings: a later job of the block pays no fetch in the
+    /// estimate (its plan still carries the transfer, which the engine skips).
+    coming: Vec<BlockId>,
+    /// The jobs this call gives it.
+    new: Vec<Assignment>,
+}
+
 impl Scheduler for Dmda {
+    fn reads(&self) -> Reads {
+        Reads::COMMITTED
+    }
+
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
-        let devices = &view.dcg.devices;
         // Each device's queue as it stands: the jobs a plan would replace are kept, in order.
-        let mut plans: Vec<DevicePlan> = devices
+        let mut queues: Vec<Queue> = view
+            .dcg
+            .devices
             .iter()
             .map(|d| {
-                let kept = view
-                    .replaceable(d.id)
-                    .map(|job| on_demand(view, d.id, job))
-                    .collect();
-                DevicePlan::new(d.id, kept)
-            })
-            .collect();
-        let mut available: Vec<f64> = devices
-            .iter()
-            .map(|d| {
-                let queued: f64 = view
-                    .replaceable(d.id)
+                let kept: Vec<&PendingJob> = view.replaceable(d.id).collect();
+                let queued: f64 = kept
+                    .iter()
                     .map(|j| view.timing.exec(d.id, j.kind, j.block, j.rays))
                     .sum();
-                (view.devices[d.id.0 as usize].busy_until - view.now).secs() + queued
+                Queue {
+                    available: (view.devices[d.id.0 as usize].busy_until - view.now).secs()
+                        + queued,
+                    coming: kept.iter().map(|j| j.block).collect(),
+                    kept,
+                    new: Vec::new(),
+                }
             })
             .collect();
-        // Blocks each device's queue already brings: a later job of the block pays no fetch
-        // in the estimate (its plan still carries the transfer, which the engine skips).
-        let mut coming: Vec<Vec<BlockId>> = devices
-            .iter()
-            .map(|d| view.replaceable(d.id).map(|j| j.block).collect())
-            .collect();
+        let live: Vec<&ComputeDevice> = view.dcg.live_devices().collect();
         let mut fifo: Vec<_> = view.pending.iter().collect();
         fifo.sort_by_key(|j| (j.created, j.id));
         for job in fifo {
-            let (best, end, transfers) = view
-                .dcg
-                .live_devices()
+            let holders = view.residency.holders(job.block);
+            let (best, end) = live
+                .iter()
                 .map(|d| {
-                    let transfers = fetch_on_demand(view, d.id, job);
-                    let fetched: Vec<TransferPlan> = transfers
-                        .iter()
-                        .filter(|t| {
-                            t.datum != Datum::Block(job.block)
-                                || !coming[d.id.0 as usize].contains(&job.block)
-                        })
-                        .cloned()
-                        .collect();
-                    let end = available[d.id.0 as usize]
-                        + view.transfer_estimate(job, &fetched)
-                        + view.timing.exec(d.id, job.kind, job.block, job.rays);
-                    (d.id, end, transfers)
+                    (
+                        d.id,
+                        expected_end(view, d, job, &holders, &queues[d.id.0 as usize]),
+                    )
                 })
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .expect("a platform has a compute device");
-            available[best.0 as usize] = end;
-            coming[best.0 as usize].push(job.block);
-            plans[best.0 as usize].jobs.push(Assignment {
+            let queue = &mut queues[best.0 as usize];
+            queue.available = end;
+            queue.coming.push(job.block);
+            queue.new.push(Assignment {
                 job: job.id,
-                transfers,
+                transfers: fetch_on_demand(view, best, job),
             });
         }
         // Devices that got no new job keep their plans untouched.
-        plans.retain(|p| p.jobs.len() > view.replaceable(p.device).count());
-        plans
+        queues
+            .into_iter()
+            .zip(&view.dcg.devices)
+            .filter(|(q, _)| !q.new.is_empty())
+            .map(|(q, d)| {
+                let mut jobs: Vec<Assignment> = q
+                    .kept
+                    .iter()
+                    .map(|job| on_demand(view, d.id, job))
+                    .collect();
+                jobs.extend(q.new);
+                DevicePlan::new(d.id, jobs)
+            })
+            .collect()
     }
+}
+
+/// Returns when `job` is expected to end on `device` after its queue: its availability, the
+/// estimated transfers of the data it lacks ([`fetch_on_demand`]'s, a block its queue already
+/// brings left out; [`SchedulerView::transfer_estimate`]'s sum) and the estimated execution.
+/// `holders` are the memories that hold the job's block.
+fn expected_end(
+    view: &SchedulerView,
+    device: &ComputeDevice,
+    job: &PendingJob,
+    holders: &[crate::MemoryId],
+    queue: &Queue,
+) -> f64 {
+    let target = device.memory;
+    let dcg = view.dcg;
+    let block = (!view.holds_or_awaits(target, job.block) && !queue.coming.contains(&job.block))
+        .then(|| {
+            dcg.fastest_time(holders, target, view.residency.block_bytes(job.block))
+                .expect("every device reaches a disk, and disks hold every block")
+        });
+    let chunks = job.chunks.iter().filter(|c| c.memory != target).map(|c| {
+        dcg.fastest_time(&[c.memory], target, c.bytes)
+            .expect("memories are connected")
+    });
+    let transfers: f64 = block.into_iter().chain(chunks).sum();
+    queue.available + transfers + view.timing.exec(device.id, job.kind, job.block, job.rays)
 }
 
 #[cfg(test)]

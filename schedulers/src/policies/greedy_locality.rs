@@ -4,13 +4,17 @@
 
 use std::cmp::Reverse;
 
-use crate::scheduler::{DevicePlan, Scheduler, SchedulerView, on_demand};
+use crate::scheduler::{DevicePlan, Reads, Scheduler, SchedulerView, on_demand};
 
 /// The greedy-locality policy. It keeps no state.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct GreedyLocality;
 
 impl Scheduler for GreedyLocality {
+    fn reads(&self) -> Reads {
+        Reads::NONE
+    }
+
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
         let mut taken = vec![false; view.pending.len()];
         let mut plans = Vec::new();

@@ -33,7 +33,7 @@ pub(crate) use hops::{Leaving, Prepared};
 pub(crate) use lost::InFlight;
 pub use prefetch::PrefetchCounts;
 pub(crate) use prefetch::PrefetchStep;
-pub(crate) use projection::{Placing, Snapshot};
+pub(crate) use projection::{Placing, Projection, Snapshot};
 pub(crate) use running::Running;
 
 /// Every compute device's plans, prefetches and running job, the timing model of their jobs,
@@ -219,26 +219,25 @@ impl<W: Workload> Devices<W> {
     }
 
     /// Writes each device's state at `now` over `states`, with when it is free for new work
-    /// (`busy`) and after all its planned work (`planned`).
+    /// (`busy`) and after all its planned work (`planned`), [`SimTime::NEVER`] where not
+    /// placed.
     pub(crate) fn fill_states(
         &self,
         states: &mut Vec<DeviceState>,
         now: SimTime,
-        busy: &[SimTime],
-        planned: &[SimTime],
+        busy: Option<&[SimTime]>,
+        planned: Option<&[SimTime]>,
     ) {
         states.resize_with(self.devices.len(), DeviceState::default);
-        for (((d, state), &busy), &planned) in
-            self.devices.iter().zip(states).zip(busy).zip(planned)
-        {
+        for (i, (d, state)) in self.devices.iter().zip(states).enumerate() {
             state.running = d.running.as_ref().map(|r| r.view.clone());
             state.running_until = if d.running.is_some() {
                 d.estimated_end.max(now)
             } else {
                 now
             };
-            state.busy_until = busy;
-            state.planned_until = planned;
+            state.busy_until = busy.map_or(SimTime::NEVER, |b| b[i]);
+            state.planned_until = planned.map_or(SimTime::NEVER, |p| p[i]);
             state.planned.clear();
             state.planned.extend(d.plan.iter().map(|p| p.job.id));
         }

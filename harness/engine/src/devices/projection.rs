@@ -11,8 +11,6 @@
 //! transfer has landed, and takes the timing model's TExec. A GPU that cannot overlap copies
 //! is not held up by its copies here (the engine does hold it).
 
-use std::collections::BTreeMap;
-
 use schedulers::dcg::Dcg;
 use schedulers::{BlockId, Datum, Fetch, MemoryId, PlannedLoad, Residency, SimTime};
 
@@ -31,24 +29,75 @@ pub(crate) enum Placing {
 }
 
 /// Placed timelines: when each device and medium is expected free, and the blocks expected on
-/// memories by planned transfers.
+/// memories by planned transfers. Its room is kept from one placement to the next.
 #[derive(Debug, Default)]
 pub(crate) struct Projection {
     /// By device.
     pub(crate) devices: Vec<SimTime>,
     /// By medium.
     pub(crate) media: Vec<SimTime>,
-    /// (memory, block) -> the earliest expected landing of a planned hop there.
-    loads: BTreeMap<(MemoryId, BlockId), SimTime>,
+    /// The last expected landing of a planned hop of each block on each memory.
+    loads: Loads,
+}
+
+/// Per (memory, block), the landing of the last planned hop placed there, in a table of
+/// every pair that is cleared by the pairs it set.
+#[derive(Debug, Default)]
+struct Loads {
+    /// Blocks per memory (a row's length).
+    blocks: usize,
+    /// By memory, then block.
+    at: Vec<Option<SimTime>>,
+    /// The entries set, in the order they were first set.
+    set: Vec<u32>,
+}
+
+impl Loads {
+    /// Empties the table, sized for `memories` memories of `blocks` blocks.
+    fn reset(&mut self, memories: usize, blocks: usize) {
+        if self.blocks != blocks || self.at.len() != memories * blocks {
+            self.blocks = blocks;
+            self.at = vec![None; memories * blocks];
+            self.set.clear();
+        }
+        for &i in &self.set {
+            self.at[i as usize] = None;
+        }
+        self.set.clear();
+    }
+
+    fn index(&self, memory: MemoryId, block: BlockId) -> usize {
+        memory.0 as usize * self.blocks + block.0 as usize
+    }
+
+    fn get(&self, memory: MemoryId, block: BlockId) -> Option<SimTime> {
+        self.at[self.index(memory, block)]
+    }
+
+    fn insert(&mut self, memory: MemoryId, block: BlockId, t: SimTime) {
+        let i = self.index(memory, block);
+        if self.at[i].replace(t).is_none() {
+            self.set.push(i as u32);
+        }
+    }
 }
 
 impl Projection {
-    /// Returns the planned loads of blocks not yet on, nor on their way to, their memory.
+    /// Returns the planned loads of blocks not yet on, nor on their way to, their memory, by
+    /// memory and block.
     pub(crate) fn planned_loads(&self, residency: &Residency) -> Vec<PlannedLoad> {
-        self.loads
-            .iter()
-            .filter(|&(&(memory, block), _)| !residency.holds_or_awaits(memory, block))
-            .map(|(&(memory, block), &arrival)| PlannedLoad {
+        let loads = &self.loads;
+        let mut set = loads.set.clone();
+        set.sort_unstable();
+        set.into_iter()
+            .map(|i| {
+                let i = i as usize;
+                let memory = MemoryId((i / loads.blocks) as u32);
+                let block = BlockId((i % loads.blocks) as u32);
+                (memory, block, loads.at[i].expect("set"))
+            })
+            .filter(|&(memory, block, _)| !residency.holds_or_awaits(memory, block))
+            .map(|(memory, block, arrival)| PlannedLoad {
                 memory,
                 block,
                 arrival,
@@ -72,23 +121,22 @@ pub(crate) struct Snapshot<'v> {
 }
 
 impl<W: Workload> Devices<W> {
-    /// Places the planned jobs `placing` names on the devices' and media's timelines.
-    pub(crate) fn project(&self, placing: Placing, at: Snapshot) -> Projection {
-        let mut projection = Projection {
-            devices: self
-                .devices
-                .iter()
-                .map(|d| {
-                    if d.running.is_some() {
-                        d.estimated_end.max(at.now)
-                    } else {
-                        at.now
-                    }
-                })
-                .collect(),
-            media: at.media.free_from(at.now),
-            loads: BTreeMap::new(),
-        };
+    /// Places the planned jobs `placing` names on the devices' and media's timelines, over
+    /// `projection` (its room reused).
+    pub(crate) fn project_into(&self, placing: Placing, at: Snapshot, projection: &mut Projection) {
+        projection.devices.clear();
+        projection.devices.extend(self.devices.iter().map(|d| {
+            if d.running.is_some() {
+                d.estimated_end.max(at.now)
+            } else {
+                at.now
+            }
+        }));
+        projection.media.clear();
+        projection.media.extend(at.media.free_from(at.now));
+        projection
+            .loads
+            .reset(at.dcg.memories.len(), at.residency.blocks());
         for p in 0..self.deepest() {
             for d in 0..self.devices.len() {
                 let Some(planned) = self.devices[d].plan.get(p) else {
@@ -97,9 +145,15 @@ impl<W: Workload> Devices<W> {
                 if placing == Placing::Committed && !planned.started() {
                     continue;
                 }
-                self.place_job(d, planned, at, &mut projection);
+                self.place_job(d, planned, at, projection);
             }
         }
+    }
+
+    /// Returns the placement of the planned jobs `placing` names ([`Devices::project_into`]).
+    pub(crate) fn project(&self, placing: Placing, at: Snapshot) -> Projection {
+        let mut projection = Projection::default();
+        self.project_into(placing, at, &mut projection);
         projection
     }
 
@@ -119,7 +173,7 @@ impl<W: Workload> Devices<W> {
         if let Some(arrival) = at.residency.arriving(device.memory, block) {
             ready = ready.max(arrival);
         } else if !at.residency.holds(device.memory, block)
-            && let Some(&arrival) = projection.loads.get(&(device.memory, block))
+            && let Some(arrival) = projection.loads.get(device.memory, block)
         {
             ready = ready.max(arrival);
         }
@@ -173,7 +227,7 @@ fn place_transfer<W: Workload>(
         match block {
             Some(b) if !residency.holds(from, b) => residency
                 .arriving(from, b)
-                .or_else(|| projection.loads.get(&(from, b)).copied())
+                .or_else(|| projection.loads.get(from, b))
                 .unwrap_or(now),
             _ => now,
         }
@@ -189,7 +243,7 @@ fn place_transfer<W: Workload>(
             } else {
                 residency
                     .arriving(channel.to, b)
-                    .or_else(|| projection.loads.get(&(channel.to, b)).copied())
+                    .or_else(|| projection.loads.get(channel.to, b))
             };
             if let Some(at) = there {
                 t = t.max(at);
@@ -200,7 +254,7 @@ fn place_transfer<W: Workload>(
         t = t.max(*medium).after(channel.transfer_time(bytes));
         *medium = t;
         if let Some(b) = block {
-            projection.loads.insert((channel.to, b), t);
+            projection.loads.insert(channel.to, b, t);
         }
     }
     t

@@ -46,7 +46,7 @@ use crate::DeviceId;
 use crate::dcg::MemoryId;
 use crate::job::{BlockId, JobId, JobKind};
 use crate::params::{Accepts, Param, Values};
-use crate::scheduler::{Calls, DevicePlan, PendingJob, RayChunk, Scheduler, SchedulerView};
+use crate::scheduler::{Calls, DevicePlan, PendingJob, RayChunk, Reads, Scheduler, SchedulerView};
 use crate::time::SimTime;
 
 mod fetch_unit;
@@ -373,6 +373,10 @@ impl Gmb {
 impl Scheduler for Gmb {
     fn calls(&self) -> Calls {
         self.settings.calls()
+    }
+
+    fn reads(&self) -> Reads {
+        Reads::PLANNED
     }
 
     fn recall_at(&self) -> Option<SimTime> {
