@@ -5,8 +5,8 @@
 mod loss;
 mod path;
 
-pub use path::Path;
 use path::PathMemo;
+pub use path::{Path, SearchRoom};
 
 /// A compute device, by index in [`Dcg::devices`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]

@@ -67,6 +67,28 @@ impl Hasher for MixHasher {
     }
 }
 
+/// The room a search works in: kept by a caller from one search to the next, so that
+/// searches allocate nothing.
+#[derive(Clone, Debug)]
+pub struct SearchRoom<K> {
+    /// By memory: the best key found.
+    best: Vec<Option<K>>,
+    /// By memory: the channel the best key came over.
+    previous: Vec<Option<ChannelId>>,
+    /// Memories to visit, by key.
+    heap: BinaryHeap<Reverse<(K, u32)>>,
+}
+
+impl<K: Ord> Default for SearchRoom<K> {
+    fn default() -> Self {
+        Self {
+            best: Vec::new(),
+            previous: Vec::new(),
+            heap: BinaryHeap::new(),
+        }
+    }
+}
+
 impl Dcg {
     /// Forgets the fastest paths found so far: a channel was changed in place.
     pub fn forget_paths(&mut self) {
@@ -83,38 +105,42 @@ impl Dcg {
         target: MemoryId,
         bytes: u64,
     ) -> Option<(Path, f64)> {
-        self.remembered(sources, target, bytes, Option::clone)
+        self.with_fastest_path(sources.iter().copied(), target, bytes, |answer| {
+            answer.map(|(path, seconds)| (path.to_vec(), seconds))
+        })
     }
 
     /// Returns the seconds of [`Dcg::fastest_path`]'s path, without the path.
     pub fn fastest_time(&self, sources: &[MemoryId], target: MemoryId, bytes: u64) -> Option<f64> {
-        self.remembered(sources, target, bytes, |answer| {
-            answer.as_ref().map(|a| a.1)
+        self.with_fastest_path(sources.iter().copied(), target, bytes, |answer| {
+            answer.map(|(_, seconds)| seconds)
         })
     }
 
-    /// Returns what `read` makes of [`Dcg::fastest_path`]'s answer, from the memo or searched
-    /// and kept there.
-    fn remembered<R>(
+    /// Returns what `read` makes of [`Dcg::fastest_path`]'s answer (the path and its
+    /// seconds) for `sources`, without copying the path.
+    pub fn with_fastest_path<R>(
         &self,
-        sources: &[MemoryId],
+        sources: impl Iterator<Item = MemoryId> + Clone,
         target: MemoryId,
         bytes: u64,
-        read: impl FnOnce(&Option<(Path, f64)>) -> R,
+        read: impl FnOnce(Option<(&[ChannelId], f64)>) -> R,
     ) -> R {
         let Some(set) = sources
-            .iter()
+            .clone()
             .try_fold(0u128, |set, m| Some(set | 1u128.checked_shl(m.0)?))
         else {
-            return read(&self.search_fastest(sources, target, bytes));
+            let sources: Vec<MemoryId> = sources.collect();
+            return read(view(&self.search_fastest(&sources, target, bytes)));
         };
         let key = (set, target.0, bytes);
         let mut memo = self.paths.0.lock().expect("the memo is never poisoned");
         if let Some(answer) = memo.get(&key) {
-            return read(answer);
+            return read(view(answer));
         }
-        let answer = self.search_fastest(sources, target, bytes);
-        let read = read(&answer);
+        let sources: Vec<MemoryId> = sources.collect();
+        let answer = self.search_fastest(&sources, target, bytes);
+        let read = read(view(&answer));
         if memo.len() >= MEMO_ENTRIES {
             memo.clear();
         }
@@ -154,7 +180,8 @@ impl Dcg {
         target: MemoryId,
         relax: impl Fn(ChannelId, K) -> K,
     ) -> Option<(Path, K)> {
-        self.earliest_path_within(sources, target, None, relax, |_, _| true)
+        let mut room = SearchRoom::default();
+        self.earliest_path_within(&mut room, sources, target, None, relax, |_, _| true)
     }
 
     /// [`Dcg::earliest_path`], giving up (`None`) as soon as every key left exceeds `limit`:
@@ -162,8 +189,10 @@ impl Dcg {
     /// `m` at key `k` cannot reach the target by `limit` at all (a lower bound on the rest of
     /// its way says so); such memories are not searched from. A true bound changes nothing
     /// but the cost: the path of a datum that makes the limit never passes through them.
+    /// The search works in `room`, which a caller keeps so that searches allocate nothing.
     pub fn earliest_path_within<K: Ord + Copy>(
         &self,
+        room: &mut SearchRoom<K>,
         sources: &[(MemoryId, K)],
         target: MemoryId,
         limit: Option<K>,
@@ -171,9 +200,16 @@ impl Dcg {
         hopeful: impl Fn(MemoryId, K) -> bool,
     ) -> Option<(Path, K)> {
         let n = self.memories.len();
-        let mut best: Vec<Option<K>> = vec![None; n];
-        let mut previous: Vec<Option<ChannelId>> = vec![None; n];
-        let mut heap = BinaryHeap::new();
+        let SearchRoom {
+            best,
+            previous,
+            heap,
+        } = room;
+        best.clear();
+        best.resize(n, None);
+        previous.clear();
+        previous.resize(n, None);
+        heap.clear();
         for &(s, k) in sources {
             if best[s.0 as usize].is_none_or(|b| k < b) && hopeful(s, k) {
                 best[s.0 as usize] = Some(k);
@@ -271,4 +307,9 @@ impl Ord for Ordered {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)
     }
+}
+
+/// Returns an answer of [`Dcg::fastest_path`] as a borrowed path and its seconds.
+fn view(answer: &Option<(Path, f64)>) -> Option<(&[ChannelId], f64)> {
+    answer.as_ref().map(|(p, s)| (&p[..], *s))
 }

@@ -2,6 +2,7 @@
 //! (the candidate whose data arrive soonest, ties by the larger TExec) and the placing of a
 //! chosen job and its T-jobs.
 
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::collections::btree_map::Entry;
 
@@ -9,7 +10,7 @@ use super::fetch_unit::mean_block_fetch_s;
 use super::tables::{Arrivals, Reach, Tables};
 use super::{Candidate, Origin, Settings, Ties};
 use crate::DeviceId;
-use crate::dcg::{ChannelId, MemoryId};
+use crate::dcg::{ChannelId, MemoryId, SearchRoom};
 use crate::job::{BlockId, Datum};
 use crate::scheduler::{
     Assignment, DevicePlan, Fetch as DataFetch, SchedulerView, TransferPlan, block_fetch_path,
@@ -40,8 +41,20 @@ pub(crate) struct Choice {
     pub fetch: Fetch,
     /// Candidates whose key is at most this had the same fetching overhead.
     pub window: SimTime,
+    /// What NextJob learned of each candidate's key, by index.
+    keys: Vec<Known>,
 }
 
+/// What NextJob learned of a candidate's key.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Known {
+    /// Nothing: it was not evaluated.
+    Nothing,
+    /// Its key.
+    Key(SimTime),
+    /// Its data land past a limit no earlier than the window.
+    Late,
+}
 /// What placing a candidate did.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Placed {
@@ -74,6 +87,8 @@ pub(crate) struct Planner<'v> {
     pub(super) arrivals: Arrivals,
     /// Static bounds on transfer times to each device's memory.
     pub(super) reach: Reach,
+    /// The room FindPath's searches work in.
+    pub(super) room: RefCell<SearchRoom<SimTime>>,
     pub(super) jobs: Vec<Vec<Assignment>>,
     pub(super) prefetch: Vec<Vec<TransferPlan>>,
 }
@@ -92,6 +107,7 @@ impl<'v> Planner<'v> {
         let Tables {
             mut reach,
             mut arrivals,
+            room,
         } = tables;
         let dcg = view.dcg;
         let devices = dcg.devices.len();
@@ -117,6 +133,7 @@ impl<'v> Planner<'v> {
             view,
             arrivals,
             reach,
+            room: RefCell::new(room),
             settings: *settings,
             horizon: view.now.after(horizon_s),
             horizon_s,
@@ -214,25 +231,28 @@ impl<'v> Planner<'v> {
             }
         });
         let mut cache = BTreeMap::new();
-        let mut found = Found::new(self.tolerance);
+        let mut found = Found::new(self.tolerance, candidates.len());
         for (bound, exec, i) in order {
             if found.done(bound, exec, i) {
                 break;
             }
+            let c = &candidates[i];
             // A candidate whose data land past the window loses: its key is later.
-            let Some(fetch) =
-                self.evaluate(&candidates[i], target, &mut cache, found.limit(), floor)
-            else {
-                continue;
-            };
-            let key = self.key(device, fetch.ready);
-            found.add(i, fetch, key, exec);
+            match self.evaluate(c, target, &mut cache, found.limit(), floor) {
+                Some(fetch) => {
+                    let key = self.key(device, fetch.ready);
+
+                    found.add(i, fetch, key, exec);
+                }
+                None => found.late(i),
+            }
         }
         found.choice()
     }
 
     /// Returns the candidates other than the chosen one whose keys tied with it, those with
-    /// the same fetching overhead (what prediction's mis-ordering counts), in their order.
+    /// the same fetching overhead (what prediction's mis-ordering counts), in their order:
+    /// the keys NextJob found, and the others from their bounds or searched.
     pub fn tied(
         &self,
         device: DeviceId,
@@ -244,11 +264,21 @@ impl<'v> Planner<'v> {
         let mut cache = BTreeMap::new();
         let mut tied = Vec::new();
         for (i, c) in candidates.iter().enumerate() {
-            if i == choice.index || self.key(device, self.lower_bound(c, target)) > choice.window {
+            if i == choice.index {
                 continue;
             }
-            let fetch = self.evaluate(c, target, &mut cache, choice.window, floor);
-            if fetch.is_some_and(|f| self.key(device, f.ready) <= choice.window) {
+            let ties = match choice.keys[i] {
+                Known::Key(key) => key <= choice.window,
+                Known::Late => false,
+                Known::Nothing => {
+                    self.key(device, self.lower_bound(c, target)) <= choice.window
+                        && (self.key(device, self.upper_bound(c, target, floor)) <= choice.window
+                            || self
+                                .evaluate(c, target, &mut cache, choice.window, floor)
+                                .is_some_and(|f| self.key(device, f.ready) <= choice.window))
+                }
+            };
+            if ties {
                 tied.push(i);
             }
         }
@@ -419,6 +449,7 @@ impl<'v> Planner<'v> {
             Tables {
                 reach: self.reach,
                 arrivals: self.arrivals,
+                room: self.room.into_inner(),
             },
         )
     }
@@ -434,24 +465,31 @@ pub(super) fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool
 }
 
 /// The candidates NextJob has evaluated: the best by [`better`] (keys tie when equal), or,
-/// with a tolerance, every one, the window being fixed by the earliest key at the end.
+/// with a tolerance, every one, the window being fixed by the earliest key at the end; and
+/// what it learned of each candidate's key.
 struct Found {
     tolerance: SimTime,
     /// The earliest key found.
     earliest: SimTime,
     /// Without a tolerance: the best so far (index, fetch, key, TExec).
-    best: Option<(usize, Fetch, SimTime, f64)>,
+    best: Option<Evaluated>,
     /// With a tolerance: every candidate evaluated (index, fetch, key, TExec).
-    evaluated: Vec<(usize, Fetch, SimTime, f64)>,
+    evaluated: Vec<Evaluated>,
+    /// By candidate.
+    keys: Vec<Known>,
 }
 
+/// A candidate evaluated: its index, its fetch, its key and its TExec.
+type Evaluated = (usize, Fetch, SimTime, f64);
+
 impl Found {
-    fn new(tolerance: SimTime) -> Self {
+    fn new(tolerance: SimTime, candidates: usize) -> Self {
         Self {
             tolerance,
             earliest: SimTime::NEVER,
             best: None,
             evaluated: Vec::new(),
+            keys: vec![Known::Nothing; candidates],
         }
     }
 
@@ -472,6 +510,7 @@ impl Found {
     }
 
     fn add(&mut self, i: usize, fetch: Fetch, key: SimTime, exec: f64) {
+        self.keys[i] = Known::Key(key);
         self.earliest = self.earliest.min(key);
         if self.tolerance > SimTime::ZERO {
             self.evaluated.push((i, fetch, key, exec));
@@ -482,6 +521,11 @@ impl Found {
         {
             self.best = Some((i, fetch, key, exec));
         }
+    }
+
+    /// Candidate `i`'s data land past the limit.
+    fn late(&mut self, i: usize) {
+        self.keys[i] = Known::Late;
     }
 
     /// Returns the choice: the best, or within the window the larger TExec, then the earlier
@@ -501,6 +545,7 @@ impl Found {
             index,
             fetch,
             window,
+            keys: self.keys,
         })
     }
 }

@@ -78,8 +78,11 @@ impl<'v> Planner<'v> {
         // A memory the block is already on its way to gets it no earlier by another route:
         // the engine waits for the copy in flight.
         // Every device reaches a disk, and disks hold every block: with no limit there is
-        // always a path.
+        // always a path. The static path's arrival bounds the search (it finds that one or
+        // an earlier), which prunes it and changes nothing else.
+        let limit = limit.min(self.static_block_arrival(block, target, floor));
         let (path, arrival) = dcg.earliest_path_within(
+            &mut self.room.borrow_mut(),
             sources,
             target,
             Some(limit),
@@ -116,7 +119,10 @@ impl<'v> Planner<'v> {
             let arrival = path.iter().fold(t, |at, &c| self.hop(c, at, bytes));
             return (arrival <= limit).then_some((path, arrival));
         }
+        // The static path's arrival bounds the search, as FindPath's.
+        let limit = limit.min(self.static_arrival(from, t, target, bytes));
         self.view.dcg.earliest_path_within(
+            &mut self.room.borrow_mut(),
             &[(from, t)],
             target,
             Some(limit),
@@ -176,6 +182,64 @@ impl<'v> Planner<'v> {
             }
         }
         bound
+    }
+
+    /// Returns an upper bound on when a candidate's data can all be on `target`, leaving no
+    /// earlier than `floor`: their arrival over the timelines along one way each (FindPath
+    /// finds no later one).
+    pub(super) fn upper_bound(&self, c: &Candidate, target: MemoryId, floor: SimTime) -> SimTime {
+        let block = match self.block_there(target, c.block) {
+            Some(there) => there,
+            None => self.static_block_arrival(c.block, target, floor),
+        };
+        c.rays_from
+            .iter()
+            .filter(|&&(memory, _, _)| memory != target)
+            .map(|&(memory, bytes, from)| {
+                self.static_arrival(memory, from.max(floor), target, bytes)
+            })
+            .fold(c.ready.max(block), SimTime::max)
+    }
+
+    /// Returns when the block (not on nor bound for `target`) lands there, over the timelines,
+    /// along one way: the statically fastest path from the memory it is or will be on whose
+    /// static bound is the least, leaving no earlier than `floor` ([`SimTime::NEVER`] when
+    /// it is on no memory). FindPath's arrival is no later.
+    fn static_block_arrival(&self, block: BlockId, target: MemoryId, floor: SimTime) -> SimTime {
+        let dcg = self.view.dcg;
+        let bytes = self.view.residency.block_bytes(block);
+        let Some(&(source, from)) = self
+            .arrivals
+            .sources(block)
+            .iter()
+            .min_by_key(|&&(m, t)| self.static_bound(m, t.max(floor), target, bytes))
+        else {
+            return SimTime::NEVER;
+        };
+        dcg.with_fastest_path(std::iter::once(source), target, bytes, |answer| {
+            answer.map_or(SimTime::NEVER, |(path, _)| {
+                path.iter().fold(from.max(floor), |t, &h| {
+                    let landed = self.hop(h, t, bytes);
+                    self.block_there(dcg.channel(h).to, block)
+                        .map_or(landed, |there| landed.max(there))
+                })
+            })
+        })
+    }
+
+    /// Returns when `bytes` leaving `from` at `t` land on `target` over the timelines, along
+    /// one way: the statically fastest path for the next power of two of bytes (a handful of
+    /// paths per pair of memories, kept by the graph) ([`SimTime::NEVER`] when none leads
+    /// there). FindPath's arrival is no later.
+    fn static_arrival(&self, from: MemoryId, t: SimTime, target: MemoryId, bytes: u64) -> SimTime {
+        let sized = bytes.checked_next_power_of_two().unwrap_or(bytes);
+        self.view
+            .dcg
+            .with_fastest_path(std::iter::once(from), target, sized, |answer| {
+                answer.map_or(SimTime::NEVER, |(path, _)| {
+                    path.iter().fold(t, |at, &h| self.hop(h, at, bytes))
+                })
+            })
     }
 
     /// Returns how a candidate's data reach `target` (the block's search from `cache`), or

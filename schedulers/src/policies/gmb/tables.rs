@@ -3,7 +3,7 @@
 
 use std::collections::BTreeMap;
 
-use crate::dcg::MemoryId;
+use crate::dcg::{MemoryId, SearchRoom};
 use crate::job::BlockId;
 use crate::scheduler::SchedulerView;
 use crate::time::SimTime;
@@ -38,11 +38,13 @@ impl Reach {
 }
 
 /// What Schedule keeps from one call to the next: the reach table (the graph does not change)
-/// and the room of the arrival table.
+/// and the room of the arrival table and of the searches.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Tables {
     pub(super) reach: Reach,
     pub(super) arrivals: Arrivals,
+    /// The room FindPath's searches work in.
+    pub(super) room: SearchRoom<SimTime>,
 }
 
 /// When each block is, or will be, on each memory, within one call of Schedule: now where
