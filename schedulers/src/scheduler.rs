@@ -144,12 +144,21 @@ impl SchedulerView<'_> {
                 .any(|l| l.memory == memory && l.block == block)
     }
 
-    /// Returns the device's planned jobs that a plan for it would replace, in order.
+    /// Returns the device's planned jobs that a plan for it would replace, in order. Each is
+    /// looked for from where the one before it was found, so that a view that lists the
+    /// planned jobs device by device in plan order (the engine's) is read once.
     pub fn replaceable(&self, device: DeviceId) -> impl Iterator<Item = &PendingJob> + '_ {
+        let jobs = self.planned_jobs;
+        let mut at = 0;
         self.devices[device.0 as usize]
             .planned
             .iter()
-            .filter_map(|&id| self.planned_jobs.iter().find(|j| j.id == id))
+            .filter_map(move |&id| {
+                let (after, before) = (at..jobs.len(), 0..at);
+                let i = after.chain(before).find(|&i| jobs[i].id == id)?;
+                at = i + 1;
+                Some(&jobs[i])
+            })
     }
 
     /// Returns the statically estimated seconds of a job's transfers (each hop's latency and

@@ -4,9 +4,11 @@
 
 mod loss;
 mod path;
+mod reach;
 
 use path::PathMemo;
 pub use path::{Path, SearchRoom};
+use reach::Reach;
 
 /// A compute device, by index in [`Dcg::devices`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -191,6 +193,8 @@ pub struct Dcg {
     lost_memories: Vec<bool>,
     /// The fastest paths found so far.
     paths: PathMemo,
+    /// The bounds on transfer times found so far.
+    reach: Reach,
 }
 
 impl Dcg {
@@ -206,6 +210,7 @@ impl Dcg {
             outgoing[c.from.0 as usize].push(c.id);
         }
         let media = channels.iter().map(|c| c.medium.0 + 1).max().unwrap_or(0);
+        let memories_len = memories.len();
         let blocking = channels
             .iter()
             .map(|c| {
@@ -227,6 +232,7 @@ impl Dcg {
             blocking,
             placement: Placement::EveryDisk,
             paths: PathMemo::default(),
+            reach: Reach::new(memories_len),
         }
     }
 

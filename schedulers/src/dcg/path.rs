@@ -15,9 +15,13 @@ pub type Path = Vec<ChannelId>;
 /// target and bytes: the graph does not change (a fault makes a new one), so an answer stays
 /// true. A clone starts empty; the memo is cleared when it grows past [`MEMO_ENTRIES`].
 #[derive(Default)]
-pub(super) struct PathMemo(
-    Mutex<HashMap<MemoKey, Option<(Path, f64)>, BuildHasherDefault<MixHasher>>>,
-);
+pub(super) struct PathMemo(Mutex<MemoMap>);
+
+/// The memo's answers by question.
+type MemoMap = HashMap<MemoKey, Option<(Path, f64)>, BuildHasherDefault<MixHasher>>;
+
+/// The relative room a bounded static search leaves for the rounding of sums.
+const SLACK: f64 = 1e-9;
 
 /// Answers kept at most before the memo starts again.
 const MEMO_ENTRIES: usize = 1 << 16;
@@ -67,6 +71,12 @@ impl Hasher for MixHasher {
     }
 }
 
+thread_local! {
+    /// The room of this thread's searches by static cost.
+    static STATIC_ROOM: std::cell::RefCell<SearchRoom<Ordered>> =
+        std::cell::RefCell::new(SearchRoom::default());
+}
+
 /// The room a search works in: kept by a caller from one search to the next, so that
 /// searches allocate nothing.
 #[derive(Clone, Debug)]
@@ -90,9 +100,11 @@ impl<K: Ord> Default for SearchRoom<K> {
 }
 
 impl Dcg {
-    /// Forgets the fastest paths found so far: a channel was changed in place.
+    /// Forgets the fastest paths and the bounds on transfer times found so far: a channel was
+    /// changed in place.
     pub fn forget_paths(&mut self) {
         self.paths = PathMemo::default();
+        self.reach = self.reach.clone();
     }
 
     /// Returns the path of least static transfer time for `bytes` from any of `sources` to
@@ -134,13 +146,13 @@ impl Dcg {
             return read(view(&self.search_fastest(&sources, target, bytes)));
         };
         let key = (set, target.0, bytes);
-        let mut memo = self.paths.0.lock().expect("the memo is never poisoned");
-        if let Some(answer) = memo.get(&key) {
+        if let Some(answer) = self.memo().get(&key) {
             return read(view(answer));
         }
         let sources: Vec<MemoryId> = sources.collect();
         let answer = self.search_fastest(&sources, target, bytes);
         let read = read(view(&answer));
+        let mut memo = self.memo();
         if memo.len() >= MEMO_ENTRIES {
             memo.clear();
         }
@@ -148,14 +160,48 @@ impl Dcg {
         read
     }
 
-    /// Searches the path [`Dcg::fastest_path`] answers.
+    /// Returns the memo of fastest paths, locked.
+    fn memo(&self) -> std::sync::MutexGuard<'_, MemoMap> {
+        self.paths.0.lock().expect("the memo is never poisoned")
+    }
+
+    /// Searches the path [`Dcg::fastest_path`] answers. The ways of least latency from each
+    /// source (themselves remembered) bound the search for any other number of bytes: the
+    /// time of the best of them for these bytes is a time the answer beats; memories from which the
+    /// bounds of [`Dcg::reach`] say the target cannot be reached within its time are not
+    /// searched from, which changes nothing but the cost (the bounds are shrunk, and the time
+    /// stretched, by far more than the rounding of the sums).
     fn search_fastest(
         &self,
         sources: &[MemoryId],
         target: MemoryId,
         bytes: u64,
     ) -> Option<(Path, f64)> {
-        self.shortest_path(sources, target, |c| self.channel(c).transfer_time(bytes))
+        let cost = |c: ChannelId| self.channel(c).transfer_time(bytes);
+        if bytes == 0 {
+            return self.shortest_path(sources, target, cost);
+        }
+        let bound = sources
+            .iter()
+            .filter_map(|&s| {
+                self.with_fastest_path(std::iter::once(s), target, 0, |answer| {
+                    answer.map(|(path, _)| path.iter().fold(0.0, |t, &c| t + cost(c)))
+                })
+            })
+            .min_by(f64::total_cmp)?;
+        let limit = bound * (1.0 + SLACK);
+        let starts: Vec<_> = sources.iter().map(|&s| (s, Ordered(0.0))).collect();
+        let relax = |c, Ordered(t)| Ordered(t + cost(c));
+        let hopeful = |m, Ordered(t): Ordered| {
+            let (latency, per_byte) = self.reach(m, target);
+            t + (latency + bytes as f64 * per_byte) * (1.0 - SLACK) <= limit
+        };
+        let limit = Some(Ordered(limit));
+        STATIC_ROOM
+            .with_borrow_mut(|room| {
+                self.earliest_path_within(room, &starts, target, limit, relax, hopeful)
+            })
+            .map(|(path, Ordered(t))| (path, t))
     }
 
     /// Dijkstra from every source (each at cost 0) with the given channel cost.
@@ -166,7 +212,11 @@ impl Dcg {
         cost: impl Fn(ChannelId) -> f64,
     ) -> Option<(Path, f64)> {
         let starts: Vec<_> = sources.iter().map(|&s| (s, Ordered(0.0))).collect();
-        self.earliest_path(&starts, target, |c, Ordered(t)| Ordered(t + cost(c)))
+        let relax = |c, Ordered(t)| Ordered(t + cost(c));
+        STATIC_ROOM
+            .with_borrow_mut(|room| {
+                self.earliest_path_within(room, &starts, target, None, relax, |_, _| true)
+            })
             .map(|(path, Ordered(t))| (path, t))
     }
 

@@ -88,6 +88,63 @@ impl Budge2009 {
     }
 }
 
+/// What the GPU batch threshold says of the pending jobs in one call: the jobs each GPU would
+/// take, and the jobs no GPU would.
+struct Batches {
+    /// By GPU (its place among the live GPUs): the pending jobs it would take, by index.
+    takes: Vec<Vec<usize>>,
+    /// By pending job: no GPU would take it.
+    small: Vec<bool>,
+}
+
+impl Budge2009 {
+    /// Returns what the batch threshold says of the view's pending jobs for `gpus` (waived
+    /// when the platform has no CPU).
+    fn batches(&self, view: &SchedulerView, gpus: &[&ComputeDevice], has_cpu: bool) -> Batches {
+        let mut batches = Batches {
+            takes: vec![Vec::new(); gpus.len()],
+            small: vec![true; view.pending.len()],
+        };
+        for (i, job) in view.pending.iter().enumerate() {
+            for (g, gpu) in gpus.iter().enumerate() {
+                if !has_cpu
+                    || job.rays as f64 * view.timing.per_ray(gpu.id, job.kind, job.block)
+                        >= view.timing.setup(gpu.id) * self.batch_ratio
+                {
+                    batches.takes[g].push(i);
+                    batches.small[i] = false;
+                }
+            }
+        }
+        batches
+    }
+
+    /// Returns the pending job (by index) `device` takes among `candidates` (ascending) not
+    /// yet taken: a CPU (`gpu` none) first what no GPU would take, then by priority, then the
+    /// older id.
+    fn pick(
+        &self,
+        view: &SchedulerView,
+        device: &ComputeDevice,
+        candidates: impl Iterator<Item = usize>,
+        cpu_small: Option<&[bool]>,
+        taken: &[bool],
+    ) -> Option<usize> {
+        let priority = |job: &PendingJob| {
+            let resident = view.holds_or_awaits(device.memory, job.block);
+            job.rays * if resident { self.resident_weight } else { 1 }
+        };
+        candidates.filter(|&i| !taken[i]).max_by_key(|&i| {
+            let job = &view.pending[i];
+            (
+                cpu_small.is_some_and(|small| small[i]),
+                priority(job),
+                Reverse(job.id),
+            )
+        })
+    }
+}
+
 impl Scheduler for Budge2009 {
     fn reads(&self) -> Reads {
         Reads::NONE
@@ -101,55 +158,44 @@ impl Scheduler for Budge2009 {
             .copied()
             .filter(|d| d.kind == DeviceKind::Gpu)
             .collect();
-        let batch_for = |gpu: &ComputeDevice, job: &PendingJob| {
-            !has_cpu
-                || job.rays as f64 * view.timing.per_ray(gpu.id, job.kind, job.block)
-                    >= view.timing.setup(gpu.id) * self.batch_ratio
-        };
-        let mut taken = vec![false; view.pending.len()];
-        let order: Vec<&ComputeDevice> = gpus
+        let batches = self.batches(view, &gpus, has_cpu);
+        // GPUs choose before CPUs.
+        let order = gpus
             .iter()
             .copied()
-            .chain(
-                devices
-                    .iter()
-                    .copied()
-                    .filter(|d| d.kind == DeviceKind::Cpu),
-            )
-            .collect();
+            .enumerate()
+            .map(|(g, gpu)| (gpu, Some(g)));
+        let cpus = devices.iter().filter(|d| d.kind == DeviceKind::Cpu);
+        let order: Vec<(&ComputeDevice, Option<usize>)> =
+            order.chain(cpus.map(|&cpu| (cpu, None))).collect();
         let held: Vec<usize> = view
             .devices
             .iter()
             .map(|s| usize::from(s.running.is_some()) + s.planned.len())
             .collect();
+        let mut taken = vec![false; view.pending.len()];
         // Round by round, each device takes one more job until it holds `depth`, so that idle
         // devices get work before any device gets its second job.
         let mut added: Vec<Vec<Assignment>> = vec![Vec::new(); view.dcg.devices.len()];
         for round in 0..self.depth {
-            for device in &order {
+            for &(device, gpu) in &order {
                 let d = device.id.0 as usize;
                 if held[d] + added[d].len() > round {
                     continue;
                 }
-                let priority = |job: &PendingJob| {
-                    let resident = view.holds_or_awaits(device.memory, job.block);
-                    job.rays * if resident { self.resident_weight } else { 1 }
+                let best = match gpu {
+                    Some(g) => {
+                        let candidates = batches.takes[g].iter().copied();
+                        self.pick(view, device, candidates, None, &taken)
+                    }
+                    None => {
+                        let small = Some(&batches.small[..]);
+                        self.pick(view, device, 0..view.pending.len(), small, &taken)
+                    }
                 };
-                let best = view
-                    .pending
-                    .iter()
-                    .enumerate()
-                    .filter(|&(i, job)| {
-                        !taken[i] && (device.kind == DeviceKind::Cpu || batch_for(device, job))
-                    })
-                    .max_by_key(|(_, job)| {
-                        let small = device.kind == DeviceKind::Cpu
-                            && !gpus.iter().any(|gpu| batch_for(gpu, job));
-                        (small, priority(job), Reverse(job.id))
-                    });
-                if let Some((i, job)) = best {
+                if let Some(i) = best {
                     taken[i] = true;
-                    added[d].push(on_demand(view, device.id, job));
+                    added[d].push(on_demand(view, device.id, &view.pending[i]));
                 }
             }
         }

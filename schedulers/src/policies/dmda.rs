@@ -9,10 +9,11 @@
 //! This policy is the worked example of the extension guide (docs/schedulers.md, "Adding a
 //! scheduler").
 
-use crate::dcg::ComputeDevice;
+use crate::dcg::{ComputeDevice, MemoryId};
 use crate::job::BlockId;
 use crate::scheduler::{
-    Assignment, DevicePlan, PendingJob, Reads, Scheduler, SchedulerView, fetch_on_demand, on_demand,
+    Assignment, DevicePlan, PendingJob, RayChunk, Reads, Scheduler, SchedulerView, fetch_on_demand,
+    on_demand,
 };
 
 /// The dmda policy. It keeps no state: the queues are the devices' plans.
@@ -62,17 +63,7 @@ impl Scheduler for Dmda {
         let mut fifo: Vec<_> = view.pending.iter().collect();
         fifo.sort_by_key(|j| (j.created, j.id));
         for job in fifo {
-            let holders = view.residency.holders(job.block);
-            let (best, end) = live
-                .iter()
-                .map(|d| {
-                    (
-                        d.id,
-                        expected_end(view, d, job, &holders, &queues[d.id.0 as usize]),
-                    )
-                })
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .expect("a platform has a compute device");
+            let (best, end) = least_end_device(view, &live, job, &queues);
             let queue = &mut queues[best.0 as usize];
             queue.available = end;
             queue.coming.push(job.block);
@@ -99,6 +90,37 @@ impl Scheduler for Dmda {
     }
 }
 
+/// Returns the first device (in id order) of least expected end for `job`, and that end.
+/// Devices are estimated in the order of a lower bound on their end, until the bound shows
+/// that no device left can end first.
+fn least_end_device(
+    view: &SchedulerView,
+    live: &[&ComputeDevice],
+    job: &PendingJob,
+    queues: &[Queue],
+) -> (crate::DeviceId, f64) {
+    let holders = view.residency.holders(job.block);
+    let queue = |d: &ComputeDevice| &queues[d.id.0 as usize];
+    let mut bounds: Vec<(f64, usize)> = live
+        .iter()
+        .enumerate()
+        .map(|(k, d)| (least_end(view, d, job, &holders, queue(d)), k))
+        .collect();
+    bounds.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut best: Option<(usize, f64)> = None;
+    for (bound, k) in bounds {
+        if best.is_some_and(|(b, end)| bound > end || (bound == end && k > b)) {
+            break;
+        }
+        let end = expected_end(view, live[k], job, &holders, queue(live[k]));
+        if best.is_none_or(|(b, least)| end < least || (end == least && k < b)) {
+            best = Some((k, end));
+        }
+    }
+    let (k, end) = best.expect("a platform has a compute device");
+    (live[k].id, end)
+}
+
 /// Returns when `job` is expected to end on `device` after its queue: its availability, the
 /// estimated transfers of the data it lacks ([`fetch_on_demand`]'s, a block its queue already
 /// brings left out; [`SchedulerView::transfer_estimate`]'s sum) and the estimated execution.
@@ -107,20 +129,52 @@ fn expected_end(
     view: &SchedulerView,
     device: &ComputeDevice,
     job: &PendingJob,
-    holders: &[crate::MemoryId],
+    holders: &[MemoryId],
+    queue: &Queue,
+) -> f64 {
+    let dcg = view.dcg;
+    let target = device.memory;
+    end_with(view, device, job, holders, queue, |c| {
+        dcg.fastest_time(&[c.memory], target, c.bytes)
+            .expect("memories are connected")
+    })
+}
+
+/// Returns a lower bound on [`expected_end`]: each chunk's transfer bounded below by
+/// [`crate::Dcg::reach`] (shrunk by far more than the rounding of the sums it stands for, so
+/// that the bound holds in floating point too).
+fn least_end(
+    view: &SchedulerView,
+    device: &ComputeDevice,
+    job: &PendingJob,
+    holders: &[MemoryId],
     queue: &Queue,
 ) -> f64 {
     let target = device.memory;
-    let dcg = view.dcg;
+    end_with(view, device, job, holders, queue, |c| {
+        let (latency, per_byte) = view.dcg.reach(c.memory, target);
+        (latency + c.bytes as f64 * per_byte) * (1.0 - 1e-9)
+    })
+}
+
+/// Returns [`expected_end`] with each chunk's transfer (from a memory other than the device's)
+/// as `chunk` gives it.
+fn end_with(
+    view: &SchedulerView,
+    device: &ComputeDevice,
+    job: &PendingJob,
+    holders: &[MemoryId],
+    queue: &Queue,
+    chunk: impl Fn(&RayChunk) -> f64,
+) -> f64 {
+    let target = device.memory;
     let block = (!view.holds_or_awaits(target, job.block) && !queue.coming.contains(&job.block))
         .then(|| {
-            dcg.fastest_time(holders, target, view.residency.block_bytes(job.block))
+            view.dcg
+                .fastest_time(holders, target, view.residency.block_bytes(job.block))
                 .expect("every device reaches a disk, and disks hold every block")
         });
-    let chunks = job.chunks.iter().filter(|c| c.memory != target).map(|c| {
-        dcg.fastest_time(&[c.memory], target, c.bytes)
-            .expect("memories are connected")
-    });
+    let chunks = job.chunks.iter().filter(|c| c.memory != target).map(chunk);
     let transfers: f64 = block.into_iter().chain(chunks).sum();
     queue.available + transfers + view.timing.exec(device.id, job.kind, job.block, job.rays)
 }

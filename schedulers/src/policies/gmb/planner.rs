@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::collections::btree_map::Entry;
 
 use super::fetch_unit::mean_block_fetch_s;
-use super::tables::{Arrivals, Reach, Tables};
+use super::tables::{Arrivals, Tables};
 use super::{Candidate, Origin, Settings, Ties};
 use crate::DeviceId;
 use crate::dcg::{ChannelId, MemoryId, SearchRoom};
@@ -85,8 +85,6 @@ pub(crate) struct Planner<'v> {
     pub(super) inbound: Vec<(f64, f64)>,
     /// When each block is, or will be, on each memory.
     pub(super) arrivals: Arrivals,
-    /// Static bounds on transfer times to each device's memory.
-    pub(super) reach: Reach,
     /// The room FindPath's searches work in.
     pub(super) room: RefCell<SearchRoom<SimTime>>,
     pub(super) jobs: Vec<Vec<Assignment>>,
@@ -104,20 +102,13 @@ impl<'v> Planner<'v> {
         tables: Tables,
         settings: &Settings,
     ) -> Self {
-        let Tables {
-            mut reach,
-            mut arrivals,
-            room,
-        } = tables;
+        let Tables { mut arrivals, room } = tables;
         let dcg = view.dcg;
         let devices = dcg.devices.len();
         let mut inbound = vec![(f64::INFINITY, 0.0_f64); dcg.memories.len()];
         for c in &dcg.channels {
             let slot = &mut inbound[c.to.0 as usize];
             *slot = (slot.0.min(c.latency), slot.1.max(c.bandwidth));
-        }
-        for device in dcg.live_devices() {
-            reach.prepare(dcg, device.memory);
         }
         arrivals.start(view);
         let fetch_s = settings
@@ -132,7 +123,6 @@ impl<'v> Planner<'v> {
         let mut planner = Self {
             view,
             arrivals,
-            reach,
             room: RefCell::new(room),
             settings: *settings,
             horizon: view.now.after(horizon_s),
@@ -447,7 +437,6 @@ impl<'v> Planner<'v> {
         (
             plans,
             Tables {
-                reach: self.reach,
                 arrivals: self.arrivals,
                 room: self.room.into_inner(),
             },

@@ -151,7 +151,7 @@ impl<'v> Planner<'v> {
         target: MemoryId,
         bytes: u64,
     ) -> SimTime {
-        let (latency, per_byte) = self.reach.to(target, from);
+        let (latency, per_byte) = self.view.dcg.reach(from, target);
         if latency.is_infinite() {
             return SimTime::NEVER;
         }

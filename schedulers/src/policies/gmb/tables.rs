@@ -1,5 +1,5 @@
-//! What Schedule keeps from call to call: static bounds on transfer times, and the table of
-//! when each block is, or will be, on each memory.
+//! What Schedule keeps from call to call: the table of when each block is, or will be, on
+//! each memory, and the room of the searches.
 
 use std::collections::BTreeMap;
 
@@ -8,40 +8,10 @@ use crate::job::BlockId;
 use crate::scheduler::SchedulerView;
 use crate::time::SimTime;
 
-/// Lower bounds on transfer times between memories, per target memory: for every memory, the
-/// least latency and the least seconds per byte of any path from it to the target. The
-/// search uses them to skip jobs whose data cannot arrive in time.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Reach {
-    /// By target memory id: per source memory, (latency, seconds per byte).
-    to: Vec<Option<Vec<(f64, f64)>>>,
-}
-
-impl Reach {
-    /// Computes the bounds to `target` if they are not there yet.
-    pub(super) fn prepare(&mut self, dcg: &crate::Dcg, target: MemoryId) {
-        let t = target.0 as usize;
-        if self.to.len() <= t {
-            self.to.resize(t + 1, None);
-        }
-        self.to[t].get_or_insert_with(|| {
-            let latency = dcg.costs_to(target, |c| dcg.channel(c).latency);
-            let per_byte = dcg.costs_to(target, |c| 1.0 / dcg.channel(c).bandwidth);
-            latency.into_iter().zip(per_byte).collect()
-        });
-    }
-
-    /// Returns (latency, seconds per byte) from `from` to `target` (prepared).
-    pub(super) fn to(&self, target: MemoryId, from: MemoryId) -> (f64, f64) {
-        self.to[target.0 as usize].as_ref().expect("prepared")[from.0 as usize]
-    }
-}
-
-/// What Schedule keeps from one call to the next: the reach table (the graph does not change)
-/// and the room of the arrival table and of the searches.
+/// What Schedule keeps from one call to the next: the room of the arrival table and of the
+/// searches.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Tables {
-    pub(super) reach: Reach,
     pub(super) arrivals: Arrivals,
     /// The room FindPath's searches work in.
     pub(super) room: SearchRoom<SimTime>,
