@@ -4,8 +4,11 @@
 
 mod loss;
 mod path;
+mod reach;
 
-pub use path::Path;
+use path::PathMemo;
+pub use path::{Path, SearchRoom};
+use reach::Reach;
 
 /// A compute device, by index in [`Dcg::devices`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -172,7 +175,7 @@ pub struct Dcg {
     pub devices: Vec<ComputeDevice>,
     /// Memories.
     pub memories: Vec<Memory>,
-    /// Channels.
+    /// Channels. One changed in place after a path search needs [`Dcg::forget_paths`].
     pub channels: Vec<Channel>,
     /// Number of media (channels' `medium` ids are below it).
     pub media: u32,
@@ -188,6 +191,10 @@ pub struct Dcg {
     lost_devices: Vec<bool>,
     /// Per memory: lost to a fault.
     lost_memories: Vec<bool>,
+    /// The fastest paths found so far.
+    paths: PathMemo,
+    /// The bounds on transfer times found so far.
+    reach: Reach,
 }
 
 impl Dcg {
@@ -203,6 +210,7 @@ impl Dcg {
             outgoing[c.from.0 as usize].push(c.id);
         }
         let media = channels.iter().map(|c| c.medium.0 + 1).max().unwrap_or(0);
+        let memories_len = memories.len();
         let blocking = channels
             .iter()
             .map(|c| {
@@ -223,6 +231,8 @@ impl Dcg {
             outgoing,
             blocking,
             placement: Placement::EveryDisk,
+            paths: PathMemo::default(),
+            reach: Reach::new(memories_len),
         }
     }
 

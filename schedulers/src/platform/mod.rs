@@ -346,6 +346,7 @@ impl PlatformInstance {
             channel.latency /= l;
             channel.bandwidth *= l;
         }
+        self.dcg.forget_paths();
     }
 }
 
