@@ -6,8 +6,8 @@
 //! memory. Every other pin is released by an event (a running job's end, a hop's landing), is
 //! a head's block on its own device's memory, whose job starts once its device and rays
 //! allow, or keeps the last copy of a block a fault left without a disk copy (moved out of a
-//! head's way by `engine/stalls.rs`); holds and unpinned blocks give way to a head's load. So when every event has been
-//! handled and heads still wait for room, what they wait on is copies in transit alone, each
+//! head's way by `engine/loss.rs`); holds and unpinned blocks give way to a head's load. So
+//! when every event has been handled and heads still wait for room, what they wait on is copies in transit alone, each
 //! waiting for room in a memory that other copies in transit fill: a cycle of memories (two
 //! nodes' main memories, each full of blocks bound for the other).
 //!

@@ -5,13 +5,24 @@
 //! creates on the client the camera rays of the paths recovery traces again. Hops in flight
 //! between memories no fault touched still land their blocks; every other hop in flight is
 //! void and frees its medium at once.
+//!
+//! A fault that loses every disk copy of a block keeps its last copy pinned where it is for
+//! the rest of the frame (`faults.rs`). On a small memory (a GPU's of one block) that copy can
+//! take the room a head planned on that memory's device needs for its own block, and nothing
+//! will ever free it. The loop's way out of that wait (tried only when no event is pending,
+//! work is left and no head's block waits in transit) moves the last copy one hop on, to a
+//! memory next to it that has room for it (a main memory first, then the largest): it is kept
+//! there once it lands, and the copy it left gives way to the head's load as any unpinned
+//! block does.
 
-use schedulers::{Datum, DeviceId, JobKind};
+use schedulers::dcg::MemoryKind;
+use schedulers::{BlockId, Datum, DeviceId, JobKind, MemoryId};
 
 use super::Engine;
 use crate::EngineError;
-use crate::backend::Backend;
-use crate::devices::InFlight;
+use crate::backend::{Backend, Cargo};
+use crate::devices::{InFlight, Leaving};
+use crate::events::Event;
 use crate::faults::{Faults, unsurvivable};
 use crate::schedule::newly_lost;
 use crate::workload::Workload;
@@ -131,5 +142,73 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
         faults.lose_film(d);
         self.frame.clear_film(d, self.workload);
         self.policy.device_lost(d);
+    }
+
+    /// Starts the hop of the first last copy that fills the room a head waits for (in device
+    /// order) to a memory next to it that can take it; returns false if there is none.
+    pub(super) fn move_last_copy_out(&mut self) -> Result<bool, EngineError<W::Error>> {
+        let Some(faults) = &self.faults else {
+            return Ok(false);
+        };
+        let dcg = &self.platform.dcg;
+        let kept: Vec<(MemoryId, BlockId)> = self
+            .devices
+            .awaited_rooms(dcg)
+            .into_iter()
+            .flat_map(|(memory, needed)| {
+                let others = faults.last_copies_on(memory).into_iter();
+                others
+                    .filter(move |&b| b != needed)
+                    .map(move |b| (memory, b))
+            })
+            .collect();
+        let Some((from, block, leaving)) = kept.into_iter().find_map(|(from, block)| {
+            let leaving = self.leaving_for(from, block)?;
+            Some((from, block, leaving))
+        }) else {
+            return Ok(false);
+        };
+        let to = leaving.evicted.as_ref().expect("a block's hop reserves").0;
+        self.faults
+            .as_mut()
+            .expect("a run with last copies has faults")
+            .move_last_copy(from, to, block);
+        self.leave(leaving)?;
+        Ok(true)
+    }
+
+    /// Reserves room for `block`, kept on `from`, on the memory next to it that takes it
+    /// first (a main memory before others, then the largest; a disk or a lost memory never),
+    /// and returns its hop there; `None` if no neighbour has room.
+    fn leaving_for(&mut self, from: MemoryId, block: BlockId) -> Option<Leaving> {
+        let dcg = &self.platform.dcg;
+        let mut channels: Vec<_> = dcg
+            .outgoing(from)
+            .iter()
+            .map(|&c| dcg.channel(c))
+            .filter(|c| {
+                let to = dcg.memory(c.to);
+                to.kind != MemoryKind::Disk
+                    && !dcg.channel_lost(c.id)
+                    && !dcg.memory_lost(c.to)
+                    && !self.residency.holds_or_awaits(c.to, block)
+            })
+            .collect();
+        channels.sort_by_key(|c| {
+            let to = dcg.memory(c.to);
+            (to.kind != MemoryKind::Main, std::cmp::Reverse(to.capacity))
+        });
+        let bytes = self.residency.block_bytes(block);
+        channels.into_iter().find_map(|c| {
+            let arrival = self.now.after(c.transfer_time(bytes));
+            let evicted = self.residency.reserve(c.to, block, arrival).ok()?;
+            Some(Leaving {
+                channel: c.id,
+                bytes,
+                cargo: Cargo::Block(block),
+                event: Event::LastCopyHop(block),
+                evicted: Some((c.to, evicted)),
+            })
+        })
     }
 }

@@ -1,12 +1,12 @@
 //! The loop: events in time order, the policy called when a decision is due, and after each,
 //! the heartbeat ([`Engine::advance`]) that starts what can start. [`Engine`] holds the parts
 //! and what they share (the clock, the events, the residency, the backend); the loop's other
-//! files are its handlers: `starts` (jobs and hops started, completions), `arrivals` (outputs
-//! delivered, passes and the compose) `loss` (a fault step) and `stalls` (the ways out of a wait no event ends).
+//! files are its handlers: `starts` (jobs and hops started, completions, the ways out of a
+//! wait no event ends), `arrivals` (outputs delivered, passes and the compose) and `loss` (a
+//! fault step, last copies moved out of a head's way).
 
 mod arrivals;
 mod loss;
-mod stalls;
 mod starts;
 
 use schedulers::dcg::MemoryKind;

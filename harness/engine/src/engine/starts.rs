@@ -1,8 +1,11 @@
 //! The loop's handlers for what the heartbeat starts and what ends: E-jobs started when their
 //! data are there and finished (their rays delivered, the timing model refined, the policy
 //! told); hops the devices and the frame prepare put on their channel (a medium occupied,
-//! the move handed to the backend, evictions noted); and the completions of what was handed
-//! to the backend.
+//! the move handed to the backend, evictions noted); the completions of what was handed to
+//! the backend; and the loop's way out of a wait that no event ends, tried only when no event
+//! is pending and work is left (so nothing a run that finishes without it computes changes):
+//! a head's block waiting in transit (`devices/transit.rs` says why that is the only wait of
+//! pins on each other), then a head waiting for room that last copies fill (`loss.rs`).
 
 use schedulers::dcg::{ChannelId, ChannelKind};
 use schedulers::{BlockId, MemoryId, SimTime};
@@ -370,5 +373,21 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 self.events.push(self.now, moving.event);
             }
         }
+    }
+
+    /// Called when no event is pending and work is left: starts the next hop of the first
+    /// head whose block waits in transit, taking the room from the copies in transit where it
+    /// leads; failing that, moves a last copy out of the room a head waits for. Returns true
+    /// if something started (the run goes on), false if nothing could (the run has stalled).
+    pub(super) fn break_wait(&mut self) -> Result<bool, EngineError<W::Error>> {
+        let dcg = &self.platform.dcg;
+        if let Some(waiting) = self.devices.first_in_transit(dcg) {
+            self.devices
+                .release_transit(&waiting, dcg, &mut self.residency);
+            if self.try_hop(waiting.device, 0, waiting.transfer)? {
+                return Ok(true);
+            }
+        }
+        self.move_last_copy_out()
     }
 }
