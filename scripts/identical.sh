@@ -8,7 +8,8 @@
 # and the work tree (release), runs each configuration below with both binaries, and
 # compares, per configuration: the whole `--summary` JSON without its wall-clock fields
 # (every key ending in `wall_s`), the `--trace` JSON and the `--image-out` PNG and PFM, byte
-# for byte.
+# for byte. A policy's own figures (mis_ordering_rate and the like), which a BASE before
+# their move writes at the top of the summary, are compared at their new place (`figures`).
 #
 # With --quick it also runs `harness reproduce --quick` with the work tree's binary and
 # compares every CSV of it against the committed results/, column by column, except what
@@ -206,6 +207,16 @@ def read(path):
     with open(path, "rb") as f:
         return f.read()
 
+def lift_figures(new, old):
+    """The new summary with its `figures` section lifted to the top, where an old summary
+    without that section has the same keys."""
+    figures = new.get("figures")
+    if "figures" in old or not isinstance(figures, dict):
+        return new
+    lifted = {k: v for k, v in new.items() if k != "figures"}
+    lifted.update(figures)
+    return lifted
+
 def only_known(new, old):
     """The new summary with only the keys the old one has, at any depth (--added)."""
     if isinstance(new, dict) and isinstance(old, dict):
@@ -228,10 +239,14 @@ for name in names:
         continue
     differs = []
     a, b = (strip(json.loads(read(p + ".json"))) for p in (base, work))
+    b = lift_figures(b, a)
     if added:
         b = only_known(b, a)
-    if json.dumps(a, indent=1) != json.dumps(b, indent=1):
-        keys = [k for k in a.keys() | b.keys() if json.dumps(a.get(k)) != json.dumps(b.get(k))]
+    if json.dumps(a, sort_keys=True) != json.dumps(b, sort_keys=True):
+        keys = [
+            k for k in a.keys() | b.keys()
+            if json.dumps(a.get(k), sort_keys=True) != json.dumps(b.get(k), sort_keys=True)
+        ]
         differs.append("summary (" + ", ".join(sorted(keys)) + ")")
     for part in ("trace.json", "png", "pfm"):
         if read(f"{base}.{part}") != read(f"{work}.{part}"):

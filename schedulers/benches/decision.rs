@@ -6,7 +6,7 @@
 //! The views are [`schedulers::synthetic`]'s. Two sweeps:
 //!
 //! - `decision/jobs/{policy}/{n}`: 10, 100, 1 000 and 10 000 pending jobs on 6 devices;
-//! - `decision/devices/{policy}/{n}`: 2, 6, 16 and 32 devices with 1 000 pending jobs.
+//! - `decision/devices/{policy}/{n}`: 2, 6, 16, 32 and 64 devices with 1 000 pending jobs.
 //!
 //! `cargo bench -p schedulers --bench decision` (add `-- decision/jobs/work-queue` to run
 //! one policy's sweep, or `-- --quick` for a fast pass).
@@ -22,7 +22,7 @@ const JOB_COUNTS: [usize; 4] = [10, 100, 1_000, 10_000];
 /// Devices of the jobs sweep.
 const JOBS_SWEEP_DEVICES: usize = 6;
 /// Device counts of the devices sweep.
-const DEVICE_COUNTS: [usize; 4] = [2, 6, 16, 32];
+const DEVICE_COUNTS: [usize; 5] = [2, 6, 16, 32, 64];
 /// Pending jobs of the devices sweep.
 const DEVICES_SWEEP_JOBS: usize = 1_000;
 
