@@ -320,15 +320,20 @@ fn an_orphan_hop_whose_memory_a_second_fault_loses_lands_for_nothing() {
     assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
 }
 
-/// A node lost with the only home of a block leaves its last copy pinned on a GPU of one
-/// block's memory, where a job planned on that GPU needs room for another block: the last copy
-/// moves out to the GPU's main memory and the frame finishes (the whole-run suite found the
-/// case; before, the run stalled with the job waiting for room nothing would free).
-#[test]
-fn a_last_copy_that_fills_a_small_gpu_moves_out_of_its_jobs_way() {
-    let platform = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/integration/platforms/last-copy-on-a-small-gpu.toml"
+/// Runs the atrium (10 000 triangles, seed 1) cut in `blocks` with `policy` on the platform
+/// file `platform` of tests/integration/platforms/ fault-free and with `faults`, and checks that
+/// both finish with the same image: the shape of a case the whole-run suite found stalling.
+fn finishes_as_fault_free(
+    platform: &str,
+    policy: &str,
+    blocks: usize,
+    settings: RenderSettings,
+    request: impl Fn(RunRequest) -> RunRequest,
+    faults: &str,
+) {
+    let platform = format!(
+        "{}/integration/platforms/{platform}",
+        env!("CARGO_MANIFEST_DIR")
     );
     let options = scenes::catalog::SceneOptions {
         triangles: Some(10_000),
@@ -336,7 +341,19 @@ fn a_last_copy_that_fills_a_small_gpu_moves_out_of_its_jobs_way() {
         kitchen: None,
     };
     let atrium = scenes::catalog::load_scene("atrium", &options).unwrap();
-    let blocks = BlockSet::build(&atrium, 3, Subdivision::KdTree).unwrap();
+    let set = BlockSet::build(&atrium, blocks, Subdivision::KdTree).unwrap();
+    let request = request(RunRequest::new(settings, blocks, &platform, policy));
+    let clean = run_as(&atrium, &set, request.clone(), "");
+    let faulty = run_as(&atrium, &set, request, faults);
+    assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
+}
+
+/// A node lost with the only home of a block leaves its last copy pinned on a GPU of one
+/// block's memory, where a job planned on that GPU needs room for another block: the last copy
+/// moves out to the GPU's main memory and the frame finishes (the whole-run suite found the
+/// case; before, the run stalled with the job waiting for room nothing would free).
+#[test]
+fn a_last_copy_that_fills_a_small_gpu_moves_out_of_its_jobs_way() {
     let settings = RenderSettings {
         width: 3,
         height: 6,
@@ -344,7 +361,7 @@ fn a_last_copy_that_fills_a_small_gpu_moves_out_of_its_jobs_way() {
         max_depth: 4,
         seed: 1,
     };
-    let request = RunRequest {
+    let request = |r: RunRequest| RunRequest {
         noise: 0.3,
         knobs: Knobs {
             block_scale: 10.0,
@@ -354,9 +371,45 @@ fn a_last_copy_that_fills_a_small_gpu_moves_out_of_its_jobs_way() {
             placement: Some(Placement::Spread),
             ..Default::default()
         },
-        ..RunRequest::new(settings, 3, platform, "work-queue")
+        ..r
     };
-    let clean = run_as(&atrium, &blocks, request.clone(), "");
-    let faulty = run_as(&atrium, &blocks, request, "node n1 @ 24%");
-    assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
+    finishes_as_fault_free(
+        "last-copy-on-a-small-gpu.toml",
+        "work-queue",
+        3,
+        settings,
+        request,
+        "node n1 @ 24%",
+    );
+}
+
+/// The node with the only disk is lost, and the last copy of a block is kept on a main memory
+/// of one block (the first memory that held it), where a CPU's job needs room for the other
+/// block, while a larger main memory holds a copy of the kept block too: that copy is kept
+/// instead and the frame finishes (the whole-run suite found the case; before, it stalled).
+#[test]
+fn a_last_copy_kept_in_a_jobs_way_is_kept_on_another_copy_instead() {
+    let settings = RenderSettings {
+        width: 5,
+        height: 4,
+        spp: 1,
+        max_depth: 2,
+        seed: 2,
+    };
+    let request = |r: RunRequest| RunRequest {
+        pages: true,
+        overrides: Overrides {
+            placement: Some(Placement::EveryDisk),
+            ..Default::default()
+        },
+        ..r
+    };
+    finishes_as_fault_free(
+        "last-copy-in-a-small-main-memory.toml",
+        "gmb-predict(ties=within)",
+        2,
+        settings,
+        request,
+        "node n1 @ 86%; device n2/g0 @ 0s",
+    );
 }

@@ -114,14 +114,26 @@ impl<'a> Faults<'a> {
             return false;
         };
         residency.land(to, block);
-        if let Event::LastCopyHop(_) = event
-            && self.last_copies.remove(&(from, block))
-        {
+        if let Event::LastCopyHop(_) = event {
+            self.keep_on(from, to, block, residency);
+        }
+        true
+    }
+
+    /// Keeps the last copy of `block` on `to`, which holds a copy of it, instead of on
+    /// `from` (if `from` keeps it): the copy on `from` becomes an ordinary one.
+    pub(crate) fn keep_on(
+        &mut self,
+        from: MemoryId,
+        to: MemoryId,
+        block: BlockId,
+        residency: &mut Residency,
+    ) {
+        if self.last_copies.remove(&(from, block)) {
             residency.unpin(from, block);
             residency.pin(to, block);
             self.last_copies.insert((to, block));
         }
-        true
     }
 
     /// Returns the blocks whose last copy `memory` keeps.

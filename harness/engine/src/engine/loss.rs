@@ -10,12 +10,13 @@
 //! the rest of the frame (`faults.rs`). On a small memory (a GPU's of one block) that copy can
 //! take the room a head planned on that memory's device needs for its own block, and nothing
 //! will ever free it. The loop's way out of that wait (tried only when no event is pending,
-//! work is left and no head's block waits in transit) moves the last copy one hop on, to a
-//! memory next to it that has room for it (a main memory first, then the largest): it is kept
-//! there once it lands, and the copy it left gives way to the head's load as any unpinned
-//! block does.
+//! work is left and no head's block waits in transit) keeps the block on another memory that
+//! holds a copy of it, if one does (the first holder kept it, not the best); failing that, it
+//! moves the last copy one hop on, to a memory next to it that has room for it (a main memory
+//! first, then the largest), where it is kept once it lands. Either way the copy it leaves
+//! gives way to the head's load as any unpinned block does.
 
-use schedulers::dcg::MemoryKind;
+use schedulers::dcg::{Dcg, MemoryKind};
 use schedulers::{BlockId, Datum, DeviceId, JobKind, MemoryId};
 
 use super::Engine;
@@ -144,41 +145,70 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
         self.policy.device_lost(d);
     }
 
-    /// Starts the hop of the first last copy that fills the room a head waits for (in device
-    /// order) to a memory next to it that can take it; returns false if there is none.
+    /// Frees the room a head waits for from the first last copy that fills it (in device
+    /// order): keeps that block on another memory that holds a copy of it and no head waits
+    /// for room in, or else starts the copy's hop to a memory next to it that can take it;
+    /// returns false if neither can be done for any such copy.
     pub(super) fn move_last_copy_out(&mut self) -> Result<bool, EngineError<W::Error>> {
         let Some(faults) = &self.faults else {
             return Ok(false);
         };
         let dcg = &self.platform.dcg;
-        let kept: Vec<(MemoryId, BlockId)> = self
-            .devices
-            .awaited_rooms(dcg)
-            .into_iter()
-            .flat_map(|(memory, needed)| {
+        let rooms = self.devices.awaited_rooms(dcg);
+        let kept: Vec<(MemoryId, BlockId)> = rooms
+            .iter()
+            .flat_map(|&(memory, needed)| {
                 let others = faults.last_copies_on(memory).into_iter();
                 others
                     .filter(move |&b| b != needed)
                     .map(move |b| (memory, b))
             })
             .collect();
-        let Some((from, block, leaving)) = kept.into_iter().find_map(|(from, block)| {
-            let leaving = self.leaving_for(from, block)?;
-            Some((from, block, leaving))
-        }) else {
-            return Ok(false);
-        };
-        let to = leaving.evicted.as_ref().expect("a block's hop reserves").0;
-        self.faults
-            .as_mut()
-            .expect("a run with last copies has faults")
-            .move_last_copy(from, to, block);
-        self.leave(leaving)?;
-        Ok(true)
+        let awaited: Vec<MemoryId> = rooms.iter().map(|&(memory, _)| memory).collect();
+        for (from, block) in kept {
+            if let Some(to) = self.other_holder(from, block, &awaited) {
+                self.faults
+                    .as_mut()
+                    .expect("a run with last copies has faults")
+                    .keep_on(from, to, block, &mut self.residency);
+                return Ok(true);
+            }
+            if let Some(leaving) = self.leaving_for(from, block) {
+                let to = leaving.evicted.as_ref().expect("a block's hop reserves").0;
+                self.faults
+                    .as_mut()
+                    .expect("a run with last copies has faults")
+                    .move_last_copy(from, to, block);
+                self.leave(leaving)?;
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
+    /// The memory, other than `from` and those in `awaited`, that holds a copy of `block` and
+    /// keeps it best (see [`keeps_best`]; never a disk or a lost memory).
+    fn other_holder(
+        &self,
+        from: MemoryId,
+        block: BlockId,
+        awaited: &[MemoryId],
+    ) -> Option<MemoryId> {
+        let dcg = &self.platform.dcg;
+        self.residency
+            .holders(block)
+            .into_iter()
+            .filter(|&m| {
+                m != from
+                    && !awaited.contains(&m)
+                    && dcg.memory(m).kind != MemoryKind::Disk
+                    && !dcg.memory_lost(m)
+            })
+            .min_by_key(|&m| keeps_best(dcg, m))
     }
 
     /// Reserves room for `block`, kept on `from`, on the memory next to it that takes it
-    /// first (a main memory before others, then the largest; a disk or a lost memory never),
+    /// first (see [`keeps_best`]; a disk or a lost memory never),
     /// and returns its hop there; `None` if no neighbour has room.
     fn leaving_for(&mut self, from: MemoryId, block: BlockId) -> Option<Leaving> {
         let dcg = &self.platform.dcg;
@@ -194,10 +224,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                     && !self.residency.holds_or_awaits(c.to, block)
             })
             .collect();
-        channels.sort_by_key(|c| {
-            let to = dcg.memory(c.to);
-            (to.kind != MemoryKind::Main, std::cmp::Reverse(to.capacity))
-        });
+        channels.sort_by_key(|c| keeps_best(dcg, c.to));
         let bytes = self.residency.block_bytes(block);
         channels.into_iter().find_map(|c| {
             let arrival = self.now.after(c.transfer_time(bytes));
@@ -211,4 +238,14 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             })
         })
     }
+}
+
+/// The order in which memories are asked to keep a last copy: a main memory before others,
+/// then the largest.
+fn keeps_best(dcg: &Dcg, memory: MemoryId) -> (bool, std::cmp::Reverse<u64>) {
+    let memory = dcg.memory(memory);
+    (
+        memory.kind != MemoryKind::Main,
+        std::cmp::Reverse(memory.capacity),
+    )
 }
