@@ -320,17 +320,19 @@ fn an_orphan_hop_whose_memory_a_second_fault_loses_lands_for_nothing() {
     assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
 }
 
-/// Runs the atrium (10 000 triangles, seed 1) cut in `blocks` with `policy` on the platform
-/// file `platform` of tests/integration/platforms/ fault-free and with `faults`, and checks that
-/// both finish with the same image: the shape of a case the whole-run suite found stalling.
+/// Runs `scene` (10 000 triangles where it takes a count, seed 1) cut in `blocks` with
+/// `policy` on the platform file `platform` of tests/integration/platforms/ fault-free and
+/// with `faults`, and checks that both finish with the same image: the shape of a case the
+/// whole-run suite found stalling. Returns the faulty run's jobs the engine reassigned.
 fn finishes_as_fault_free(
+    scene: &str,
     platform: &str,
     policy: &str,
     blocks: usize,
     settings: RenderSettings,
     request: impl Fn(RunRequest) -> RunRequest,
     faults: &str,
-) {
+) -> u64 {
     let platform = format!(
         "{}/integration/platforms/{platform}",
         env!("CARGO_MANIFEST_DIR")
@@ -340,12 +342,17 @@ fn finishes_as_fault_free(
         scene_seed: 1,
         kitchen: None,
     };
-    let atrium = scenes::catalog::load_scene("atrium", &options).unwrap();
-    let set = BlockSet::build(&atrium, blocks, Subdivision::KdTree).unwrap();
+    let scene = scenes::catalog::load_scene(scene, &options).unwrap();
+    let set = BlockSet::build(&scene, blocks, Subdivision::KdTree).unwrap();
     let request = request(RunRequest::new(settings, blocks, &platform, policy));
-    let clean = run_as(&atrium, &set, request.clone(), "");
-    let faulty = run_as(&atrium, &set, request, faults);
+    let clean = run_as(&scene, &set, request.clone(), "");
+    let faulty = run_as(&scene, &set, request, faults);
     assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
+    let faults = faulty
+        .summary
+        .faults
+        .expect("a run with faults reports them");
+    faults.recovery.jobs_reassigned
 }
 
 /// A node lost with the only home of a block leaves its last copy pinned on a GPU of one
@@ -373,7 +380,8 @@ fn a_last_copy_that_fills_a_small_gpu_moves_out_of_its_jobs_way() {
         },
         ..r
     };
-    finishes_as_fault_free(
+    let reassigned = finishes_as_fault_free(
+        "atrium",
         "last-copy-on-a-small-gpu.toml",
         "work-queue",
         3,
@@ -381,6 +389,7 @@ fn a_last_copy_that_fills_a_small_gpu_moves_out_of_its_jobs_way() {
         request,
         "node n1 @ 24%",
     );
+    assert_eq!(reassigned, 0, "the policy had its way in every decision");
 }
 
 /// The node with the only disk is lost, and the last copy of a block is kept on a main memory
@@ -404,7 +413,8 @@ fn a_last_copy_kept_in_a_jobs_way_is_kept_on_another_copy_instead() {
         },
         ..r
     };
-    finishes_as_fault_free(
+    let reassigned = finishes_as_fault_free(
+        "atrium",
         "last-copy-in-a-small-main-memory.toml",
         "gmb-predict(ties=within)",
         2,
@@ -412,4 +422,44 @@ fn a_last_copy_kept_in_a_jobs_way_is_kept_on_another_copy_instead() {
         request,
         "node n1 @ 86%; device n2/g0 @ 0s",
     );
+    assert_eq!(reassigned, 0, "the policy had its way in every decision");
+}
+
+/// The node with half the disks is lost, and the last copies of its blocks are kept on the
+/// other node's main memory (two blocks) and GPU (one and a half): a job the policy planned on
+/// that GPU for another block can never have the room, since its block must pass through the
+/// full main memory, while the node's CPUs hold that block. The engine gives the job to a CPU
+/// and the frame finishes (the whole-run suite found the case; before, it stalled).
+#[test]
+fn a_job_no_room_will_ever_take_goes_to_a_device_that_holds_its_block() {
+    let settings = RenderSettings {
+        width: 4,
+        height: 2,
+        spp: 2,
+        max_depth: 2,
+        seed: 0,
+    };
+    let request = |r: RunRequest| RunRequest {
+        progressive: true,
+        knobs: Knobs {
+            block_scale: 10.0,
+            setup_scale: 20.0,
+            ..Default::default()
+        },
+        overrides: Overrides {
+            placement: Some(Placement::Spread),
+            ..Default::default()
+        },
+        ..r
+    };
+    let reassigned = finishes_as_fault_free(
+        "cornell",
+        "kept-copies-fill-a-gpus-way.toml",
+        "greedy-locality",
+        4,
+        settings,
+        request,
+        "node n1 @ 54%",
+    );
+    assert_eq!(reassigned, 1);
 }

@@ -73,6 +73,11 @@ impl<'a> Faults<'a> {
         self.epoch - 1
     }
 
+    /// The engine gave a job to another device in place of the policy (`engine/loss.rs`).
+    pub(crate) fn reassigned(&mut self) {
+        self.recovery.count_reassigned();
+    }
+
     /// A step lost nothing (it only changed channels' speeds).
     pub(crate) fn lose_nothing(&mut self) {
         self.recovery.count_step(0);

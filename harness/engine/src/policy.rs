@@ -6,9 +6,9 @@ use std::time::Instant;
 
 use schedulers::contract::check_answer;
 use schedulers::dcg::Dcg;
-use schedulers::scheduler::Reads;
+use schedulers::scheduler::{Reads, on_demand};
 use schedulers::{
-    BlockId, Calls, DeviceId, DevicePlan, DeviceState, JobKind, PendingJob, Scheduler,
+    BlockId, Calls, DeviceId, DevicePlan, DeviceState, JobId, JobKind, PendingJob, Scheduler,
     SchedulerView, SimTime,
 };
 
@@ -129,6 +129,46 @@ impl Policy {
     ) -> Result<Vec<DevicePlan>, String> {
         self.new_jobs = false;
         self.fell_idle = false;
+        self.with_view(at, queues, devices, |policy, view| {
+            let start = Instant::now();
+            let plans = policy.scheduler.schedule(view);
+            policy.wall_s += start.elapsed().as_secs_f64();
+            policy.called += 1;
+            check_answer(view, &plans).map(|()| plans)
+        })
+    }
+
+    /// The engine's own answer, in place of the policy's, to a wait no event ends: the
+    /// waiting job `job` goes to `device`, after the device's planned jobs, its data fetched
+    /// on demand. Checked against the view as the policy's answers are; `None` if the job
+    /// does not wait or the answer fails the check.
+    pub(crate) fn assign<W: Workload>(
+        &mut self,
+        at: Snapshot,
+        queues: &BlockQueues<W>,
+        devices: &Devices<W>,
+        job: JobId,
+        device: DeviceId,
+    ) -> Option<Vec<DevicePlan>> {
+        self.with_view(at, queues, devices, |_, view| {
+            let job = view.pending.iter().find(|j| j.id == job)?;
+            let plans = vec![DevicePlan {
+                kept: view.replaceable(device).count(),
+                ..DevicePlan::new(device, vec![on_demand(view, device, job)])
+            }];
+            check_answer(view, &plans).ok().map(|()| plans)
+        })
+    }
+
+    /// Builds the view at `now` of the waiting jobs and the devices, in the buffers kept
+    /// from call to call, with only the timelines the policy reads, and hands it to `answer`.
+    fn with_view<W: Workload, R>(
+        &mut self,
+        at: Snapshot,
+        queues: &BlockQueues<W>,
+        devices: &Devices<W>,
+        answer: impl FnOnce(&mut Self, &SchedulerView) -> R,
+    ) -> R {
         let mut views = std::mem::take(&mut self.views);
         refill(&mut views.pending, queues.jobs());
         refill(&mut views.planned, devices.unstarted_jobs());
@@ -170,13 +210,9 @@ impl Policy {
             pending: &views.pending,
             planned_jobs: &views.planned,
         };
-        let start = Instant::now();
-        let plans = self.scheduler.schedule(&view);
-        self.wall_s += start.elapsed().as_secs_f64();
-        self.called += 1;
-        let checked = check_answer(&view, &plans);
+        let answer = answer(self, &view);
         self.views = views;
-        checked.map(|()| plans)
+        answer
     }
 
     /// The policy's answer was applied: a planning policy says when to call it again or, if it

@@ -38,6 +38,9 @@ pub struct RecoveryCounts {
     pub radiance_dropped: u64,
     /// Traced-again shadow rays dropped, likewise.
     pub shadow_dropped: u64,
+    /// Jobs the engine gave to another device in place of the policy: the device that was to
+    /// run each had no room for its block that kept last copies would ever leave.
+    pub jobs_reassigned: u64,
 }
 
 impl RecoveryCounts {
@@ -190,6 +193,11 @@ impl Recovery {
     pub(crate) fn count_step(&mut self, devices_lost: usize) {
         self.counts.faults += 1;
         self.counts.devices_lost += devices_lost as u64;
+    }
+
+    /// The engine gave a job to another device in place of the policy.
+    pub(crate) fn count_reassigned(&mut self) {
+        self.counts.jobs_reassigned += 1;
     }
 
     /// Returns what recovery did so far.

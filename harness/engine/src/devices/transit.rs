@@ -21,7 +21,7 @@
 //! memory and its job runs.
 
 use schedulers::dcg::Dcg;
-use schedulers::{BlockId, Datum, MemoryId, Residency};
+use schedulers::{BlockId, Datum, DeviceId, JobId, MemoryId, Residency};
 
 use super::Devices;
 use crate::workload::Workload;
@@ -35,6 +35,18 @@ pub(crate) struct InTransit {
     pub(crate) transfer: usize,
     /// Where its next hop leads.
     next: MemoryId,
+}
+
+/// Room a device's head waits for: its block transfer's next hop needs room in `memory`.
+pub(crate) struct AwaitedRoom {
+    /// The device.
+    pub(crate) device: DeviceId,
+    /// Its head's job.
+    pub(crate) job: JobId,
+    /// The memory the hop needs room in.
+    pub(crate) memory: MemoryId,
+    /// The block the hop brings.
+    pub(crate) block: BlockId,
 }
 
 impl<W: Workload> Devices<W> {
@@ -62,9 +74,9 @@ impl<W: Workload> Devices<W> {
 
     /// Returns, for every device's head, the memories its waiting block transfers' next hops
     /// need room in, with the block each brings, in device order.
-    pub(crate) fn awaited_rooms(&self, dcg: &Dcg) -> Vec<(MemoryId, BlockId)> {
+    pub(crate) fn awaited_rooms(&self, dcg: &Dcg) -> Vec<AwaitedRoom> {
         let mut rooms = Vec::new();
-        for device in &self.devices {
+        for (device, id) in self.devices.iter().zip(dcg.devices.iter().map(|d| d.id)) {
             let Some(head) = device.plan.front().filter(|h| h.promoted) else {
                 continue;
             };
@@ -72,7 +84,12 @@ impl<W: Workload> Devices<W> {
                 if let (Datum::Block(block), Some(&at)) =
                     (transfer.plan.datum, transfer.plan.path.get(transfer.hop))
                 {
-                    rooms.push((dcg.channel(at).to, block));
+                    rooms.push(AwaitedRoom {
+                        device: id,
+                        job: head.job.id,
+                        memory: dcg.channel(at).to,
+                        block,
+                    });
                 }
             }
         }

@@ -14,7 +14,10 @@
 //! holds a copy of it, if one does (the first holder kept it, not the best); failing that, it
 //! moves the last copy one hop on, to a memory next to it that has room for it (a main memory
 //! first, then the largest), where it is kept once it lands. Either way the copy it leaves
-//! gives way to the head's load as any unpinned block does.
+//! gives way to the head's load as any unpinned block does. When no kept copy can move, that
+//! device will never have the room: its plan is given up and the head's job goes to another
+//! device whose memory holds its block, the engine's one decision in place of the policy
+//! (counted as `jobs_reassigned`).
 
 use schedulers::dcg::{Dcg, MemoryKind};
 use schedulers::{BlockId, Datum, DeviceId, JobKind, MemoryId};
@@ -22,7 +25,7 @@ use schedulers::{BlockId, Datum, DeviceId, JobKind, MemoryId};
 use super::Engine;
 use crate::EngineError;
 use crate::backend::{Backend, Cargo};
-use crate::devices::{InFlight, Leaving};
+use crate::devices::{InFlight, Leaving, Snapshot};
 use crate::events::Event;
 use crate::faults::{Faults, unsurvivable};
 use crate::schedule::newly_lost;
@@ -157,14 +160,15 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
         let rooms = self.devices.awaited_rooms(dcg);
         let kept: Vec<(MemoryId, BlockId)> = rooms
             .iter()
-            .flat_map(|&(memory, needed)| {
+            .flat_map(|room| {
+                let (memory, needed) = (room.memory, room.block);
                 let others = faults.last_copies_on(memory).into_iter();
                 others
                     .filter(move |&b| b != needed)
                     .map(move |b| (memory, b))
             })
             .collect();
-        let awaited: Vec<MemoryId> = rooms.iter().map(|&(memory, _)| memory).collect();
+        let awaited: Vec<MemoryId> = rooms.iter().map(|room| room.memory).collect();
         for (from, block) in kept {
             if let Some(to) = self.other_holder(from, block, &awaited) {
                 self.faults
@@ -184,6 +188,51 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             }
         }
         Ok(false)
+    }
+
+    /// The last way out of a wait for room that kept last copies fill and none can leave:
+    /// the first device whose next job waits so, if another device's memory holds that job's
+    /// block, gives up its plan (its jobs wait again, for the policy's next call) and the job
+    /// goes to the first such device ([`Policy::assign`](crate::policy::Policy::assign)).
+    /// Returns false if no device is found (or the run has no faults).
+    pub(super) fn rescue_stuck_head(&mut self) -> bool {
+        if self.faults.is_none() {
+            return false;
+        }
+        let platform = self.platform;
+        let dcg = &platform.dcg;
+        let rescue = self
+            .devices
+            .awaited_rooms(dcg)
+            .into_iter()
+            .find_map(|room| {
+                let taker = dcg
+                    .live_devices()
+                    .find(|c| c.id != room.device && self.residency.holds(c.memory, room.block))?;
+                Some((room, taker.id))
+            });
+        let Some((room, taker)) = rescue else {
+            return false;
+        };
+        let epoch = self.faults().epoch();
+        self.give_up_plans(room.device.0 as usize, epoch);
+        let at = Snapshot {
+            now: self.now,
+            dcg,
+            residency: &self.residency,
+            media: &self.media,
+        };
+        let Some(plans) = self
+            .policy
+            .assign(at, &self.queues, &self.devices, room.job, taker)
+        else {
+            return false;
+        };
+        self.devices
+            .apply(plans, self.now, dcg, &mut self.residency, &mut self.queues);
+        self.policy.jobs_arrived();
+        self.faults().reassigned();
+        true
     }
 
     /// The memory, other than `from` and those in `awaited`, that holds a copy of `block` and

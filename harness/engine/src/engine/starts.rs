@@ -388,6 +388,9 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
                 return Ok(true);
             }
         }
-        self.move_last_copy_out()
+        if self.move_last_copy_out()? {
+            return Ok(true);
+        }
+        Ok(self.rescue_stuck_head())
     }
 }
