@@ -48,8 +48,8 @@ pub(crate) struct Choice {
 /// What NextJob learned of a candidate's key.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Known {
-    /// Nothing: it was not evaluated.
-    Nothing,
+    /// Not evaluated: a lower bound on its key.
+    Bound(SimTime),
     /// Its key.
     Key(SimTime),
     /// Its data land past a limit no earlier than the window.
@@ -211,6 +211,11 @@ impl<'v> Planner<'v> {
                 (bound, self.exec(device, c), i)
             })
             .collect();
+        // By index, before the sort.
+        let keys = order
+            .iter()
+            .map(|&(bound, ..)| Known::Bound(bound))
+            .collect();
         order.sort_unstable_by(|&a, &b| {
             if better(a, b) {
                 std::cmp::Ordering::Less
@@ -221,7 +226,7 @@ impl<'v> Planner<'v> {
             }
         });
         let mut cache = BTreeMap::new();
-        let mut found = Found::new(self.tolerance, candidates.len());
+        let mut found = Found::new(self.tolerance, keys);
         for (bound, exec, i) in order {
             if found.done(bound, exec, i) {
                 break;
@@ -242,7 +247,8 @@ impl<'v> Planner<'v> {
 
     /// Returns the candidates other than the chosen one whose keys tied with it, those with
     /// the same fetching overhead (what prediction's mis-ordering counts), in their order:
-    /// the keys NextJob found, and the others from their bounds or searched.
+    /// the keys NextJob found, and the others from their bounds or searched (`choice` is
+    /// NextJob's on `device`, with the timelines as they are).
     pub fn tied(
         &self,
         device: DeviceId,
@@ -260,8 +266,8 @@ impl<'v> Planner<'v> {
             let ties = match choice.keys[i] {
                 Known::Key(key) => key <= choice.window,
                 Known::Late => false,
-                Known::Nothing => {
-                    self.key(device, self.lower_bound(c, target)) <= choice.window
+                Known::Bound(bound) => {
+                    bound <= choice.window
                         && (self.key(device, self.upper_bound(c, target, floor)) <= choice.window
                             || self
                                 .evaluate(c, target, &mut cache, choice.window, floor)
@@ -472,13 +478,14 @@ struct Found {
 type Evaluated = (usize, Fetch, SimTime, f64);
 
 impl Found {
-    fn new(tolerance: SimTime, candidates: usize) -> Self {
+    /// Starts with what is known of each candidate's key before any is evaluated.
+    fn new(tolerance: SimTime, keys: Vec<Known>) -> Self {
         Self {
             tolerance,
             earliest: SimTime::NEVER,
             best: None,
             evaluated: Vec::new(),
-            keys: vec![Known::Nothing; candidates],
+            keys,
         }
     }
 

@@ -162,18 +162,7 @@ impl<'v> Planner<'v> {
 
     /// Returns a lower bound on a candidate's start on a device of memory `target`.
     pub(super) fn lower_bound(&self, c: &Candidate, target: MemoryId) -> SimTime {
-        let bytes = self.view.residency.block_bytes(c.block);
-        let block = self.block_there(target, c.block).unwrap_or_else(|| {
-            let reach = self
-                .arrivals
-                .sources(c.block)
-                .iter()
-                .map(|&(m, t)| self.static_bound(m, t, target, bytes))
-                .min()
-                .unwrap_or(SimTime::NEVER);
-            reach.max(self.inbound_bound(target, self.view.now, bytes))
-        });
-        let mut bound = c.ready.max(block);
+        let mut bound = c.ready.max(self.block_bound(c.block, target));
         for &(memory, bytes, from) in &c.rays_from {
             if memory != target {
                 bound = bound
@@ -182,6 +171,25 @@ impl<'v> Planner<'v> {
             }
         }
         bound
+    }
+
+    /// Returns a lower bound on when the block can be on `target`: when it is there, or the
+    /// least static bound from the memories it is on or will be and the fastest hop into
+    /// `target` from now (kept by the arrival table until the block's row changes).
+    fn block_bound(&self, block: BlockId, target: MemoryId) -> SimTime {
+        self.arrivals.bound(target, block, || {
+            self.block_there(target, block).unwrap_or_else(|| {
+                let bytes = self.view.residency.block_bytes(block);
+                let reach = self
+                    .arrivals
+                    .sources(block)
+                    .iter()
+                    .map(|&(m, t)| self.static_bound(m, t, target, bytes))
+                    .min()
+                    .unwrap_or(SimTime::NEVER);
+                reach.max(self.inbound_bound(target, self.view.now, bytes))
+            })
+        })
     }
 
     /// Returns an upper bound on when a candidate's data can all be on `target`, leaving no
