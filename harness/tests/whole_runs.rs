@@ -129,7 +129,10 @@ fn cannot_finish_is_true(case: &Case, message: &str) -> bool {
             .collect();
         return lost_devices(case).is_none_or(|lost| all.iter().all(|d| lost.contains(d)));
     }
-    (message.contains("no copy of block") || message.contains("can no longer reach")) && loses_node
+    (message.contains("no copy of block")
+        || message.contains("can no longer reach")
+        || message.contains("the memories left cannot finish the frame"))
+        && loses_node
 }
 
 /// Runs the case and checks its outcome; a failure names the command that repeats it.

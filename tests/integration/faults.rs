@@ -320,7 +320,17 @@ fn an_orphan_hop_whose_memory_a_second_fault_loses_lands_for_nothing() {
     assert_eq!(faulty.summary.image_hash, clean.summary.image_hash);
 }
 
-/// Runs `scene` (10 000 triangles where it takes a count, seed 1) cut in `blocks` with
+/// A scene as the whole-run suite loads it: 10 000 triangles where it takes a count, seed 1.
+fn suite_scene(name: &str) -> Scene {
+    let options = scenes::catalog::SceneOptions {
+        triangles: Some(10_000),
+        scene_seed: 1,
+        kitchen: None,
+    };
+    scenes::catalog::load_scene(name, &options).unwrap()
+}
+
+/// Runs `scene` (as [`suite_scene`] loads it) cut in `blocks` with
 /// `policy` on the platform file `platform` of tests/integration/platforms/ fault-free and
 /// with `faults`, and checks that both finish with the same image: the shape of a case the
 /// whole-run suite found stalling. Returns the faulty run's jobs the engine reassigned.
@@ -337,12 +347,7 @@ fn finishes_as_fault_free(
         "{}/integration/platforms/{platform}",
         env!("CARGO_MANIFEST_DIR")
     );
-    let options = scenes::catalog::SceneOptions {
-        triangles: Some(10_000),
-        scene_seed: 1,
-        kitchen: None,
-    };
-    let scene = scenes::catalog::load_scene(scene, &options).unwrap();
+    let scene = suite_scene(scene);
     let set = BlockSet::build(&scene, blocks, Subdivision::KdTree).unwrap();
     let request = request(RunRequest::new(settings, blocks, &platform, policy));
     let clean = run_as(&scene, &set, request.clone(), "");
@@ -462,4 +467,53 @@ fn a_job_no_room_will_ever_take_goes_to_a_device_that_holds_its_block() {
         "node n1 @ 54%",
     );
     assert_eq!(reassigned, 1);
+}
+
+/// Node n1 is lost with the only disk copy of block 1, whose last copy is then kept on the
+/// only device left, a GPU of one block's memory, behind a main memory of one and a half: the
+/// GPU can never have block 0 beside it, nor the main memory the kept copy beside block 0 on
+/// its way. The run fails as lost, naming why, instead of stalling (the whole-run suite found
+/// the case).
+#[test]
+fn a_frame_whose_kept_copies_fill_the_last_devices_room_fails_as_lost() {
+    let platform = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/integration/platforms/one-device-left-full-of-kept-copies.toml"
+    );
+    let cornell = suite_scene("cornell");
+    let blocks = BlockSet::build(&cornell, 2, Subdivision::KdTree).unwrap();
+    let settings = RenderSettings {
+        width: 2,
+        height: 2,
+        spp: 1,
+        max_depth: 2,
+        seed: 0,
+    };
+    let request = RunRequest {
+        pages: true,
+        progressive: true,
+        noise: 0.3,
+        knobs: Knobs {
+            block_scale: 10.0,
+            setup_scale: 20.0,
+            ..Default::default()
+        },
+        overrides: Overrides {
+            placement: Some(Placement::Spread),
+            ..Default::default()
+        },
+        faults: Some(
+            FaultSchedule::parse("slow n0/disk->n0/main x100.0 @ 13%..29%; node n1 @ 48%").unwrap(),
+        ),
+        ..RunRequest::new(settings, 2, platform, "work-queue")
+    };
+    let error = run_with_blocks(&cornell, &blocks, &request, 0.0)
+        .err()
+        .expect("the frame cannot finish");
+    let message = error.to_string();
+    assert!(
+        message.contains("n0/g0, the only device left, needs room on n0/g0 for block 0")
+            && message.contains("the memories left cannot finish the frame"),
+        "{message}"
+    );
 }

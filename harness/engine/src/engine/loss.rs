@@ -194,25 +194,43 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
     /// the first device whose next job waits so, if another device's memory holds that job's
     /// block, gives up its plan (its jobs wait again, for the policy's next call) and the job
     /// goes to the first such device ([`Policy::assign`](crate::policy::Policy::assign)).
-    /// Returns false if no device is found (or the run has no faults).
-    pub(super) fn rescue_stuck_head(&mut self) -> bool {
-        if self.faults.is_none() {
-            return false;
-        }
+    /// Returns false if no device is found (or the run has no faults), and fails the run as
+    /// lost when the device is the only one left and kept copies fill the room: the memories
+    /// left cannot keep the last copies and bring it the block (a block is never written back
+    /// to a disk).
+    pub(super) fn rescue_stuck_head(&mut self) -> Result<bool, EngineError<W::Error>> {
+        let Some(faults) = &self.faults else {
+            return Ok(false);
+        };
         let platform = self.platform;
         let dcg = &platform.dcg;
-        let rescue = self
-            .devices
-            .awaited_rooms(dcg)
-            .into_iter()
-            .find_map(|room| {
-                let taker = dcg
-                    .live_devices()
-                    .find(|c| c.id != room.device && self.residency.holds(c.memory, room.block))?;
-                Some((room, taker.id))
-            });
+        let rooms = self.devices.awaited_rooms(dcg);
+        if let [room] = &rooms[..]
+            && dcg.live_devices().count() == 1
+        {
+            let kept = faults.last_copies_on(room.memory);
+            if !kept.is_empty() {
+                let kept: Vec<String> = kept.iter().map(|b| b.0.to_string()).collect();
+                let kept = kept.join(", ");
+                return Err(EngineError::Lost(format!(
+                    "at {:.6} s: {}, the only device left, needs room on {} for block {}, and \
+                     the last copies of blocks {kept} kept there fill it with nowhere to go: \
+                     the memories left cannot finish the frame",
+                    self.now.secs(),
+                    dcg.device(room.device).name,
+                    dcg.memory(room.memory).name,
+                    room.block.0,
+                )));
+            }
+        }
+        let rescue = rooms.into_iter().find_map(|room| {
+            let taker = dcg
+                .live_devices()
+                .find(|c| c.id != room.device && self.residency.holds(c.memory, room.block))?;
+            Some((room, taker.id))
+        });
         let Some((room, taker)) = rescue else {
-            return false;
+            return Ok(false);
         };
         let epoch = self.faults().epoch();
         self.give_up_plans(room.device.0 as usize, epoch);
@@ -226,13 +244,13 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
             .policy
             .assign(at, &self.queues, &self.devices, room.job, taker)
         else {
-            return false;
+            return Ok(false);
         };
         self.devices
             .apply(plans, self.now, dcg, &mut self.residency, &mut self.queues);
         self.policy.jobs_arrived();
         self.faults().reassigned();
-        true
+        Ok(true)
     }
 
     /// The memory, other than `from` and those in `awaited`, that holds a copy of `block` and

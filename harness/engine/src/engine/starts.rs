@@ -391,6 +391,6 @@ impl<W: Workload, B: Backend<W>> Engine<'_, W, B> {
         if self.move_last_copy_out()? {
             return Ok(true);
         }
-        Ok(self.rescue_stuck_head())
+        self.rescue_stuck_head()
     }
 }
