@@ -507,9 +507,9 @@ fn a_frame_whose_kept_copies_fill_the_last_devices_room_fails_as_lost() {
         ),
         ..RunRequest::new(settings, 2, platform, "work-queue")
     };
-    let error = run_with_blocks(&cornell, &blocks, &request, 0.0)
-        .err()
-        .expect("the frame cannot finish");
+    let Err(error) = run_with_blocks(&cornell, &blocks, &request, 0.0) else {
+        panic!("the frame cannot finish");
+    };
     let message = error.to_string();
     assert!(
         message.contains("n0/g0, the only device left, needs room on n0/g0 for block 0")
