@@ -469,6 +469,40 @@ fn a_job_no_room_will_ever_take_goes_to_a_device_that_holds_its_block() {
     assert_eq!(reassigned, 1);
 }
 
+/// Node n3 is lost with the disk copies of a block whose last copy is kept on a GPU of n2,
+/// whose jobs on other blocks then never have room; n2 has no CPU, so no device's memory
+/// holds their blocks, but n2's other GPU has room no kept copy fills: the engine gives the
+/// jobs there (more than once as the kept copies move the wait) and the frame finishes (the
+/// whole-run suite found the case; before, it stalled).
+#[test]
+fn a_job_no_room_will_ever_take_goes_to_a_device_with_room() {
+    let settings = RenderSettings {
+        width: 2,
+        height: 2,
+        spp: 1,
+        max_depth: 1,
+        seed: 0,
+    };
+    let request = |r: RunRequest| RunRequest {
+        pages: true,
+        overrides: Overrides {
+            placement: Some(Placement::Spread),
+            ..Default::default()
+        },
+        ..r
+    };
+    let reassigned = finishes_as_fault_free(
+        "cornell",
+        "kept-copy-on-a-gpu-beside-a-free-one.toml",
+        "work-queue",
+        3,
+        settings,
+        request,
+        "node n3 @ 1%",
+    );
+    assert!(reassigned > 0);
+}
+
 /// Node n1 is lost with the only disk copy of block 1, whose last copy is then kept on the
 /// only device left, a GPU of one block's memory, behind a main memory of one and a half: the
 /// GPU can never have block 0 beside it, nor the main memory the kept copy beside block 0 on

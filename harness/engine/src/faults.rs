@@ -7,7 +7,7 @@
 use std::collections::{BTreeMap, BTreeSet};
 
 use schedulers::dcg::{Dcg, MemoryKind};
-use schedulers::{BlockId, MemoryId, Residency, SimTime};
+use schedulers::{BlockId, JobId, MemoryId, Residency, SimTime};
 
 use crate::events::{Event, EventQueue};
 use crate::jobs::Job;
@@ -33,6 +33,8 @@ pub(crate) struct Faults<'a> {
     orphans: BTreeMap<Event, (MemoryId, MemoryId, BlockId)>,
     /// Blocks whose every disk copy a fault lost, and the memory that keeps one for them.
     last_copies: BTreeSet<(MemoryId, BlockId)>,
+    /// The jobs the engine gave to another device in place of the policy, and how often.
+    reassigned: BTreeMap<JobId, usize>,
 }
 
 impl<'a> Faults<'a> {
@@ -56,6 +58,7 @@ impl<'a> Faults<'a> {
             epoch: 0,
             orphans: BTreeMap::new(),
             last_copies: BTreeSet::new(),
+            reassigned: BTreeMap::new(),
         }
     }
 
@@ -73,9 +76,17 @@ impl<'a> Faults<'a> {
         self.epoch - 1
     }
 
-    /// The engine gave a job to another device in place of the policy (`engine/loss.rs`).
-    pub(crate) fn reassigned(&mut self) {
+    /// The engine gave `job` to another device in place of the policy (`engine/loss.rs`).
+    pub(crate) fn reassign(&mut self, job: JobId) {
+        *self.reassigned.entry(job).or_default() += 1;
         self.recovery.count_reassigned();
+    }
+
+    /// How often the engine gave `job` to another device already (it does so fewer times
+    /// than there are devices, so that a wait it cannot end is reported as a stall, not
+    /// tried for ever).
+    pub(crate) fn times_reassigned(&self, job: JobId) -> usize {
+        self.reassigned.get(&job).copied().unwrap_or(0)
     }
 
     /// A step lost nothing (it only changed channels' speeds).

@@ -20,7 +20,7 @@
 //! (counted as `jobs_reassigned`).
 
 use schedulers::dcg::{Dcg, MemoryKind};
-use schedulers::{BlockId, Datum, DeviceId, JobKind, MemoryId};
+use schedulers::{BlockId, Datum, DeviceId, JobKind, MemoryId, Residency};
 
 use super::Engine;
 use crate::EngineError;
@@ -192,8 +192,10 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
 
     /// The last way out of a wait for room that kept last copies fill and none can leave:
     /// the first device whose next job waits so, if another device's memory holds that job's
-    /// block, gives up its plan (its jobs wait again, for the policy's next call) and the job
-    /// goes to the first such device ([`Policy::assign`](crate::policy::Policy::assign)).
+    /// block or has room for it (bytes no kept or pinned copy fills), gives up its plan (its jobs wait again, for the policy's next
+    /// call) and the job goes to the first such device, a holder first
+    /// ([`Policy::assign`](crate::policy::Policy::assign)); each job fewer times than there
+    /// are devices.
     /// Returns false if no device is found (or the run has no faults), and fails the run as
     /// lost when the device is the only one left and kept copies fill the room: the memories
     /// left cannot keep the last copies and bring it the block (a block is never written back
@@ -223,12 +225,18 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
                 )));
             }
         }
-        let rescue = rooms.into_iter().find_map(|room| {
-            let taker = dcg
-                .live_devices()
-                .find(|c| c.id != room.device && self.residency.holds(c.memory, room.block))?;
-            Some((room, taker.id))
-        });
+        let residency = &self.residency;
+        let rescue = rooms
+            .into_iter()
+            .filter(|room| faults.times_reassigned(room.job) < dcg.devices.len())
+            .find_map(|room| {
+                let others = || dcg.live_devices().filter(|c| c.id != room.device);
+                let bytes = residency.block_bytes(room.block);
+                let taker = others()
+                    .find(|c| residency.holds(c.memory, room.block))
+                    .or_else(|| others().find(|c| room_for(dcg, residency, c.memory) >= bytes))?;
+                Some((room, taker.id))
+            });
         let Some((room, taker)) = rescue else {
             return Ok(false);
         };
@@ -249,7 +257,7 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
         self.devices
             .apply(plans, self.now, dcg, &mut self.residency, &mut self.queues);
         self.policy.jobs_arrived();
-        self.faults().reassigned();
+        self.faults().reassign(room.job);
         Ok(true)
     }
 
@@ -315,4 +323,14 @@ fn keeps_best(dcg: &Dcg, memory: MemoryId) -> (bool, std::cmp::Reverse<u64>) {
         memory.kind != MemoryKind::Main,
         std::cmp::Reverse(memory.capacity),
     )
+}
+
+/// The bytes of `memory` that no pinned copy fills (a load may evict the rest).
+fn room_for(dcg: &Dcg, residency: &Residency, memory: MemoryId) -> u64 {
+    let pinned: u64 = (0..residency.blocks())
+        .map(|b| BlockId(b as u32))
+        .filter(|&b| residency.holds(memory, b) && residency.is_pinned(memory, b))
+        .map(|b| residency.block_bytes(b))
+        .sum();
+    dcg.memory(memory).capacity.saturating_sub(pinned)
 }
