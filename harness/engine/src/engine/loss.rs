@@ -192,14 +192,13 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
 
     /// The last way out of a wait for room that kept last copies fill and none can leave:
     /// the first device whose next job waits so, if another device's memory holds that job's
-    /// block or has room for it (bytes no kept or pinned copy fills), gives up its plan (its jobs wait again, for the policy's next
-    /// call) and the job goes to the first such device, a holder first
-    /// ([`Policy::assign`](crate::policy::Policy::assign)); each job fewer times than there
-    /// are devices.
-    /// Returns false if no device is found (or the run has no faults), and fails the run as
-    /// lost when the device is the only one left and kept copies fill the room: the memories
-    /// left cannot keep the last copies and bring it the block (a block is never written back
-    /// to a disk).
+    /// block or has room for it (bytes no pinned copy fills), gives up its plan (its jobs wait
+    /// again, for the policy's next call), and the job goes to the first such device, a holder
+    /// first ([`Policy::assign`](crate::policy::Policy::assign)); each job fewer times than
+    /// there are devices. Returns false if no device is found (or the run has no faults). Fails
+    /// the run as lost when the device is the only one left and kept copies fill the room: the
+    /// memories left cannot keep the last copies and bring it the block (a block is never
+    /// written back to a disk).
     pub(super) fn rescue_stuck_head(&mut self) -> Result<bool, EngineError<W::Error>> {
         let Some(faults) = &self.faults else {
             return Ok(false);
@@ -283,8 +282,8 @@ impl<'a, W: Workload, B: Backend<W>> Engine<'a, W, B> {
     }
 
     /// Reserves room for `block`, kept on `from`, on the memory next to it that takes it
-    /// first (see [`keeps_best`]; a disk or a lost memory never),
-    /// and returns its hop there; `None` if no neighbour has room.
+    /// first (see [`keeps_best`]; a disk or a lost memory never), and returns its hop there;
+    /// `None` if no neighbour has room.
     fn leaving_for(&mut self, from: MemoryId, block: BlockId) -> Option<Leaving> {
         let dcg = &self.platform.dcg;
         let mut channels: Vec<_> = dcg
