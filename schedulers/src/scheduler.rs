@@ -262,6 +262,15 @@ impl DevicePlan {
             fetch: Fetch::Ahead,
         }
     }
+
+    /// Returns a plan that keeps every replaceable job of `device` in `view` and adds `jobs`
+    /// after them, with no prefetch and transfers that leave ahead.
+    pub fn after_kept(view: &SchedulerView, device: DeviceId, jobs: Vec<Assignment>) -> Self {
+        Self {
+            kept: view.replaceable(device).count(),
+            ..Self::new(device, jobs)
+        }
+    }
 }
 
 /// The timelines of a view that a policy reads ([`Scheduler::reads`]). Each costs the engine a

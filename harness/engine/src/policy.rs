@@ -152,10 +152,11 @@ impl Policy {
     ) -> Option<Vec<DevicePlan>> {
         self.with_view(at, queues, devices, |_, view| {
             let job = view.pending.iter().find(|j| j.id == job)?;
-            let plans = vec![DevicePlan {
-                kept: view.replaceable(device).count(),
-                ..DevicePlan::new(device, vec![on_demand(view, device, job)])
-            }];
+            let plans = vec![DevicePlan::after_kept(
+                view,
+                device,
+                vec![on_demand(view, device, job)],
+            )];
             check_answer(view, &plans).ok().map(|()| plans)
         })
     }

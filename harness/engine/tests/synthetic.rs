@@ -292,10 +292,7 @@ impl Scheduler for KeptThreeDeep {
             .dcg
             .devices
             .iter()
-            .map(|d| DevicePlan {
-                kept: view.replaceable(d.id).count(),
-                ..DevicePlan::new(d.id, Vec::new())
-            })
+            .map(|d| DevicePlan::after_kept(view, d.id, Vec::new()))
             .collect();
         let mut pending = view.pending.iter();
         'fill: loop {
@@ -387,10 +384,7 @@ impl Scheduler for TruthRecorder {
                 transfers: fetch_on_demand(view, device, job),
             })
             .collect();
-        vec![DevicePlan {
-            kept: view.replaceable(device).count(),
-            ..DevicePlan::new(device, jobs)
-        }]
+        vec![DevicePlan::after_kept(view, device, jobs)]
     }
 }
 

@@ -70,10 +70,7 @@ impl Scheduler for FarDisk {
             .dcg
             .devices
             .iter()
-            .map(|d| DevicePlan {
-                kept: view.replaceable(d.id).count(),
-                ..DevicePlan::new(d.id, Vec::new())
-            })
+            .map(|d| DevicePlan::after_kept(view, d.id, Vec::new()))
             .collect();
         for job in view.pending {
             let plan = &mut plans[job.id.0 as usize % 2];

@@ -427,16 +427,15 @@ impl<'v> Planner<'v> {
             .map(|(d, plan)| (DeviceId(d as u32), plan))
             .filter(|&(device, _)| !self.view.dcg.device_lost(device))
             .map(|(device, (jobs, prefetch))| {
+                // The plans of earlier calls stay: Schedule extends them.
                 DevicePlan {
-                    // The plans of earlier calls stay: Schedule extends them.
-                    kept: self.view.replaceable(device).count(),
                     prefetch,
                     fetch: if self.settings.prefetch {
                         DataFetch::Ahead
                     } else {
                         DataFetch::OnDemand
                     },
-                    ..DevicePlan::new(device, jobs)
+                    ..DevicePlan::after_kept(self.view, device, jobs)
                 }
             })
             .collect();
