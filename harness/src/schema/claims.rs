@@ -315,15 +315,19 @@ impl Claim {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use crate::schema::Experiment;
+
+    /// Returns the shipped calibration experiment's text with `claim` as its one claim.
+    pub(crate) fn calibration_with_claim(claim: &str) -> String {
+        let shipped = include_str!("../../experiments/calibration.toml");
+        let text = &shipped[..shipped.find("[[report.claim]]").unwrap()];
+        format!("{text}[[report.claim]]\n{claim}")
+    }
 
     /// Returns the error of the calibration experiment with `claim` as its one claim.
     fn refused(claim: &str) -> String {
-        let shipped = include_str!("../../experiments/calibration.toml");
-        let text = shipped[..shipped.find("[[report.claim]]").unwrap()].to_owned();
-        let text = format!("{text}[[report.claim]]\n{claim}");
-        Experiment::parse("bad.toml", &text)
+        Experiment::parse("bad.toml", &calibration_with_claim(claim))
             .unwrap_err()
             .to_string()
     }

@@ -215,13 +215,12 @@ fn check_filters(plot: &PlotSpec, runs: &[RunRecord]) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::schema::claims::tests::calibration_with_claim;
 
     /// Returns the error of the calibration experiment with `claim` as its one claim, read
     /// and checked against its runs.
     fn refused(claim: &str) -> String {
-        let shipped = include_str!("../../experiments/calibration.toml");
-        let text = shipped[..shipped.find("[[report.claim]]").unwrap()].to_owned();
-        let text = format!("{text}[[report.claim]]\n{claim}");
+        let text = calibration_with_claim(claim);
         let experiment = Experiment::parse("bad.toml", &text).unwrap();
         check(&experiment, "bad.toml").unwrap_err().to_string()
     }

@@ -23,7 +23,7 @@
 
 use super::detail::DetailRow;
 use super::record::RunRecord;
-use super::truth::{Keyed, Pair, error, pairs, swapped_pairs};
+use super::truth::{Keyed, Pair, error, pairs, text};
 use crate::schema::TableKind;
 
 /// The columns that do not make a configuration: the policy and L (and the experiment, the
@@ -55,43 +55,29 @@ pub fn rows(records: &[RunRecord]) -> Vec<DetailRow> {
     pairs
         .iter()
         .map(|p| {
-            let beside: Vec<&Pair> = pairs.iter().filter(|q| p.beside(q)).collect();
-            let ratios = p.ratios(&beside);
-            let swapped = swapped_pairs(&beside);
-            let real = |x: f64| x.to_string();
-            let text = |x: Option<f64>| x.map(real).unwrap_or_default();
-            let ratio = |pick: fn((f64, f64, f64)) -> f64| text(ratios.map(pick));
             let (large, truth) = (
                 large_frame_s(p.scaled.record),
                 large_frame_s(p.truth.record),
             );
-            let own = vec![
+            let mut own = vec![
                 text(large),
                 text(truth),
                 text(large.zip(truth).map(|(l, t)| error(l, t))),
-                real(p.scaled.figure),
-                real(p.truth.figure),
-                real(error(p.scaled.figure, p.truth.figure)),
-                ratio(|r| r.0),
-                ratio(|r| r.1),
-                ratio(|r| r.2),
-                swapped.to_string(),
-                u8::from(swapped == 0).to_string(),
+            ];
+            own.extend(p.compared_cells(&pairs));
+            own.extend([
                 text(own_rays_per_job(p.scaled.record)),
                 text(own_rays_per_job(p.truth.record)),
-                text(p.over_truth("jobs")),
-                text(p.over_truth("disk_bytes")),
-                text(
-                    p.truth
-                        .record
-                        .summary
-                        .as_ref()
-                        .and_then(|s| s.share_of_jobs_below(p.scaled.factor)),
-                ),
-                real(p.scaled.wall_s),
-                real(p.truth.wall_s),
-                real(p.truth.wall_s / p.scaled.wall_s),
-            ];
+            ]);
+            own.extend(p.over_truth_cells());
+            own.push(text(
+                p.truth
+                    .record
+                    .summary
+                    .as_ref()
+                    .and_then(|s| s.share_of_jobs_below(p.scaled.factor)),
+            ));
+            own.extend(p.wall_cells());
             DetailRow::new(TableKind::Similarity, p.scaled.record, own)
         })
         .collect()

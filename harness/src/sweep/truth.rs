@@ -90,6 +90,49 @@ impl Pair<'_> {
         );
         s.zip(t.filter(|&t| t > 0.0)).map(|(s, t)| s / t)
     }
+
+    /// Returns the cells every table of a shortcut against its truth opens with: the two
+    /// figures and their error, the two ratios over the reference policy's and their error,
+    /// the pairs swapped among the pairs of `pairs` beside this one, and whether none is.
+    pub fn compared_cells(&self, pairs: &[Pair]) -> Vec<String> {
+        let beside: Vec<&Pair> = pairs.iter().filter(|q| self.beside(q)).collect();
+        let ratios = self.ratios(&beside);
+        let swapped = swapped_pairs(&beside);
+        let ratio = |pick: fn((f64, f64, f64)) -> f64| text(ratios.map(pick));
+        vec![
+            self.scaled.figure.to_string(),
+            self.truth.figure.to_string(),
+            error(self.scaled.figure, self.truth.figure).to_string(),
+            ratio(|r| r.0),
+            ratio(|r| r.1),
+            ratio(|r| r.2),
+            swapped.to_string(),
+            u8::from(swapped == 0).to_string(),
+        ]
+    }
+
+    /// Returns the cells of the shortcut run's jobs and disk bytes over its truth's.
+    pub fn over_truth_cells(&self) -> [String; 2] {
+        [
+            text(self.over_truth("jobs")),
+            text(self.over_truth("disk_bytes")),
+        ]
+    }
+
+    /// Returns the cells of the two runs' wall seconds and the truth's over the shortcut's.
+    pub fn wall_cells(&self) -> [String; 3] {
+        let (scaled, truth) = (self.scaled.wall_s, self.truth.wall_s);
+        [
+            scaled.to_string(),
+            truth.to_string(),
+            (truth / scaled).to_string(),
+        ]
+    }
+}
+
+/// Returns a cell of `x`: empty where it is `None`.
+pub fn text(x: Option<f64>) -> String {
+    x.map(|x| x.to_string()).unwrap_or_default()
 }
 
 /// Returns the pairs of `keyed` runs: each run that `wanted` picks, with the first run that

@@ -20,7 +20,7 @@
 
 use super::detail::DetailRow;
 use super::record::RunRecord;
-use super::truth::{Keyed, Pair, error, pairs, swapped_pairs};
+use super::truth::{Keyed, Pair, pairs};
 use crate::schema::TableKind;
 
 pub use super::truth::REFERENCE_POLICY;
@@ -52,27 +52,9 @@ pub fn rows(records: &[RunRecord], frame_spp: u32) -> Vec<DetailRow> {
     pairs
         .iter()
         .map(|p| {
-            let beside: Vec<&Pair> = pairs.iter().filter(|q| p.beside(q)).collect();
-            let ratios = p.ratios(&beside);
-            let swapped = swapped_pairs(&beside);
-            let real = |x: f64| x.to_string();
-            let ratio = |pick: fn((f64, f64, f64)) -> f64| ratios.map(pick).map(real);
-            let over_truth = |column: &str| p.over_truth(column).map(real);
-            let own = vec![
-                real(p.scaled.figure),
-                real(p.truth.figure),
-                real(error(p.scaled.figure, p.truth.figure)),
-                ratio(|r| r.0).unwrap_or_default(),
-                ratio(|r| r.1).unwrap_or_default(),
-                ratio(|r| r.2).unwrap_or_default(),
-                swapped.to_string(),
-                u8::from(swapped == 0).to_string(),
-                over_truth("jobs").unwrap_or_default(),
-                over_truth("disk_bytes").unwrap_or_default(),
-                real(p.scaled.wall_s),
-                real(p.truth.wall_s),
-                real(p.truth.wall_s / p.scaled.wall_s),
-            ];
+            let mut own = p.compared_cells(&pairs);
+            own.extend(p.over_truth_cells());
+            own.extend(p.wall_cells());
             DetailRow::new(TableKind::Weights, p.scaled.record, own)
         })
         .collect()
