@@ -64,7 +64,7 @@ fn the_tracer_alone_conserves_rays_and_renders_the_engines_image() {
                 };
                 jobs += 1;
                 ran = true;
-                frame.absorb(ctx.run(&job).unwrap());
+                frame.absorb(ctx.run(job).unwrap());
             }
         }
         if !ran {

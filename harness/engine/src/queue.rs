@@ -7,7 +7,7 @@ const SEGMENT_ITEMS: (usize, usize) = (32, 1024);
 /// that are filled and never grown: a full one is set aside and a larger one opened, and
 /// queues are joined by handing their segments on, so no ray is copied on its way from the
 /// job that made it to the job that takes it.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct RayQueue<T> {
     segments: Vec<Vec<T>>,
     len: usize,
@@ -65,6 +65,17 @@ impl<T> RayQueue<T> {
         self.len += 1;
     }
 
+    /// Gives back the room of the last segment that no ray fills, for a queue no ray will be
+    /// pushed to again (a job's output, on its way to the jobs that take it): a queue made by
+    /// pushes otherwise holds up to twice its rays, or a whole first segment for a few.
+    pub fn seal(&mut self) {
+        if let Some(open) = self.segments.last_mut() {
+            if open.len() < open.capacity() {
+                *open = open.drain(..).collect();
+            }
+        }
+    }
+
     /// Moves `other`'s rays to the end of these, segment by segment.
     pub fn append(&mut self, other: RayQueue<T>) {
         self.len += other.len;
@@ -78,6 +89,24 @@ impl<T> RayQueue<T> {
         }
         self.segments.retain(|s| !s.is_empty());
         self.len = self.segments.iter().map(Vec::len).sum();
+    }
+
+    /// Splits the queue into consecutive queues of whole segments, each of at least `items`
+    /// rays but the last, in order: a job that takes them one after another can drop each
+    /// when it is done, giving back its input's memory while its output grows.
+    pub fn into_waves(self, items: usize) -> impl Iterator<Item = RayQueue<T>> {
+        let mut segments = self.segments.into_iter();
+        std::iter::from_fn(move || {
+            let mut wave = RayQueue::new();
+            while wave.len < items.max(1) {
+                let Some(segment) = segments.next() else {
+                    break;
+                };
+                wave.len += segment.len();
+                wave.segments.push(segment);
+            }
+            (!wave.is_empty()).then_some(wave)
+        })
     }
 
     /// Returns the segments, in order.
@@ -143,5 +172,21 @@ mod tests {
             }
         }
         assert!(RayQueue::<u32>::new().runs(8).is_empty());
+        let waves: Vec<RayQueue<_>> = a.into_waves(60).collect();
+        assert_eq!(
+            waves.iter().map(RayQueue::len).collect::<Vec<_>>(),
+            [96, 55],
+            "segments of 32 and 64, then a's last 4, b's 50 and its push"
+        );
+        assert!(waves.iter().flat_map(RayQueue::iter).copied().eq(0..151));
+    }
+
+    #[test]
+    fn a_sealed_queue_keeps_its_rays_and_no_more_room() {
+        let mut q = RayQueue::new();
+        (0..40).for_each(|i| q.push(i));
+        q.seal();
+        assert_eq!(q.segments()[1].capacity(), 8, "the 64-item segment holds its 8 rays only");
+        assert!(q.iter().copied().eq(0..40));
     }
 }

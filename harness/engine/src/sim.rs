@@ -51,13 +51,13 @@ impl<W: Workload> Backend<W> for Simulated<'_, W> {
         job: JobInput<W>,
     ) -> Result<JobStart<W>, EngineError<W::Error>> {
         let start = Instant::now();
-        let output = self.workload.run(&job).map_err(EngineError::Workload)?;
+        let (id, rays) = (job.id, (job.rays.len() + job.shadows.len()) as u64);
+        let output = self.workload.run(job).map_err(EngineError::Workload)?;
         let wall_s = start.elapsed().as_secs_f64();
         let w = self.ray_weight;
-        let rays = (job.rays.len() + job.shadows.len()) as u64;
         let (nodes, triangles) = output.stats.work();
         let seconds = self.costs[device.0 as usize].duration(rays * w, nodes * w, triangles * w)
-            * (self.noise)(job.id);
+            * (self.noise)(id);
         Ok(JobStart::Ran {
             output,
             seconds,

@@ -38,8 +38,9 @@ pub trait Workload: Sync {
     /// Creates the camera rays of sample pass `sample`, on the client.
     fn camera_rays(&self, sample: u32) -> JobOutput<Self>;
 
-    /// Runs job `job`: intersects its rays (of the job's kind) with `block`.
-    fn run(&self, job: &JobInput<Self>) -> Result<JobOutput<Self>, Self::Error>;
+    /// Runs job `job`: intersects its rays (of the job's kind) with `block`. The job is
+    /// the workload's to drop, ray by ray if it likes, as it goes.
+    fn run(&self, job: JobInput<Self>) -> Result<JobOutput<Self>, Self::Error>;
 
     /// Checks the run's summed counters: no ray lost or duplicated, every ray created either
     /// finished or `given_up` to a fault.

@@ -70,7 +70,8 @@ pub fn queues(ctx: &JobContext, samples: u32, count: usize) -> Result<Vec<Queues
         let mut next: Vec<RayQueue<RayWorkItem>> = (0..blocks).map(|_| RayQueue::new()).collect();
         for (b, queue) in wave.iter().enumerate() {
             if !queue.is_empty() {
-                let output = ray_intersect(ctx, ctx.blocks.block(BlockId(b as u32)), queue)?;
+                let output =
+                    ray_intersect(ctx, ctx.blocks.block(BlockId(b as u32)), queue.clone())?;
                 absorb(&mut next, output.rays);
                 absorb(&mut shadows, output.shadows);
             }
@@ -119,17 +120,20 @@ pub fn time_jobs(
         for &n in sizes {
             if !q.rays.is_empty() {
                 let chunk = RayQueue::from_vec(take_round(&q.rays, n));
-                timings.push(median_of(repeats, JobKind::RayIntersect, q.block, || {
-                    ray_intersect(ctx, ctx.blocks.block(q.block), &chunk)
-                })?);
+                timings.push(median_of(
+                    repeats,
+                    (JobKind::RayIntersect, q.block),
+                    &chunk,
+                    |chunk| ray_intersect(ctx, ctx.blocks.block(q.block), chunk),
+                )?);
             }
             if !q.shadows.is_empty() {
                 let chunk = RayQueue::from_vec(take_round(&q.shadows, n));
                 timings.push(median_of(
                     repeats,
-                    JobKind::ShadowRayIntersect,
-                    q.block,
-                    || shadow_ray_intersect(ctx, ctx.blocks.block(q.block), &chunk),
+                    (JobKind::ShadowRayIntersect, q.block),
+                    &chunk,
+                    |chunk| shadow_ray_intersect(ctx, ctx.blocks.block(q.block), chunk),
                 )?);
             }
         }
@@ -137,18 +141,20 @@ pub fn time_jobs(
     Ok(timings)
 }
 
-/// Runs a job `repeats` times and returns its timing with the median wall time.
-fn median_of<'a>(
+/// Runs a job of a kind on a block `repeats` times, each on its own copy of `chunk` (made
+/// before its clock starts), and returns its timing with the median wall time.
+fn median_of<'a, T: Clone>(
     repeats: usize,
-    kind: JobKind,
-    block: BlockId,
-    job: impl Fn() -> Result<JobOutput<'a>, kernels::KernelError>,
+    (kind, block): (JobKind, BlockId),
+    chunk: &RayQueue<T>,
+    job: impl Fn(RayQueue<T>) -> Result<JobOutput<'a>, kernels::KernelError>,
 ) -> Result<JobTiming, HarnessError> {
     let mut seconds = Vec::with_capacity(repeats);
     let mut output = None;
     for _ in 0..repeats.max(1) {
+        let rays = chunk.clone();
         let start = Instant::now();
-        let out = job()?;
+        let out = job(rays)?;
         seconds.push(start.elapsed().as_secs_f64());
         output = Some(out);
     }

@@ -90,8 +90,8 @@ pub(super) fn device<'a>(
 ) {
     // The loop runs on the pool's one thread, so a job's parallel steps need no hand-over.
     pool.install(|| {
-        for task in tasks {
-            let output = caught("a job", || run_job(&ctx, gpu, &task));
+        for mut task in tasks {
+            let output = caught("a job", || run_job(&ctx, gpu, &mut task));
             // The block goes before the engine hears of the end: it may evict it then.
             drop(task);
             if done.send(Done::Job { device: id, output }).is_err() {
@@ -119,7 +119,7 @@ fn caught<T>(what: &str, f: impl FnOnce() -> Result<T, HarnessError>) -> Result<
 fn run_job<'a>(
     ctx: &JobContext<'a>,
     gpu: Option<&WgpuKernel>,
-    task: &JobTask,
+    task: &mut JobTask,
 ) -> Result<JobOutput<'a>, HarnessError> {
     let block: &SceneBlock = match &task.geometry {
         Source::Loaded(block) => block,
@@ -136,8 +136,10 @@ fn run_job<'a>(
         }
     };
     Ok(match task.kind {
-        JobKind::RayIntersect => ray_intersect(ctx, block, &task.rays)?,
-        JobKind::ShadowRayIntersect => shadow_ray_intersect(ctx, block, &task.shadows)?,
+        JobKind::RayIntersect => ray_intersect(ctx, block, std::mem::take(&mut task.rays))?,
+        JobKind::ShadowRayIntersect => {
+            shadow_ray_intersect(ctx, block, std::mem::take(&mut task.shadows))?
+        }
     })
 }
 

@@ -156,14 +156,30 @@ impl TaskOutput {
     }
 }
 
+/// Rays a job with a kernel that takes small batches traces in one parallel pass before it
+/// drops them: its input gives back its memory wave by wave while its output grows.
+const RAYS_PER_WAVE: usize = 64 * RAYS_PER_TASK;
+
+/// Returns a job's output with no ray, deposit or count yet.
+fn empty_output<'a>(ctx: &JobContext<'a>) -> JobOutput<'a> {
+    let blocks = ctx.blocks.blocks.len();
+    JobOutput {
+        rays: (0..blocks).map(|_| RayQueue::new()).collect(),
+        shadows: (0..blocks).map(|_| RayQueue::new()).collect(),
+        ..JobOutput::default()
+    }
+}
+
 /// Runs `task` on the items of `inputs` in fixed-size runs in parallel (each with the index
-/// of its run's first item and an output of its own), then groups the tasks' rays by block
-/// in input order, so the result does not depend on the thread count.
-fn par_tasks<'a, T: Sync, E: Send>(
-    ctx: &JobContext<'a>,
-    inputs: &RayQueue<T>,
+/// of its run's first item, counted from `first`, and an output of its own), then adds the
+/// tasks' rays to `output` by block in input order, so the result does not depend on the
+/// thread count.
+fn par_tasks<T: Sync, E: Send>(
+    ctx: &JobContext,
+    (inputs, first): (&RayQueue<T>, usize),
+    output: &mut JobOutput,
     task: impl Fn(&mut TaskOutput, usize, &[&[T]]) -> Result<(), E> + Sync,
-) -> Result<JobOutput<'a>, E> {
+) -> Result<(), E> {
     let blocks = ctx.blocks.blocks.len();
     let parts: Vec<TaskOutput> = inputs
         .runs(RAYS_PER_TASK)
@@ -171,26 +187,23 @@ fn par_tasks<'a, T: Sync, E: Send>(
         .enumerate()
         .map(|(k, run)| {
             let mut part = TaskOutput::new(blocks);
-            task(&mut part, k * RAYS_PER_TASK, &run)?;
+            task(&mut part, first + k * RAYS_PER_TASK, &run)?;
             Ok(part)
         })
         .collect::<Result<_, E>>()?;
-    let mut output = JobOutput {
-        rays: (0..blocks).map(|_| RayQueue::new()).collect(),
-        shadows: (0..blocks).map(|_| RayQueue::new()).collect(),
-        ..JobOutput::default()
-    };
     for part in parts {
         output.deposits.extend(part.deposits);
         output.stats.add(&part.stats);
-        for (queue, into) in part.rays.into_iter().zip(&mut output.rays) {
+        for (mut queue, into) in part.rays.into_iter().zip(&mut output.rays) {
+            queue.seal();
             into.append(queue);
         }
-        for (queue, into) in part.shadows.into_iter().zip(&mut output.shadows) {
+        for (mut queue, into) in part.shadows.into_iter().zip(&mut output.shadows) {
+            queue.seal();
             into.append(queue);
         }
     }
-    Ok(output)
+    Ok(())
 }
 
 /// Runs `step` on every item of `inputs` in parallel tasks, as [`par_tasks`]; `step` gets the
@@ -200,14 +213,15 @@ fn par_steps<'a, T: Sync>(
     inputs: &RayQueue<T>,
     step: impl Fn(&mut TaskOutput, usize, &T) + Sync,
 ) -> JobOutput<'a> {
-    let steps = par_tasks(ctx, inputs, |part, first, run| {
+    let mut output = empty_output(ctx);
+    let steps = par_tasks(ctx, (inputs, 0), &mut output, |part, first, run| {
         for (i, item) in run.iter().copied().flatten().enumerate() {
             step(part, first + i, item);
         }
         Ok::<(), Infallible>(())
     });
     match steps {
-        Ok(output) => output,
+        Ok(()) => output,
     }
 }
 
@@ -266,13 +280,14 @@ impl<R, Q> Tracing<R, Q> {
 /// tasks as [`par_tasks`], with the kernel's work and wall time in the output.
 ///
 /// A kernel that takes small batches well (the CPU's) is called by each task on its own
-/// items, so that a ray is traced and moved on while it is in cache, in one parallel pass;
-/// its wall time is then the job's, scaled by the share of the tasks' time spent in it. Any
+/// items, so that a ray is traced and moved on while it is in cache, in parallel passes of
+/// [`RAYS_PER_WAVE`] items, each dropped when done; its wall time is then the job's, scaled
+/// by the share of the tasks' time spent in it. Any
 /// other kernel (a GPU's) answers the whole job in one batch before the steps. Answers do
 /// not depend on how rays are batched, so the output is the same either way.
 fn traced_steps<'a, T: Sync, R, Q>(
     ctx: &JobContext<'a>,
-    inputs: &RayQueue<T>,
+    inputs: RayQueue<T>,
     tracing: Tracing<R, Q>,
     step: impl Fn(&mut TaskOutput, &KernelHit, &T) + Sync,
 ) -> Result<JobOutput<'a>, KernelError>
@@ -285,7 +300,7 @@ where
         let mut stats = RayStats::default();
         let mut steps = None;
         let kernel_s = tracing.answer(&whole, &mut stats, |hits| {
-            steps = Some(par_steps(ctx, inputs, |part, i, item| {
+            steps = Some(par_steps(ctx, &inputs, |part, i, item| {
                 step(part, &hits[i], item)
             }));
         })?;
@@ -297,20 +312,25 @@ where
     let start = Instant::now();
     // Kernel seconds and task seconds, summed over the tasks.
     let seconds = Mutex::new((0.0, 0.0));
-    let mut output = par_tasks(ctx, inputs, |part, _, run| {
-        let task_start = Instant::now();
-        let mut stats = RayStats::default();
-        let kernel_s = tracing.answer(run, &mut stats, |hits| {
-            for (item, hit) in run.iter().copied().flatten().zip(hits) {
-                step(part, hit, item);
-            }
+    let mut output = empty_output(ctx);
+    let mut first = 0;
+    for wave in inputs.into_waves(RAYS_PER_WAVE) {
+        par_tasks(ctx, (&wave, first), &mut output, |part, _, run| {
+            let task_start = Instant::now();
+            let mut stats = RayStats::default();
+            let kernel_s = tracing.answer(run, &mut stats, |hits| {
+                for (item, hit) in run.iter().copied().flatten().zip(hits) {
+                    step(part, hit, item);
+                }
+            })?;
+            part.stats.add(&stats);
+            let mut sums = seconds.lock().expect("no task panicked");
+            sums.0 += kernel_s;
+            sums.1 += task_start.elapsed().as_secs_f64();
+            Ok(())
         })?;
-        part.stats.add(&stats);
-        let mut sums = seconds.lock().expect("no task panicked");
-        sums.0 += kernel_s;
-        sums.1 += task_start.elapsed().as_secs_f64();
-        Ok(())
-    })?;
+        first += wave.len();
+    }
     let (kernel_s, tasks_s): (f64, f64) = seconds.into_inner().expect("no task panicked");
     output.kernel_s = start.elapsed().as_secs_f64() * kernel_s / tasks_s.max(f64::MIN_POSITIVE);
     Ok(output)
@@ -353,7 +373,7 @@ pub fn camera_rays<'a>(ctx: &JobContext<'a>, sample: u32) -> JobOutput<'a> {
 pub fn ray_intersect<'a>(
     ctx: &JobContext<'a>,
     scene_block: &SceneBlock,
-    chunks: &RayQueue<RayWorkItem>,
+    chunks: RayQueue<RayWorkItem>,
 ) -> Result<JobOutput<'a>, KernelError> {
     let block = scene_block.id;
     let tracing = Tracing {
@@ -397,7 +417,7 @@ pub fn ray_intersect<'a>(
 pub fn shadow_ray_intersect<'a>(
     ctx: &JobContext<'a>,
     scene_block: &SceneBlock,
-    chunks: &RayQueue<ShadowWorkItem>,
+    chunks: RayQueue<ShadowWorkItem>,
 ) -> Result<JobOutput<'a>, KernelError> {
     let tracing = Tracing {
         ray: |item: &ShadowWorkItem| {

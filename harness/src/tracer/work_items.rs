@@ -45,38 +45,51 @@ pub struct ShadowRay {
     pub replay: bool,
 }
 
-/// The bit of a packed sample index that marks a ray traced again after a fault (sample
-/// indices stay below it: at most a million samples per pixel).
+/// Bits of a packed place's sample index: a run has at most a million samples per pixel.
+const SAMPLE_BITS: u32 = 20;
+
+/// Bits of a packed place's depth, above the sample's: a path has at most
+/// [`crate::run::MAX_DEPTH`] segments.
+const DEPTH_BITS: u32 = 7;
+
+/// The bit of a packed place that marks a ray traced again after a fault.
 const REPLAY_BIT: u32 = 1 << 31;
 
-/// A work item's path and place on it: pixel, sample (with [`REPLAY_BIT`] for a ray traced
-/// again) and depth.
+const _: () = assert!(SAMPLE_BITS + DEPTH_BITS < 31 && crate::run::MAX_DEPTH < 1 << DEPTH_BITS);
+
+/// A work item's path and place on it in eight bytes: its pixel, and its sample, depth and
+/// replay mark (a ray traced again after a fault) packed in one word.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct PackedPlace {
     pixel: u32,
-    sample: u32,
-    depth: u32,
+    sample_depth_replay: u32,
 }
 
 impl PackedPlace {
     fn new(pixel: u32, sample: u32, depth: u32, replay: bool) -> Self {
-        debug_assert!(sample < REPLAY_BIT);
+        debug_assert!(sample < 1 << SAMPLE_BITS && depth < 1 << DEPTH_BITS);
         Self {
             pixel,
-            sample: sample | if replay { REPLAY_BIT } else { 0 },
-            depth,
+            sample_depth_replay: sample
+                | depth << SAMPLE_BITS
+                | if replay { REPLAY_BIT } else { 0 },
         }
     }
 
     /// Returns the pixel, sample, depth and replay mark.
     fn get(self) -> (u32, u32, u32, bool) {
-        let sample = self.sample & !REPLAY_BIT;
+        let word = self.sample_depth_replay;
         (
             self.pixel,
-            sample,
-            self.depth,
-            self.sample & REPLAY_BIT != 0,
+            word & ((1 << SAMPLE_BITS) - 1),
+            (word >> SAMPLE_BITS) & ((1 << DEPTH_BITS) - 1),
+            word & REPLAY_BIT != 0,
         )
+    }
+
+    /// Clears the replay mark.
+    fn keep(&mut self) {
+        self.sample_depth_replay &= !REPLAY_BIT;
     }
 }
 
@@ -98,7 +111,10 @@ pub struct SurfaceHit {
 
 /// Blocks a work item keeps inline after the one it waits for. A ray that meets more blocks
 /// gets the rest of its list from the top level again once these are used up.
-const AHEAD: usize = 14;
+const AHEAD: usize = 13;
+
+/// The bit of [`BlockList`]'s length byte that says the list goes on after what it keeps.
+const TRUNCATED: u8 = 0x80;
 
 /// The places of a ray's list that [`BlockList::new`] reads, which the top level must give
 /// in order: the first block and those kept inline after it.
@@ -116,9 +132,9 @@ pub struct BlockList {
     /// The blocks after it; `ahead[position..len]` are still to come.
     ahead: [u16; AHEAD],
     position: u8,
+    /// How many of `ahead` are the ray's, with [`TRUNCATED`] set when its list goes on after
+    /// them.
     len: u8,
-    /// True when the ray's list goes on after `ahead[len - 1]`.
-    truncated: bool,
 }
 
 impl BlockList {
@@ -131,7 +147,6 @@ impl BlockList {
             ahead: [0; AHEAD],
             position: 0,
             len: 0,
-            truncated: false,
         };
         for place in rest {
             match u16::try_from(place.block().0) {
@@ -140,7 +155,7 @@ impl BlockList {
                     list.len += 1;
                 }
                 _ => {
-                    list.truncated = true;
+                    list.len |= TRUNCATED;
                     break;
                 }
             }
@@ -165,10 +180,10 @@ impl BlockList {
         within: f32,
         scratch: &mut Vec<BlockPlace>,
     ) -> bool {
-        if self.position < self.len {
+        if self.position < self.len & !TRUNCATED {
             self.block = BlockId(u32::from(self.ahead[usize::from(self.position)]));
             self.position += 1;
-        } else if self.truncated {
+        } else if self.len & TRUNCATED != 0 {
             top.blocks_after_into(origin, direction, tmax, self.block, LISTED, scratch);
             match Self::new(scratch) {
                 Some(rest) => *self = rest,
@@ -266,7 +281,7 @@ impl RayWorkItem {
     /// Clears the replay mark: the ray is one a fault lost, traced again, and what it adds
     /// is kept.
     pub fn keep(&mut self) {
-        self.ray.place.sample &= !REPLAY_BIT;
+        self.ray.place.keep();
     }
 
     /// Returns the path segment.
@@ -331,7 +346,7 @@ impl ShadowWorkItem {
 
     /// Clears the replay mark, as [`RayWorkItem::keep`] does.
     pub fn keep(&mut self) {
-        self.ray.place.sample &= !REPLAY_BIT;
+        self.ray.place.keep();
     }
 
     /// Returns the shadow ray.
@@ -379,12 +394,24 @@ mod tests {
             replay: false,
         };
         assert_eq!(ShadowWorkItem::new(shadow, blocks).ray(), shadow);
+        // The largest place a run may have: a 16,384-pixel square, a million samples, the
+        // deepest segment, traced again.
+        let last = PathRay {
+            pixel: 16_384 * 16_384 - 1,
+            sample: 999_999,
+            depth: crate::run::MAX_DEPTH - 1,
+            ..ray
+        };
+        let mut item = RayWorkItem::new(last, ClosestHit::NONE, blocks);
+        assert_eq!(item.ray(), last);
+        item.keep();
+        assert_eq!((item.place(), item.ray().replay), ((last.pixel, 999_999, 63, false), false));
     }
 
     #[test]
     fn work_items_stay_small() {
         // Every visit of a block copies a work item: size matters.
-        assert_eq!(size_of::<RayWorkItem>(), 96);
-        assert_eq!(size_of::<ShadowWorkItem>(), 88);
+        assert_eq!(size_of::<RayWorkItem>(), 88);
+        assert_eq!(size_of::<ShadowWorkItem>(), 80);
     }
 }

@@ -44,11 +44,11 @@ impl<'a> Workload for JobContext<'a> {
         camera_rays(self, sample)
     }
 
-    fn run(&self, job: &JobInput<Self>) -> Result<JobOutput<'a>, HarnessError> {
+    fn run(&self, job: JobInput<Self>) -> Result<JobOutput<'a>, HarnessError> {
         let block = self.blocks.block(scenes::BlockId(job.block.0));
         Ok(match job.kind {
-            JobKind::RayIntersect => ray_intersect(self, block, &job.rays)?,
-            JobKind::ShadowRayIntersect => shadow_ray_intersect(self, block, &job.shadows)?,
+            JobKind::RayIntersect => ray_intersect(self, block, job.rays)?,
+            JobKind::ShadowRayIntersect => shadow_ray_intersect(self, block, job.shadows)?,
         })
     }
 

@@ -195,7 +195,7 @@ impl Workload for Walk {
         self.rays_of(paths.iter().map(|&p| p as u32), true)
     }
 
-    fn run(&self, job: &JobInput<Self>) -> Result<JobOutput<Self>, String> {
+    fn run(&self, job: JobInput<Self>) -> Result<JobOutput<Self>, String> {
         let mut output = self.output();
         let (queue, k) = match job.kind {
             JobKind::RayIntersect => (&job.rays, 0),
