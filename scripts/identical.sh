@@ -6,14 +6,15 @@
 # Builds BASE (in a git worktree kept at target/identical-base/tree, with its own target
 # directory beside it, so that reruns are incremental; the first one builds every dependency)
 # and the work tree (release), runs each configuration below with both binaries, and
-# compares, per configuration: the whole `--summary` JSON without its wall-clock fields
-# (every key ending in `wall_s`), the `--trace` JSON and the `--image-out` PNG and PFM, byte
+# compares, per configuration: the whole `--summary` JSON without what this machine measures
+# (every key ending in `wall_s`, and the `cost` section), the `--trace` JSON and the `--image-out` PNG and PFM, byte
 # for byte. A policy's own figures (mis_ordering_rate and the like), which a BASE before
 # their move writes at the top of the summary, are compared at their new place (`figures`).
 #
 # With --quick it also runs `harness reproduce --quick` with the work tree's binary and
 # compares every CSV of it against the committed results/, column by column, except what
-# depends on this machine: wall-clock columns (names ending in `wall_s`, and `wall_saved`),
+# depends on this machine: wall-clock columns (names ending in `wall_s`, `wall_saved` and
+# `peak_rss_bytes`),
 # every cell of rows whose `mode` is `live`, the CSVs of experiments with `calibrated = true`
 # (harness/experiments/*.toml: they run on the platform this machine's calibration measured)
 # and machine-jobs.csv (that calibration's own jobs).
@@ -196,9 +197,12 @@ import json, os, sys
 tmp, added, names = sys.argv[1], sys.argv[2] == "1", sys.argv[3:]
 
 def strip(value):
-    """The summary without its wall-clock fields (keys ending in wall_s), at any depth."""
+    """The summary without what this machine measures (keys ending in wall_s, and the run's
+    cost), at any depth."""
     if isinstance(value, dict):
-        return {k: strip(v) for k, v in value.items() if not k.endswith("wall_s")}
+        return {
+            k: strip(v) for k, v in value.items() if not k.endswith("wall_s") and k != "cost"
+        }
     if isinstance(value, list):
         return [strip(v) for v in value]
     return value
@@ -280,7 +284,7 @@ def machine(name):
     return stem == "machine-jobs" or any(stem == e or stem.startswith(e + "-") for e in calibrated)
 
 def wall(column):
-    return column.endswith("wall_s") or column == "wall_saved"
+    return column.endswith("wall_s") or column in ("wall_saved", "peak_rss_bytes")
 
 def rows(path):
     with open(path, newline="") as f:

@@ -6,6 +6,7 @@ pub mod black;
 pub mod bound;
 pub mod calibrate;
 pub mod cli;
+pub mod cost;
 pub mod error;
 pub mod faults;
 pub mod kernel_bench;

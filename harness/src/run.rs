@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use engine::{EngineSetup, FaultPlan, JobSample, PassSample};
 
 use crate::bound::{BlockWork, BoundInput};
+use crate::cost::{PeakMemory, RunCost, WallSplit};
 use crate::error::HarnessError;
 use crate::faults::FaultSchedule;
 use crate::kernel_choice::KernelChoice;
@@ -153,8 +154,8 @@ pub struct RunResult {
     pub devices: Vec<(String, String)>,
 }
 
-/// What `harness run --summary` writes. Wall-clock fields end in `wall_s`; everything else is
-/// the same for the same inputs.
+/// What `harness run --summary` writes. Wall-clock fields end in `wall_s`, and `cost` is
+/// measured on the machine too; everything else is the same for the same inputs.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunSummary {
     /// Scene name.
@@ -292,6 +293,9 @@ pub struct RunSummary {
     pub scheduler_calls: u64,
     /// Wall seconds to subdivide the scene and build its BVHs.
     pub build_wall_s: f64,
+    /// What the run cost this machine: wall time per ray, where it went, peak memory.
+    #[serde(default)]
+    pub cost: RunCost,
     /// The scale knobs as applied (a preset's values filled in).
     pub knobs: Knobs,
     /// The ratios the run reached (a similar frame's: those of the frame it stands for).
@@ -576,6 +580,7 @@ pub fn run_with_blocks(
             .then_some(&show_progress as &dyn Fn(engine::Progress)),
     };
     let noise = |job| duration_factor(request.noise, request.settings.seed, job);
+    let peak_memory = PeakMemory::start();
     let start = Instant::now();
     let (run, kernel_name, block_files) = match request.mode {
         Mode::Simulate => (
@@ -586,6 +591,7 @@ pub fn run_with_blocks(
         Mode::Live => live(setup, blocks, request)?,
     };
     let wall_s = start.elapsed().as_secs_f64();
+    let peak_rss_bytes = peak_memory.finish();
     let ran = Ran {
         scene,
         blocks,
@@ -597,6 +603,7 @@ pub fn run_with_blocks(
         fault_plan: fault_plan.as_ref(),
         fault_free_s,
         wall_s,
+        peak_rss_bytes,
         build_wall_s,
     };
     let summary = ran.summary()?;
@@ -626,6 +633,8 @@ struct Ran<'a> {
     fault_plan: Option<&'a FaultPlan>,
     fault_free_s: Option<f64>,
     wall_s: f64,
+    /// The process's peak resident bytes during the run, when it was measured.
+    peak_rss_bytes: Option<u64>,
     build_wall_s: f64,
 }
 
@@ -734,6 +743,19 @@ impl Ran<'_> {
             scheduler_wall_s: metrics.scheduler_wall_s,
             scheduler_calls: metrics.scheduler_calls,
             build_wall_s: self.build_wall_s,
+            cost: RunCost::new(
+                WallSplit {
+                    wall_s: self.wall_s,
+                    scheduler_wall_s: metrics.scheduler_wall_s,
+                    job_wall_s: metrics.job_wall_s,
+                    kernel_wall_s: metrics.kernel_wall_s,
+                },
+                (
+                    stats.rays(),
+                    u64::from(settings.width * settings.height) * u64::from(settings.spp),
+                ),
+                self.peak_rss_bytes,
+            ),
             regime,
             knobs: knobs.clone(),
             similar,

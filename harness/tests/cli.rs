@@ -489,12 +489,12 @@ fn small_run(dir: &Path, name: &str, extra: &[&str]) -> (Output, std::path::Path
     (harness(&args), summary)
 }
 
-/// Returns a summary without its wall-clock fields.
+/// Returns a summary without what this machine measures.
 fn without_wall(path: &Path) -> serde_json::Value {
     let mut value: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     if let serde_json::Value::Object(map) = &mut value {
-        map.retain(|k, _| !k.ends_with("wall_s"));
+        map.retain(|k, _| !harness::cost::measured_here(k));
     }
     value
 }

@@ -61,11 +61,11 @@ fn sweep(dir: &Path, body: &str, out: &str) -> Output {
     ])
 }
 
-/// Returns the CSV without its wall-clock columns.
+/// Returns the CSV without the columns this machine measures.
 fn without_wall_columns(csv: &str) -> Vec<Vec<String>> {
     let rows: Vec<Vec<&str>> = csv.lines().map(|l| l.split(',').collect()).collect();
     let keep: Vec<usize> = (0..rows[0].len())
-        .filter(|&i| !rows[0][i].ends_with("wall_s"))
+        .filter(|&i| !harness::cost::measured_column(rows[0][i]))
         .collect();
     rows.iter()
         .map(|r| keep.iter().map(|&i| r[i].to_owned()).collect())

@@ -78,7 +78,7 @@ fn the_same_inputs_give_the_same_summary_wall_clock_aside() {
             let mut json = serde_json::to_value(&run_scene(&atrium, &r).unwrap().summary).unwrap();
             json.as_object_mut()
                 .unwrap()
-                .retain(|k, _| !k.ends_with("wall_s"));
+                .retain(|k, _| !harness::cost::measured_here(k));
             json
         })
         .collect();

@@ -186,7 +186,11 @@ mod tests {
         let mut q = RayQueue::new();
         (0..40).for_each(|i| q.push(i));
         q.seal();
-        assert_eq!(q.segments()[1].capacity(), 8, "the 64-item segment holds its 8 rays only");
+        assert_eq!(
+            q.segments()[1].capacity(),
+            8,
+            "the 64-item segment holds its 8 rays only"
+        );
         assert!(q.iter().copied().eq(0..40));
     }
 }

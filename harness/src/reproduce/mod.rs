@@ -3,6 +3,7 @@
 //! paper's figures beside ours.
 
 mod comparisons;
+mod cost;
 mod machine;
 mod report;
 mod timelines;

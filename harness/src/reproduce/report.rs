@@ -11,14 +11,13 @@ use super::Finished;
 use super::comparisons::{self, Figures};
 use super::machine::Machine;
 use crate::error::HarnessError;
-use crate::mode::Mode;
 use crate::scale::paper_frame;
 use crate::scale::similar::{SIMILAR_BOUND, SIMILAR_TOLERANCE};
 use crate::scale::{RAY_WEIGHT_BOUND, RAY_WEIGHT_TOLERANCE};
 use crate::schema::TableKind;
 use crate::schema::prose;
 use crate::sweep::map;
-use crate::sweep::plots::{Row, at_paper_frame, distinct, in_paper_regime};
+use crate::sweep::plots::{Row, at_paper_frame, in_paper_regime};
 use crate::sweep::record::RunRecord;
 
 /// Returns the report of the finished experiments.
@@ -45,25 +44,41 @@ pub fn write(
         if quick { " --quick" } else { "" },
         total
     );
+    let share = |wall_s: f64| 100.0 * wall_s / total.max(f64::MIN_POSITIVE);
+    let mut heaviest: Vec<(&str, f64)> = finished
+        .iter()
+        .map(|f| (f.experiment.name.as_str(), f.wall_s))
+        .chain([("timelines", timelines_wall_s)])
+        .collect();
+    heaviest.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let heaviest: Vec<String> = heaviest
+        .iter()
+        .take(3)
+        .map(|(name, wall_s)| format!("{name} ({:.0}%)", share(*wall_s)))
+        .collect();
     let _ = writeln!(
         md,
-        "| experiment | runs | failed | wall (s) |\n|---|---|---|---|"
+        "Most of the wall time went to {}.\n\n\
+         | experiment | runs | failed | wall (s) | share of wall |\n|---|---|---|---|---|",
+        heaviest.join(", ")
     );
     for f in finished {
         let failed = f.records.iter().filter(|r| !succeeded(r)).count();
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.0} |",
+            "| {} | {} | {} | {:.0} | {:.0}% |",
             f.experiment.name,
             f.records.len(),
             failed,
-            f.wall_s
+            f.wall_s,
+            share(f.wall_s)
         );
     }
     let _ = writeln!(
         md,
-        "| timelines | {} | 0 | {timelines_wall_s:.0} |\n",
-        schedulers::registry::POLICIES.len()
+        "| timelines | {} | 0 | {timelines_wall_s:.0} | {:.0}% |\n",
+        schedulers::registry::POLICIES.len(),
+        share(timelines_wall_s)
     );
     let mut sections = String::new();
     let mut claims = Vec::new();
@@ -73,7 +88,7 @@ pub fn write(
     claims_table(&mut md, &claims);
     paper_frame_section(&mut md);
     md.push_str(&sections);
-    policy_cost(&mut md, finished);
+    super::cost::tables(&mut md, finished);
     let _ = writeln!(md, "## Timelines\n");
     let _ = writeln!(
         md,
@@ -92,58 +107,8 @@ pub fn write(
 }
 
 /// Returns whether a run succeeded.
-fn succeeded(record: &RunRecord) -> bool {
+pub(super) fn succeeded(record: &RunRecord) -> bool {
     record.text("status").as_deref() == Some("ok")
-}
-
-/// The policies' own cost over every simulated run above: wall seconds per decision, and
-/// their share of the runs' wall time, on every platform and on the clusters alone.
-fn policy_cost(md: &mut String, finished: &[Finished]) {
-    let rows: Vec<&RunRecord> = finished
-        .iter()
-        .flat_map(|f| &f.records)
-        .filter(|r| succeeded(r) && r.text("mode").as_deref() == Some(Mode::Simulate.label()))
-        .collect();
-    let _ = writeln!(
-        md,
-        "## The policies' own cost\n\nWall time inside each policy over every simulated run \
-         above (runs share the machine's cores, so wall times are inflated alike): the \
-         time of one decision (one call; a planning policy places several jobs per call) \
-         and its share of the runs' wall time, over all platforms and over the clusters \
-         (`cluster4a`, `cluster8h`) alone, where jobs are smallest.\n\n\
-         | policy | decisions | jobs run | µs per decision | share of wall | share on clusters |\n\
-         |---|---|---|---|---|---|"
-    );
-    let sum = |keep: &dyn Fn(&RunRecord) -> bool, column: &str| -> f64 {
-        rows.iter()
-            .filter(|r| keep(r))
-            .filter_map(|r| r.number(column))
-            .sum()
-    };
-    let text = |r: &RunRecord, column: &str| r.text(column).unwrap_or_default();
-    let as_rows: Vec<&dyn Row> = rows.iter().map(|r| *r as &dyn Row).collect();
-    for p in distinct(&as_rows, "scheduler") {
-        let all = |r: &RunRecord| text(r, "scheduler") == p;
-        let clusters = |r: &RunRecord| all(r) && text(r, "platform").starts_with("cluster");
-        let calls = sum(&all, "scheduler_calls");
-        let share = |keep: &dyn Fn(&RunRecord) -> bool| {
-            let wall = sum(keep, "wall_s");
-            if wall > 0.0 {
-                format!("{:.1}%", 100.0 * sum(keep, "scheduler_wall_s") / wall)
-            } else {
-                "-".to_owned()
-            }
-        };
-        let _ = writeln!(
-            md,
-            "| {p} | {calls:.0} | {:.0} | {:.1} | {} | {} |",
-            sum(&all, "jobs"),
-            sum(&all, "scheduler_wall_s") / calls.max(1.0) * 1e6,
-            share(&all),
-            share(&clusters),
-        );
-    }
-    let _ = writeln!(md);
 }
 
 /// The paper's Fig. 2 on this machine's real devices, and the measured platform.

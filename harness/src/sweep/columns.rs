@@ -191,7 +191,7 @@ pub static PARAMETERS: [Column; 30] = [
 ];
 
 /// The columns that say what a run gave, in the CSV's order (the figures come after them).
-pub static MEASURES: [Column; 63] = [
+pub static MEASURES: [Column; 66] = [
     Column {
         name: "status",
         doc: "`ok`, or why the run failed.",
@@ -521,6 +521,22 @@ pub static MEASURES: [Column; 63] = [
         name: "image_hash",
         doc: "SHA-256 of the image (the same for every scheduler and platform).",
         read: Read::Summary(|s| s.image_hash.as_str().into()),
+    },
+    Column {
+        name: "job_wall_s",
+        doc: "Wall seconds inside jobs: kernels plus the shading and routing they feed.",
+        read: Read::Summary(|s| s.job_wall_s.into()),
+    },
+    Column {
+        name: "kernel_wall_s",
+        doc: "Wall seconds inside the intersection kernels.",
+        read: Read::Summary(|s| s.kernel_wall_s.into()),
+    },
+    Column {
+        name: "peak_rss_bytes",
+        doc: "Peak resident bytes of the process during the run, measured on this machine \
+              (empty when runs shared the process, as a sweep's simulated runs do).",
+        read: Read::Summary(|s| s.cost.peak_rss_bytes.into()),
     },
     Column {
         name: "wall_s",

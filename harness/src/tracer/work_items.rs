@@ -405,7 +405,10 @@ mod tests {
         let mut item = RayWorkItem::new(last, ClosestHit::NONE, blocks);
         assert_eq!(item.ray(), last);
         item.keep();
-        assert_eq!((item.place(), item.ray().replay), ((last.pixel, 999_999, 63, false), false));
+        assert_eq!(
+            (item.place(), item.ray().replay),
+            ((last.pixel, 999_999, 63, false), false)
+        );
     }
 
     #[test]

@@ -6,9 +6,18 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 /// The wall-clock columns: the only cells a merge may hold differently from the unsharded
-/// sweep (the shards measured their own runs). Runs' CSV: `wall_s`, `scheduler_wall_s`;
+/// sweep (the shards measured their own runs). Runs' CSV: `wall_s`, `scheduler_wall_s`,
+/// `job_wall_s`, `kernel_wall_s`, `peak_rss_bytes`;
 /// table `weights`: `wall_s`, `truth_wall_s`, `wall_saved`.
-pub const WALL_CLOCK: [&str; 4] = ["wall_s", "scheduler_wall_s", "truth_wall_s", "wall_saved"];
+pub const WALL_CLOCK: [&str; 7] = [
+    "wall_s",
+    "scheduler_wall_s",
+    "job_wall_s",
+    "kernel_wall_s",
+    "peak_rss_bytes",
+    "truth_wall_s",
+    "wall_saved",
+];
 
 pub fn harness(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_harness"))
