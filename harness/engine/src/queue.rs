@@ -5,8 +5,9 @@ const SEGMENT_ITEMS: (usize, usize) = (32, 1024);
 
 /// Rays (work items of one kind) waiting for one block, in order. They are kept as segments
 /// that are filled and never grown: a full one is set aside and a larger one opened, and
-/// queues are joined by handing their segments on, so no ray is copied on its way from the
-/// job that made it to the job that takes it.
+/// queues are joined by handing their segments on, so a ray is copied on its way from the
+/// job that made it to the job that takes it at most once: when its job's output is sealed
+/// ([`RayQueue::seal`]) and it lies in a segment's unfilled end.
 #[derive(Clone, Debug)]
 pub struct RayQueue<T> {
     segments: Vec<Vec<T>>,
@@ -67,12 +68,16 @@ impl<T> RayQueue<T> {
 
     /// Gives back the room of the last segment that no ray fills, for a queue no ray will be
     /// pushed to again (a job's output, on its way to the jobs that take it): a queue made by
-    /// pushes otherwise holds up to twice its rays, or a whole first segment for a few.
+    /// pushes otherwise holds up to twice its rays, or a whole first segment for a few. The
+    /// segment's rays are copied to one of their exact size (the allocator would keep a
+    /// block shrunk by less than half as it is).
     pub fn seal(&mut self) {
-        if let Some(open) = self.segments.last_mut() {
-            if open.len() < open.capacity() {
-                *open = open.drain(..).collect();
-            }
+        if let Some(open) = self.segments.last_mut()
+            && open.len() < open.capacity()
+        {
+            let mut exact = Vec::with_capacity(open.len());
+            exact.append(open);
+            *open = exact;
         }
     }
 
