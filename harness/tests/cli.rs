@@ -320,10 +320,32 @@ fn run_writes_summary_trace_and_image() {
         "utilisation",
         "scheduler_wall_s",
         "kernel_wall_s",
+        "cost",
     ] {
         assert!(json.get(key).is_some(), "summary lacks {key}");
     }
     assert_eq!(json["utilisation"].as_object().unwrap().len(), 4);
+    // The run is alone in its process: it measures its peak memory where the system says.
+    let cost = &json["cost"];
+    let shares: f64 = [
+        "policy_share",
+        "kernel_share",
+        "routing_share",
+        "engine_share",
+    ]
+    .iter()
+    .map(|k| cost[k].as_f64().unwrap())
+    .sum();
+    assert!((shares - 1.0).abs() < 1e-9, "{cost}");
+    if std::fs::write("/proc/self/clear_refs", "5").is_ok() {
+        let peak = cost["peak_rss_bytes"].as_u64().unwrap();
+        assert!(peak > 1 << 20, "{cost}");
+        let per_path = peak as f64
+            / (json["width"].as_f64().unwrap()
+                * json["height"].as_f64().unwrap()
+                * json["spp"].as_f64().unwrap());
+        assert_eq!(cost["bytes_per_path"].as_f64().unwrap(), per_path);
+    }
     let trace: serde_json::Value = serde_json::from_slice(&std::fs::read(&trace).unwrap()).unwrap();
     let events = trace["traceEvents"].as_array().unwrap();
     assert!(

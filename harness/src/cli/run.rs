@@ -129,7 +129,7 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
     }
     let s = &result.summary;
     println!(
-        "{} on {}/{} with {}: frame {:.4} s {}, {:.2} M rays/s; {} jobs, {:.1} MB moved, stall {:.4} s; wall {:.2} s; image {}",
+        "{} on {}/{} with {}: frame {:.4} s {}, {:.2} M rays/s; {} jobs, {:.1} MB moved, stall {:.4} s; wall {:.2} s{}; image {}",
         s.scene,
         s.platform,
         s.composition,
@@ -144,6 +144,10 @@ pub fn run(args: &RunArgs) -> Result<(), HarnessError> {
         s.bytes_moved as f64 / 1e6,
         s.fetch_stall_s,
         s.wall_s,
+        s.cost
+            .peak_rss_bytes
+            .map(|b| format!(", peak {:.0} MB", b as f64 / 1e6))
+            .unwrap_or_default(),
         &s.image_hash[..16]
     );
     let radiance = result.run.film.radiance(s.spp);
