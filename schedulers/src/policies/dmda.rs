@@ -10,7 +10,6 @@
 //! scheduler").
 
 use crate::dcg::{ComputeDevice, MemoryId};
-use crate::job::BlockId;
 use crate::scheduler::{
     Assignment, DevicePlan, PendingJob, RayChunk, Reads, Scheduler, SchedulerView, fetch_on_demand,
     on_demand,
@@ -26,9 +25,9 @@ struct Queue<'v> {
     kept: Vec<&'v PendingJob>,
     /// Seconds from now until it is expected free after its queue.
     available: f64,
-    /// Blocks its queue already brings: a later job of the block pays no fetch in the
-    /// estimate (its plan still carries the transfer, which the engine skips).
-    coming: Vec<BlockId>,
+    /// Blocks its queue already brings, by block id: a later job of the block pays no fetch
+    /// in the estimate (its plan still carries the transfer, which the engine skips).
+    coming: Vec<bool>,
     /// The jobs this call gives it.
     new: Vec<Assignment>,
 }
@@ -50,10 +49,14 @@ impl Scheduler for Dmda {
                     .iter()
                     .map(|j| view.timing.exec(d.id, j.kind, j.block, j.rays))
                     .sum();
+                let mut coming = vec![false; view.residency.blocks()];
+                for j in &kept {
+                    coming[j.block.0 as usize] = true;
+                }
                 Queue {
                     available: (view.devices[d.id.0 as usize].busy_until - view.now).secs()
                         + queued,
-                    coming: kept.iter().map(|j| j.block).collect(),
+                    coming,
                     kept,
                     new: Vec::new(),
                 }
@@ -66,7 +69,7 @@ impl Scheduler for Dmda {
             let (best, end) = least_end_device(view, &live, job, &queues);
             let queue = &mut queues[best.0 as usize];
             queue.available = end;
-            queue.coming.push(job.block);
+            queue.coming[job.block.0 as usize] = true;
             queue.new.push(Assignment {
                 job: job.id,
                 transfers: fetch_on_demand(view, best, job),
@@ -168,7 +171,7 @@ fn end_with(
     chunk: impl Fn(&RayChunk) -> f64,
 ) -> f64 {
     let target = device.memory;
-    let block = (!view.holds_or_awaits(target, job.block) && !queue.coming.contains(&job.block))
+    let block = (!view.holds_or_awaits(target, job.block) && !queue.coming[job.block.0 as usize])
         .then(|| {
             view.dcg
                 .fastest_time(holders, target, view.residency.block_bytes(job.block))

@@ -3,8 +3,9 @@
 //! chosen job and its T-jobs.
 
 use std::cell::RefCell;
-use std::collections::BTreeMap;
+use std::cmp::{Ordering, Reverse};
 use std::collections::btree_map::Entry;
+use std::collections::{BTreeMap, BinaryHeap};
 
 use super::fetch_unit::mean_block_fetch_s;
 use super::tables::{Arrivals, Tables};
@@ -203,7 +204,7 @@ impl<'v> Planner<'v> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
         // Each candidate's bound on its (key, TExec, index), in the order `better` ranks them.
-        let mut order: Vec<(SimTime, f64, usize)> = candidates
+        let order: Vec<(SimTime, f64, usize)> = candidates
             .iter()
             .enumerate()
             .map(|(i, c)| {
@@ -211,23 +212,18 @@ impl<'v> Planner<'v> {
                 (bound, self.exec(device, c), i)
             })
             .collect();
-        // By index, before the sort.
+        // By index, before the ranking.
         let keys = order
             .iter()
             .map(|&(bound, ..)| Known::Bound(bound))
             .collect();
-        order.sort_unstable_by(|&a, &b| {
-            if better(a, b) {
-                std::cmp::Ordering::Less
-            } else if better(b, a) {
-                std::cmp::Ordering::Greater
-            } else {
-                std::cmp::Ordering::Equal
-            }
-        });
+        // Taken best first from a heap: the search mostly stops after a few, so the rest
+        // need no order (the order `better` ranks is total, so it is the sort's).
+        let mut ranked: BinaryHeap<Reverse<Ranked>> =
+            order.into_iter().map(|c| Reverse(Ranked(c))).collect();
         let mut cache = BTreeMap::new();
         let mut found = Found::new(self.tolerance, keys);
-        for (bound, exec, i) in order {
+        while let Some(Reverse(Ranked((bound, exec, i)))) = ranked.pop() {
             if found.done(bound, exec, i) {
                 break;
             }
@@ -452,10 +448,35 @@ impl<'v> Planner<'v> {
 /// Returns true when (arrival, TExec, index) `a` beats `b`: earlier data, then more work,
 /// then the older candidate.
 pub(super) fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool {
-    a.0.cmp(&b.0)
-        .then(b.1.total_cmp(&a.1))
-        .then(a.2.cmp(&b.2))
-        .is_lt()
+    rank(a, b).is_lt()
+}
+
+/// Orders (arrival, TExec, index) as [`better`] ranks them, the better first.
+fn rank(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> Ordering {
+    a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)).then(a.2.cmp(&b.2))
+}
+
+/// A candidate's (bound, TExec, index), ordered by [`rank`].
+struct Ranked((SimTime, f64, usize));
+
+impl PartialEq for Ranked {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other).is_eq()
+    }
+}
+
+impl Eq for Ranked {}
+
+impl PartialOrd for Ranked {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Ranked {
+    fn cmp(&self, other: &Self) -> Ordering {
+        rank(self.0, other.0)
+    }
 }
 
 /// The candidates NextJob has evaluated: the best by [`better`] (keys tie when equal), or,
