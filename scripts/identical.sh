@@ -196,15 +196,17 @@ import json, os, sys
 
 tmp, added, names = sys.argv[1], sys.argv[2] == "1", sys.argv[3:]
 
-def strip(value):
-    """The summary without what this machine measures (keys ending in wall_s, and the run's
-    cost), at any depth."""
+def strip(value, top=True):
+    """The summary without what this machine measures: keys ending in wall_s at any depth, and
+    the run's `cost` section."""
     if isinstance(value, dict):
         return {
-            k: strip(v) for k, v in value.items() if not k.endswith("wall_s") and k != "cost"
+            k: strip(v, False)
+            for k, v in value.items()
+            if not k.endswith("wall_s") and not (top and k == "cost")
         }
     if isinstance(value, list):
-        return [strip(v) for v in value]
+        return [strip(v, False) for v in value]
     return value
 
 def read(path):

@@ -18,7 +18,9 @@ pub fn measured_column(name: &str) -> bool {
     name.ends_with("wall_s") || matches!(name, "wall_saved" | "peak_rss_bytes")
 }
 
-/// A run's own cost on this machine (the summary's `cost`).
+/// A run's own cost on this machine (the summary's `cost`). The shares split a simulated
+/// run's wall time; in a live run devices run jobs side by side, so the jobs' shares are of
+/// their summed seconds and may add up past one (the engine's is then 0).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunCost {
     /// Wall seconds of the run over the rays it traced (each traced ray counted once).
@@ -82,15 +84,33 @@ impl RunCost {
     }
 }
 
-/// Runs measuring their peak memory now, and how many have started in all: a run alone in
-/// the process resets the system's high-water mark at its start and reads it at its end,
-/// if no other run started meanwhile.
-static IN_FLIGHT: AtomicUsize = AtomicUsize::new(0);
-static STARTED: AtomicU64 = AtomicU64::new(0);
+/// The runs of a process that measure their peak memory: a run alone in the process resets
+/// the system's high-water mark at its start and reads it at its end, if no other run started
+/// meanwhile.
+#[derive(Debug)]
+struct Runs {
+    /// Runs measuring now.
+    in_flight: AtomicUsize,
+    /// Runs started in all.
+    started: AtomicU64,
+}
+
+/// The process's runs.
+static RUNS: Runs = Runs::new();
+
+impl Runs {
+    const fn new() -> Self {
+        Self {
+            in_flight: AtomicUsize::new(0),
+            started: AtomicU64::new(0),
+        }
+    }
+}
 
 /// The peak resident memory of one run, from its start to [`PeakMemory::finish`].
 #[derive(Debug)]
 pub struct PeakMemory {
+    runs: &'static Runs,
     /// The run's number among those started, when it started alone and could reset the mark.
     alone: Option<u64>,
 }
@@ -99,10 +119,16 @@ impl PeakMemory {
     /// Starts measuring: resets the process's high-water mark (Linux's VmHWM) when no other
     /// run is measuring.
     pub fn start() -> Self {
-        let others = IN_FLIGHT.fetch_add(1, Ordering::SeqCst);
-        let number = STARTED.fetch_add(1, Ordering::SeqCst) + 1;
+        Self::start_among(&RUNS)
+    }
+
+    /// [`PeakMemory::start`] among `runs`.
+    fn start_among(runs: &'static Runs) -> Self {
+        let others = runs.in_flight.fetch_add(1, Ordering::SeqCst);
+        let number = runs.started.fetch_add(1, Ordering::SeqCst) + 1;
         let reset = others == 0 && std::fs::write("/proc/self/clear_refs", "5").is_ok();
         Self {
+            runs,
             alone: reset.then_some(number),
         }
     }
@@ -110,7 +136,7 @@ impl PeakMemory {
     /// Returns the peak resident bytes since the start, if the run was alone throughout and
     /// the system says.
     pub fn finish(self) -> Option<u64> {
-        let alone = self.alone == Some(STARTED.load(Ordering::SeqCst));
+        let alone = self.alone == Some(self.runs.started.load(Ordering::SeqCst));
         alone.then(high_water_mark).flatten()
     }
 }
@@ -118,7 +144,7 @@ impl PeakMemory {
 impl Drop for PeakMemory {
     /// The run no longer measures, finished or failed.
     fn drop(&mut self) {
-        IN_FLIGHT.fetch_sub(1, Ordering::SeqCst);
+        self.runs.in_flight.fetch_sub(1, Ordering::SeqCst);
     }
 }
 
@@ -181,22 +207,25 @@ mod tests {
 
     #[test]
     fn a_run_alone_reads_its_peak_and_one_beside_another_does_not() {
-        let alone = PeakMemory::start();
-        let beside = PeakMemory::start();
+        // Runs of their own: the process's may be busy with other tests' runs.
+        static OURS: Runs = Runs::new();
+        let start = || PeakMemory::start_among(&OURS);
+        let alone = start();
+        let beside = start();
         assert_eq!(beside.finish(), None, "it started while another measured");
         assert_eq!(alone.finish(), None, "another started while it measured");
         let resettable = std::fs::write("/proc/self/clear_refs", "5").is_ok();
-        let again = PeakMemory::start();
+        let again = start();
         let big = vec![1u8; 64 << 20];
         let peak = again.finish();
         if resettable {
             assert!(peak.is_some_and(|p| p >= big.len() as u64), "{peak:?}");
         }
         drop(big);
-        let failed = PeakMemory::start();
+        let failed = start();
         drop(failed);
         assert_eq!(
-            IN_FLIGHT.load(Ordering::SeqCst),
+            OURS.in_flight.load(Ordering::SeqCst),
             0,
             "a run that failed measures no more"
         );

@@ -7,7 +7,22 @@ mod common;
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use common::{WALL_CLOCK, assert_ok, assert_same_sweep, experiment, names, sweep};
+use common::{assert_ok, assert_same_sweep, experiment, names, sweep};
+
+/// The columns this machine measures, as a merge sets them aside (`harness::cost::
+/// measured_column` says which they are; this list is what the test expects of it): the only
+/// cells a merge may hold differently from the unsharded sweep (the shards measured their own
+/// runs). Runs' CSV: `wall_s`, `scheduler_wall_s`, `job_wall_s`, `kernel_wall_s`,
+/// `peak_rss_bytes`; table `weights`: `wall_s`, `truth_wall_s`, `wall_saved`.
+const WALL_CLOCK: [&str; 7] = [
+    "wall_s",
+    "scheduler_wall_s",
+    "job_wall_s",
+    "kernel_wall_s",
+    "peak_rss_bytes",
+    "truth_wall_s",
+    "wall_saved",
+];
 
 /// Every kind of output: each detail table (`weights` derived from every run), a map, plots of
 /// the runs and of a table, failed runs (every device lost: the frame cannot finish) and

@@ -68,16 +68,13 @@ pub fn queues(ctx: &JobContext, samples: u32, count: usize) -> Result<Vec<Queues
             break;
         }
         let mut next: Vec<RayQueue<RayWorkItem>> = (0..blocks).map(|_| RayQueue::new()).collect();
-        for (b, queue) in wave.iter().enumerate() {
+        for (b, (queue, kept)) in wave.into_iter().zip(&mut rays).enumerate() {
+            kept.extend(queue.iter().copied());
             if !queue.is_empty() {
-                let output =
-                    ray_intersect(ctx, ctx.blocks.block(BlockId(b as u32)), queue.clone())?;
+                let output = ray_intersect(ctx, ctx.blocks.block(BlockId(b as u32)), queue)?;
                 absorb(&mut next, output.rays);
                 absorb(&mut shadows, output.shadows);
             }
-        }
-        for (kept, queue) in rays.iter_mut().zip(&wave) {
-            kept.extend(queue.iter().copied());
         }
         wave = next;
     }

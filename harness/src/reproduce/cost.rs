@@ -6,6 +6,7 @@ use std::fmt::Write as _;
 
 use super::Finished;
 use super::report::succeeded;
+use crate::cost::{RunCost, WallSplit};
 use crate::mode::Mode;
 use crate::sweep::plots::{Row, distinct};
 use crate::sweep::record::RunRecord;
@@ -115,19 +116,22 @@ fn by_size(md: &mut String, rows: &[&RunRecord], policies: &[String]) {
             if runs == 0 || wall <= 0.0 {
                 continue;
             }
-            let policy = sum(rows, &keep, "scheduler_wall_s");
-            let kernels = sum(rows, &keep, "kernel_wall_s");
-            let routing = sum(rows, &keep, "job_wall_s") - kernels;
-            let engine = (wall - policy - kernels - routing).max(0.0);
-            let percent = |s: f64| format!("{:.0}%", 100.0 * s / wall);
+            let split = WallSplit {
+                wall_s: wall,
+                scheduler_wall_s: sum(rows, &keep, "scheduler_wall_s"),
+                job_wall_s: sum(rows, &keep, "job_wall_s"),
+                kernel_wall_s: sum(rows, &keep, "kernel_wall_s"),
+            };
+            let cost = RunCost::new(split, (sum(rows, &keep, "rays") as u64, 0), None);
+            let percent = |share: f64| format!("{:.0}%", 100.0 * share);
             let _ = writeln!(
                 md,
                 "| {p} | {label} | {runs} | {:.2} | {} | {} | {} | {} |",
-                wall / sum(rows, &keep, "rays").max(1.0) * 1e6,
-                percent(policy),
-                percent(kernels),
-                percent(routing),
-                percent(engine),
+                cost.per_ray_wall_s * 1e6,
+                percent(cost.policy_share),
+                percent(cost.kernel_share),
+                percent(cost.routing_share),
+                percent(cost.engine_share),
             );
         }
     }

@@ -171,12 +171,11 @@ fn empty_output<'a>(ctx: &JobContext<'a>) -> JobOutput<'a> {
 }
 
 /// Runs `task` on the items of `inputs` in fixed-size runs in parallel (each with the index
-/// of its run's first item, counted from `first`, and an output of its own), then adds the
-/// tasks' rays to `output` by block in input order, so the result does not depend on the
-/// thread count.
+/// of its run's first item and an output of its own), then adds the tasks' rays to `output`
+/// by block in input order, so the result does not depend on the thread count.
 fn par_tasks<T: Sync, E: Send>(
     ctx: &JobContext,
-    (inputs, first): (&RayQueue<T>, usize),
+    inputs: &RayQueue<T>,
     output: &mut JobOutput,
     task: impl Fn(&mut TaskOutput, usize, &[&[T]]) -> Result<(), E> + Sync,
 ) -> Result<(), E> {
@@ -187,7 +186,7 @@ fn par_tasks<T: Sync, E: Send>(
         .enumerate()
         .map(|(k, run)| {
             let mut part = TaskOutput::new(blocks);
-            task(&mut part, first + k * RAYS_PER_TASK, &run)?;
+            task(&mut part, k * RAYS_PER_TASK, &run)?;
             Ok(part)
         })
         .collect::<Result<_, E>>()?;
@@ -214,7 +213,7 @@ fn par_steps<'a, T: Sync>(
     step: impl Fn(&mut TaskOutput, usize, &T) + Sync,
 ) -> JobOutput<'a> {
     let mut output = empty_output(ctx);
-    let steps = par_tasks(ctx, (inputs, 0), &mut output, |part, first, run| {
+    let steps = par_tasks(ctx, inputs, &mut output, |part, first, run| {
         for (i, item) in run.iter().copied().flatten().enumerate() {
             step(part, first + i, item);
         }
@@ -313,9 +312,8 @@ where
     // Kernel seconds and task seconds, summed over the tasks.
     let seconds = Mutex::new((0.0, 0.0));
     let mut output = empty_output(ctx);
-    let mut first = 0;
     for wave in inputs.into_waves(RAYS_PER_WAVE) {
-        par_tasks(ctx, (&wave, first), &mut output, |part, _, run| {
+        par_tasks(ctx, &wave, &mut output, |part, _, run| {
             let task_start = Instant::now();
             let mut stats = RayStats::default();
             let kernel_s = tracing.answer(run, &mut stats, |hits| {
@@ -329,7 +327,6 @@ where
             sums.1 += task_start.elapsed().as_secs_f64();
             Ok(())
         })?;
-        first += wave.len();
     }
     let (kernel_s, tasks_s): (f64, f64) = seconds.into_inner().expect("no task panicked");
     output.kernel_s = start.elapsed().as_secs_f64() * kernel_s / tasks_s.max(f64::MIN_POSITIVE);

@@ -5,20 +5,7 @@ use std::collections::BTreeSet;
 use std::path::Path;
 use std::process::{Command, Output};
 
-/// The wall-clock columns: the only cells a merge may hold differently from the unsharded
-/// sweep (the shards measured their own runs). Runs' CSV: `wall_s`, `scheduler_wall_s`,
-/// `job_wall_s`, `kernel_wall_s`, `peak_rss_bytes`;
-/// table `weights`: `wall_s`, `truth_wall_s`, `wall_saved`.
-pub const WALL_CLOCK: [&str; 7] = [
-    "wall_s",
-    "scheduler_wall_s",
-    "job_wall_s",
-    "kernel_wall_s",
-    "peak_rss_bytes",
-    "truth_wall_s",
-    "wall_saved",
-];
-
+/// Runs the harness binary with `args`.
 pub fn harness(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_harness"))
         .args(args)
@@ -65,7 +52,7 @@ fn simulated(path: &Path) -> (Vec<Vec<String>>, Vec<String>) {
     let rows: Vec<Vec<String>> = (reader.records())
         .map(|r| r.unwrap().iter().map(str::to_owned).collect())
         .collect();
-    let wall = |c: &String| WALL_CLOCK.contains(&c.as_str());
+    let wall = |c: &String| harness::cost::measured_column(c);
     let keep: Vec<usize> = (0..rows[0].len()).filter(|&i| !wall(&rows[0][i])).collect();
     let dropped = rows[0].iter().filter(|c| wall(c)).cloned().collect();
     let kept = (rows.iter())

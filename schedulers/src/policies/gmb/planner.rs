@@ -203,7 +203,7 @@ impl<'v> Planner<'v> {
     pub fn next_job(&self, device: DeviceId, candidates: &[Candidate<'v>]) -> Option<Choice> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
-        // Each candidate's bound on its (key, TExec, index), in the order `better` ranks them.
+        // Each candidate's bound on its key, its TExec and its index, by index.
         let order: Vec<(SimTime, f64, usize)> = candidates
             .iter()
             .enumerate()
