@@ -27,6 +27,7 @@ use crate::scale::similar::Cut;
 use crate::scale::{Knobs, scene_size};
 use crate::tracer::film::Film;
 use crate::tracer::jobs::JobContext;
+use crate::tracer::limits::{MAX_DEPTH, MAX_SIDE, MAX_SPP};
 use crate::tracer::shading::{RenderSettings, ShadingContext};
 use crate::tracer::workload::FrameRun;
 
@@ -71,12 +72,9 @@ pub struct RunRequest {
     pub progress: bool,
 }
 
-/// The most radiance rays a path may have, the camera ray included.
-pub const MAX_DEPTH: u32 = 64;
-
 impl RunRequest {
     /// Checks what the request says on its own, as `harness run` refuses it: an image of 1
-    /// to 16,384 pixels a side, 1 to 1,000,000 samples, a depth of 1 to [`MAX_DEPTH`], noise
+    /// to [`MAX_SIDE`] pixels a side, 1 to [`MAX_SPP`] samples, a depth of 1 to [`MAX_DEPTH`], noise
     /// in [0, 10], positive finite memory and LAN overrides, and the knobs
     /// ([`Knobs::check`]). The error names the parameter.
     pub fn check(&self) -> Result<(), HarnessError> {
@@ -86,9 +84,9 @@ impl RunRequest {
             message,
         };
         for (name, value, most) in [
-            ("width", s.width, 16_384),
-            ("height", s.height, 16_384),
-            ("spp", s.spp, 1_000_000),
+            ("width", s.width, MAX_SIDE),
+            ("height", s.height, MAX_SIDE),
+            ("spp", s.spp, MAX_SPP),
             ("depth", s.max_depth, MAX_DEPTH),
         ] {
             if !(1..=most).contains(&value) {

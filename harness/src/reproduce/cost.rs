@@ -5,7 +5,6 @@
 use std::fmt::Write as _;
 
 use super::Finished;
-use super::report::succeeded;
 use crate::cost::{RunCost, WallSplit};
 use crate::mode::Mode;
 use crate::sweep::plots::{Row, distinct};
@@ -25,7 +24,7 @@ pub(super) fn tables(md: &mut String, finished: &[Finished]) {
     let rows: Vec<&RunRecord> = finished
         .iter()
         .flat_map(|f| &f.records)
-        .filter(|r| succeeded(r) && r.text("mode").as_deref() == Some(Mode::Simulate.label()))
+        .filter(|r| r.succeeded() && r.text("mode").as_deref() == Some(Mode::Simulate.label()))
         .collect();
     let as_rows: Vec<&dyn Row> = rows.iter().map(|r| *r as &dyn Row).collect();
     let policies = distinct(&as_rows, "scheduler");

@@ -18,7 +18,6 @@ use crate::schema::TableKind;
 use crate::schema::prose;
 use crate::sweep::map;
 use crate::sweep::plots::{Row, at_paper_frame, in_paper_regime};
-use crate::sweep::record::RunRecord;
 
 /// Returns the report of the finished experiments.
 pub fn write(
@@ -63,7 +62,7 @@ pub fn write(
         heaviest.join(", ")
     );
     for f in finished {
-        let failed = f.records.iter().filter(|r| !succeeded(r)).count();
+        let failed = f.records.iter().filter(|r| !r.succeeded()).count();
         let _ = writeln!(
             md,
             "| {} | {} | {} | {:.0} | {:.0}% |",
@@ -104,11 +103,6 @@ pub fn write(
     }
     this_machine(&mut md, machine);
     Ok(md)
-}
-
-/// Returns whether a run succeeded.
-pub(super) fn succeeded(record: &RunRecord) -> bool {
-    record.text("status").as_deref() == Some("ok")
 }
 
 /// The paper's Fig. 2 on this machine's real devices, and the measured platform.

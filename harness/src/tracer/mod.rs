@@ -8,6 +8,7 @@
 
 pub mod film;
 pub mod jobs;
+pub mod limits;
 pub mod reference;
 pub mod rng;
 pub mod sampling;

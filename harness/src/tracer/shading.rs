@@ -14,7 +14,7 @@ const ROULETTE_FROM_DEPTH: u32 = 3;
 /// Shadow rays toward emitters stop this fraction short of the light point.
 const SHADOW_SHORTENING: f32 = 1e-3;
 
-/// The render's settings.
+/// The render's settings (a run keeps them within [`super::limits`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct RenderSettings {
     /// Image width in pixels.

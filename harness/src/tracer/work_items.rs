@@ -5,6 +5,8 @@ use kernels::NO_HIT;
 use scenes::blocks::{BlockPlace, TopLevel};
 use scenes::{BlockId, BlockSet};
 
+use super::limits::{MAX_DEPTH, MAX_SPP};
+
 /// One segment of a path, before it is traced.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PathRay {
@@ -45,17 +47,19 @@ pub struct ShadowRay {
     pub replay: bool,
 }
 
-/// Bits of a packed place's sample index: a run has at most a million samples per pixel.
+/// Bits of a packed place's sample index: a run has at most [`MAX_SPP`] samples per pixel.
 const SAMPLE_BITS: u32 = 20;
 
-/// Bits of a packed place's depth, above the sample's: a path has at most
-/// [`crate::run::MAX_DEPTH`] segments.
+/// Bits of a packed place's depth, above the sample's: a path has at most [`MAX_DEPTH`]
+/// segments.
 const DEPTH_BITS: u32 = 7;
 
 /// The bit of a packed place that marks a ray traced again after a fault.
 const REPLAY_BIT: u32 = 1 << 31;
 
-const _: () = assert!(SAMPLE_BITS + DEPTH_BITS < 31 && crate::run::MAX_DEPTH < 1 << DEPTH_BITS);
+const _: () = assert!(
+    SAMPLE_BITS + DEPTH_BITS < 31 && MAX_SPP <= 1 << SAMPLE_BITS && MAX_DEPTH < 1 << DEPTH_BITS
+);
 
 /// A work item's path and place on it in eight bytes: its pixel, and its sample, depth and
 /// replay mark (a ray traced again after a fault) packed in one word.
@@ -368,6 +372,7 @@ impl ShadowWorkItem {
 
 #[cfg(test)]
 mod tests {
+    use super::super::limits::MAX_SIDE;
     use super::*;
 
     #[test]
@@ -394,12 +399,12 @@ mod tests {
             replay: false,
         };
         assert_eq!(ShadowWorkItem::new(shadow, blocks).ray(), shadow);
-        // The largest place a run may have: a 16,384-pixel square, a million samples, the
+        // The largest place a run may have: the largest square image, its last sample, the
         // deepest segment, traced again.
         let last = PathRay {
-            pixel: 16_384 * 16_384 - 1,
-            sample: 999_999,
-            depth: crate::run::MAX_DEPTH - 1,
+            pixel: MAX_SIDE * MAX_SIDE - 1,
+            sample: MAX_SPP - 1,
+            depth: MAX_DEPTH - 1,
             ..ray
         };
         let mut item = RayWorkItem::new(last, ClosestHit::NONE, blocks);
