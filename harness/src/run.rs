@@ -748,10 +748,7 @@ impl Ran<'_> {
                     job_wall_s: metrics.job_wall_s,
                     kernel_wall_s: metrics.kernel_wall_s,
                 },
-                (
-                    stats.rays(),
-                    u64::from(settings.width * settings.height) * u64::from(settings.spp),
-                ),
+                (stats.rays(), settings.paths()),
                 self.peak_rss_bytes,
             ),
             regime,

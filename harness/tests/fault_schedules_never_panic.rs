@@ -5,23 +5,15 @@
 //!
 //! `PROPTEST_CASES=N` sets the cases of each property (500 by default).
 
+#[path = "../../schedulers/tests/support/mutate.rs"]
+mod mutate;
+
 use harness::faults::FaultSchedule;
+use mutate::config;
 use proptest::prelude::*;
 use schedulers::platform::{Overrides, Platform, PlatformInstance, SceneSize};
 
 const CASES: u32 = 500;
-
-fn config() -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(CASES);
-    ProptestConfig {
-        cases,
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
 
 fn platforms() -> Vec<PlatformInstance> {
     let size = SceneSize {
@@ -109,7 +101,7 @@ fn fault() -> impl Strategy<Value = String> {
 }
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(config(CASES))]
 
     #[test]
     fn arbitrary_text_parses_or_is_named(text in "\\PC{0,80}") {

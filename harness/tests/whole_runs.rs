@@ -13,12 +13,15 @@
 mod case;
 #[path = "whole_runs/generate.rs"]
 mod generate;
+#[path = "../../schedulers/tests/support/mutate.rs"]
+mod mutate;
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
 use harness::render::{RenderRequest, render_scene};
 use harness::run::run_with_blocks;
+use mutate::config;
 use proptest::prelude::*;
 use scenes::catalog::{SceneOptions, load_scene};
 use scenes::{BlockSet, Scene, Subdivision};
@@ -29,18 +32,6 @@ use case::Case;
 pub const ATRIUM_TRIANGLES: usize = 10_000;
 
 const CASES: u32 = 500;
-
-fn config() -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES")
-        .ok()
-        .and_then(|c| c.parse().ok())
-        .unwrap_or(CASES);
-    ProptestConfig {
-        cases,
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
 
 /// A scene, its blocks and its reference images, each made once.
 #[derive(Default)]
@@ -197,7 +188,7 @@ fn fxhash(text: &str) -> u64 {
 }
 
 proptest! {
-    #![proptest_config(config())]
+    #![proptest_config(config(CASES))]
 
     #[test]
     fn a_whole_run_finishes_with_the_reference_image_or_is_refused_by_name(

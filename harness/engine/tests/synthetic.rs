@@ -11,7 +11,7 @@ use schedulers::registry::POLICIES;
 use schedulers::{
     Assignment, Calls, DeviceId, DevicePlan, Scheduler, SchedulerView, scheduler::fetch_on_demand,
 };
-use support::{BLOCK_BYTES, BLOCKS, Walk};
+use support::{BLOCK_BYTES, BLOCKS, Walk, kept_plans};
 
 /// Returns workstation/2cpu+4gpu with the memory overrides, sized for the walk's blocks.
 fn workstation(overrides: &Overrides) -> schedulers::platform::PlatformInstance {
@@ -288,12 +288,7 @@ impl Scheduler for KeptThreeDeep {
     }
 
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
-        let mut plans: Vec<DevicePlan> = view
-            .dcg
-            .devices
-            .iter()
-            .map(|d| DevicePlan::after_kept(view, d.id, Vec::new()))
-            .collect();
+        let mut plans = kept_plans(view);
         let mut pending = view.pending.iter();
         'fill: loop {
             let mut placed = false;

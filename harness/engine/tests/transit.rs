@@ -13,7 +13,7 @@ use schedulers::{
     Assignment, Datum, DevicePlan, MemoryId, Scheduler, SchedulerView, TransferPlan,
     scheduler::fetch_on_demand,
 };
-use support::{BLOCK_BYTES, BLOCKS, Walk};
+use support::{BLOCK_BYTES, BLOCKS, Walk, kept_plans};
 
 /// Two nodes of one CPU each, every memory one block, each node with its own disk.
 const TWO_NODES: &str = r#"
@@ -66,12 +66,7 @@ impl FarDisk {
 
 impl Scheduler for FarDisk {
     fn schedule(&mut self, view: &SchedulerView) -> Vec<DevicePlan> {
-        let mut plans: Vec<DevicePlan> = view
-            .dcg
-            .devices
-            .iter()
-            .map(|d| DevicePlan::after_kept(view, d.id, Vec::new()))
-            .collect();
+        let mut plans = kept_plans(view);
         for job in view.pending {
             let plan = &mut plans[job.id.0 as usize % 2];
             let device = view.dcg.device(plan.device);

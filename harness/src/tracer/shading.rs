@@ -30,6 +30,13 @@ pub struct RenderSettings {
     pub seed: u64,
 }
 
+impl RenderSettings {
+    /// Returns the frame's paths: one per pixel and sample.
+    pub fn paths(&self) -> u64 {
+        u64::from(self.width * self.height) * u64::from(self.spp)
+    }
+}
+
 /// Everything shading reads: the replicated, small part of the scene.
 #[derive(Clone, Copy, Debug)]
 pub struct ShadingContext<'a> {

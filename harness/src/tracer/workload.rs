@@ -58,8 +58,7 @@ impl<'a> Workload for JobContext<'a> {
 
     /// One path per pixel and sample: `sample * pixels + pixel`.
     fn paths(&self) -> u64 {
-        let settings = self.shading.settings;
-        u64::from(settings.width * settings.height) * u64::from(settings.spp)
+        self.shading.settings.paths()
     }
 
     fn ray_place(&self, ray: &RayWorkItem) -> PathPlace {

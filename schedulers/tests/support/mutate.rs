@@ -1,7 +1,8 @@
 //! Near-valid text for the parsers' property tests: a valid document with a few of its lines
 //! deleted, duplicated, swapped, truncated, replaced by garbage, given a bad value, or joined
 //! by a line setting a known key to a bad value. The parser tests of `scenes`, `schedulers` and
-//! `harness` share it (the other two include this file by path).
+//! `harness` share it (the other two include this file by path), and the harness's whole-run
+//! and fault-schedule property tests its configuration.
 
 #![allow(dead_code)]
 

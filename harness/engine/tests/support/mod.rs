@@ -3,11 +3,21 @@
 //! end. No scene, no path tracer: the image the rules give is known.
 
 use engine::{Counters, Film, GivenUp, JobInput, JobOutput, PathPlace, RayQueue, Workload};
-use schedulers::JobKind;
+use schedulers::{DevicePlan, JobKind, SchedulerView};
 
 pub const BLOCKS: usize = 8;
 pub const BLOCK_BYTES: u64 = 1 << 16;
 pub const PIXELS: u32 = 64;
+
+/// Returns every device's plan as it stands (the jobs a plan would keep), for a test policy to
+/// add its jobs to.
+pub fn kept_plans(view: &SchedulerView) -> Vec<DevicePlan> {
+    view.dcg
+        .devices
+        .iter()
+        .map(|d| DevicePlan::after_kept(view, d.id, Vec::new()))
+        .collect()
+}
 
 /// A ray: which path it belongs to, the hops left before it ends, and whether the path is
 /// traced again after a fault.
