@@ -9,19 +9,50 @@ use crate::dcg::{ChannelId, MemoryId};
 use crate::job::BlockId;
 use crate::time::SimTime;
 
+/// When the channels are free at the earliest, as the timelines are: out of each memory, and
+/// into one target memory.
+pub(super) struct Queues {
+    /// By memory: the earliest end of the timelines of the channels out of it.
+    out: Vec<SimTime>,
+    /// The earliest end of the timelines of the channels into the target.
+    into: SimTime,
+}
+
 impl<'v> Planner<'v> {
     /// Returns when a datum leaving `from` at `t` lands at the end of channel `c`.
-    /// A GPU that cannot overlap copies with kernels takes part in its copies (the paper's
-    /// dummy job): the hop waits for the GPU's timeline too.
     pub(super) fn hop(&self, c: ChannelId, t: SimTime, bytes: u64) -> SimTime {
+        t.max(self.channel_free(c))
+            .after(self.view.dcg.channel(c).transfer_time(bytes))
+    }
+
+    /// Returns when channel `c` is free for another datum: the end of its medium's timeline,
+    /// and of its GPU's where the GPU cannot overlap copies with kernels (it takes part in
+    /// its copies: the paper's dummy job).
+    fn channel_free(&self, c: ChannelId) -> SimTime {
         let dcg = self.view.dcg;
-        let channel = dcg.channel(c);
         let gpu_free = dcg
             .blocking_device(c)
             .map_or(SimTime::ZERO, |g| self.device_end[g.0 as usize]);
-        t.max(self.medium_end[channel.medium.0 as usize])
-            .max(gpu_free)
-            .after(channel.transfer_time(bytes))
+        self.medium_end[dcg.channel(c).medium.0 as usize].max(gpu_free)
+    }
+
+    /// Returns when the channels out of each memory, and into `target`, are free at the
+    /// earliest, for the bounds of one NextJob.
+    pub(super) fn queues(&self, target: MemoryId) -> Queues {
+        let dcg = self.view.dcg;
+        let mut queues = Queues {
+            out: vec![SimTime::NEVER; dcg.memories.len()],
+            into: SimTime::NEVER,
+        };
+        for c in &dcg.channels {
+            let free = self.channel_free(c.id);
+            let out = &mut queues.out[c.from.0 as usize];
+            *out = (*out).min(free);
+            if c.to == target {
+                queues.into = queues.into.min(free);
+            }
+        }
+        queues
     }
 
     /// Returns a lower bound on when `bytes` that leave for `memory` at `t` can be there: the
@@ -156,18 +187,44 @@ impl<'v> Planner<'v> {
             return SimTime::NEVER;
         }
         // Each hop of the real transfer rounds to the nanosecond: leave room for that.
-        let seconds = latency + bytes as f64 * per_byte - ROUNDING_ROOM_S;
+        let seconds = latency + bytes as f64 * per_byte - self.rounding_room_s;
         t.after(seconds.max(0.0))
     }
 
-    /// Returns a lower bound on a candidate's start on a device of memory `target`.
-    pub(super) fn lower_bound(&self, c: &Candidate, target: MemoryId) -> SimTime {
+    /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`,
+    /// with the channels' `queues` into `target`: every way to it leaves `from` once a
+    /// channel out of it is free, then takes at least the static bound's time, and ends with
+    /// a hop into `target` once a channel into it is free.
+    fn queued_bound(
+        &self,
+        from: MemoryId,
+        t: SimTime,
+        target: MemoryId,
+        bytes: u64,
+        queues: &Queues,
+    ) -> SimTime {
+        let leaves = t.max(queues.out[from.0 as usize]);
+        self.static_bound(from, leaves, target, bytes)
+            .max(self.inbound_bound(target, t.max(queues.into), bytes))
+    }
+
+    /// Returns a lower bound on a candidate's start on a device of memory `target`, with the
+    /// channels' `queues` into it ([`Planner::queues`]).
+    pub(super) fn lower_bound(&self, c: &Candidate, target: MemoryId, queues: &Queues) -> SimTime {
         let mut bound = c.ready.max(self.block_bound(c.block, target));
+        if self.block_there(target, c.block).is_none() {
+            let bytes = self.view.residency.block_bytes(c.block);
+            let queued = self
+                .arrivals
+                .sources(c.block)
+                .iter()
+                .map(|&(m, t)| self.queued_bound(m, t, target, bytes, queues))
+                .min();
+            bound = bound.max(queued.unwrap_or(SimTime::NEVER));
+        }
         for &(memory, bytes, from) in &c.rays_from {
             if memory != target {
-                bound = bound
-                    .max(self.inbound_bound(target, from, bytes))
-                    .max(self.static_bound(memory, from, target, bytes));
+                bound = bound.max(self.queued_bound(memory, from, target, bytes, queues));
             }
         }
         bound
@@ -284,6 +341,3 @@ impl<'v> Planner<'v> {
         })
     }
 }
-
-/// Seconds a static bound gives up, for the rounding of each hop to the nanosecond.
-const ROUNDING_ROOM_S: f64 = 1e-7;
