@@ -42,12 +42,13 @@ fn plain_path(
 }
 
 /// NextJob by the plain search: every candidate's data arrival, the best by [`better`];
-/// returns its index, arrival and block path.
+/// returns its index, arrival and block path, the candidates tied with it, and every
+/// candidate's arrival.
 fn plain_next_job(
     planner: &Planner,
     device: DeviceId,
     candidates: &[Candidate],
-) -> (usize, SimTime, Vec<ChannelId>, Vec<usize>) {
+) -> (usize, SimTime, Vec<ChannelId>, Vec<usize>, Vec<SimTime>) {
     let target = planner.view.dcg.device(device).memory;
     let evaluated: Vec<(usize, SimTime, f64, Vec<ChannelId>)> = candidates
         .iter()
@@ -87,7 +88,8 @@ fn plain_next_job(
         .filter(|e| e.0 != index && planner.key(device, e.1) == key)
         .map(|e| e.0)
         .collect();
-    (index, ready, path, tied)
+    let readies = evaluated.iter().map(|e| e.1).collect();
+    (index, ready, path, tied, readies)
 }
 
 #[test]
@@ -136,7 +138,17 @@ fn the_pruned_search_decides_as_the_plain_one() {
                     break;
                 }
                 let choice = planner.next_job(device, &candidates).expect("candidates");
-                let (index, ready, path, tied) = plain_next_job(&planner, device, &candidates);
+                let (index, ready, path, tied, readies) =
+                    plain_next_job(&planner, device, &candidates);
+                // The bounds that order and prune the search are true ones.
+                let target = view.dcg.device(device).memory;
+                let queues = planner.queues(target);
+                for (c, &ready) in candidates.iter().zip(&readies) {
+                    assert!(
+                        planner.lower_bound(c, target, &queues) <= ready,
+                        "call {call}, decision {decisions}: a bound past the arrival"
+                    );
+                }
                 assert_eq!(
                     (choice.index, choice.fetch.ready, choice.fetch.block.clone()),
                     (index, ready, path),
