@@ -33,11 +33,13 @@
 //! `ties=within` (overheads within `tie_share` of a mean block fetch time are "the same":
 //! the reading that does not hang on float ties between blocks a few percent apart in bytes).
 //!
-//! The search is exact but pruned: a cheap lower bound on each job's data arrival (now, plus
-//! the fastest single hop into the device's memory for each datum not there) orders the jobs,
+//! The search is exact but pruned: a cheap lower bound on each job's data arrival orders the
+//! jobs (for each datum not there: the least latency and seconds per byte of any way to the
+//! device's memory, leaving once a channel out of the datum's memory is free on the
+//! timelines, and the fastest hop into the device's memory once a channel into it is free),
 //! FindPath runs once per block per decision, and jobs whose bound exceeds the best arrival
-//! found are not searched. That changes the cost, not the choice (a test checks it against
-//! the plain search over every job).
+//! found are not searched. That changes the cost, not the choice (a test checks the choices
+//! and the bounds against the plain search over every job).
 //!
 //! The planner's pieces are shared with `gmb-predict`, which adds predicted jobs through
 //! `Prediction`.

@@ -207,13 +207,13 @@ impl<'v> Planner<'v> {
     pub fn next_job(&self, device: DeviceId, candidates: &[Candidate<'v>]) -> Option<Choice> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
-        let queues = self.queues(target);
+        let mut queues = self.queues(target);
         // Each candidate's bound on its key, its TExec and its index, by index.
         let order: Vec<(SimTime, f64, usize)> = candidates
             .iter()
             .enumerate()
             .map(|(i, c)| {
-                let bound = self.key(device, self.lower_bound(c, target, &queues));
+                let bound = self.key(device, self.lower_bound(c, target, &mut queues));
                 (bound, self.exec(device, c), i)
             })
             .collect();

@@ -10,12 +10,15 @@ use crate::job::BlockId;
 use crate::time::SimTime;
 
 /// When the channels are free at the earliest, as the timelines are: out of each memory, and
-/// into one target memory.
+/// into one target memory; and the bounds found so far on each block's way there.
 pub(super) struct Queues {
     /// By memory: the earliest end of the timelines of the channels out of it.
     out: Vec<SimTime>,
     /// The earliest end of the timelines of the channels into the target.
     into: SimTime,
+    /// By block: the bound of [`Planner::queued_bound`] on its way to the target, once found
+    /// (candidates on one block share it).
+    blocks: Vec<Option<SimTime>>,
 }
 
 impl<'v> Planner<'v> {
@@ -43,6 +46,7 @@ impl<'v> Planner<'v> {
         let mut queues = Queues {
             out: vec![SimTime::NEVER; dcg.memories.len()],
             into: SimTime::NEVER,
+            blocks: vec![None; self.view.residency.blocks()],
         };
         for c in &dcg.channels {
             let free = self.channel_free(c.id);
@@ -210,17 +214,27 @@ impl<'v> Planner<'v> {
 
     /// Returns a lower bound on a candidate's start on a device of memory `target`, with the
     /// channels' `queues` into it ([`Planner::queues`]).
-    pub(super) fn lower_bound(&self, c: &Candidate, target: MemoryId, queues: &Queues) -> SimTime {
+    pub(super) fn lower_bound(
+        &self,
+        c: &Candidate,
+        target: MemoryId,
+        queues: &mut Queues,
+    ) -> SimTime {
         let mut bound = c.ready.max(self.block_bound(c.block, target));
         if self.block_there(target, c.block).is_none() {
-            let bytes = self.view.residency.block_bytes(c.block);
-            let queued = self
-                .arrivals
-                .sources(c.block)
-                .iter()
-                .map(|&(m, t)| self.queued_bound(m, t, target, bytes, queues))
-                .min();
-            bound = bound.max(queued.unwrap_or(SimTime::NEVER));
+            let queued = match queues.blocks[c.block.0 as usize] {
+                Some(queued) => queued,
+                None => {
+                    let bytes = self.view.residency.block_bytes(c.block);
+                    let queued = (self.arrivals.sources(c.block).iter())
+                        .map(|&(m, t)| self.queued_bound(m, t, target, bytes, queues))
+                        .min()
+                        .unwrap_or(SimTime::NEVER);
+                    queues.blocks[c.block.0 as usize] = Some(queued);
+                    queued
+                }
+            };
+            bound = bound.max(queued);
         }
         for &(memory, bytes, from) in &c.rays_from {
             if memory != target {

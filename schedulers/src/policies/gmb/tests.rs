@@ -142,10 +142,10 @@ fn the_pruned_search_decides_as_the_plain_one() {
                     plain_next_job(&planner, device, &candidates);
                 // The bounds that order and prune the search are true ones.
                 let target = view.dcg.device(device).memory;
-                let queues = planner.queues(target);
+                let mut queues = planner.queues(target);
                 for (c, &ready) in candidates.iter().zip(&readies) {
                     assert!(
-                        planner.lower_bound(c, target, &queues) <= ready,
+                        planner.lower_bound(c, target, &mut queues) <= ready,
                         "call {call}, decision {decisions}: a bound past the arrival"
                     );
                 }
