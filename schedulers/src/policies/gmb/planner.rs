@@ -84,9 +84,6 @@ pub(crate) struct Planner<'v> {
     pub(super) loads: BTreeMap<(MemoryId, BlockId), (SimTime, Vec<ChannelId>)>,
     /// Per memory, the least latency and the most bandwidth of the channels into it.
     pub(super) inbound: Vec<(f64, f64)>,
-    /// Seconds a static bound gives up for the rounding of each hop to the nanosecond: half
-    /// a nanosecond per hop of a path that visits every memory once, and one for the sum.
-    pub(super) rounding_room_s: f64,
     /// When each block is, or will be, on each memory.
     pub(super) arrivals: Arrivals,
     /// The room FindPath's searches work in.
@@ -149,7 +146,6 @@ impl<'v> Planner<'v> {
                 .collect(),
             loads: BTreeMap::new(),
             inbound,
-            rounding_room_s: (dcg.memories.len() as f64 * 0.5 + 1.0) * 1e-9,
             jobs: vec![Vec::new(); devices],
             prefetch: vec![Vec::new(); devices],
         };

@@ -16,8 +16,7 @@ pub(super) struct Queues {
     out: Vec<SimTime>,
     /// The earliest end of the timelines of the channels into the target.
     into: SimTime,
-    /// By block: the bound of [`Planner::queued_bound`] on its way to the target, once found
-    /// (candidates on one block share it).
+    /// By block not on nor bound for the target: [`Planner::block_bound`], once found.
     blocks: Vec<Option<SimTime>>,
 }
 
@@ -191,8 +190,15 @@ impl<'v> Planner<'v> {
             return SimTime::NEVER;
         }
         // Each hop of the real transfer rounds to the nanosecond: leave room for that.
-        let seconds = latency + bytes as f64 * per_byte - self.rounding_room_s;
+        let seconds = latency + bytes as f64 * per_byte - self.rounding_room_s();
         t.after(seconds.max(0.0))
+    }
+
+    /// Returns the seconds a static bound gives up for the rounding of each hop to the
+    /// nanosecond: half a nanosecond per hop of a way that visits every memory once, and one
+    /// for the sum.
+    fn rounding_room_s(&self) -> f64 {
+        (self.view.dcg.memories.len() as f64 * 0.5 + 1.0) * 1e-9
     }
 
     /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`,
@@ -220,22 +226,7 @@ impl<'v> Planner<'v> {
         target: MemoryId,
         queues: &mut Queues,
     ) -> SimTime {
-        let mut bound = c.ready.max(self.block_bound(c.block, target));
-        if self.block_there(target, c.block).is_none() {
-            let queued = match queues.blocks[c.block.0 as usize] {
-                Some(queued) => queued,
-                None => {
-                    let bytes = self.view.residency.block_bytes(c.block);
-                    let queued = (self.arrivals.sources(c.block).iter())
-                        .map(|&(m, t)| self.queued_bound(m, t, target, bytes, queues))
-                        .min()
-                        .unwrap_or(SimTime::NEVER);
-                    queues.blocks[c.block.0 as usize] = Some(queued);
-                    queued
-                }
-            };
-            bound = bound.max(queued);
-        }
+        let mut bound = c.ready.max(self.block_bound(c.block, target, queues));
         for &(memory, bytes, from) in &c.rays_from {
             if memory != target {
                 bound = bound.max(self.queued_bound(memory, from, target, bytes, queues));
@@ -244,23 +235,23 @@ impl<'v> Planner<'v> {
         bound
     }
 
-    /// Returns a lower bound on when the block can be on `target`: when it is there, or the
-    /// least static bound from the memories it is on or will be and the fastest hop into
-    /// `target` from now (kept by the arrival table until the block's row changes).
-    fn block_bound(&self, block: BlockId, target: MemoryId) -> SimTime {
-        self.arrivals.bound(target, block, || {
-            self.block_there(target, block).unwrap_or_else(|| {
-                let bytes = self.view.residency.block_bytes(block);
-                let reach = self
-                    .arrivals
-                    .sources(block)
-                    .iter()
-                    .map(|&(m, t)| self.static_bound(m, t, target, bytes))
-                    .min()
-                    .unwrap_or(SimTime::NEVER);
-                reach.max(self.inbound_bound(target, self.view.now, bytes))
-            })
-        })
+    /// Returns a lower bound on when the block can be on `target`: when it is there or on its
+    /// way, or the least [`Planner::queued_bound`] from the memories it is on or will be
+    /// (found once per NextJob: candidates on one block share it).
+    fn block_bound(&self, block: BlockId, target: MemoryId, queues: &mut Queues) -> SimTime {
+        if let Some(there) = self.block_there(target, block) {
+            return there;
+        }
+        if let Some(bound) = queues.blocks[block.0 as usize] {
+            return bound;
+        }
+        let bytes = self.view.residency.block_bytes(block);
+        let bound = (self.arrivals.sources(block).iter())
+            .map(|&(m, t)| self.queued_bound(m, t, target, bytes, queues))
+            .min()
+            .unwrap_or(SimTime::NEVER);
+        queues.blocks[block.0 as usize] = Some(bound);
+        bound
     }
 
     /// Returns an upper bound on when a candidate's data can all be on `target`, leaving no

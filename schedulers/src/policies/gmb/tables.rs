@@ -1,7 +1,6 @@
 //! What Schedule keeps from call to call: the table of when each block is, or will be, on
 //! each memory, and the room of the searches.
 
-use std::cell::Cell;
 use std::collections::BTreeMap;
 
 use crate::dcg::{MemoryId, SearchRoom};
@@ -35,9 +34,6 @@ pub(crate) struct Arrivals {
     at: Vec<Option<SimTime>>,
     /// Per block: the memories it is on or will be, with when, in the order they were found.
     sources: Vec<Vec<(MemoryId, SimTime)>>,
-    /// Per block, then memory: the planner's lower bound on the block's arrival there, found
-    /// since the block's row last changed (it depends on nothing else within a call).
-    bounds: Vec<Cell<Option<SimTime>>>,
     /// The loads the engine keeps planned from earlier calls: (block, memory) -> arrival.
     kept: BTreeMap<(BlockId, MemoryId), SimTime>,
 }
@@ -53,7 +49,6 @@ impl Arrivals {
                 filled: vec![0; blocks],
                 at: vec![None; memories * blocks],
                 sources: vec![Vec::new(); blocks],
-                bounds: vec![Cell::new(None); memories * blocks],
                 kept: BTreeMap::new(),
                 call: 0,
             };
@@ -84,7 +79,6 @@ impl Arrivals {
             return;
         }
         self.filled[b] = self.call;
-        self.forget_bounds(b);
         self.sources[b].clear();
         for m in 0..self.memories {
             let memory = MemoryId(m as u32);
@@ -106,29 +100,6 @@ impl Arrivals {
         self.at[self.filled_row(block) * self.memories + memory.0 as usize]
     }
 
-    /// Returns the lower bound on the block's arrival on the memory that `bound` computes from
-    /// the block's row, computed once per change of the row.
-    pub(super) fn bound(
-        &self,
-        memory: MemoryId,
-        block: BlockId,
-        bound: impl FnOnce() -> SimTime,
-    ) -> SimTime {
-        let cell = &self.bounds[self.filled_row(block) * self.memories + memory.0 as usize];
-        cell.get().unwrap_or_else(|| {
-            let found = bound();
-            cell.set(Some(found));
-            found
-        })
-    }
-
-    /// Forgets the bounds of block `b`: its row changed.
-    fn forget_bounds(&self, b: usize) {
-        for cell in &self.bounds[b * self.memories..(b + 1) * self.memories] {
-            cell.set(None);
-        }
-    }
-
     /// Returns the memories the block is on or will be, with when.
     pub(super) fn sources(&self, block: BlockId) -> &[(MemoryId, SimTime)] {
         &self.sources[self.filled_row(block)]
@@ -144,7 +115,6 @@ impl Arrivals {
     ) {
         self.fill(view, block);
         let b = block.0 as usize;
-        self.forget_bounds(b);
         let slot = &mut self.at[b * self.memories + memory.0 as usize];
         let at = slot.map_or(t, |there| there.min(t));
         *slot = Some(at);
