@@ -141,6 +141,14 @@ pub(super) struct Misses {
     fetches: (u64, u64),
 }
 
+/// Returns what a choice of the candidate picks.
+fn pick(c: &Candidate) -> Pick {
+    match c.origin {
+        Origin::Waiting(job) => Pick::Waiting(job.id),
+        Origin::Predicted { source, .. } => Pick::Predicted((source, c.kind, c.block)),
+    }
+}
+
 /// Returns a candidate's predicted-job key, if it is predicted.
 pub(super) fn key(c: &Candidate) -> Option<Key> {
     match c.origin {
@@ -251,6 +259,13 @@ impl Misses {
         );
     }
 
+    /// Returns true when a choice of `chosen` is its first selection or can be: its ties are
+    /// wanted. A chosen job counts at its first selection only, so a later choice of it needs
+    /// only [`Misses::chose`] with no ties.
+    pub(super) fn wants_ties(&self, chosen: &Candidate) -> bool {
+        !self.selections.contains_key(&pick(chosen))
+    }
+
     /// Records a NextJob choice on `device` and the candidates tied with it: a selection when
     /// a predicted job is among them (its first, for each chosen job).
     pub(super) fn chose(
@@ -267,12 +282,7 @@ impl Misses {
         if tied.is_empty() || (chosen_key.is_none() && tied.iter().all(|c| key(c).is_none())) {
             return;
         }
-        let pick = match chosen.origin {
-            Origin::Waiting(job) => Pick::Waiting(job.id),
-            Origin::Predicted { source, .. } => {
-                Pick::Predicted((source, chosen.kind, chosen.block))
-            }
-        };
+        let pick = pick(chosen);
         let side = |c: &Candidate| Side {
             rays: key(c).map_or(Rays::Known(c.rays), Rays::Predicted),
             per_ray: timing.per_ray(device, c.kind, c.block),

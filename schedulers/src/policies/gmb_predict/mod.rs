@@ -136,12 +136,14 @@ impl<'v> Prediction<'v> for Calls<'_, 'v> {
         candidates: &[Candidate<'v>],
         choice: &Choice,
     ) {
-        let tied: Vec<&Candidate> = planner
-            .tied(device, candidates, choice)
-            .into_iter()
-            .map(|i| &candidates[i])
-            .collect();
         let chosen = &candidates[choice.index];
+        // Only a chosen job's first selection counts: a later one needs no search of ties.
+        let tied: Vec<&Candidate> = match self.policy.misses.wants_ties(chosen) {
+            true => (planner.tied(device, candidates, choice).into_iter())
+                .map(|i| &candidates[i])
+                .collect(),
+            false => Vec::new(),
+        };
         self.policy
             .misses
             .chose(self.view.timing, device, chosen, &tied);
