@@ -4,7 +4,8 @@
 //! quarter of them and each GPU a sixteenth. Main memory and every other GPU already hold
 //! some blocks. Jobs of both kinds spread over the blocks, with ray counts from a fixed hash
 //! and one ray chunk each on main memory or a GPU memory; every device is idle and every
-//! medium free.
+//! medium free. [`Fixture::on`] puts the same scene and jobs on a shipped platform (several
+//! nodes on a LAN).
 
 use std::fmt::Write as _;
 
@@ -101,6 +102,14 @@ impl Fixture {
     pub fn new(devices: usize, jobs: usize) -> Self {
         let platform = Platform::parse("synthetic.toml", &platform_toml(devices))
             .expect("the generated platform parses");
+        let fixture = Self::on(&platform, jobs);
+        assert_eq!(fixture.dcg.devices.len(), devices);
+        fixture
+    }
+
+    /// Builds the case of `jobs` pending jobs on every device of `platform`'s largest
+    /// composition, with the synthetic scene's blocks.
+    pub fn on(platform: &Platform, jobs: usize) -> Self {
         let size = SceneSize {
             total_bytes: u64::from(BLOCKS) * BLOCK_BYTES,
             largest_block: BLOCK_BYTES,
@@ -109,7 +118,7 @@ impl Fixture {
             .instantiate(None, size, &Overrides::default())
             .expect("the generated platform instantiates");
         let dcg = instance.dcg;
-        assert_eq!(dcg.devices.len(), devices);
+        let devices = dcg.devices.len();
         let timing = TimingModel::new(&instance.costs, BLOCKS as usize);
         let residency = preload(&dcg);
         let now = SimTime::from_secs(1.0);

@@ -2,10 +2,13 @@
 //! memories they compute on, and the directed channels between memories. Channels on one
 //! shared medium (a NIC, a PCIe switch) move one transfer at a time between them.
 
+mod crossings;
 mod loss;
 mod path;
 mod reach;
 
+pub use crossings::Crossing;
+use crossings::Crossings;
 use path::PathMemo;
 pub use path::{Path, SearchRoom};
 use reach::Reach;
@@ -195,6 +198,8 @@ pub struct Dcg {
     paths: PathMemo,
     /// The bounds on transfer times found so far.
     reach: Reach,
+    /// The media every way crosses, found so far.
+    crossings: Crossings,
 }
 
 impl Dcg {
@@ -233,6 +238,7 @@ impl Dcg {
             placement: Placement::EveryDisk,
             paths: PathMemo::default(),
             reach: Reach::new(memories_len),
+            crossings: Crossings::new(memories_len),
         }
     }
 

@@ -105,6 +105,7 @@ impl Dcg {
     pub fn forget_paths(&mut self) {
         self.paths = PathMemo::default();
         self.reach = self.reach.clone();
+        self.crossings = self.crossings.clone();
     }
 
     /// Returns the path of least static transfer time for `bytes` from any of `sources` to

@@ -36,10 +36,13 @@
 //! The search is exact but pruned: a cheap lower bound on each job's data arrival orders the
 //! jobs (for each datum not there: the least latency and seconds per byte of any way to the
 //! device's memory, leaving once a channel out of the datum's memory is free on the
-//! timelines, and the fastest hop into the device's memory once a channel into it is free),
-//! FindPath runs once per block per decision, and jobs whose bound exceeds the best arrival
-//! found are not searched. That changes the cost, not the choice (a test checks the choices
-//! and the bounds against the plain search over every job).
+//! timelines, the fastest hop into the device's memory once a channel into it is free, and
+//! the bytes moved on every medium each way must cross, such as the NIC of the node they
+//! leave, once it is free; the block's part first, the rays' once the job comes to the
+//! front), FindPath runs once per block per decision, and jobs whose bound exceeds the best
+//! arrival found are not searched. That changes the cost, not the choice (a test checks the
+//! choices and the bounds against the plain search over every job, on one node and on a
+//! cluster).
 //!
 //! The planner's pieces are shared with `gmb-predict`, which adds predicted jobs through
 //! `Prediction`.
@@ -51,6 +54,7 @@ use crate::params::{Accepts, Param, Values};
 use crate::scheduler::{Calls, DevicePlan, PendingJob, RayChunk, Reads, Scheduler, SchedulerView};
 use crate::time::SimTime;
 
+mod bounds;
 mod fetch_unit;
 mod planner;
 mod routes;

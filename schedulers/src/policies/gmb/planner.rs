@@ -7,7 +7,9 @@ use std::cmp::{Ordering, Reverse};
 use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, BinaryHeap};
 
+use super::bounds::Queues;
 use super::fetch_unit::mean_block_fetch_s;
+use super::routes::Searched;
 use super::tables::{Arrivals, Tables};
 use super::{Candidate, Origin, Settings, Ties};
 use crate::DeviceId;
@@ -88,6 +90,8 @@ pub(crate) struct Planner<'v> {
     pub(super) arrivals: Arrivals,
     /// The room FindPath's searches work in.
     pub(super) room: RefCell<SearchRoom<SimTime>>,
+    /// The room of NextJob's bounds.
+    pub(super) queues_room: RefCell<Queues>,
     pub(super) jobs: Vec<Vec<Assignment>>,
     pub(super) prefetch: Vec<Vec<TransferPlan>>,
 }
@@ -103,7 +107,11 @@ impl<'v> Planner<'v> {
         tables: Tables,
         settings: &Settings,
     ) -> Self {
-        let Tables { mut arrivals, room } = tables;
+        let Tables {
+            mut arrivals,
+            room,
+            queues,
+        } = tables;
         let dcg = view.dcg;
         let devices = dcg.devices.len();
         let mut inbound = vec![(f64::INFINITY, 0.0_f64); dcg.memories.len()];
@@ -125,6 +133,7 @@ impl<'v> Planner<'v> {
             view,
             arrivals,
             room: RefCell::new(room),
+            queues_room: RefCell::new(queues),
             settings: *settings,
             horizon: view.now.after(horizon_s),
             horizon_s,
@@ -204,33 +213,51 @@ impl<'v> Planner<'v> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
         let mut queues = self.queues(target);
-        // Each candidate's bound on its key, its TExec and its index, by index.
-        let order: Vec<(SimTime, f64, usize)> = candidates
+        // Each candidate's bound on its key, its TExec and its index, by index, and whether
+        // the bound counts its rays. Where the block cannot be there before the device is
+        // free, its bound is most often the larger, and the rays' part is added when the
+        // candidate first comes to the front (the search mostly stops before most do); where
+        // it can, the block's bound says nothing of the key, and the rays' part is counted at
+        // once.
+        let free = self.device_end[device.0 as usize];
+        let order: Vec<Ranked> = candidates
             .iter()
             .enumerate()
             .map(|(i, c)| {
-                let bound = self.key(device, self.lower_bound(c, target, &mut queues));
-                (bound, self.exec(device, c), i)
+                let block = self.block_lower_bound(c, target, &mut queues);
+                let at_once = block <= free;
+                let bound = match at_once {
+                    true => self.rays_bound(c, target, block, &mut queues),
+                    false => block,
+                };
+                Ranked((self.key(device, bound), self.exec(device, c), i), at_once)
             })
             .collect();
         // By index, before the ranking.
         let keys = order
             .iter()
-            .map(|&(bound, ..)| Known::Bound(bound))
+            .map(|&Ranked((bound, ..), _)| Known::Bound(bound))
             .collect();
         // Taken best first from a heap: the search mostly stops after a few, so the rest
         // need no order (the order `better` ranks is total, so it is the sort's).
-        let mut ranked: BinaryHeap<Reverse<Ranked>> =
-            order.into_iter().map(|c| Reverse(Ranked(c))).collect();
-        let mut cache = BTreeMap::new();
+        let mut ranked: BinaryHeap<Reverse<Ranked>> = order.into_iter().map(Reverse).collect();
+        let mut searched = Searched::default();
         let mut found = Found::new(self.tolerance, keys);
-        while let Some(Reverse(Ranked((bound, exec, i)))) = ranked.pop() {
+        while let Some(Reverse(Ranked((bound, exec, i), with_rays))) = ranked.pop() {
             if found.done(bound, exec, i) {
                 break;
             }
             let c = &candidates[i];
+            if !with_rays {
+                let raised = self.key(device, self.rays_bound(c, target, bound, &mut queues));
+                if raised > bound {
+                    found.raise(i, raised);
+                    ranked.push(Reverse(Ranked((raised, exec, i), true)));
+                    continue;
+                }
+            }
             // A candidate whose data land past the window loses: its key is later.
-            match self.evaluate(c, target, &mut cache, found.limit(), floor) {
+            match self.evaluate(c, target, &mut searched, found.limit(), floor) {
                 Some(fetch) => {
                     let key = self.key(device, fetch.ready);
 
@@ -239,6 +266,7 @@ impl<'v> Planner<'v> {
                 None => found.late(i),
             }
         }
+        self.keep_queues(queues);
         found.choice()
     }
 
@@ -254,7 +282,7 @@ impl<'v> Planner<'v> {
     ) -> Vec<usize> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
-        let mut cache = BTreeMap::new();
+        let mut searched = Searched::default();
         let mut tied = Vec::new();
         for (i, c) in candidates.iter().enumerate() {
             if i == choice.index {
@@ -267,7 +295,7 @@ impl<'v> Planner<'v> {
                     bound <= choice.window
                         && (self.key(device, self.upper_bound(c, target, floor)) <= choice.window
                             || self
-                                .evaluate(c, target, &mut cache, choice.window, floor)
+                                .evaluate(c, target, &mut searched, choice.window, floor)
                                 .is_some_and(|f| self.key(device, f.ready) <= choice.window))
                 }
             };
@@ -441,6 +469,7 @@ impl<'v> Planner<'v> {
             Tables {
                 arrivals: self.arrivals,
                 room: self.room.into_inner(),
+                queues: self.queues_room.into_inner(),
             },
         )
     }
@@ -457,8 +486,9 @@ fn rank(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> Ordering {
     a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)).then(a.2.cmp(&b.2))
 }
 
-/// A candidate's (bound, TExec, index), ordered by [`rank`].
-struct Ranked((SimTime, f64, usize));
+/// A candidate's (bound, TExec, index), ordered by [`rank`], and whether the bound counts
+/// its rays.
+struct Ranked((SimTime, f64, usize), bool);
 
 impl PartialEq for Ranked {
     fn eq(&self, other: &Self) -> bool {
@@ -538,6 +568,11 @@ impl Found {
         {
             self.best = Some((i, fetch, key, exec));
         }
+    }
+
+    /// Candidate `i`'s key is at least `bound`.
+    fn raise(&mut self, i: usize, bound: SimTime) {
+        self.keys[i] = Known::Bound(bound);
     }
 
     /// Candidate `i`'s data land past the limit.

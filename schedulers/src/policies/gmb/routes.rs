@@ -1,5 +1,6 @@
-//! FindPath and the bounds that prune it: the earliest (or, with static paths, the statically
-//! fastest) way of a block or a ray chunk to a device's memory over the channels' timelines.
+//! FindPath: the earliest (or, with static paths, the statically fastest) way of a block or a
+//! ray chunk to a device's memory over the channels' timelines, and the upper bounds that
+//! limit its searches (the lower bounds that prune them are `bounds`').
 
 use std::collections::BTreeMap;
 
@@ -8,17 +9,6 @@ use super::{Candidate, Paths, Planner};
 use crate::dcg::{ChannelId, MemoryId};
 use crate::job::BlockId;
 use crate::time::SimTime;
-
-/// When the channels are free at the earliest, as the timelines are: out of each memory, and
-/// into one target memory; and the bounds found so far on each block's way there.
-pub(super) struct Queues {
-    /// By memory: the earliest end of the timelines of the channels out of it.
-    out: Vec<SimTime>,
-    /// The earliest end of the timelines of the channels into the target.
-    into: SimTime,
-    /// By block not on nor bound for the target: [`Planner::block_bound`], once found.
-    blocks: Vec<Option<SimTime>>,
-}
 
 impl<'v> Planner<'v> {
     /// Returns when a datum leaving `from` at `t` lands at the end of channel `c`.
@@ -30,39 +20,12 @@ impl<'v> Planner<'v> {
     /// Returns when channel `c` is free for another datum: the end of its medium's timeline,
     /// and of its GPU's where the GPU cannot overlap copies with kernels (it takes part in
     /// its copies: the paper's dummy job).
-    fn channel_free(&self, c: ChannelId) -> SimTime {
+    pub(super) fn channel_free(&self, c: ChannelId) -> SimTime {
         let dcg = self.view.dcg;
         let gpu_free = dcg
             .blocking_device(c)
             .map_or(SimTime::ZERO, |g| self.device_end[g.0 as usize]);
         self.medium_end[dcg.channel(c).medium.0 as usize].max(gpu_free)
-    }
-
-    /// Returns when the channels out of each memory, and into `target`, are free at the
-    /// earliest, for the bounds of one NextJob.
-    pub(super) fn queues(&self, target: MemoryId) -> Queues {
-        let dcg = self.view.dcg;
-        let mut queues = Queues {
-            out: vec![SimTime::NEVER; dcg.memories.len()],
-            into: SimTime::NEVER,
-            blocks: vec![None; self.view.residency.blocks()],
-        };
-        for c in &dcg.channels {
-            let free = self.channel_free(c.id);
-            let out = &mut queues.out[c.from.0 as usize];
-            *out = (*out).min(free);
-            if c.to == target {
-                queues.into = queues.into.min(free);
-            }
-        }
-        queues
-    }
-
-    /// Returns a lower bound on when `bytes` that leave for `memory` at `t` can be there: the
-    /// fastest single hop into it.
-    pub(super) fn inbound_bound(&self, memory: MemoryId, t: SimTime, bytes: u64) -> SimTime {
-        let (latency, bandwidth) = self.inbound[memory.0 as usize];
-        t.after(latency + bytes as f64 / bandwidth)
     }
 
     /// Returns when the block is on `memory` already or by a load in flight or on the
@@ -176,84 +139,6 @@ impl<'v> Planner<'v> {
         move |from, t| limit == SimTime::NEVER || self.static_bound(from, t, target, bytes) <= limit
     }
 
-    /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`:
-    /// the least latency and the least seconds per byte of any path, ignoring queues.
-    pub(super) fn static_bound(
-        &self,
-        from: MemoryId,
-        t: SimTime,
-        target: MemoryId,
-        bytes: u64,
-    ) -> SimTime {
-        let (latency, per_byte) = self.view.dcg.reach(from, target);
-        if latency.is_infinite() {
-            return SimTime::NEVER;
-        }
-        // Each hop of the real transfer rounds to the nanosecond: leave room for that.
-        let seconds = latency + bytes as f64 * per_byte - self.rounding_room_s();
-        t.after(seconds.max(0.0))
-    }
-
-    /// Returns the seconds a static bound gives up for the rounding of each hop to the
-    /// nanosecond: half a nanosecond per hop of a way that visits every memory once, and one
-    /// for the sum.
-    fn rounding_room_s(&self) -> f64 {
-        (self.view.dcg.memories.len() as f64 * 0.5 + 1.0) * 1e-9
-    }
-
-    /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`,
-    /// with the channels' `queues` into `target`: every way to it leaves `from` once a
-    /// channel out of it is free, then takes at least the static bound's time, and ends with
-    /// a hop into `target` once a channel into it is free.
-    fn queued_bound(
-        &self,
-        from: MemoryId,
-        t: SimTime,
-        target: MemoryId,
-        bytes: u64,
-        queues: &Queues,
-    ) -> SimTime {
-        let leaves = t.max(queues.out[from.0 as usize]);
-        self.static_bound(from, leaves, target, bytes)
-            .max(self.inbound_bound(target, t.max(queues.into), bytes))
-    }
-
-    /// Returns a lower bound on a candidate's start on a device of memory `target`, with the
-    /// channels' `queues` into it ([`Planner::queues`]).
-    pub(super) fn lower_bound(
-        &self,
-        c: &Candidate,
-        target: MemoryId,
-        queues: &mut Queues,
-    ) -> SimTime {
-        let mut bound = c.ready.max(self.block_bound(c.block, target, queues));
-        for &(memory, bytes, from) in &c.rays_from {
-            if memory != target {
-                bound = bound.max(self.queued_bound(memory, from, target, bytes, queues));
-            }
-        }
-        bound
-    }
-
-    /// Returns a lower bound on when the block can be on `target`: when it is there or on its
-    /// way, or the least [`Planner::queued_bound`] from the memories it is on or will be
-    /// (found once per NextJob: candidates on one block share it).
-    fn block_bound(&self, block: BlockId, target: MemoryId, queues: &mut Queues) -> SimTime {
-        if let Some(there) = self.block_there(target, block) {
-            return there;
-        }
-        if let Some(bound) = queues.blocks[block.0 as usize] {
-            return bound;
-        }
-        let bytes = self.view.residency.block_bytes(block);
-        let bound = (self.arrivals.sources(block).iter())
-            .map(|&(m, t)| self.queued_bound(m, t, target, bytes, queues))
-            .min()
-            .unwrap_or(SimTime::NEVER);
-        queues.blocks[block.0 as usize] = Some(bound);
-        bound
-    }
-
     /// Returns an upper bound on when a candidate's data can all be on `target`, leaving no
     /// earlier than `floor`: their arrival over the timelines along one way each (FindPath
     /// finds no later one).
@@ -312,20 +197,21 @@ impl<'v> Planner<'v> {
             })
     }
 
-    /// Returns how a candidate's data reach `target` (the block's search from `cache`), or
-    /// `None` as soon as some datum is found to land after `limit`: such a candidate loses to
-    /// the one whose data are all there by `limit`, so the rest of its search is skipped.
+    /// Returns how a candidate's data reach `target` (the searches from `searched` where
+    /// they were made), or `None` as soon as some datum is found to land after `limit`: such
+    /// a candidate loses to the one whose data are all there by `limit`, so the rest of its
+    /// search is skipped.
     pub(super) fn evaluate(
         &self,
         c: &Candidate,
         target: MemoryId,
-        cache: &mut BTreeMap<BlockId, Option<BlockFetch>>,
+        searched: &mut Searched,
         limit: SimTime,
         floor: SimTime,
     ) -> Option<Fetch> {
-        // Limits only fall from one candidate to the next, so a block that could not make an
+        // Limits only fall from one candidate to the next, so a datum that could not make an
         // earlier limit cannot make this one.
-        let (block, block_source, block_at) = cache
+        let (block, block_source, block_at) = (searched.blocks)
             .entry(c.block)
             .or_insert_with(|| self.find_path(target, c.block, limit, floor))
             .clone()?;
@@ -336,7 +222,13 @@ impl<'v> Planner<'v> {
             }
             if memory != target {
                 let from = from.max(floor);
-                ready = ready.max(self.path_within(memory, from, target, bytes, limit)?.1);
+                let arrival = *(searched.rays)
+                    .entry((memory, from, bytes))
+                    .or_insert_with(|| {
+                        let found = self.path_within(memory, from, target, bytes, limit);
+                        found.map(|(_, arrival)| arrival)
+                    });
+                ready = ready.max(arrival?);
             }
         }
         (ready <= limit).then_some(Fetch {
@@ -345,4 +237,13 @@ impl<'v> Planner<'v> {
             block_source,
         })
     }
+}
+
+/// The searches of one NextJob (or of one look for ties) on one target, by what they
+/// searched for: each block's way, and the arrival of each (memory, time, bytes) of rays;
+/// `None` where the datum could not make the limit of the search.
+#[derive(Default)]
+pub(super) struct Searched {
+    blocks: BTreeMap<BlockId, Option<BlockFetch>>,
+    rays: BTreeMap<(MemoryId, SimTime, u64), Option<SimTime>>,
 }

@@ -1,20 +1,21 @@
 //! What Schedule keeps from call to call: the table of when each block is, or will be, on
-//! each memory, and the room of the searches.
+//! each memory, and the room of the searches and of the bounds.
 
-use std::collections::BTreeMap;
-
+use super::bounds::Queues;
 use crate::dcg::{MemoryId, SearchRoom};
 use crate::job::BlockId;
 use crate::scheduler::SchedulerView;
 use crate::time::SimTime;
 
-/// What Schedule keeps from one call to the next: the room of the arrival table and of the
-/// searches.
+/// What Schedule keeps from one call to the next: the room of the arrival table, of the
+/// searches and of the bounds.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Tables {
     pub(super) arrivals: Arrivals,
     /// The room FindPath's searches work in.
     pub(super) room: SearchRoom<SimTime>,
+    /// The room of NextJob's bounds.
+    pub(super) queues: Queues,
 }
 
 /// When each block is, or will be, on each memory, within one call of Schedule: now where
@@ -34,8 +35,10 @@ pub(crate) struct Arrivals {
     at: Vec<Option<SimTime>>,
     /// Per block: the memories it is on or will be, with when, in the order they were found.
     sources: Vec<Vec<(MemoryId, SimTime)>>,
-    /// The loads the engine keeps planned from earlier calls: (block, memory) -> arrival.
-    kept: BTreeMap<(BlockId, MemoryId), SimTime>,
+    /// Per block, the loads the engine keeps planned from earlier calls: (memory, arrival).
+    kept: Vec<Vec<(MemoryId, SimTime)>>,
+    /// The blocks with kept loads this call (the rows of `kept` to clear at the next).
+    kept_blocks: Vec<BlockId>,
 }
 
 impl Arrivals {
@@ -49,14 +52,25 @@ impl Arrivals {
                 filled: vec![0; blocks],
                 at: vec![None; memories * blocks],
                 sources: vec![Vec::new(); blocks],
-                kept: BTreeMap::new(),
+                kept: vec![Vec::new(); blocks],
+                kept_blocks: Vec::new(),
                 call: 0,
             };
         }
         self.call += 1;
-        self.kept.clear();
+        for block in self.kept_blocks.drain(..) {
+            self.kept[block.0 as usize].clear();
+        }
         for load in view.planned_loads {
-            self.kept.insert((load.block, load.memory), load.arrival);
+            let row = &mut self.kept[load.block.0 as usize];
+            if row.is_empty() {
+                self.kept_blocks.push(load.block);
+            }
+            // A later load of the same block to the same memory replaces an earlier one.
+            match row.iter_mut().find(|(m, _)| *m == load.memory) {
+                Some(slot) => slot.1 = load.arrival,
+                None => row.push((load.memory, load.arrival)),
+            }
         }
     }
 
@@ -68,7 +82,11 @@ impl Arrivals {
         }
         view.residency
             .arriving(memory, block)
-            .or_else(|| self.kept.get(&(block, memory)).copied())
+            .or_else(|| {
+                (self.kept[block.0 as usize].iter())
+                    .find(|&&(m, _)| m == memory)
+                    .map(|&(_, t)| t)
+            })
             .map(|a| a.max(view.now))
     }
 

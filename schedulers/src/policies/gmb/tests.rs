@@ -94,8 +94,14 @@ fn plain_next_job(
 
 #[test]
 fn the_pruned_search_decides_as_the_plain_one() {
-    for (devices, jobs) in [(2, 40), (6, 100), (16, 300)] {
-        let mut fixture = Fixture::new(devices, jobs);
+    // One node, and several on a LAN (ways that cross a NIC's queue).
+    let cluster = crate::platform::Platform::load("cluster8h").expect("a shipped platform");
+    let fixtures = [(2, 40), (6, 100), (16, 300)]
+        .map(|(devices, jobs)| Fixture::new(devices, jobs))
+        .into_iter()
+        .chain([Fixture::on(&cluster, 200)]);
+    for mut fixture in fixtures {
+        let devices = fixture.dcg.devices.len();
         // Media busy for different times, so that the timelines differ.
         let now = fixture.now;
         for (i, t) in fixture.media_busy_until.iter_mut().enumerate() {
@@ -144,8 +150,9 @@ fn the_pruned_search_decides_as_the_plain_one() {
                 let target = view.dcg.device(device).memory;
                 let mut queues = planner.queues(target);
                 for (c, &ready) in candidates.iter().zip(&readies) {
+                    let block = planner.block_lower_bound(c, target, &mut queues);
                     assert!(
-                        planner.lower_bound(c, target, &mut queues) <= ready,
+                        planner.rays_bound(c, target, block, &mut queues) <= ready,
                         "call {call}, decision {decisions}: a bound past the arrival"
                     );
                 }

@@ -1,0 +1,234 @@
+//! The lower bounds that order NextJob's candidates and prune its searches: when a datum can
+//! be on the device's memory at the earliest, from what the channels' timelines already hold.
+//! A bound is never past the arrival FindPath would find (the tests hold every bound to the
+//! plain search's), so the choice does not depend on it, only the cost.
+
+use super::{Candidate, Planner};
+use crate::dcg::MemoryId;
+use crate::job::BlockId;
+use crate::time::SimTime;
+
+/// One thing a datum waits for and pays on its way to the target: it cannot be there before
+/// max(its time, `from`) + `seconds` + bytes * `per_byte`.
+#[derive(Clone, Copy, Debug)]
+struct Term {
+    /// When the channel or medium the term is about is free at the earliest.
+    from: SimTime,
+    /// Seconds at least (rounding room taken off).
+    seconds: f64,
+    /// Seconds per byte at least.
+    per_byte: f64,
+}
+
+/// What the bounds of one NextJob read, found as they are asked for: per memory, the terms
+/// of its way to the target; per block, its bound. Its room is kept from one NextJob to the
+/// next ([`Planner::queues`], [`Planner::keep_queues`]).
+#[derive(Clone, Debug)]
+pub(super) struct Queues {
+    /// The target memory.
+    target: MemoryId,
+    /// The instant of the decision: every datum's time is at least this.
+    now: SimTime,
+    /// By memory: the earliest end of the timelines of the channels out of it.
+    out: Vec<SimTime>,
+    /// The earliest end of the timelines of the channels into the target.
+    into: SimTime,
+    /// By memory: where its terms lie in `terms`, once found.
+    found: Vec<Option<(u32, u32)>>,
+    /// The terms found.
+    terms: Vec<Term>,
+    /// By block not on nor bound for the target: [`Planner::block_bound`], once found.
+    blocks: Vec<Option<SimTime>>,
+}
+
+impl Default for Queues {
+    fn default() -> Self {
+        Self {
+            target: MemoryId(0),
+            now: SimTime::ZERO,
+            out: Vec::new(),
+            into: SimTime::NEVER,
+            found: Vec::new(),
+            terms: Vec::new(),
+            blocks: Vec::new(),
+        }
+    }
+}
+
+impl<'v> Planner<'v> {
+    /// Returns when the channels out of each memory, and into `target`, are free at the
+    /// earliest, for the bounds of one NextJob.
+    pub(super) fn queues(&self, target: MemoryId) -> Queues {
+        let dcg = self.view.dcg;
+        let memories = dcg.memories.len();
+        let mut queues = self.queues_room.take();
+        queues.target = target;
+        queues.now = self.view.now;
+        queues.into = SimTime::NEVER;
+        queues.out.clear();
+        queues.out.resize(memories, SimTime::NEVER);
+        queues.found.clear();
+        queues.found.resize(memories, None);
+        queues.terms.clear();
+        queues.blocks.clear();
+        queues.blocks.resize(self.view.residency.blocks(), None);
+        for c in &dcg.channels {
+            let free = self.channel_free(c.id);
+            let out = &mut queues.out[c.from.0 as usize];
+            *out = (*out).min(free);
+            if c.to == target {
+                queues.into = queues.into.min(free);
+            }
+        }
+        queues
+    }
+
+    /// Keeps the room of a NextJob's `queues` for the next.
+    pub(super) fn keep_queues(&self, queues: Queues) {
+        self.queues_room.replace(queues);
+    }
+
+    /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on `target`:
+    /// the least latency and the least seconds per byte of any path, ignoring queues.
+    pub(super) fn static_bound(
+        &self,
+        from: MemoryId,
+        t: SimTime,
+        target: MemoryId,
+        bytes: u64,
+    ) -> SimTime {
+        let (latency, per_byte) = self.view.dcg.reach(from, target);
+        if latency.is_infinite() {
+            return SimTime::NEVER;
+        }
+        let seconds = latency + bytes as f64 * per_byte - self.rounding_room_s();
+        t.after(seconds.max(0.0))
+    }
+
+    /// Returns the seconds a bound gives up for the rounding of each hop to the nanosecond:
+    /// half a nanosecond per hop of a way that visits every memory once, and one for the sum.
+    fn rounding_room_s(&self) -> f64 {
+        (self.view.dcg.memories.len() as f64 * 0.5 + 1.0) * 1e-9
+    }
+
+    /// Returns the terms of `from`'s way to the target ([`Planner::queued_bound`]), `None`
+    /// when no way leads there.
+    fn terms<'q>(&self, from: MemoryId, queues: &'q mut Queues) -> Option<&'q [Term]> {
+        let m = from.0 as usize;
+        let (start, end) = match queues.found[m] {
+            Some(range) => range,
+            None => {
+                let range = self.find_terms(from, queues);
+                queues.found[m] = Some(range);
+                range
+            }
+        };
+        (start != u32::MAX).then(|| &queues.terms[start as usize..end as usize])
+    }
+
+    /// Appends the terms of `from`'s way to the target to `queues` and returns where they lie
+    /// (`u32::MAX` at both ends when no way leads there).
+    fn find_terms(&self, from: MemoryId, queues: &mut Queues) -> (u32, u32) {
+        let dcg = self.view.dcg;
+        let target = queues.target;
+        let (latency, per_byte) = dcg.reach(from, target);
+        if latency.is_infinite() {
+            return (u32::MAX, u32::MAX);
+        }
+        let room = self.rounding_room_s();
+        let start = queues.terms.len() as u32;
+        let (in_latency, in_bandwidth) = self.inbound[target.0 as usize];
+        queues.terms.extend([
+            // Every way leaves `from` once a channel out of it is free...
+            Term {
+                from: queues.out[from.0 as usize],
+                seconds: latency - room,
+                per_byte,
+            },
+            // ...ends with a hop into the target once a channel into it is free...
+            Term {
+                from: queues.into,
+                seconds: in_latency - room,
+                per_byte: 1.0 / in_bandwidth,
+            },
+        ]);
+        // ...and moves the bytes on each medium it must cross once that medium is free.
+        queues
+            .terms
+            .extend(dcg.crossings(from, target).iter().map(|c| Term {
+                from: self.medium_end[c.medium.0 as usize],
+                seconds: c.latency - room,
+                per_byte: c.per_byte,
+            }));
+        (start, queues.terms.len() as u32)
+    }
+
+    /// Returns a lower bound on when `bytes` that are on `from` at `t` can be on the
+    /// target of `queues`: every way to it leaves `from` once a channel out of it is free,
+    /// then takes at least the static bound's time, ends with a hop into the target once a
+    /// channel into it is free, and moves the bytes on every medium it must cross once that
+    /// medium's timeline ends ([`Dcg::crossings`]).
+    ///
+    /// [`Dcg::crossings`]: crate::dcg::Dcg::crossings
+    fn queued_bound(&self, from: MemoryId, t: SimTime, bytes: u64, queues: &mut Queues) -> SimTime {
+        let now = queues.now;
+        let Some(terms) = self.terms(from, queues) else {
+            return SimTime::NEVER;
+        };
+        // In nanoseconds after now, each term's floor (rounding room taken off each term,
+        // so the float sum stays below the rounded hops; truncation rounds down).
+        let bytes = bytes as f64;
+        let latest = terms.iter().fold(0.0_f64, |latest, term| {
+            let starts = t.max(term.from).0.saturating_sub(now.0) as f64;
+            latest.max(starts + (term.seconds + bytes * term.per_byte) * 1e9)
+        });
+        SimTime(now.0.saturating_add(latest as u64))
+    }
+
+    /// Returns a lower bound on a candidate's start on a device of memory `target` from its
+    /// block alone (and when it is ready), with the channels' `queues` into `target`
+    /// ([`Planner::queues`]).
+    pub(super) fn block_lower_bound(
+        &self,
+        c: &Candidate,
+        target: MemoryId,
+        queues: &mut Queues,
+    ) -> SimTime {
+        c.ready.max(self.block_bound(c.block, target, queues))
+    }
+
+    /// Returns `bound` raised to a lower bound on when the candidate's rays can all be on
+    /// `target`: with [`Planner::block_lower_bound`], a lower bound on its start.
+    pub(super) fn rays_bound(
+        &self,
+        c: &Candidate,
+        target: MemoryId,
+        bound: SimTime,
+        queues: &mut Queues,
+    ) -> SimTime {
+        (c.rays_from.iter())
+            .filter(|&&(memory, _, _)| memory != target)
+            .fold(bound, |bound, &(memory, bytes, from)| {
+                bound.max(self.queued_bound(memory, from, bytes, queues))
+            })
+    }
+
+    /// Returns a lower bound on when the block can be on `target`: when it is there or on its
+    /// way, or the least [`Planner::queued_bound`] from the memories it is on or will be
+    /// (found once per NextJob: candidates on one block share it).
+    fn block_bound(&self, block: BlockId, target: MemoryId, queues: &mut Queues) -> SimTime {
+        if let Some(there) = self.block_there(target, block) {
+            return there;
+        }
+        if let Some(bound) = queues.blocks[block.0 as usize] {
+            return bound;
+        }
+        let bytes = self.view.residency.block_bytes(block);
+        let bound = (self.arrivals.sources(block).iter())
+            .map(|&(m, t)| self.queued_bound(m, t, bytes, queues))
+            .min()
+            .unwrap_or(SimTime::NEVER);
+        queues.blocks[block.0 as usize] = Some(bound);
+        bound
+    }
+}
