@@ -320,7 +320,8 @@ impl Prediction<'_> for NoPrediction {}
 /// first.
 pub(crate) fn waiting<'v>(view: &'v SchedulerView<'v>) -> Vec<Candidate<'v>> {
     let mut jobs: Vec<&PendingJob> = view.pending.iter().collect();
-    jobs.sort_by_key(|j| (j.created, j.id));
+    // Unstable is the same order: no two jobs share an id.
+    jobs.sort_unstable_by_key(|j| (j.created, j.id));
     jobs.into_iter()
         .map(|job| Candidate::waiting(job, view.now))
         .collect()
