@@ -3,8 +3,7 @@
 //! that NIC is free and has moved it. Found once per target memory when first asked for and
 //! kept by the graph, as [`Dcg::reach`]'s bounds are.
 
-use std::sync::OnceLock;
-
+use super::per_target::PerTarget;
 use super::{Dcg, MediumId, MemoryId};
 
 /// A medium every way crosses, with the least latency and the least seconds per byte of its
@@ -20,29 +19,8 @@ pub struct Crossing {
     pub per_byte: f64,
 }
 
-/// By target memory: per source memory, the media every way from it crosses. A clone starts
-/// empty.
-#[derive(Default)]
-pub(super) struct Crossings(Vec<OnceLock<Vec<Vec<Crossing>>>>);
-
-impl Crossings {
-    /// Returns the table of a graph of `memories` memories, nothing found yet.
-    pub(super) fn new(memories: usize) -> Self {
-        Self((0..memories).map(|_| OnceLock::new()).collect())
-    }
-}
-
-impl Clone for Crossings {
-    fn clone(&self) -> Self {
-        Self::new(self.0.len())
-    }
-}
-
-impl std::fmt::Debug for Crossings {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Crossings")
-    }
-}
+/// By target memory: per source memory, the media every way from it crosses.
+pub(super) type Crossings = PerTarget<Vec<Vec<Crossing>>>;
 
 impl Dcg {
     /// Returns the media that every path from `from` to `target` crosses (none when `from`
@@ -50,11 +28,7 @@ impl Dcg {
     /// the first time a target is asked for.
     #[inline]
     pub fn crossings(&self, from: MemoryId, target: MemoryId) -> &[Crossing] {
-        let row = &self.crossings.0[target.0 as usize];
-        match row.get() {
-            Some(row) => &row[from.0 as usize],
-            None => &row.get_or_init(|| self.crossings_to(target))[from.0 as usize],
-        }
+        &self.crossings.get(target, || self.crossings_to(target))[from.0 as usize]
     }
 
     /// Returns, per memory, the media every path from it to `target` crosses: for each
@@ -119,7 +93,6 @@ impl Dcg {
 #[cfg(test)]
 mod tests {
     use crate::dcg::{ChannelKind, Dcg, MediumId, MemoryId};
-    use crate::platform::{Overrides, Platform, SceneSize};
 
     /// Returns the media of the channels of `kind` from `from`.
     fn media(dcg: &Dcg, from: MemoryId, kind: ChannelKind) -> Vec<MediumId> {
@@ -133,14 +106,7 @@ mod tests {
 
     #[test]
     fn every_way_to_another_node_crosses_the_nic_of_the_node_it_leaves() {
-        let platform = Platform::load("cluster8h").unwrap();
-        let size = SceneSize {
-            total_bytes: 1 << 20,
-            largest_block: 1 << 14,
-        };
-        let dcg = (platform.instantiate(None, size, &Overrides::default()))
-            .unwrap()
-            .dcg;
+        let dcg = crate::dcg::cluster8h();
         let memory = |name: &str| dcg.memories.iter().find(|m| m.name == name).unwrap().id;
         let (main, disk, gpu) = (memory("a0/main"), memory("a0/disk"), memory("a0/titan"));
         let (far_main, far_gpu) = (memory("b/main"), memory("b/titan"));

@@ -63,19 +63,9 @@ impl Dcg {
 
 #[cfg(test)]
 mod tests {
-    use crate::platform::{Overrides, Platform, SceneSize};
-
     #[test]
     fn a_lost_node_takes_its_devices_and_channels() {
-        let platform = Platform::load("cluster8h").unwrap();
-        let size = SceneSize {
-            total_bytes: 1 << 20,
-            largest_block: 1 << 14,
-        };
-        let dcg = platform
-            .instantiate(None, size, &Overrides::default())
-            .unwrap()
-            .dcg;
+        let dcg = crate::dcg::cluster8h();
         let node: Vec<_> = dcg
             .memories
             .iter()

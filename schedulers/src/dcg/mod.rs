@@ -5,6 +5,7 @@
 mod crossings;
 mod loss;
 mod path;
+mod per_target;
 mod reach;
 
 pub use crossings::Crossing;
@@ -287,4 +288,19 @@ impl Dcg {
     pub fn blocking_device(&self, channel: ChannelId) -> Option<DeviceId> {
         self.blocking[channel.0 as usize]
     }
+}
+
+/// Returns the graph of the shipped `cluster8h` platform's every node, for small blocks: the
+/// tests' graph of several nodes.
+#[cfg(test)]
+fn cluster8h() -> Dcg {
+    use crate::platform::{Overrides, Platform, SceneSize};
+    let size = SceneSize {
+        total_bytes: 1 << 20,
+        largest_block: 1 << 14,
+    };
+    (Platform::load("cluster8h").expect("a shipped platform"))
+        .instantiate(None, size, &Overrides::default())
+        .expect("it instantiates")
+        .dcg
 }

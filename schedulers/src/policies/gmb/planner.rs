@@ -9,7 +9,6 @@ use std::collections::{BTreeMap, BinaryHeap};
 
 use super::bounds::Queues;
 use super::fetch_unit::mean_block_fetch_s;
-use super::routes::Searched;
 use super::tables::{Arrivals, Tables};
 use super::{Candidate, Origin, Settings, Ties};
 use crate::DeviceId;
@@ -33,6 +32,15 @@ pub(crate) struct Fetch {
 
 /// A block's way to a memory: its hops, the memory they start from, and its arrival.
 pub(super) type BlockFetch = (Vec<ChannelId>, MemoryId, SimTime);
+
+/// The searches of one NextJob (or of one look for ties) on one target, by what they
+/// searched for: each block's way, and the arrival of each (memory, time, bytes) of rays;
+/// `None` where the datum could not make the limit of the search.
+#[derive(Default)]
+pub(super) struct Searched {
+    pub(super) blocks: BTreeMap<BlockId, Option<BlockFetch>>,
+    pub(super) rays: BTreeMap<(MemoryId, SimTime, u64), Option<SimTime>>,
+}
 
 /// NextJob's answer: the candidate, how its data come, and the latest key that tied with
 /// it (its own, or the window of `ties=within`).

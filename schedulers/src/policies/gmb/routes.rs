@@ -2,9 +2,7 @@
 //! ray chunk to a device's memory over the channels' timelines, and the upper bounds that
 //! limit its searches (the lower bounds that prune them are `bounds`').
 
-use std::collections::BTreeMap;
-
-use super::planner::{BlockFetch, Fetch};
+use super::planner::{BlockFetch, Fetch, Searched};
 use super::{Candidate, Paths, Planner};
 use crate::dcg::{ChannelId, MemoryId};
 use crate::job::BlockId;
@@ -237,13 +235,4 @@ impl<'v> Planner<'v> {
             block_source,
         })
     }
-}
-
-/// The searches of one NextJob (or of one look for ties) on one target, by what they
-/// searched for: each block's way, and the arrival of each (memory, time, bytes) of rays;
-/// `None` where the datum could not make the limit of the search.
-#[derive(Default)]
-pub(super) struct Searched {
-    blocks: BTreeMap<BlockId, Option<BlockFetch>>,
-    rays: BTreeMap<(MemoryId, SimTime, u64), Option<SimTime>>,
 }
