@@ -3,10 +3,13 @@
 //! dropped outside the measurement) for every policy in [`POLICIES`], on synthetic views with
 //! no scene.
 //!
-//! The views are [`schedulers::synthetic`]'s. Two sweeps:
+//! The views are [`schedulers::synthetic`]'s. Three sweeps:
 //!
 //! - `decision/jobs/{policy}/{n}`: 10, 100, 1 000 and 10 000 pending jobs on 6 devices;
-//! - `decision/devices/{policy}/{n}`: 2, 6, 16, 32 and 64 devices with 1 000 pending jobs.
+//! - `decision/devices/{policy}/{n}`: 2, 6, 16, 32 and 64 devices with 1 000 pending jobs;
+//! - `decision/queued/{policy}/{n}`: 10, 100 and 1 000 pending jobs on the shipped cluster8h
+//!   (8 nodes on a LAN, 16 devices) with every medium busy for 0 to 6 ms, as in a run: the
+//!   other sweeps' media are free, so queue-aware bounds prune nothing there.
 //!
 //! `cargo bench -p schedulers --bench decision` (add `-- decision/jobs/work-queue` to run
 //! one policy's sweep, or `-- --quick` for a fast pass).
@@ -14,6 +17,7 @@
 use std::time::Duration;
 
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use schedulers::platform::Platform;
 use schedulers::registry::POLICIES;
 use schedulers::synthetic::Fixture;
 
@@ -25,18 +29,15 @@ const JOBS_SWEEP_DEVICES: usize = 6;
 const DEVICE_COUNTS: [usize; 5] = [2, 6, 16, 32, 64];
 /// Pending jobs of the devices sweep.
 const DEVICES_SWEEP_JOBS: usize = 1_000;
+/// Pending-job counts of the queued sweep.
+const QUEUED_JOB_COUNTS: [usize; 3] = [10, 100, 1_000];
 
 /// Measures one decision of every policy on each case of a sweep, as
-/// `decision/{sweep}/{policy}/{n}`; `case` turns `n` into (devices, jobs). Prints, per case,
-/// what one decision answers (plans, jobs assigned, transfers), to read the times against.
-fn sweep(c: &mut Criterion, name: &str, counts: &[usize], case: fn(usize) -> (usize, usize)) {
-    let fixtures: Vec<(usize, Fixture)> = counts
-        .iter()
-        .map(|&n| {
-            let (devices, jobs) = case(n);
-            (n, Fixture::new(devices, jobs))
-        })
-        .collect();
+/// `decision/{sweep}/{policy}/{n}`; `case` turns `n` into its view's fixture. Prints, per
+/// case, what one decision answers (plans, jobs assigned, transfers), to read the times
+/// against.
+fn sweep(c: &mut Criterion, name: &str, counts: &[usize], case: impl Fn(usize) -> Fixture) {
+    let fixtures: Vec<(usize, Fixture)> = counts.iter().map(|&n| (n, case(n))).collect();
     for policy in POLICIES {
         let build = || schedulers::registry::build(policy.name).expect("registered");
         let mut group = c.benchmark_group(format!("decision/{name}/{}", policy.name));
@@ -69,10 +70,20 @@ fn sweep(c: &mut Criterion, name: &str, counts: &[usize], case: fn(usize) -> (us
     }
 }
 
-/// Both sweeps.
+/// The three sweeps.
 fn bench(c: &mut Criterion) {
-    sweep(c, "jobs", &JOB_COUNTS, |n| (JOBS_SWEEP_DEVICES, n));
-    sweep(c, "devices", &DEVICE_COUNTS, |n| (n, DEVICES_SWEEP_JOBS));
+    sweep(c, "jobs", &JOB_COUNTS, |n| {
+        Fixture::new(JOBS_SWEEP_DEVICES, n)
+    });
+    sweep(c, "devices", &DEVICE_COUNTS, |n| {
+        Fixture::new(n, DEVICES_SWEEP_JOBS)
+    });
+    let cluster = Platform::load("cluster8h").expect("a shipped platform");
+    sweep(c, "queued", &QUEUED_JOB_COUNTS, |n| {
+        let mut fixture = Fixture::on(&cluster, n);
+        fixture.busy_media();
+        fixture
+    });
 }
 
 criterion_group!(benches, bench);

@@ -5,7 +5,7 @@
 //! some blocks. Jobs of both kinds spread over the blocks, with ray counts from a fixed hash
 //! and one ray chunk each on main memory or a GPU memory; every device is idle and every
 //! medium free. [`Fixture::on`] puts the same scene and jobs on a shipped platform (several
-//! nodes on a LAN).
+//! nodes on a LAN), and [`Fixture::busy_media`] queues the media.
 
 use std::fmt::Write as _;
 
@@ -166,6 +166,15 @@ impl Fixture {
             residency,
             pending,
             now,
+        }
+    }
+
+    /// Makes every medium busy for a different whole number of milliseconds from now, 0 to 6
+    /// (from a fixed hash), so that transfers queue as they do in a run.
+    pub fn busy_media(&mut self) {
+        let now = self.now;
+        for (i, t) in self.media_busy_until.iter_mut().enumerate() {
+            *t = now.after(1e-3 * (mix(i as u64) % 7) as f64);
         }
     }
 

@@ -8,16 +8,41 @@ use crate::dcg::MemoryId;
 use crate::job::BlockId;
 use crate::time::SimTime;
 
-/// One thing a datum waits for and pays on its way to the target: it cannot be there before
-/// max(its time, `from`) + `seconds` + bytes * `per_byte`.
+/// One thing a datum waits for and pays on its way to the target, in nanoseconds after the
+/// decision's instant: it cannot be there before max(its time, `from`) + `seconds` + bytes *
+/// `per_byte`.
 #[derive(Clone, Copy, Debug)]
 struct Term {
-    /// When the channel or medium the term is about is free at the earliest.
-    from: SimTime,
-    /// Seconds at least (rounding room taken off).
+    /// When the channel or medium the term is about is free at the earliest, in nanoseconds
+    /// after the decision.
+    from: f64,
+    /// Nanoseconds at least (rounding room taken off).
     seconds: f64,
-    /// Seconds per byte at least.
+    /// Nanoseconds per byte at least.
     per_byte: f64,
+}
+
+impl Term {
+    /// Returns the term of a channel or medium free at `from`, for a decision at `now`, that
+    /// takes at least `seconds`, and `per_byte` seconds a byte.
+    fn new(from: SimTime, now: SimTime, seconds: f64, per_byte: f64) -> Self {
+        Self {
+            from: after(from, now),
+            seconds: seconds * 1e9,
+            per_byte: per_byte * 1e9,
+        }
+    }
+
+    /// Returns true when this term is no earlier than `other` for any time and bytes.
+    fn covers(&self, other: &Term) -> bool {
+        self.from >= other.from && self.seconds >= other.seconds && self.per_byte >= other.per_byte
+    }
+}
+
+/// Returns the nanoseconds from `now` to `t` (none when `t` is earlier), as a float (exact up
+/// to 2^53 ns, about 104 days).
+fn after(t: SimTime, now: SimTime) -> f64 {
+    t.0.saturating_sub(now.0) as f64
 }
 
 /// What the bounds of one NextJob read, found as they are asked for: per memory, the terms
@@ -130,7 +155,7 @@ impl<'v> Planner<'v> {
     /// (`u32::MAX` at both ends when no way leads there).
     fn find_terms(&self, from: MemoryId, queues: &mut Queues) -> (u32, u32) {
         let dcg = self.view.dcg;
-        let target = queues.target;
+        let (target, now) = (queues.target, queues.now);
         let (latency, per_byte) = dcg.reach(from, target);
         if latency.is_infinite() {
             return (u32::MAX, u32::MAX);
@@ -140,26 +165,21 @@ impl<'v> Planner<'v> {
         let (in_latency, in_bandwidth) = self.inbound[target.0 as usize];
         queues.terms.extend([
             // Every way leaves `from` once a channel out of it is free...
-            Term {
-                from: queues.out[from.0 as usize],
-                seconds: latency - room,
-                per_byte,
-            },
+            Term::new(queues.out[from.0 as usize], now, latency - room, per_byte),
             // ...ends with a hop into the target once a channel into it is free...
-            Term {
-                from: queues.into,
-                seconds: in_latency - room,
-                per_byte: 1.0 / in_bandwidth,
-            },
+            Term::new(queues.into, now, in_latency - room, 1.0 / in_bandwidth),
         ]);
         // ...and moves the bytes on each medium it must cross once that medium is free.
-        queues
-            .terms
-            .extend(dcg.crossings(from, target).iter().map(|c| Term {
-                from: self.medium_end[c.medium.0 as usize],
-                seconds: c.latency - room,
-                per_byte: c.per_byte,
-            }));
+        for c in dcg.crossings(from, target) {
+            let free = self.medium_end[c.medium.0 as usize];
+            let term = Term::new(free, now, c.latency - room, c.per_byte);
+            // A term no later than another in every part never decides: left out (the
+            // first hop's medium under the way's own term, the last hop's under the hop in).
+            let mine = &queues.terms[start as usize..];
+            if !mine.iter().any(|k| k.covers(&term)) {
+                queues.terms.push(term);
+            }
+        }
         (start, queues.terms.len() as u32)
     }
 
@@ -177,10 +197,9 @@ impl<'v> Planner<'v> {
         };
         // In nanoseconds after now, each term's floor (rounding room taken off each term,
         // so the float sum stays below the rounded hops; truncation rounds down).
-        let bytes = bytes as f64;
+        let (t, bytes) = (after(t, now), bytes as f64);
         let latest = terms.iter().fold(0.0_f64, |latest, term| {
-            let starts = t.max(term.from).0.saturating_sub(now.0) as f64;
-            latest.max(starts + (term.seconds + bytes * term.per_byte) * 1e9)
+            latest.max(t.max(term.from) + term.seconds + bytes * term.per_byte)
         });
         SimTime(now.0.saturating_add(latest as u64))
     }

@@ -103,10 +103,8 @@ fn the_pruned_search_decides_as_the_plain_one() {
     for mut fixture in fixtures {
         let devices = fixture.dcg.devices.len();
         // Media busy for different times, so that the timelines differ.
+        fixture.busy_media();
         let now = fixture.now;
-        for (i, t) in fixture.media_busy_until.iter_mut().enumerate() {
-            *t = now.after(1e-3 * (mix(i as u64) % 7) as f64);
-        }
         // Loads in flight, so that some memories await blocks.
         let memories: Vec<MemoryId> = fixture
             .dcg
