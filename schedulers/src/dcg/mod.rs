@@ -4,12 +4,14 @@
 
 mod crossings;
 mod loss;
+mod only_paths;
 mod path;
 mod per_target;
 mod reach;
 
 pub use crossings::Crossing;
 use crossings::Crossings;
+use only_paths::OnlyPaths;
 use path::PathMemo;
 pub use path::{Path, SearchRoom};
 use reach::Reach;
@@ -201,6 +203,8 @@ pub struct Dcg {
     reach: Reach,
     /// The media every way crosses, found so far.
     crossings: Crossings,
+    /// The only ways between memories, found so far.
+    only_paths: OnlyPaths,
 }
 
 impl Dcg {
@@ -240,6 +244,7 @@ impl Dcg {
             paths: PathMemo::default(),
             reach: Reach::new(memories_len),
             crossings: Crossings::new(memories_len),
+            only_paths: OnlyPaths::new(memories_len),
         }
     }
 

@@ -106,6 +106,7 @@ impl Dcg {
         self.paths = PathMemo::default();
         self.reach = self.reach.clone();
         self.crossings = self.crossings.clone();
+        self.only_paths = self.only_paths.clone();
     }
 
     /// Returns the path of least static transfer time for `bytes` from any of `sources` to

@@ -1,9 +1,11 @@
 //! A table the graph keeps per target memory, each entry found the first time it is asked
-//! for: the bounds on transfer times ([`Dcg::reach`]) and the media every way crosses
-//! ([`Dcg::crossings`]). A clone starts empty, so that a changed graph finds them again.
+//! for: the bounds on transfer times ([`Dcg::reach`]), the media every way crosses
+//! ([`Dcg::crossings`]) and the only ways ([`Dcg::only_path`]). A clone starts empty, so that
+//! a changed graph finds them again.
 //!
 //! [`Dcg::reach`]: super::Dcg::reach
 //! [`Dcg::crossings`]: super::Dcg::crossings
+//! [`Dcg::only_path`]: super::Dcg::only_path
 
 use std::sync::OnceLock;
 

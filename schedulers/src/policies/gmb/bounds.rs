@@ -228,8 +228,18 @@ impl<'v> Planner<'v> {
         (c.rays_from.iter())
             .filter(|&&(memory, _, _)| memory != target)
             .fold(bound, |bound, &(memory, bytes, from)| {
-                bound.max(self.queued_bound(memory, from, bytes, queues))
+                bound.max(self.ray_bound(memory, from, bytes, queues))
             })
+    }
+
+    /// Returns a lower bound on when `bytes` of rays that are on `from` at `t` can be on the
+    /// target of `queues`: their arrival over the timelines along the only way there, where
+    /// there is one (what a search finds), else [`Planner::queued_bound`].
+    fn ray_bound(&self, from: MemoryId, t: SimTime, bytes: u64, queues: &mut Queues) -> SimTime {
+        match self.view.dcg.only_path(from, queues.target) {
+            Some(path) => path.iter().fold(t, |at, &c| self.hop(c, at, bytes)),
+            None => self.queued_bound(from, t, bytes, queues),
+        }
     }
 
     /// Returns a lower bound on when the block can be on `target`: when it is there or on its
