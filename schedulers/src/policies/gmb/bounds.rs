@@ -9,17 +9,17 @@ use crate::job::BlockId;
 use crate::time::SimTime;
 
 /// One thing a datum waits for and pays on its way to the target, in nanoseconds after the
-/// decision's instant: it cannot be there before max(its time, `from`) + `seconds` + bytes *
-/// `per_byte`.
+/// decision's instant: it cannot be there before max(its time, `from`) + `nanos` + bytes *
+/// `nanos_per_byte`.
 #[derive(Clone, Copy, Debug)]
 struct Term {
     /// When the channel or medium the term is about is free at the earliest, in nanoseconds
     /// after the decision.
     from: f64,
     /// Nanoseconds at least (rounding room taken off).
-    seconds: f64,
+    nanos: f64,
     /// Nanoseconds per byte at least.
-    per_byte: f64,
+    nanos_per_byte: f64,
 }
 
 impl Term {
@@ -28,14 +28,16 @@ impl Term {
     fn new(from: SimTime, now: SimTime, seconds: f64, per_byte: f64) -> Self {
         Self {
             from: after(from, now),
-            seconds: seconds * 1e9,
-            per_byte: per_byte * 1e9,
+            nanos: seconds * 1e9,
+            nanos_per_byte: per_byte * 1e9,
         }
     }
 
     /// Returns true when this term is no earlier than `other` for any time and bytes.
     fn covers(&self, other: &Term) -> bool {
-        self.from >= other.from && self.seconds >= other.seconds && self.per_byte >= other.per_byte
+        self.from >= other.from
+            && self.nanos >= other.nanos
+            && self.nanos_per_byte >= other.nanos_per_byte
     }
 }
 
@@ -199,7 +201,7 @@ impl<'v> Planner<'v> {
         // so the float sum stays below the rounded hops; truncation rounds down).
         let (t, bytes) = (after(t, now), bytes as f64);
         let latest = terms.iter().fold(0.0_f64, |latest, term| {
-            latest.max(t.max(term.from) + term.seconds + bytes * term.per_byte)
+            latest.max(t.max(term.from) + term.nanos + bytes * term.nanos_per_byte)
         });
         SimTime(now.0.saturating_add(latest as u64))
     }
