@@ -12,11 +12,13 @@ use crate::platform::catalog::KernelCost;
 /// kitchen's camera rays average about this many against a whole-scene BVH.
 const PRIOR_WORK: [(f64, f64); 2] = [(40.0, 12.0), (25.0, 8.0)];
 
-/// Observed seconds (beyond setup) and rays.
+/// Observed seconds (beyond setup) and rays, and their quotient (kept: every decision reads
+/// it, far more often than jobs finish).
 #[derive(Clone, Copy, Debug, Default)]
 struct Observed {
     seconds: f64,
     rays: u64,
+    per_ray: f64,
 }
 
 /// What schedulers believe about durations.
@@ -62,9 +64,9 @@ impl TimingModel {
         let per_block = self.observed[slot * self.blocks + block.0 as usize];
         let any = self.observed_any_block[slot];
         if per_block.rays > 0 {
-            per_block.seconds / per_block.rays as f64
+            per_block.per_ray
         } else if any.rays > 0 {
-            any.seconds / any.rays as f64
+            any.per_ray
         } else {
             self.prior_per_ray[device.0 as usize][kind.index()]
         }
@@ -100,6 +102,7 @@ impl TimingModel {
         ] {
             o.seconds += beyond_setup;
             o.rays += rays;
+            o.per_ray = o.seconds / o.rays as f64;
         }
     }
 }
