@@ -87,6 +87,16 @@ impl Residency {
         }
     }
 
+    /// Returns when the block is in the memory, as seen at `now`: now if it is there, when
+    /// its load lands (no earlier than now) if one is on its way, `None` otherwise.
+    pub fn there_by(&self, memory: MemoryId, block: BlockId, now: SimTime) -> Option<SimTime> {
+        match self.slots[memory.0 as usize][block.0 as usize] {
+            Slot::Resident => Some(now),
+            Slot::Arriving(t) => Some(t.max(now)),
+            Slot::Absent => None,
+        }
+    }
+
     /// Returns true when the memory holds the block or a copy of it is on its way there.
     pub fn holds_or_awaits(&self, memory: MemoryId, block: BlockId) -> bool {
         self.holds(memory, block) || self.arriving(memory, block).is_some()

@@ -77,17 +77,11 @@ impl Arrivals {
     /// Returns when the residency, or a load the engine keeps planned, has the block on the
     /// memory.
     fn known_at(&self, view: &SchedulerView, memory: MemoryId, block: BlockId) -> Option<SimTime> {
-        if view.residency.holds(memory, block) {
-            return Some(view.now);
-        }
-        view.residency
-            .arriving(memory, block)
-            .or_else(|| {
-                (self.kept[block.0 as usize].iter())
-                    .find(|&&(m, _)| m == memory)
-                    .map(|&(_, t)| t)
-            })
-            .map(|a| a.max(view.now))
+        (view.residency.there_by(memory, block, view.now)).or_else(|| {
+            (self.kept[block.0 as usize].iter())
+                .find(|&&(m, _)| m == memory)
+                .map(|&(_, t)| t.max(view.now))
+        })
     }
 
     /// Fills the block's row from the residency, if this call has not yet.
