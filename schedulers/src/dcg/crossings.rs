@@ -3,6 +3,7 @@
 //! that NIC is free and has moved it. Found once per target memory when first asked for and
 //! kept by the graph, as [`Dcg::reach`]'s bounds are.
 
+use super::backwards::Backwards;
 use super::per_target::PerTarget;
 use super::{Dcg, MediumId, MemoryId};
 
@@ -37,45 +38,23 @@ impl Dcg {
     #[cold]
     fn crossings_to(&self, target: MemoryId) -> Vec<Vec<Crossing>> {
         let n = self.memories.len();
-        let media = self.media as usize;
-        let mut floors = vec![(f64::INFINITY, f64::INFINITY); media];
-        let mut incoming = vec![Vec::new(); n];
-        for m in 0..n {
-            for &c in self.outgoing(MemoryId(m as u32)) {
-                let channel = self.channel(c);
-                incoming[channel.to.0 as usize].push(c);
-                let floor = &mut floors[channel.medium.0 as usize];
-                *floor = (
-                    floor.0.min(channel.latency),
-                    floor.1.min(1.0 / channel.bandwidth),
-                );
-            }
+        let mut floors = vec![(f64::INFINITY, f64::INFINITY); self.media as usize];
+        for channel in self.live_channels() {
+            let floor = &mut floors[channel.medium.0 as usize];
+            *floor = (
+                floor.0.min(channel.latency),
+                floor.1.min(1.0 / channel.bandwidth),
+            );
         }
-        // The memories that reach the target without the channels of `avoid`.
-        let reaching = |avoid: Option<MediumId>| {
-            let mut reached = vec![false; n];
-            let mut stack = vec![target];
-            reached[target.0 as usize] = true;
-            while let Some(m) = stack.pop() {
-                for &c in &incoming[m.0 as usize] {
-                    let channel = self.channel(c);
-                    let from = channel.from.0 as usize;
-                    if Some(channel.medium) != avoid && !reached[from] {
-                        reached[from] = true;
-                        stack.push(channel.from);
-                    }
-                }
-            }
-            reached
-        };
-        let all = reaching(None);
+        let back = Backwards::new(self, target);
+        let all = back.search(|_| false).reaches;
         let mut rows = vec![Vec::new(); n];
         for (medium, &(latency, per_byte)) in floors.iter().enumerate() {
             if latency.is_infinite() {
                 continue;
             }
             let medium = MediumId(medium as u32);
-            let without = reaching(Some(medium));
+            let without = back.search(|c| c.medium == medium).reaches;
             for (m, row) in rows.iter_mut().enumerate() {
                 if all[m] && !without[m] {
                     row.push(Crossing {

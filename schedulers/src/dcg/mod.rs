@@ -2,6 +2,7 @@
 //! memories they compute on, and the directed channels between memories. Channels on one
 //! shared medium (a NIC, a PCIe switch) move one transfer at a time between them.
 
+mod backwards;
 mod crossings;
 mod loss;
 mod only_paths;

@@ -3,6 +3,7 @@
 //! timelines is what any search finds, so a bound can be that arrival itself. Found once per
 //! target memory when first asked for and kept by the graph, as [`Dcg::reach`]'s bounds are.
 
+use super::backwards::{Backwards, Reached};
 use super::per_target::PerTarget;
 use super::{ChannelId, Dcg, MemoryId, Path};
 
@@ -25,40 +26,16 @@ impl Dcg {
     #[cold]
     fn only_paths_to(&self, target: MemoryId) -> Vec<Option<Path>> {
         let n = self.memories.len();
-        let mut incoming = vec![Vec::new(); n];
-        for m in 0..n {
-            for &c in self.outgoing(MemoryId(m as u32)) {
-                incoming[self.channel(c).to.0 as usize].push(c);
-            }
-        }
-        // The memories that reach the target without `avoid`, and (with no channel avoided)
-        // each one's first channel towards it.
-        let reaching = |avoid: Option<ChannelId>| {
-            let mut next: Vec<Option<ChannelId>> = vec![None; n];
-            let mut reached = vec![false; n];
-            reached[target.0 as usize] = true;
-            let mut stack = vec![target];
-            while let Some(m) = stack.pop() {
-                for &c in &incoming[m.0 as usize] {
-                    let from = self.channel(c).from.0 as usize;
-                    if Some(c) != avoid && !reached[from] {
-                        reached[from] = true;
-                        next[from] = Some(c);
-                        stack.push(self.channel(c).from);
-                    }
-                }
-            }
-            (reached, next)
-        };
-        let (reached, next) = reaching(None);
+        let back = Backwards::new(self, target);
+        let Reached { reaches, next } = back.search(|_| false);
         // Per channel of the tree, the memories that reach the target without it.
         let mut without: Vec<Option<Vec<bool>>> = vec![None; self.channels.len()];
-        for c in next.iter().flatten() {
-            without[c.0 as usize] = Some(reaching(Some(*c)).0);
+        for &c in next.iter().flatten() {
+            without[c.0 as usize] = Some(back.search(|other| other.id == c).reaches);
         }
         (0..n)
             .map(|m| {
-                if !reached[m] {
+                if !reaches[m] {
                     return None;
                 }
                 let mut path = Vec::new();

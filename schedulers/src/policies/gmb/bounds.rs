@@ -54,8 +54,6 @@ fn after(t: SimTime, now: SimTime) -> f64 {
 pub(super) struct Queues {
     /// The target memory.
     target: MemoryId,
-    /// The instant of the decision: every datum's time is at least this.
-    now: SimTime,
     /// By memory: the earliest end of the timelines of the channels out of it.
     out: Vec<SimTime>,
     /// The earliest end of the timelines of the channels into the target.
@@ -72,7 +70,6 @@ impl Default for Queues {
     fn default() -> Self {
         Self {
             target: MemoryId(0),
-            now: SimTime::ZERO,
             out: Vec::new(),
             into: SimTime::NEVER,
             found: Vec::new(),
@@ -90,7 +87,6 @@ impl<'v> Planner<'v> {
         let memories = dcg.memories.len();
         let mut queues = self.queues_room.take();
         queues.target = target;
-        queues.now = self.view.now;
         queues.into = SimTime::NEVER;
         queues.out.clear();
         queues.out.resize(memories, SimTime::NEVER);
@@ -157,7 +153,7 @@ impl<'v> Planner<'v> {
     /// (`u32::MAX` at both ends when no way leads there).
     fn find_terms(&self, from: MemoryId, queues: &mut Queues) -> (u32, u32) {
         let dcg = self.view.dcg;
-        let (target, now) = (queues.target, queues.now);
+        let (target, now) = (queues.target, self.view.now);
         let (latency, per_byte) = dcg.reach(from, target);
         if latency.is_infinite() {
             return (u32::MAX, u32::MAX);
@@ -193,7 +189,7 @@ impl<'v> Planner<'v> {
     ///
     /// [`Dcg::crossings`]: crate::dcg::Dcg::crossings
     fn queued_bound(&self, from: MemoryId, t: SimTime, bytes: u64, queues: &mut Queues) -> SimTime {
-        let now = queues.now;
+        let now = self.view.now;
         let Some(terms) = self.terms(from, queues) else {
             return SimTime::NEVER;
         };
@@ -206,27 +202,16 @@ impl<'v> Planner<'v> {
         SimTime(now.0.saturating_add(latest as u64))
     }
 
-    /// Returns a lower bound on a candidate's start on a device of memory `target` from its
-    /// block alone (and when it is ready), with the channels' `queues` into `target`
-    /// ([`Planner::queues`]).
-    pub(super) fn block_lower_bound(
-        &self,
-        c: &Candidate,
-        target: MemoryId,
-        queues: &mut Queues,
-    ) -> SimTime {
-        c.ready.max(self.block_bound(c.block, target, queues))
+    /// Returns a lower bound on a candidate's start on the device of `queues`' target from its
+    /// block alone (and when it is ready) ([`Planner::queues`]).
+    pub(super) fn block_lower_bound(&self, c: &Candidate, queues: &mut Queues) -> SimTime {
+        c.ready.max(self.block_bound(c.block, queues))
     }
 
     /// Returns `bound` raised to a lower bound on when the candidate's rays can all be on
-    /// `target`: with [`Planner::block_lower_bound`], a lower bound on its start.
-    pub(super) fn rays_bound(
-        &self,
-        c: &Candidate,
-        target: MemoryId,
-        bound: SimTime,
-        queues: &mut Queues,
-    ) -> SimTime {
+    /// `queues`' target: with [`Planner::block_lower_bound`], a lower bound on its start.
+    pub(super) fn rays_bound(&self, c: &Candidate, bound: SimTime, queues: &mut Queues) -> SimTime {
+        let target = queues.target;
         (c.rays_from.iter())
             .filter(|&&(memory, _, _)| memory != target)
             .fold(bound, |bound, &(memory, bytes, from)| {
@@ -244,11 +229,11 @@ impl<'v> Planner<'v> {
         }
     }
 
-    /// Returns a lower bound on when the block can be on `target`: when it is there or on its
-    /// way, or the least [`Planner::queued_bound`] from the memories it is on or will be
-    /// (found once per NextJob: candidates on one block share it).
-    fn block_bound(&self, block: BlockId, target: MemoryId, queues: &mut Queues) -> SimTime {
-        if let Some(there) = self.block_there(target, block) {
+    /// Returns a lower bound on when the block can be on `queues`' target: when it is there or
+    /// on its way, or the least [`Planner::queued_bound`] from the memories it is on or will
+    /// be (found once per NextJob: candidates on one block share it).
+    fn block_bound(&self, block: BlockId, queues: &mut Queues) -> SimTime {
+        if let Some(there) = self.block_there(queues.target, block) {
             return there;
         }
         if let Some(bound) = queues.blocks[block.0 as usize] {

@@ -232,10 +232,10 @@ impl<'v> Planner<'v> {
             .iter()
             .enumerate()
             .map(|(i, c)| {
-                let block = self.block_lower_bound(c, target, &mut queues);
+                let block = self.block_lower_bound(c, &mut queues);
                 let at_once = block <= free;
                 let bound = match at_once {
-                    true => self.rays_bound(c, target, block, &mut queues),
+                    true => self.rays_bound(c, block, &mut queues),
                     false => block,
                 };
                 Ranked((self.key(device, bound), self.exec(device, c), i), at_once)
@@ -257,7 +257,7 @@ impl<'v> Planner<'v> {
             }
             let c = &candidates[i];
             if !with_rays {
-                let raised = self.key(device, self.rays_bound(c, target, bound, &mut queues));
+                let raised = self.key(device, self.rays_bound(c, bound, &mut queues));
                 if raised > bound {
                     found.raise(i, raised);
                     ranked.push(Reverse(Ranked((raised, exec, i), true)));

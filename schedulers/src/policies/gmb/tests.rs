@@ -148,9 +148,9 @@ fn the_pruned_search_decides_as_the_plain_one() {
                 let target = view.dcg.device(device).memory;
                 let mut queues = planner.queues(target);
                 for (c, &ready) in candidates.iter().zip(&readies) {
-                    let block = planner.block_lower_bound(c, target, &mut queues);
+                    let block = planner.block_lower_bound(c, &mut queues);
                     assert!(
-                        planner.rays_bound(c, target, block, &mut queues) <= ready,
+                        planner.rays_bound(c, block, &mut queues) <= ready,
                         "call {call}, decision {decisions}: a bound past the arrival"
                     );
                 }
