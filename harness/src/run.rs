@@ -285,7 +285,8 @@ pub struct RunSummary {
     pub kernel_wall_s: f64,
     /// Wall seconds inside jobs: kernels plus the shading and routing they feed.
     pub job_wall_s: f64,
-    /// Wall seconds inside the scheduler.
+    /// Wall seconds inside the scheduler: its calls, and what it does with the news of
+    /// finished jobs and lost devices.
     pub scheduler_wall_s: f64,
     /// Calls of the scheduler (its wall seconds over these: the cost of one decision).
     pub scheduler_calls: u64,

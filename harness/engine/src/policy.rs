@@ -34,7 +34,8 @@ pub(crate) struct Policy {
     fell_idle: bool,
     /// Its view, kept for its room.
     views: ViewBuffers,
-    /// Wall seconds inside its calls.
+    /// Wall seconds inside it: its calls, and what it does with the news it is told
+    /// (finished jobs, lost devices).
     wall_s: f64,
     /// Its calls.
     called: u64,
@@ -235,7 +236,9 @@ impl Policy {
         device: DeviceId,
         outputs: &[(JobKind, BlockId, u64)],
     ) {
+        let start = Instant::now();
         self.scheduler.job_finished(job, device, outputs);
+        self.wall_s += start.elapsed().as_secs_f64();
     }
 
     /// Device `d` is lost: its planned work never ends.
@@ -246,14 +249,16 @@ impl Policy {
     /// Tells the policy that `devices` were lost at `now` and every plan given up: it is due a
     /// call now.
     pub(crate) fn devices_lost(&mut self, devices: &[DeviceId], now: SimTime) {
+        let start = Instant::now();
         self.scheduler.devices_lost(devices);
+        self.wall_s += start.elapsed().as_secs_f64();
         self.new_jobs = true;
         self.fell_idle = true;
         self.recall = Some(now);
     }
 
-    /// Returns the policy's own figures (name, value), the wall seconds inside its calls, and
-    /// its calls.
+    /// Returns the policy's own figures (name, value), the wall seconds inside it (its calls
+    /// and its news), and its calls.
     pub(crate) fn figures(&self) -> (Vec<(&'static str, f64)>, f64, u64) {
         (self.scheduler.figures(), self.wall_s, self.called)
     }
