@@ -3,6 +3,7 @@
 //! A bound is never past the arrival FindPath would find (the tests hold every bound to the
 //! plain search's), so the choice does not depend on it, only the cost.
 
+use super::planner::Counted;
 use super::{Candidate, Planner};
 use crate::dcg::MemoryId;
 use crate::job::BlockId;
@@ -47,6 +48,18 @@ fn after(t: SimTime, now: SimTime) -> f64 {
     t.0.saturating_sub(now.0) as f64
 }
 
+/// Returns a lower bound on when `bytes` that are on a memory at `t` can be past every one
+/// of `terms`, for a decision at `now`: in nanoseconds after now, each term's floor (rounding
+/// room taken off each term, so the float sum stays below the rounded hops; truncation
+/// rounds down).
+fn latest(now: SimTime, t: SimTime, bytes: u64, terms: &[Term]) -> SimTime {
+    let (t, bytes) = (after(t, now), bytes as f64);
+    let latest = terms.iter().fold(0.0_f64, |latest, term| {
+        latest.max(t.max(term.from) + term.nanos + bytes * term.nanos_per_byte)
+    });
+    SimTime(now.0.saturating_add(latest as u64))
+}
+
 /// What the bounds of one NextJob read, found as they are asked for: per memory, the terms
 /// of its way to the target; per block, its bound. Its room is kept from one NextJob to the
 /// next ([`Planner::queues`], [`Planner::keep_queues`]).
@@ -58,6 +71,9 @@ pub(super) struct Queues {
     out: Vec<SimTime>,
     /// The earliest end of the timelines of the channels into the target.
     into: SimTime,
+    /// The last hop of every way into the target, once a channel into it is free: the term
+    /// every datum not there pays ([`Planner::entry_bound`]).
+    entry: Term,
     /// By memory: where its terms lie in `terms`, once found.
     found: Vec<Option<(u32, u32)>>,
     /// The terms found.
@@ -72,6 +88,11 @@ impl Default for Queues {
             target: MemoryId(0),
             out: Vec::new(),
             into: SimTime::NEVER,
+            entry: Term {
+                from: f64::INFINITY,
+                nanos: 0.0,
+                nanos_per_byte: 0.0,
+            },
             found: Vec::new(),
             terms: Vec::new(),
             blocks: Vec::new(),
@@ -103,7 +124,16 @@ impl<'v> Planner<'v> {
                 queues.into = queues.into.min(free);
             }
         }
+        queues.entry = self.entry_term(queues.into, target);
         queues
+    }
+
+    /// Returns the term of the hop into `target` that ends every way there, with the
+    /// channels into it free at `into` at the earliest.
+    fn entry_term(&self, into: SimTime, target: MemoryId) -> Term {
+        let (in_latency, in_bandwidth) = self.inbound[target.0 as usize];
+        let room = self.rounding_room_s();
+        Term::new(into, self.view.now, in_latency - room, 1.0 / in_bandwidth)
     }
 
     /// Keeps the room of a NextJob's `queues` for the next.
@@ -160,12 +190,11 @@ impl<'v> Planner<'v> {
         }
         let room = self.rounding_room_s();
         let start = queues.terms.len() as u32;
-        let (in_latency, in_bandwidth) = self.inbound[target.0 as usize];
         queues.terms.extend([
             // Every way leaves `from` once a channel out of it is free...
             Term::new(queues.out[from.0 as usize], now, latency - room, per_byte),
             // ...ends with a hop into the target once a channel into it is free...
-            Term::new(queues.into, now, in_latency - room, 1.0 / in_bandwidth),
+            queues.entry,
         ]);
         // ...and moves the bytes on each medium it must cross once that medium is free.
         for c in dcg.crossings(from, target) {
@@ -193,19 +222,51 @@ impl<'v> Planner<'v> {
         let Some(terms) = self.terms(from, queues) else {
             return SimTime::NEVER;
         };
-        // In nanoseconds after now, each term's floor (rounding room taken off each term,
-        // so the float sum stays below the rounded hops; truncation rounds down).
-        let (t, bytes) = (after(t, now), bytes as f64);
-        let latest = terms.iter().fold(0.0_f64, |latest, term| {
-            latest.max(t.max(term.from) + term.nanos + bytes * term.nanos_per_byte)
-        });
-        SimTime(now.0.saturating_add(latest as u64))
+        latest(now, t, bytes, terms)
+    }
+
+    /// Returns a lower bound on a candidate's start on the device of `queues`' target from
+    /// when it is ready and the hop into the target alone, for a block not there nor bound
+    /// there: every way pays it ([`Planner::block_lower_bound`] is no earlier), and it costs
+    /// no search of the block's sources.
+    pub(super) fn entry_bound(&self, c: &Candidate, queues: &Queues) -> SimTime {
+        let bytes = self.view.residency.block_bytes(c.block);
+        c.ready.max(latest(self.view.now, self.view.now, bytes, &[queues.entry]))
     }
 
     /// Returns a lower bound on a candidate's start on the device of `queues`' target from its
     /// block alone (and when it is ready) ([`Planner::queues`]).
     pub(super) fn block_lower_bound(&self, c: &Candidate, queues: &mut Queues) -> SimTime {
         c.ready.max(self.block_bound(c.block, queues))
+    }
+
+    /// Returns a candidate's bound raised past what `counted` counts (`bound` is what it was),
+    /// and what it counts then: from the entry ([`Planner::entry_bound`]) to its block's
+    /// bound, and where that is no later than `free` (the device's end, where the block's
+    /// bound says nothing of the key) its rays' at once; from its block to its rays.
+    pub(super) fn raise(
+        &self,
+        c: &Candidate,
+        bound: SimTime,
+        counted: Counted,
+        free: SimTime,
+        queues: &mut Queues,
+    ) -> (SimTime, Counted) {
+        match counted {
+            Counted::Entry => match self.block_lower_bound(c, queues) {
+                block if block <= free => (self.rays_bound(c, block, queues), Counted::All),
+                block => (block, Counted::Block),
+            },
+            Counted::Block => (self.rays_bound(c, bound, queues), Counted::All),
+            Counted::All => (bound, Counted::All),
+        }
+    }
+
+    /// Returns a lower bound on a candidate's start on `queues`' target from all its data:
+    /// its block's and its rays' bounds.
+    pub(super) fn full_bound(&self, c: &Candidate, queues: &mut Queues) -> SimTime {
+        let block = self.block_lower_bound(c, queues);
+        self.rays_bound(c, block, queues)
     }
 
     /// Returns `bound` raised to a lower bound on when the candidate's rays can all be on

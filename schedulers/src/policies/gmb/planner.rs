@@ -221,24 +221,20 @@ impl<'v> Planner<'v> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
         let mut queues = self.queues(target);
-        // Each candidate's bound on its key, its TExec and its index, by index, and whether
-        // the bound counts its rays. Where the block cannot be there before the device is
-        // free, its bound is most often the larger, and the rays' part is added when the
-        // candidate first comes to the front (the search mostly stops before most do); where
-        // it can, the block's bound says nothing of the key, and the rays' part is counted at
-        // once.
+        // Each candidate's bound on its key, its TExec and its index, by index, and how much
+        // of its data the bound counts: the search mostly stops after a few candidates, so
+        // each bound starts with what costs least and is raised when the candidate first
+        // comes to the front ([`Planner::raise`]).
         let free = self.device_end[device.0 as usize];
         let order: Vec<Ranked> = candidates
             .iter()
             .enumerate()
             .map(|(i, c)| {
-                let block = self.block_lower_bound(c, &mut queues);
-                let at_once = block <= free;
-                let bound = match at_once {
-                    true => self.rays_bound(c, block, &mut queues),
-                    false => block,
+                let (bound, counted) = match self.block_there(target, c.block) {
+                    Some(_) => self.raise(c, SimTime::ZERO, Counted::Entry, free, &mut queues),
+                    None => (self.entry_bound(c, &queues), Counted::Entry),
                 };
-                Ranked((self.key(device, bound), self.exec(device, c), i), at_once)
+                Ranked((self.key(device, bound), self.exec(device, c), i), counted)
             })
             .collect();
         // By index, before the ranking.
@@ -251,17 +247,20 @@ impl<'v> Planner<'v> {
         let mut ranked: BinaryHeap<Reverse<Ranked>> = order.into_iter().map(Reverse).collect();
         let mut searched = Searched::default();
         let mut found = Found::new(self.tolerance, keys);
-        while let Some(Reverse(Ranked((bound, exec, i), with_rays))) = ranked.pop() {
+        'ranked: while let Some(Reverse(Ranked((bound, exec, i), counted))) = ranked.pop() {
             if found.done(bound, exec, i) {
                 break;
             }
             let c = &candidates[i];
-            if !with_rays {
-                let raised = self.key(device, self.rays_bound(c, bound, &mut queues));
+            let mut counted = counted;
+            while counted != Counted::All {
+                let (raised, more) = self.raise(c, bound, counted, free, &mut queues);
+                let raised = self.key(device, raised);
+                counted = more;
                 if raised > bound {
                     found.raise(i, raised);
-                    ranked.push(Reverse(Ranked((raised, exec, i), true)));
-                    continue;
+                    ranked.push(Reverse(Ranked((raised, exec, i), counted)));
+                    continue 'ranked;
                 }
             }
             // A candidate whose data land past the window loses: its key is later.
@@ -291,6 +290,7 @@ impl<'v> Planner<'v> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
         let mut searched = Searched::default();
+        let mut queues = self.queues(target);
         let mut tied = Vec::new();
         for (i, c) in candidates.iter().enumerate() {
             if i == choice.index {
@@ -301,6 +301,7 @@ impl<'v> Planner<'v> {
                 Known::Late => false,
                 Known::Bound(bound) => {
                     bound <= choice.window
+                        && self.key(device, self.full_bound(c, &mut queues)) <= choice.window
                         && (self.key(device, self.upper_bound(c, target, floor)) <= choice.window
                             || self
                                 .evaluate(c, target, &mut searched, choice.window, floor)
@@ -311,6 +312,7 @@ impl<'v> Planner<'v> {
                 tied.push(i);
             }
         }
+        self.keep_queues(queues);
         tied
     }
 
@@ -494,9 +496,20 @@ fn rank(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> Ordering {
     a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)).then(a.2.cmp(&b.2))
 }
 
-/// A candidate's (bound, TExec, index), ordered by [`rank`], and whether the bound counts
-/// its rays.
-struct Ranked((SimTime, f64, usize), bool);
+/// A candidate's (bound, TExec, index), ordered by [`rank`], and what the bound counts.
+struct Ranked((SimTime, f64, usize), Counted);
+
+/// What of a candidate's data its bound in NextJob counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Counted {
+    /// When it is ready, and the hop into the device's memory its block pays (nothing where
+    /// the block is there or on its way).
+    Entry,
+    /// Its block, from every memory it is on or will be.
+    Block,
+    /// Its block and its rays.
+    All,
+}
 
 impl PartialEq for Ranked {
     fn eq(&self, other: &Self) -> bool {
