@@ -252,13 +252,13 @@ pub(crate) struct Candidate<'v> {
     /// Where its rays lie: per memory, the bytes of its largest transfer from there and when
     /// they can leave. Arrival grows with bytes on any path, so the largest transfer from each
     /// memory is the one that can hold the job back.
-    pub rays_from: Vec<(MemoryId, u64, SimTime)>,
+    pub rays_from: RaysFrom,
 }
 
 impl<'v> Candidate<'v> {
     /// Returns the candidate of a job that waits.
     pub fn waiting(job: &'v PendingJob, now: SimTime) -> Self {
-        let mut rays_from: Vec<(MemoryId, u64, SimTime)> = Vec::new();
+        let mut rays_from = RaysFrom::new();
         for chunk in &job.chunks {
             match rays_from.iter_mut().find(|(m, _, _)| *m == chunk.memory) {
                 Some(slot) => slot.1 = slot.1.max(chunk.bytes),
@@ -275,6 +275,10 @@ impl<'v> Candidate<'v> {
         }
     }
 }
+
+/// Where a candidate's rays lie ([`Candidate::rays_from`]): inline for up to four memories,
+/// no allocation (most waiting jobs' rays on the workstation are on four or fewer).
+pub(crate) type RaysFrom = smallvec::SmallVec<[(MemoryId, u64, SimTime); 4]>;
 
 /// Where a candidate comes from.
 #[derive(Clone, Debug)]

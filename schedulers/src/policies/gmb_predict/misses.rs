@@ -50,7 +50,7 @@
 use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, BTreeSet};
 
-use super::{Key, Queues};
+use super::{Key, Kinds, Queues};
 use crate::dcg::{DeviceId, MemoryId};
 use crate::job::{BlockId, JobId, JobKind};
 use crate::params::Figure;
@@ -119,9 +119,9 @@ struct Selection {
 #[derive(Clone, Debug, Default)]
 struct TJob {
     /// The kinds of the predicted jobs it was issued for.
-    kinds: BTreeSet<JobKind>,
+    kinds: Kinds,
     /// The kinds of the jobs on its block seen since its issue.
-    seen: BTreeSet<JobKind>,
+    seen: Kinds,
     /// True once a call saw the block on its way to the memory.
     in_flight: bool,
 }
@@ -212,25 +212,24 @@ impl Misses {
             .into_iter()
             .flat_map(|m| m.values_mut())
         {
-            tjob.seen.insert(kind);
+            tjob.seen.add(Kinds::of(kind));
         }
     }
 
     /// Takes in a call's view: first the queues in it, then the landings it shows, which
     /// settle their T-jobs.
     pub(super) fn observe(&mut self, view: &SchedulerView, queues: &Queues) {
-        for &(block, kind) in queues {
-            self.queue_seen(kind, block);
-        }
         let (misses, settled) = &mut self.fetches;
         self.tjobs.retain(|&block, by_memory| {
+            let seen = queues.on(block);
             by_memory.retain(|&memory, tjob| {
+                tjob.seen.add(seen);
                 let arriving = view.residency.arriving(memory, block).is_some();
                 let landed = view.residency.holds(memory, block) || (tjob.in_flight && !arriving);
                 tjob.in_flight |= arriving;
                 if landed {
                     *settled += 1;
-                    if tjob.kinds.is_disjoint(&tjob.seen) {
+                    if tjob.kinds.is_disjoint(tjob.seen) {
                         *misses += 1;
                     }
                 }
@@ -251,12 +250,8 @@ impl Misses {
     ) {
         let by_memory = self.tjobs.entry(block).or_default();
         let tjob = by_memory.entry(memory).or_default();
-        tjob.kinds.insert(kind);
-        tjob.seen.extend(
-            JobKind::ALL
-                .into_iter()
-                .filter(|&k| queues.contains(&(block, k))),
-        );
+        tjob.kinds.add(Kinds::of(kind));
+        tjob.seen.add(queues.on(block));
     }
 
     /// Returns true when a choice of `chosen` is its first selection or can be: its ties are

@@ -11,7 +11,8 @@
 //! Beside the policy, `misses` measures the paper's Table 2 (mis-ordering, mis-fetching) on
 //! what the policy sees, and reports it as the policy's figures; it decides nothing.
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::cmp::Reverse;
+use std::collections::BTreeMap;
 
 use super::gmb::{self, Candidate, Choice, Origin, Placed, Planner, Prediction};
 use crate::dcg::DeviceId;
@@ -31,14 +32,61 @@ const PREDICTED_PER_JOB: usize = 8;
 /// A predicted job: the job expected to produce its rays, its kind and its block.
 type Key = (JobId, JobKind, BlockId);
 
-/// The queues (block, kind) that have a job in a view: pending, planned or running.
-type Queues = BTreeSet<(BlockId, JobKind)>;
+/// A set of job kinds, a bit each.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+struct Kinds(u8);
+
+impl Kinds {
+    /// Returns the set of `kind` alone.
+    fn of(kind: JobKind) -> Self {
+        Self(1 << kind.index())
+    }
+
+    /// Adds the kinds of `other`.
+    fn add(&mut self, other: Kinds) {
+        self.0 |= other.0;
+    }
+
+    /// Returns true when no kind is in both.
+    fn is_disjoint(self, other: Kinds) -> bool {
+        self.0 & other.0 == 0
+    }
+}
+
+/// The queues (block, kind) that have a job in a view (pending, planned or running): by
+/// block, their kinds.
+#[derive(Clone, Debug, Default)]
+struct Queues(Vec<Kinds>);
+
+impl Queues {
+    /// Returns the kinds of the queues on `block`.
+    fn on(&self, block: BlockId) -> Kinds {
+        self.0.get(block.0 as usize).copied().unwrap_or_default()
+    }
+}
+
+impl FromIterator<(BlockId, JobKind)> for Queues {
+    fn from_iter<I: IntoIterator<Item = (BlockId, JobKind)>>(queues: I) -> Self {
+        let mut by_block: Vec<Kinds> = Vec::new();
+        for (block, kind) in queues {
+            let b = block.0 as usize;
+            if by_block.len() <= b {
+                by_block.resize(b + 1, Kinds::default());
+            }
+            by_block[b].add(Kinds::of(kind));
+        }
+        Self(by_block)
+    }
+}
 
 /// Rays that went from one block's RayIntersect jobs to each (kind, block).
 #[derive(Clone, Debug, Default)]
 struct Outflow {
     rays_in: u64,
     out: BTreeMap<(JobKind, BlockId), u64>,
+    /// `out`'s queues by their rays, most first, then by queue: the order of what a job is
+    /// expected to produce.
+    ranked: Vec<((JobKind, BlockId), u64)>,
 }
 
 /// The gmb-predict policy: what it has learned of outflows, and the instrument of its misses.
@@ -85,21 +133,29 @@ fn queues(view: &SchedulerView) -> Queues {
 }
 
 impl GmbPredict {
-    /// Returns the queues a RayIntersect job of `rays` rays on `block` is expected to produce.
+    /// Returns the [`PREDICTED_PER_JOB`] queues of at least one ray a RayIntersect job of
+    /// `rays` rays on `block` is expected to produce, the most rays first, then by queue.
     fn predict(&self, block: BlockId, rays: u64) -> Vec<((JobKind, BlockId), u64)> {
         let Some(outflow) = self.outflow.get(&block).filter(|o| o.rays_in > 0) else {
             return Vec::new();
         };
-        let mut queues: Vec<((JobKind, BlockId), u64)> = outflow
-            .out
-            .iter()
-            .map(|(&queue, &out)| {
-                let expected = rays as f64 * out as f64 / outflow.rays_in as f64;
-                (queue, expected.round() as u64)
-            })
-            .filter(|&(_, n)| n >= 1)
-            .collect();
-        queues.sort_by_key(|&(queue, n)| (std::cmp::Reverse(n), queue));
+        let expected = |out: u64| {
+            let expected = rays as f64 * out as f64 / outflow.rays_in as f64;
+            expected.round() as u64
+        };
+        // The expected rays fall along the ranking (they grow with the outflow), so the
+        // largest are its first; queues past them that round to as many rays as the last
+        // kept tie with it, and the order by queue decides among them.
+        let mut queues: Vec<((JobKind, BlockId), u64)> = Vec::new();
+        for &(queue, out) in &outflow.ranked {
+            let n = expected(out);
+            let past = queues.len() >= PREDICTED_PER_JOB && n < queues[PREDICTED_PER_JOB - 1].1;
+            if n < 1 || past {
+                break;
+            }
+            queues.push((queue, n));
+        }
+        queues.sort_by_key(|&(queue, n)| (Reverse(n), queue));
         queues.truncate(PREDICTED_PER_JOB);
         queues
     }
@@ -122,7 +178,7 @@ impl<'v> Calls<'_, 'v> {
                 rays,
                 ready: end,
                 origin: Origin::Predicted { source: job.id },
-                rays_from: vec![(memory, (rays as f64 * per_ray) as u64, end)],
+                rays_from: smallvec::smallvec![(memory, (rays as f64 * per_ray) as u64, end)],
             })
             .collect()
     }
@@ -226,6 +282,9 @@ impl Scheduler for GmbPredict {
         for &(kind, block, rays) in outputs {
             *outflow.out.entry((kind, block)).or_default() += rays;
         }
+        outflow.ranked.clear();
+        (outflow.ranked).extend(outflow.out.iter().map(|(&queue, &out)| (queue, out)));
+        (outflow.ranked).sort_unstable_by_key(|&(queue, out)| (Reverse(out), queue));
     }
 
     fn figures(&self) -> Vec<(&'static str, f64)> {

@@ -59,6 +59,14 @@ fn predicted_queues_are_the_blocks_outflow_per_ray_times_the_jobs_rays() {
     assert_eq!(predicted.len(), PREDICTED_PER_JOB);
     assert_eq!(predicted[0], (queue(Ray, 29), 29));
     assert_eq!(predicted[PREDICTED_PER_JOB - 1], (queue(Ray, 22), 22));
+    // Queues whose outflows differ but round to as many rays tie, and go by queue: block
+    // 12's 1,000 rays went 100 to block 40 and 60 to 69 to blocks 41 to 50 (the most to 50);
+    // ten of its rays are expected to send one to each.
+    let close: Vec<_> = (41..=50).map(|b| out(Ray, b, u64::from(19 + b))).collect();
+    let close = [vec![out(Ray, 40, 100)], close].concat();
+    policy.job_finished(&job(4, Ray, 12, 1000), DeviceId(0), &close);
+    let ones: Vec<_> = (40..48).map(|b| (queue(Ray, b), 1)).collect();
+    assert_eq!(policy.predict(BlockId(12), 10), ones);
     assert_eq!(policy.misses.actual((JobId(1), Ray, BlockId(9))), Some(1));
     assert_eq!(policy.misses.actual((JobId(1), Ray, BlockId(11))), Some(0));
     assert_eq!(
@@ -206,7 +214,9 @@ fn a_job_of_the_queue_in_the_view_that_issues_the_tjob_counts() {
     let mut fixture = Fixture::new(3, 0);
     let memory = fixture.dcg.devices[0].memory;
     let mut policy = GmbPredict::default();
-    let queues = Queues::from([(BlockId(TARGET), JobKind::RayIntersect)]);
+    let queues: Queues = [(BlockId(TARGET), JobKind::RayIntersect)]
+        .into_iter()
+        .collect();
     (policy.misses).issued(memory, JobKind::RayIntersect, BlockId(TARGET), &queues);
     // The job runs and ends before the next call: no later view shows it.
     land(&mut fixture, memory, TARGET);
@@ -277,7 +287,7 @@ fn a_selection_is_wrong_when_the_actual_rays_give_a_tied_job_the_larger_texec() 
         origin: Origin::Predicted {
             source: JobId(source),
         },
-        rays_from: Vec::new(),
+        rays_from: Default::default(),
     };
     let device = DeviceId(0);
     let mut chose = |chosen: &Candidate, tied: &[&Candidate]| {
