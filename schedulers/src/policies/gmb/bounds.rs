@@ -231,7 +231,8 @@ impl<'v> Planner<'v> {
     /// no search of the block's sources.
     pub(super) fn entry_bound(&self, c: &Candidate, queues: &Queues) -> SimTime {
         let bytes = self.view.residency.block_bytes(c.block);
-        c.ready.max(latest(self.view.now, self.view.now, bytes, &[queues.entry]))
+        c.ready
+            .max(latest(self.view.now, self.view.now, bytes, &[queues.entry]))
     }
 
     /// Returns a lower bound on a candidate's start on the device of `queues`' target from its
