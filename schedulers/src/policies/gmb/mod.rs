@@ -39,7 +39,9 @@
 //! timelines, the fastest hop into the device's memory once a channel into it is free, and
 //! the bytes moved on every medium each way must cross, such as the NIC of the node they
 //! leave, once it is free; rays with only one way to the device's memory, their arrival
-//! along it; the block's part first, the rays' once the job comes to the front), FindPath
+//! along it; each bound raised in steps as the job comes to the front: first the hop into
+//! the device's memory every block not there pays, then the block from every memory it is
+//! on or will be, then its rays), FindPath
 //! runs once per block per decision, and jobs whose bound exceeds the best arrival found are
 //! not searched. That changes the cost, not the choice (a test checks the
 //! choices and the bounds against the plain search over every job, on one node and on a

@@ -223,16 +223,21 @@ impl<'v> Planner<'v> {
         let mut queues = self.queues(target);
         // Each candidate's bound on its key, its TExec and its index, by index, and how much
         // of its data the bound counts: the search mostly stops after a few candidates, so
-        // each bound starts with what costs least and is raised when the candidate first
-        // comes to the front ([`Planner::raise`]).
+        // a bound that already puts the candidate's key past the device's end starts with
+        // what costs least and is raised when the candidate first comes to the front
+        // ([`Planner::raise`]); one that does not says nothing of the key (the candidates
+        // would come to the front by TExec alone), and is raised at once.
         let free = self.device_end[device.0 as usize];
         let order: Vec<Ranked> = candidates
             .iter()
             .enumerate()
             .map(|(i, c)| {
-                let (bound, counted) = match self.block_there(target, c.block) {
-                    Some(_) => self.raise(c, SimTime::ZERO, Counted::Entry, free, &mut queues),
-                    None => (self.entry_bound(c, &queues), Counted::Entry),
+                let entry = (self.block_there(target, c.block).is_none())
+                    .then(|| self.entry_bound(c, &queues))
+                    .filter(|&entry| entry > free);
+                let (bound, counted) = match entry {
+                    Some(entry) => (entry, Counted::Entry),
+                    None => self.raise(c, SimTime::ZERO, Counted::Entry, free, &mut queues),
                 };
                 Ranked((self.key(device, bound), self.exec(device, c), i), counted)
             })

@@ -47,8 +47,8 @@
 //! `prediction_miss_rate` is the sum of the two rates; `predicted_jobs` the predicted jobs
 //! (source, kind, block) NextJob chose at least once.
 
-use std::collections::btree_map::Entry;
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::hash_map::Entry;
+use std::collections::{BTreeMap, HashMap, HashSet};
 
 use super::{Key, Kinds, Queues};
 use crate::dcg::{DeviceId, MemoryId};
@@ -79,7 +79,7 @@ pub const FIGURES: &[Figure] = &[
 ];
 
 /// A job NextJob chose: a waiting one, or a predicted one.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Pick {
     /// A pending or planned job.
     Waiting(JobId),
@@ -131,10 +131,11 @@ struct TJob {
 pub(super) struct Misses {
     /// What finished RayIntersect jobs produced.
     produced: BTreeMap<JobId, BTreeMap<(JobKind, BlockId), u64>>,
-    /// Predicted jobs chosen.
-    chosen: BTreeSet<Key>,
-    /// Each chosen job's first selection.
-    selections: BTreeMap<Pick, Selection>,
+    /// Predicted jobs chosen (counted, never walked: hashed, as they are looked up at every
+    /// choice).
+    chosen: HashSet<Key>,
+    /// Each chosen job's first selection (counted, never walked in an order that matters).
+    selections: HashMap<Pick, Selection>,
     /// T-jobs not yet seen landed, by block, then memory.
     tjobs: BTreeMap<BlockId, BTreeMap<MemoryId, TJob>>,
     /// T-jobs seen landed: (misses, settled).
