@@ -59,8 +59,8 @@ pub(crate) struct Choice {
 /// What NextJob learned of a candidate's key.
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Known {
-    /// Not evaluated: a lower bound on its key.
-    Bound(SimTime),
+    /// Not evaluated: a lower bound on its key, and what of its data the bound counts.
+    Bound(SimTime, Counted),
     /// Its key.
     Key(SimTime),
     /// Its data land past a limit no earlier than the window.
@@ -245,7 +245,7 @@ impl<'v> Planner<'v> {
         // By index, before the ranking.
         let keys = order
             .iter()
-            .map(|&Ranked((bound, ..), _)| Known::Bound(bound))
+            .map(|&Ranked((bound, ..), counted)| Known::Bound(bound, counted))
             .collect();
         // Taken best first from a heap: the search mostly stops after a few, so the rest
         // need no order (the order `better` ranks is total, so it is the sort's).
@@ -263,7 +263,7 @@ impl<'v> Planner<'v> {
                 let raised = self.key(device, raised);
                 counted = more;
                 if raised > bound {
-                    found.raise(i, raised);
+                    found.raise(i, raised, counted);
                     ranked.push(Reverse(Ranked((raised, exec, i), counted)));
                     continue 'ranked;
                 }
@@ -304,9 +304,10 @@ impl<'v> Planner<'v> {
             let ties = match choice.keys[i] {
                 Known::Key(key) => key <= choice.window,
                 Known::Late => false,
-                Known::Bound(bound) => {
+                Known::Bound(bound, counted) => {
                     bound <= choice.window
-                        && self.key(device, self.full_bound(c, &mut queues)) <= choice.window
+                        && (counted == Counted::All
+                            || self.key(device, self.full_bound(c, &mut queues)) <= choice.window)
                         && (self.key(device, self.upper_bound(c, target, floor)) <= choice.window
                             || self
                                 .evaluate(c, target, &mut searched, choice.window, floor)
@@ -596,9 +597,9 @@ impl Found {
         }
     }
 
-    /// Candidate `i`'s key is at least `bound`.
-    fn raise(&mut self, i: usize, bound: SimTime) {
-        self.keys[i] = Known::Bound(bound);
+    /// Candidate `i`'s key is at least `bound`, which counts `counted` of its data.
+    fn raise(&mut self, i: usize, bound: SimTime, counted: Counted) {
+        self.keys[i] = Known::Bound(bound, counted);
     }
 
     /// Candidate `i`'s data land past the limit.
