@@ -3,7 +3,6 @@
 //! A bound is never past the arrival FindPath would find (the tests hold every bound to the
 //! plain search's), so the choice does not depend on it, only the cost.
 
-use super::planner::Counted;
 use super::{Candidate, Planner};
 use crate::dcg::MemoryId;
 use crate::job::BlockId;
@@ -40,6 +39,18 @@ impl Term {
             && self.nanos >= other.nanos
             && self.nanos_per_byte >= other.nanos_per_byte
     }
+}
+
+/// What of a candidate's data its bound in NextJob counts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(super) enum Counted {
+    /// When it is ready, and the hop into the device's memory its block pays (nothing where
+    /// the block is there or on its way).
+    Entry,
+    /// Its block, from every memory it is on or will be.
+    Block,
+    /// Its block and its rays.
+    All,
 }
 
 /// Returns the nanoseconds from `now` to `t` (none when `t` is earlier), as a float (exact up

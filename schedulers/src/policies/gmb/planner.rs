@@ -7,7 +7,7 @@ use std::cmp::{Ordering, Reverse};
 use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, BinaryHeap};
 
-use super::bounds::Queues;
+use super::bounds::{Counted, Queues};
 use super::fetch_unit::mean_block_fetch_s;
 use super::tables::{Arrivals, Tables};
 use super::{Candidate, Origin, Settings, Ties};
@@ -504,18 +504,6 @@ fn rank(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> Ordering {
 
 /// A candidate's (bound, TExec, index), ordered by [`rank`], and what the bound counts.
 struct Ranked((SimTime, f64, usize), Counted);
-
-/// What of a candidate's data its bound in NextJob counts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(super) enum Counted {
-    /// When it is ready, and the hop into the device's memory its block pays (nothing where
-    /// the block is there or on its way).
-    Entry,
-    /// Its block, from every memory it is on or will be.
-    Block,
-    /// Its block and its rays.
-    All,
-}
 
 impl PartialEq for Ranked {
     fn eq(&self, other: &Self) -> bool {
