@@ -51,10 +51,11 @@ fn decisions(md: &mut String, rows: &[&RunRecord], policies: &[String]) {
     let _ = writeln!(
         md,
         "## The policies' own cost\n\nWall time inside each policy (its calls, and what it does \
-         with the news of finished jobs between them) over every simulated run above (runs share the machine's cores, so wall times are inflated alike): the \
-         time of one decision (one call; a planning policy places several jobs per call) \
-         and its share of the runs' wall time, over all platforms and over the clusters \
-         (`cluster4a`, `cluster8h`) alone, where jobs are smallest.\n\n\
+         with the news of finished jobs between them) over every simulated run above (runs \
+         share the machine's cores, so wall times are inflated alike): the time of one \
+         decision (one call; a planning policy places several jobs per call) and its share of \
+         the runs' wall time, over all platforms and over the clusters (`cluster4a`, \
+         `cluster8h`) alone, where jobs are smallest.\n\n\
          | policy | decisions | jobs run | µs per decision | share of wall | share on clusters |\n\
          |---|---|---|---|---|---|"
     );
