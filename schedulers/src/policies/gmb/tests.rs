@@ -149,6 +149,13 @@ fn the_pruned_search_decides_as_the_plain_one() {
                 let mut queues = planner.queues(target);
                 for (c, &ready) in candidates.iter().zip(&readies) {
                     let block = planner.block_lower_bound(c, &mut queues);
+                    // The first bound of a block not there: no later than the block's.
+                    if planner.block_there(target, c.block).is_none() {
+                        assert!(
+                            planner.entry_bound(c, &queues) <= block,
+                            "call {call}, decision {decisions}: the hop in past the block's bound"
+                        );
+                    }
                     assert!(
                         planner.rays_bound(c, block, &mut queues) <= ready,
                         "call {call}, decision {decisions}: a bound past the arrival"
