@@ -78,8 +78,6 @@ fn latest(now: SimTime, t: SimTime, bytes: u64, terms: &[Term]) -> SimTime {
 pub(super) struct Queues {
     /// The target memory.
     target: MemoryId,
-    /// By memory: the earliest end of the timelines of the channels out of it.
-    out: Vec<SimTime>,
     /// The earliest end of the timelines of the channels into the target.
     into: SimTime,
     /// The last hop of every way into the target, once a channel into it is free: the term
@@ -97,7 +95,6 @@ impl Default for Queues {
     fn default() -> Self {
         Self {
             target: MemoryId(0),
-            out: Vec::new(),
             into: SimTime::NEVER,
             entry: Term {
                 from: f64::INFINITY,
@@ -112,31 +109,33 @@ impl Default for Queues {
 }
 
 impl<'v> Planner<'v> {
-    /// Returns when the channels out of each memory, and into `target`, are free at the
-    /// earliest, for the bounds of one NextJob.
+    /// Returns when the channels into `target` are free at the earliest, for the bounds of
+    /// one NextJob (those out of each memory are read as its terms are found).
     pub(super) fn queues(&self, target: MemoryId) -> Queues {
         let dcg = self.view.dcg;
         let memories = dcg.memories.len();
         let mut queues = self.queues_room.take();
         queues.target = target;
         queues.into = SimTime::NEVER;
-        queues.out.clear();
-        queues.out.resize(memories, SimTime::NEVER);
         queues.found.clear();
         queues.found.resize(memories, None);
         queues.terms.clear();
         queues.blocks.clear();
         queues.blocks.resize(self.view.residency.blocks(), None);
-        for c in &dcg.channels {
-            let free = self.channel_free(c.id);
-            let out = &mut queues.out[c.from.0 as usize];
-            *out = (*out).min(free);
-            if c.to == target {
-                queues.into = queues.into.min(free);
-            }
+        for c in dcg.channels.iter().filter(|c| c.to == target) {
+            queues.into = queues.into.min(self.channel_free(c.id));
         }
         queues.entry = self.entry_term(queues.into, target);
         queues
+    }
+
+    /// Returns when a channel out of `from` is free at the earliest.
+    fn out_free(&self, from: MemoryId) -> SimTime {
+        let dcg = self.view.dcg;
+        (dcg.outgoing(from).iter())
+            .map(|&c| self.channel_free(c))
+            .min()
+            .unwrap_or(SimTime::NEVER)
     }
 
     /// Returns the term of the hop into `target` that ends every way there, with the
@@ -203,7 +202,7 @@ impl<'v> Planner<'v> {
         let start = queues.terms.len() as u32;
         queues.terms.extend([
             // Every way leaves `from` once a channel out of it is free...
-            Term::new(queues.out[from.0 as usize], now, latency - room, per_byte),
+            Term::new(self.out_free(from), now, latency - room, per_byte),
             // ...ends with a hop into the target once a channel into it is free...
             queues.entry,
         ]);
