@@ -100,7 +100,10 @@ impl<'v> Planner<'v> {
             .expect("memories are connected")
     }
 
-    /// [`Planner::path_from`], or `None` when the bytes cannot be there by `limit`.
+    /// [`Planner::path_from`], or `None` when the bytes cannot be there by `limit`: along the
+    /// only way there where there is one ([`Dcg::only_path`]), else searched.
+    ///
+    /// [`Dcg::only_path`]: crate::dcg::Dcg::only_path
     pub(super) fn path_within(
         &self,
         from: MemoryId,
@@ -113,6 +116,11 @@ impl<'v> Planner<'v> {
             let (path, _) = self.view.dcg.fastest_path(&[from], target, bytes)?;
             let arrival = path.iter().fold(t, |at, &c| self.hop(c, at, bytes));
             return (arrival <= limit).then_some((path, arrival));
+        }
+        // The only way there, where there is one, is what the search would find.
+        if let Some(path) = self.view.dcg.only_path(from, target) {
+            let arrival = path.iter().fold(t, |at, &c| self.hop(c, at, bytes));
+            return (arrival <= limit).then(|| (path.to_vec(), arrival));
         }
         // The static path's arrival bounds the search, as FindPath's.
         let limit = limit.min(self.static_arrival(from, t, target, bytes));
