@@ -109,6 +109,14 @@ impl Policy {
         }
     }
 
+    /// Runs `f` on the scheduler, its wall time counted as the policy's.
+    fn timed<R>(&mut self, f: impl FnOnce(&mut dyn Scheduler) -> R) -> R {
+        let start = Instant::now();
+        let answer = f(self.scheduler.as_mut());
+        self.wall_s += start.elapsed().as_secs_f64();
+        answer
+    }
+
     /// New jobs arrived.
     pub(crate) fn jobs_arrived(&mut self) {
         self.new_jobs = true;
@@ -131,9 +139,7 @@ impl Policy {
         self.new_jobs = false;
         self.fell_idle = false;
         self.with_view(at, queues, devices, |policy, view| {
-            let start = Instant::now();
-            let plans = policy.scheduler.schedule(view);
-            policy.wall_s += start.elapsed().as_secs_f64();
+            let plans = policy.timed(|scheduler| scheduler.schedule(view));
             policy.called += 1;
             check_answer(view, &plans).map(|()| plans)
         })
@@ -236,9 +242,7 @@ impl Policy {
         device: DeviceId,
         outputs: &[(JobKind, BlockId, u64)],
     ) {
-        let start = Instant::now();
-        self.scheduler.job_finished(job, device, outputs);
-        self.wall_s += start.elapsed().as_secs_f64();
+        self.timed(|scheduler| scheduler.job_finished(job, device, outputs));
     }
 
     /// Device `d` is lost: its planned work never ends.
@@ -249,9 +253,7 @@ impl Policy {
     /// Tells the policy that `devices` were lost at `now` and every plan given up: it is due a
     /// call now.
     pub(crate) fn devices_lost(&mut self, devices: &[DeviceId], now: SimTime) {
-        let start = Instant::now();
-        self.scheduler.devices_lost(devices);
-        self.wall_s += start.elapsed().as_secs_f64();
+        self.timed(|scheduler| scheduler.devices_lost(devices));
         self.new_jobs = true;
         self.fell_idle = true;
         self.recall = Some(now);

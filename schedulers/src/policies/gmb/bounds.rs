@@ -78,8 +78,6 @@ fn latest(now: SimTime, t: SimTime, bytes: u64, terms: &[Term]) -> SimTime {
 pub(super) struct Queues {
     /// The target memory.
     target: MemoryId,
-    /// The earliest end of the timelines of the channels into the target.
-    into: SimTime,
     /// The last hop of every way into the target, once a channel into it is free: the term
     /// every datum not there pays ([`Planner::entry_bound`]).
     entry: Term,
@@ -95,7 +93,6 @@ impl Default for Queues {
     fn default() -> Self {
         Self {
             target: MemoryId(0),
-            into: SimTime::NEVER,
             entry: Term {
                 from: f64::INFINITY,
                 nanos: 0.0,
@@ -116,16 +113,17 @@ impl<'v> Planner<'v> {
         let memories = dcg.memories.len();
         let mut queues = self.queues_room.take();
         queues.target = target;
-        queues.into = SimTime::NEVER;
         queues.found.clear();
         queues.found.resize(memories, None);
         queues.terms.clear();
         queues.blocks.clear();
         queues.blocks.resize(self.view.residency.blocks(), None);
-        for c in dcg.channels.iter().filter(|c| c.to == target) {
-            queues.into = queues.into.min(self.channel_free(c.id));
-        }
-        queues.entry = self.entry_term(queues.into, target);
+        let into = (dcg.channels.iter())
+            .filter(|c| c.to == target)
+            .map(|c| self.channel_free(c.id))
+            .min()
+            .unwrap_or(SimTime::NEVER);
+        queues.entry = self.entry_term(into, target);
         queues
     }
 
@@ -296,7 +294,7 @@ impl<'v> Planner<'v> {
     /// there is one (what a search finds), else [`Planner::queued_bound`].
     fn ray_bound(&self, from: MemoryId, t: SimTime, bytes: u64, queues: &mut Queues) -> SimTime {
         match self.view.dcg.only_path(from, queues.target) {
-            Some(path) => path.iter().fold(t, |at, &c| self.hop(c, at, bytes)),
+            Some(path) => self.along(path, t, bytes),
             None => self.queued_bound(from, t, bytes, queues),
         }
     }

@@ -15,6 +15,19 @@ impl<'v> Planner<'v> {
             .after(self.view.dcg.channel(c).transfer_time(bytes))
     }
 
+    /// Returns when `bytes` leaving the start of `path` at `t` land at its end.
+    pub(super) fn along(&self, path: &[ChannelId], t: SimTime, bytes: u64) -> SimTime {
+        path.iter().fold(t, |at, &c| self.hop(c, at, bytes))
+    }
+
+    /// Returns when the block's `bytes` leaving along channel `c` at `t` land at its end: no
+    /// earlier than a copy there or on its way (the engine waits for the copy in flight).
+    fn land(&self, c: ChannelId, t: SimTime, bytes: u64, block: BlockId) -> SimTime {
+        let landed = self.hop(c, t, bytes);
+        (self.block_there(self.view.dcg.channel(c).to, block))
+            .map_or(landed, |there| landed.max(there))
+    }
+
     /// Returns when channel `c` is free for another datum: the end of its medium's timeline,
     /// and of its GPU's where the GPU cannot overlap copies with kernels (it takes part in
     /// its copies: the paper's dummy job).
@@ -57,11 +70,7 @@ impl<'v> Planner<'v> {
             .collect();
         let sources = &sources[..];
         let bytes = self.view.residency.block_bytes(block);
-        let landing = |c: ChannelId, t: SimTime| {
-            let landed = self.hop(c, t, bytes);
-            self.block_there(dcg.channel(c).to, block)
-                .map_or(landed, |there| landed.max(there))
-        };
+        let landing = |c: ChannelId, t: SimTime| self.land(c, t, bytes, block);
         if self.settings.paths == Paths::Static {
             let memories: Vec<MemoryId> = sources.iter().map(|&(m, _)| m).collect();
             let (path, _) = dcg.fastest_path(&memories, target, bytes)?;
@@ -114,12 +123,12 @@ impl<'v> Planner<'v> {
     ) -> Option<(Vec<ChannelId>, SimTime)> {
         if self.settings.paths == Paths::Static {
             let (path, _) = self.view.dcg.fastest_path(&[from], target, bytes)?;
-            let arrival = path.iter().fold(t, |at, &c| self.hop(c, at, bytes));
+            let arrival = self.along(&path, t, bytes);
             return (arrival <= limit).then_some((path, arrival));
         }
         // The only way there, where there is one, is what the search would find.
         if let Some(path) = self.view.dcg.only_path(from, target) {
-            let arrival = path.iter().fold(t, |at, &c| self.hop(c, at, bytes));
+            let arrival = self.along(path, t, bytes);
             return (arrival <= limit).then(|| (path.to_vec(), arrival));
         }
         // The static path's arrival bounds the search, as FindPath's.
@@ -179,11 +188,7 @@ impl<'v> Planner<'v> {
         };
         dcg.with_fastest_path(std::iter::once(source), target, bytes, |answer| {
             answer.map_or(SimTime::NEVER, |(path, _)| {
-                path.iter().fold(from.max(floor), |t, &h| {
-                    let landed = self.hop(h, t, bytes);
-                    self.block_there(dcg.channel(h).to, block)
-                        .map_or(landed, |there| landed.max(there))
-                })
+                (path.iter()).fold(from.max(floor), |t, &h| self.land(h, t, bytes, block))
             })
         })
     }
@@ -197,9 +202,7 @@ impl<'v> Planner<'v> {
         self.view
             .dcg
             .with_fastest_path(std::iter::once(from), target, sized, |answer| {
-                answer.map_or(SimTime::NEVER, |(path, _)| {
-                    path.iter().fold(t, |at, &h| self.hop(h, at, bytes))
-                })
+                answer.map_or(SimTime::NEVER, |(path, _)| self.along(path, t, bytes))
             })
     }
 
