@@ -29,6 +29,11 @@ pub struct Residency {
     used: Vec<u64>,
     peak: Vec<u64>,
     slots: Vec<Vec<Slot>>,
+    /// Per block, a bit per memory whose slot is not [`Slot::Absent`] (`words` words a
+    /// block): the memories a block is on or bound for, without a look at every memory.
+    places: Vec<u64>,
+    /// Words of `places` per block.
+    words: usize,
     pins: Vec<Vec<u32>>,
     holds: Vec<Vec<u32>>,
     last_use: Vec<Vec<u64>>,
@@ -45,23 +50,60 @@ impl Residency {
     pub fn new(dcg: &Dcg, block_bytes: Vec<u64>) -> Self {
         let blocks = block_bytes.len();
         let memories = dcg.memories.len();
-        let mut slots = vec![vec![Slot::Absent; blocks]; memories];
-        for b in 0..blocks as u32 {
-            for home in dcg.homes(b) {
-                slots[home.0 as usize][b as usize] = Slot::Resident;
-            }
-        }
-        Self {
+        let words = memories.div_ceil(64);
+        let mut residency = Self {
             capacity: dcg.memories.iter().map(|m| m.capacity).collect(),
             used: vec![0; memories],
             peak: vec![0; memories],
-            slots,
+            slots: vec![vec![Slot::Absent; blocks]; memories],
+            places: vec![0; blocks * words],
+            words,
             pins: vec![vec![0; blocks]; memories],
             holds: vec![vec![0; blocks]; memories],
             last_use: vec![vec![0; blocks]; memories],
             clock: 0,
             block_bytes,
+        };
+        for b in 0..blocks as u32 {
+            for home in dcg.homes(b) {
+                residency.set(home.0 as usize, b as usize, Slot::Resident);
+            }
         }
+        residency
+    }
+
+    /// Writes one slot, and its bit in `places`.
+    fn set(&mut self, m: usize, b: usize, slot: Slot) {
+        self.slots[m][b] = slot;
+        let (word, bit) = (b * self.words + m / 64, 1_u64 << (m % 64));
+        match slot {
+            Slot::Absent => self.places[word] &= !bit,
+            _ => self.places[word] |= bit,
+        }
+    }
+
+    /// Returns the memories that hold the block or await it, in the order of their ids, with
+    /// [`Residency::there_by`]'s time at `now`.
+    pub fn places(
+        &self,
+        block: BlockId,
+        now: SimTime,
+    ) -> impl Iterator<Item = (MemoryId, SimTime)> {
+        let row = &self.places[block.0 as usize * self.words..][..self.words];
+        row.iter().enumerate().flat_map(move |(w, &word)| {
+            let mut bits = word;
+            std::iter::from_fn(move || {
+                (bits != 0).then(|| {
+                    let m = w * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let memory = MemoryId(m as u32);
+                    let at = self
+                        .there_by(memory, block, now)
+                        .expect("a place is not absent");
+                    (memory, at)
+                })
+            })
+        })
     }
 
     /// Returns a block's bytes.
@@ -223,10 +265,10 @@ impl Residency {
             return Err(NoRoom);
         }
         for &b in &evicted {
-            self.slots[m][b.0 as usize] = Slot::Absent;
+            self.set(m, b.0 as usize, Slot::Absent);
             self.used[m] -= self.block_bytes(b);
         }
-        self.slots[m][block.0 as usize] = Slot::Arriving(arrival);
+        self.set(m, block.0 as usize, Slot::Arriving(arrival));
         self.used[m] += bytes;
         self.peak[m] = self.peak[m].max(self.used[m]);
         Ok(evicted)
@@ -243,12 +285,11 @@ impl Residency {
     /// Gives up a block on its way: its room is free again.
     pub fn cancel(&mut self, memory: MemoryId, block: BlockId) {
         let m = memory.0 as usize;
-        let slot = &mut self.slots[m][block.0 as usize];
         assert!(
-            matches!(slot, Slot::Arriving(_)),
+            matches!(self.slots[m][block.0 as usize], Slot::Arriving(_)),
             "cancel of a block not on its way"
         );
-        *slot = Slot::Absent;
+        self.set(m, block.0 as usize, Slot::Absent);
         self.used[m] -= self.block_bytes[block.0 as usize];
     }
 
@@ -256,7 +297,9 @@ impl Residency {
     /// on. Pins and holds stay counted, for their owners to release.
     pub fn lose(&mut self, memory: MemoryId) {
         let m = memory.0 as usize;
-        self.slots[m].fill(Slot::Absent);
+        for b in 0..self.block_bytes.len() {
+            self.set(m, b, Slot::Absent);
+        }
         self.used[m] = 0;
         self.capacity[m] = 0;
     }
@@ -270,5 +313,73 @@ impl Residency {
         );
         *slot = Slot::Resident;
         self.touch(memory, block);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synthetic::{BLOCKS, Fixture, mix, preload};
+
+    /// Every block's places, worked out afresh from each memory's slot.
+    fn plain_places(
+        residency: &Residency,
+        memories: usize,
+        now: SimTime,
+    ) -> Vec<Vec<(MemoryId, SimTime)>> {
+        (0..BLOCKS)
+            .map(|b| {
+                (0..memories as u32)
+                    .filter_map(|m| {
+                        let memory = MemoryId(m);
+                        residency
+                            .there_by(memory, BlockId(b), now)
+                            .map(|t| (memory, t))
+                    })
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn places_name_the_memories_each_block_is_on_or_bound_for() {
+        let dcg = Fixture::new(6, 0).dcg;
+        let memories = dcg.memories.len();
+        let mut residency = preload(&dcg);
+        let mut changed = 0;
+        for step in 0..4000_u64 {
+            let now = SimTime(step * 10);
+            let r = mix(step);
+            let memory = MemoryId((r % memories as u64) as u32);
+            let block = BlockId(((r >> 8) % u64::from(BLOCKS)) as u32);
+            let before = residency.there_by(memory, block, now);
+            match (
+                before.is_some(),
+                residency.holds(memory, block),
+                r >> 20 & 3,
+            ) {
+                (false, _, _) => {
+                    if residency.reserve(memory, block, now.after(1e-6)).is_ok() {
+                        changed += 1;
+                    }
+                }
+                (true, false, 0) => residency.cancel(memory, block),
+                (true, false, 1) => residency.postpone(memory, block, now.after(2e-6)),
+                (true, false, _) => residency.land(memory, block),
+                (true, true, _) => {}
+            }
+            if step % 997 == 996 {
+                residency.lose(memory);
+            }
+            let places: Vec<Vec<_>> = (0..BLOCKS)
+                .map(|b| residency.places(BlockId(b), now).collect())
+                .collect();
+            assert_eq!(
+                places,
+                plain_places(&residency, memories, now),
+                "step {step}"
+            );
+        }
+        assert!(changed > 100, "the steps load blocks ({changed})");
     }
 }

@@ -74,29 +74,33 @@ impl Arrivals {
         }
     }
 
-    /// Returns when the residency, or a load the engine keeps planned, has the block on the
-    /// memory.
-    fn known_at(&self, view: &SchedulerView, memory: MemoryId, block: BlockId) -> Option<SimTime> {
-        (view.residency.there_by(memory, block, view.now)).or_else(|| {
-            (self.kept[block.0 as usize].iter())
-                .find(|&&(m, _)| m == memory)
-                .map(|&(_, t)| t.max(view.now))
-        })
-    }
-
-    /// Fills the block's row from the residency, if this call has not yet.
+    /// Fills the block's row from the residency, if this call has not yet: when the residency,
+    /// or a load the engine keeps planned, has the block on each memory.
     pub(super) fn fill(&mut self, view: &SchedulerView, block: BlockId) {
         let b = block.0 as usize;
         if self.filled[b] == self.call {
             return;
         }
         self.filled[b] = self.call;
-        self.sources[b].clear();
-        for m in 0..self.memories {
-            let memory = MemoryId(m as u32);
-            let at = self.known_at(view, memory, block);
-            self.at[b * self.memories + m] = at;
-            self.sources[b].extend(at.map(|t| (memory, t)));
+        let now = view.now;
+        let row = &mut self.at[b * self.memories..][..self.memories];
+        row.fill(None);
+        let sources = &mut self.sources[b];
+        sources.clear();
+        for (memory, t) in view.residency.places(block, now) {
+            row[memory.0 as usize] = Some(t);
+            sources.push((memory, t));
+        }
+        // Kept loads onto memories the residency does not name join in the memories' order.
+        let kept = &self.kept[b];
+        if kept.iter().any(|&(m, _)| row[m.0 as usize].is_none()) {
+            for &(memory, t) in kept {
+                row[memory.0 as usize].get_or_insert(t.max(now));
+            }
+            sources.clear();
+            sources.extend(
+                (row.iter().enumerate()).filter_map(|(m, at)| at.map(|t| (MemoryId(m as u32), t))),
+            );
         }
     }
 
