@@ -2,8 +2,7 @@
 //! bandwidth, ignoring what else is on the channels).
 
 use std::cmp::Reverse;
-use std::collections::{BinaryHeap, HashMap};
-use std::hash::{BuildHasherDefault, Hasher};
+use std::collections::BinaryHeap;
 use std::sync::Mutex;
 
 use super::{ChannelId, Dcg, MemoryId};
@@ -17,8 +16,9 @@ pub type Path = Vec<ChannelId>;
 #[derive(Default)]
 pub(super) struct PathMemo(Mutex<MemoMap>);
 
-/// The memo's answers by question.
-type MemoMap = HashMap<MemoKey, Option<(Path, f64)>, BuildHasherDefault<MixHasher>>;
+/// The memo's answers by question, Fx-hashed (SipHash would cost more than many of the
+/// searches it saves).
+type MemoMap = rustc_hash::FxHashMap<MemoKey, Option<(Path, f64)>>;
 
 /// The relative room a bounded static search leaves for the rounding of sums.
 const SLACK: f64 = 1e-9;
@@ -38,36 +38,6 @@ impl Clone for PathMemo {
 impl std::fmt::Debug for PathMemo {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str("PathMemo")
-    }
-}
-
-/// A multiplicative hasher for the memo's small keys (the standard SipHash would cost more
-/// than many of the searches it saves).
-#[derive(Default)]
-pub(super) struct MixHasher(u64);
-
-impl Hasher for MixHasher {
-    fn finish(&self) -> u64 {
-        self.0
-    }
-
-    fn write(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.write_u64(u64::from(b));
-        }
-    }
-
-    fn write_u64(&mut self, n: u64) {
-        self.0 = (self.0.rotate_left(5) ^ n).wrapping_mul(0x51_7c_c1_b7_27_22_0a_95);
-    }
-
-    fn write_u32(&mut self, n: u32) {
-        self.write_u64(u64::from(n));
-    }
-
-    fn write_u128(&mut self, n: u128) {
-        self.write_u64(n as u64);
-        self.write_u64((n >> 64) as u64);
     }
 }
 

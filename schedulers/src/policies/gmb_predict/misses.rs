@@ -47,8 +47,10 @@
 //! `prediction_miss_rate` is the sum of the two rates; `predicted_jobs` the predicted jobs
 //! (source, kind, block) NextJob chose at least once.
 
+use std::collections::BTreeMap;
 use std::collections::hash_map::Entry;
-use std::collections::{BTreeMap, HashMap, HashSet};
+
+use rustc_hash::{FxHashMap, FxHashSet};
 
 use super::{Key, Kinds, Queues};
 use crate::dcg::{DeviceId, MemoryId};
@@ -133,9 +135,9 @@ pub(super) struct Misses {
     produced: BTreeMap<JobId, BTreeMap<(JobKind, BlockId), u64>>,
     /// Predicted jobs chosen (counted, never walked: hashed, as they are looked up at every
     /// choice).
-    chosen: HashSet<Key>,
+    chosen: FxHashSet<Key>,
     /// Each chosen job's first selection (counted, never walked in an order that matters).
-    selections: HashMap<Pick, Selection>,
+    selections: FxHashMap<Pick, Selection>,
     /// T-jobs not yet seen landed, by block, then memory.
     tjobs: BTreeMap<BlockId, BTreeMap<MemoryId, TJob>>,
     /// T-jobs seen landed: (misses, settled).
