@@ -251,9 +251,9 @@ pub(crate) struct Candidate<'v> {
     pub ready: SimTime,
     /// Where it comes from.
     pub origin: Origin<'v>,
-    /// Where its rays lie: per memory, the bytes of its largest transfer from there and when
-    /// they can leave. Arrival grows with bytes on any path, so the largest transfer from each
-    /// memory is the one that can hold the job back.
+    /// Where its rays lie: per memory, the bytes of its largest transfer from there (they can
+    /// leave once it is `ready`). Arrival grows with bytes on any path, so the largest
+    /// transfer from each memory is the one that can hold the job back.
     pub rays_from: RaysFrom,
 }
 
@@ -262,9 +262,9 @@ impl<'v> Candidate<'v> {
     pub fn waiting(job: &'v PendingJob, now: SimTime) -> Self {
         let mut rays_from = RaysFrom::new();
         for chunk in &job.chunks {
-            match rays_from.iter_mut().find(|(m, _, _)| *m == chunk.memory) {
+            match rays_from.iter_mut().find(|(m, _)| *m == chunk.memory) {
                 Some(slot) => slot.1 = slot.1.max(chunk.bytes),
-                None => rays_from.push((chunk.memory, chunk.bytes, now)),
+                None => rays_from.push((chunk.memory, chunk.bytes)),
             }
         }
         Self {
@@ -278,9 +278,9 @@ impl<'v> Candidate<'v> {
     }
 }
 
-/// Where a candidate's rays lie ([`Candidate::rays_from`]): inline for up to four memories,
-/// no allocation (most waiting jobs' rays on the workstation are on four or fewer).
-pub(crate) type RaysFrom = smallvec::SmallVec<[(MemoryId, u64, SimTime); 4]>;
+/// Where a candidate's rays lie ([`Candidate::rays_from`]): inline for up to six memories,
+/// no allocation (four spilled for a fifth of the waiting jobs on the workstation).
+pub(crate) type RaysFrom = smallvec::SmallVec<[(MemoryId, u64); 6]>;
 
 /// Where a candidate comes from.
 #[derive(Clone, Debug)]

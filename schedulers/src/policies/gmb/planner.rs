@@ -348,9 +348,9 @@ impl<'v> Planner<'v> {
             }
             Origin::Predicted { .. } => {
                 // Its rays do not exist yet: only its block can go ahead.
-                for &(memory, bytes, from) in &c.rays_from {
+                let from = c.ready.max(floor);
+                for &(memory, bytes) in &c.rays_from {
                     if memory != target {
-                        let from = from.max(floor);
                         start = start.max(self.path_from(memory, from, target, bytes).1);
                     }
                 }

@@ -164,10 +164,8 @@ impl<'v> Planner<'v> {
         };
         c.rays_from
             .iter()
-            .filter(|&&(memory, _, _)| memory != target)
-            .map(|&(memory, bytes, from)| {
-                self.static_arrival(memory, from.max(floor), target, bytes)
-            })
+            .filter(|&&(memory, _)| memory != target)
+            .map(|&(memory, bytes)| self.static_arrival(memory, c.ready.max(floor), target, bytes))
             .fold(c.ready.max(block), SimTime::max)
     }
 
@@ -225,12 +223,12 @@ impl<'v> Planner<'v> {
             .or_insert_with(|| self.find_path(target, c.block, limit, floor))
             .clone()?;
         let mut ready = c.ready.max(block_at);
-        for &(memory, bytes, from) in &c.rays_from {
+        let from = c.ready.max(floor);
+        for &(memory, bytes) in &c.rays_from {
             if ready > limit {
                 return None;
             }
             if memory != target {
-                let from = from.max(floor);
                 let arrival = *(searched.rays)
                     .entry((memory, from, bytes))
                     .or_insert_with(|| {

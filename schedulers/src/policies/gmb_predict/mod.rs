@@ -178,7 +178,7 @@ impl<'v> Calls<'_, 'v> {
                 rays,
                 ready: end,
                 origin: Origin::Predicted { source: job.id },
-                rays_from: smallvec::smallvec![(memory, (rays as f64 * per_ray) as u64, end)],
+                rays_from: smallvec::smallvec![(memory, (rays as f64 * per_ray) as u64)],
             })
             .collect()
     }
