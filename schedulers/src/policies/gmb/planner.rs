@@ -239,20 +239,24 @@ impl<'v> Planner<'v> {
                     Some(entry) => (entry, Counted::Entry),
                     None => self.raise(c, SimTime::ZERO, Counted::Entry, free, &mut queues),
                 };
-                Ranked((self.key(device, bound), self.exec(device, c), i), counted)
+                Ranked(
+                    Rank::new(self.key(device, bound), self.exec(device, c), i),
+                    counted,
+                )
             })
             .collect();
         // By index, before the ranking.
         let keys = order
             .iter()
-            .map(|&Ranked((bound, ..), counted)| Known::Bound(bound, counted))
+            .map(|&Ranked(rank, counted)| Known::Bound(rank.arrival(), counted))
             .collect();
         // Taken best first from a heap: the search mostly stops after a few, so the rest
         // need no order (the order `better` ranks is total, so it is the sort's).
         let mut ranked: BinaryHeap<Reverse<Ranked>> = order.into_iter().map(Reverse).collect();
         let mut searched = Searched::default();
         let mut found = Found::new(self.tolerance, keys);
-        'ranked: while let Some(Reverse(Ranked((bound, exec, i), counted))) = ranked.pop() {
+        'ranked: while let Some(Reverse(Ranked(rank, counted))) = ranked.pop() {
+            let (bound, exec, i) = (rank.arrival(), rank.exec(), rank.index());
             if found.done(bound, exec, i) {
                 break;
             }
@@ -264,7 +268,7 @@ impl<'v> Planner<'v> {
                 counted = more;
                 if raised > bound {
                     found.raise(i, raised, counted);
-                    ranked.push(Reverse(Ranked((raised, exec, i), counted)));
+                    ranked.push(Reverse(Ranked(Rank::new(raised, exec, i), counted)));
                     continue 'ranked;
                 }
             }
@@ -494,20 +498,56 @@ impl<'v> Planner<'v> {
 /// Returns true when (arrival, TExec, index) `a` beats `b`: earlier data, then more work,
 /// then the older candidate.
 pub(super) fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool {
-    rank(a, b).is_lt()
+    Rank::new(a.0, a.1, a.2) < Rank::new(b.0, b.1, b.2)
 }
 
-/// Orders (arrival, TExec, index) as [`better`] ranks them, the better first.
-fn rank(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> Ordering {
-    a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)).then(a.2.cmp(&b.2))
+/// An (arrival, TExec, index) as integers whose order is [`better`]'s: the arrival, then the
+/// TExec in the reverse of `f64::total_cmp`'s order, then the index (a heap compares them
+/// many times a decision).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+struct Rank(u64, u64, u32);
+
+impl Rank {
+    fn new(arrival: SimTime, exec: f64, index: usize) -> Self {
+        let index = u32::try_from(index).expect("fewer than 2^32 candidates");
+        Self(arrival.0, !total_order(exec), index)
+    }
+
+    fn arrival(self) -> SimTime {
+        SimTime(self.0)
+    }
+
+    fn exec(self) -> f64 {
+        from_total_order(!self.1)
+    }
+
+    fn index(self) -> usize {
+        self.2 as usize
+    }
 }
 
-/// A candidate's (bound, TExec, index), ordered by [`rank`], and what the bound counts.
-struct Ranked((SimTime, f64, usize), Counted);
+/// Returns `x`'s place in `f64::total_cmp`'s order, as an unsigned integer: a negative
+/// value's bits all flipped, a positive one's sign bit set.
+fn total_order(x: f64) -> u64 {
+    let bits = x.to_bits();
+    if bits >> 63 == 1 {
+        !bits
+    } else {
+        bits | 1 << 63
+    }
+}
+
+/// Returns the float whose [`total_order`] is `u`.
+fn from_total_order(u: u64) -> f64 {
+    f64::from_bits(if u >> 63 == 1 { u & !(1 << 63) } else { !u })
+}
+
+/// A candidate's [`Rank`] by its bound, and what the bound counts.
+struct Ranked(Rank, Counted);
 
 impl PartialEq for Ranked {
     fn eq(&self, other: &Self) -> bool {
-        self.cmp(other).is_eq()
+        self.0 == other.0
     }
 }
 
@@ -521,7 +561,7 @@ impl PartialOrd for Ranked {
 
 impl Ord for Ranked {
     fn cmp(&self, other: &Self) -> Ordering {
-        rank(self.0, other.0)
+        self.0.cmp(&other.0)
     }
 }
 

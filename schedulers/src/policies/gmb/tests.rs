@@ -440,3 +440,38 @@ fn static_paths_take_the_fastest_link_however_busy_and_find_path_goes_around() {
         );
     }
 }
+
+#[test]
+fn better_ranks_by_arrival_then_the_larger_texec_in_total_order_then_the_index() {
+    let execs = [
+        f64::NEG_INFINITY,
+        -2.5,
+        -f64::MIN_POSITIVE / 2.0,
+        -0.0,
+        0.0,
+        f64::MIN_POSITIVE / 2.0,
+        1e-9,
+        1.0,
+        1.0 + f64::EPSILON,
+        f64::MAX,
+        f64::INFINITY,
+        f64::NAN,
+        -f64::NAN,
+    ];
+    let arrivals = [SimTime::ZERO, SimTime(1), SimTime::NEVER];
+    let triples: Vec<(SimTime, f64, usize)> = arrivals
+        .iter()
+        .flat_map(|&a| {
+            execs
+                .iter()
+                .flat_map(move |&e| [0, 1, 7].map(|i| (a, e, i)))
+        })
+        .collect();
+    for &a in &triples {
+        for &b in &triples {
+            // Written out: earlier data, then the larger TExec (f64::total_cmp), then the index.
+            let written = a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)).then(a.2.cmp(&b.2));
+            assert_eq!(better(a, b), written.is_lt(), "{a:?} against {b:?}");
+        }
+    }
+}
