@@ -2,8 +2,8 @@
 //!
 //! Only `Kd` (diffuse albedo) and `Ke` (emission) are read from materials; every other term is
 //! ignored by design. Faces without a material get a grey diffuse default. Before `tobj` parses
-//! the text of an OBJ or an MTL, [`validate`] checks it line by line, so that a malformed file
-//! is reported with the line at fault.
+//! the text of an OBJ or an MTL, our own check (`validate`) reads it line by line, so that a
+//! malformed file is reported with the line at fault.
 
 mod validate;
 
