@@ -6,6 +6,8 @@
 //! that yields it ([`Residency::reserve_yielding`]): the next job of some device needs the
 //! room, and a plan that cannot get room gives up what it holds rather than deadlock.
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
 use crate::dcg::{Dcg, MemoryId};
 use crate::job::BlockId;
 use crate::time::SimTime;
@@ -34,10 +36,19 @@ pub struct Residency {
     places: Vec<u64>,
     /// Words of `places` per block.
     words: usize,
+    /// Per block, [`Residency::version`].
+    versions: Vec<u64>,
     pins: Vec<Vec<u32>>,
     holds: Vec<Vec<u32>>,
     last_use: Vec<Vec<u64>>,
     clock: u64,
+}
+
+/// Returns a version no residency has used: versions are drawn from one counter for the
+/// process.
+fn fresh_version() -> u64 {
+    static NEXT: AtomicU64 = AtomicU64::new(0);
+    NEXT.fetch_add(1, Ordering::Relaxed)
 }
 
 /// A load that cannot start: every block in the memory is pinned and it has no room.
@@ -58,6 +69,7 @@ impl Residency {
             slots: vec![vec![Slot::Absent; blocks]; memories],
             places: vec![0; blocks * words],
             words,
+            versions: vec![fresh_version(); blocks],
             pins: vec![vec![0; blocks]; memories],
             holds: vec![vec![0; blocks]; memories],
             last_use: vec![vec![0; blocks]; memories],
@@ -72,9 +84,10 @@ impl Residency {
         residency
     }
 
-    /// Writes one slot, and its bit in `places`.
+    /// Writes one slot, its bit in `places` and the block's version.
     fn set(&mut self, m: usize, b: usize, slot: Slot) {
         self.slots[m][b] = slot;
+        self.versions[b] = fresh_version();
         let (word, bit) = (b * self.words + m / 64, 1_u64 << (m % 64));
         match slot {
             Slot::Absent => self.places[word] &= !bit,
@@ -104,6 +117,14 @@ impl Residency {
                 })
             })
         })
+    }
+
+    /// Returns a number that changes whenever one of the block's slots (in any memory)
+    /// changes: two residencies, or two states of one, that differ in a block's slots never
+    /// share its version, so what is worked out from a block's slots holds while its version
+    /// does.
+    pub fn version(&self, block: BlockId) -> u64 {
+        self.versions[block.0 as usize]
     }
 
     /// Returns a block's bytes.
@@ -146,8 +167,8 @@ impl Residency {
 
     /// Returns the memories that hold the block now.
     pub fn holders(&self, block: BlockId) -> Vec<MemoryId> {
-        (0..self.slots.len())
-            .map(|m| MemoryId(m as u32))
+        (self.places(block, SimTime::ZERO))
+            .map(|(m, _)| m)
             .filter(|&m| self.holds(m, block))
             .collect()
     }
@@ -277,8 +298,11 @@ impl Residency {
     /// Moves an arriving block's expected arrival to `at` if it was expected earlier: a load
     /// running late on real devices is still on its way.
     pub fn postpone(&mut self, memory: MemoryId, block: BlockId, at: SimTime) {
-        if let Slot::Arriving(t) = &mut self.slots[memory.0 as usize][block.0 as usize] {
-            *t = (*t).max(at);
+        let (m, b) = (memory.0 as usize, block.0 as usize);
+        if let Slot::Arriving(t) = self.slots[m][b]
+            && at > t
+        {
+            self.set(m, b, Slot::Arriving(at));
         }
     }
 
@@ -306,12 +330,12 @@ impl Residency {
 
     /// Turns an arriving block into a resident one.
     pub fn land(&mut self, memory: MemoryId, block: BlockId) {
-        let slot = &mut self.slots[memory.0 as usize][block.0 as usize];
+        let (m, b) = (memory.0 as usize, block.0 as usize);
         assert!(
-            matches!(slot, Slot::Arriving(_)),
+            matches!(self.slots[m][b], Slot::Arriving(_)),
             "land of a block not on its way"
         );
-        *slot = Slot::Resident;
+        self.set(m, b, Slot::Resident);
         self.touch(memory, block);
     }
 }
@@ -341,23 +365,23 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn places_name_the_memories_each_block_is_on_or_bound_for() {
-        let dcg = Fixture::new(6, 0).dcg;
+    /// Runs `steps` random loads, landings, cancels, postponements and losses on the
+    /// preloaded residency of `devices` devices, and holds every block's places to its
+    /// slots, and its version to them: a block whose slots changed has a new version.
+    fn places_and_versions_follow_the_slots(devices: usize, steps: u64) {
+        let dcg = Fixture::new(devices, 0).dcg;
         let memories = dcg.memories.len();
         let mut residency = preload(&dcg);
+        let mut before = plain_places(&residency, memories, SimTime::ZERO);
+        let mut versions: Vec<u64> = (0..BLOCKS).map(|b| residency.version(BlockId(b))).collect();
         let mut changed = 0;
-        for step in 0..4000_u64 {
+        for step in 0..steps {
             let now = SimTime(step * 10);
             let r = mix(step);
             let memory = MemoryId((r % memories as u64) as u32);
             let block = BlockId(((r >> 8) % u64::from(BLOCKS)) as u32);
-            let before = residency.there_by(memory, block, now);
-            match (
-                before.is_some(),
-                residency.holds(memory, block),
-                r >> 20 & 3,
-            ) {
+            let there = residency.there_by(memory, block, now);
+            match (there.is_some(), residency.holds(memory, block), r >> 20 & 3) {
                 (false, _, _) => {
                     if residency.reserve(memory, block, now.after(1e-6)).is_ok() {
                         changed += 1;
@@ -379,7 +403,38 @@ mod tests {
                 plain_places(&residency, memories, now),
                 "step {step}"
             );
+            let after = plain_places(&residency, memories, SimTime::ZERO);
+            for b in 0..BLOCKS {
+                let version = residency.version(BlockId(b));
+                let b = b as usize;
+                if after[b] != before[b] {
+                    assert_ne!(version, versions[b], "step {step}: block {b} changed");
+                }
+                versions[b] = version;
+            }
+            before = after;
         }
         assert!(changed > 100, "the steps load blocks ({changed})");
+    }
+
+    #[test]
+    fn places_name_the_memories_each_block_is_on_or_bound_for() {
+        places_and_versions_follow_the_slots(6, 4000);
+    }
+
+    #[test]
+    fn places_hold_past_64_memories() {
+        let memories = Fixture::new(100, 0).dcg.memories.len();
+        assert!(memories > 64, "{memories} memories");
+        places_and_versions_follow_the_slots(100, 1500);
+    }
+
+    #[test]
+    fn residencies_never_share_a_version() {
+        let dcg = Fixture::new(6, 0).dcg;
+        let (a, b) = (preload(&dcg), preload(&dcg));
+        for block in 0..BLOCKS {
+            assert_ne!(a.version(BlockId(block)), b.version(BlockId(block)));
+        }
     }
 }

@@ -126,7 +126,7 @@ pub const LISTED: usize = AHEAD + 1;
 
 /// A ray's blocks in the order it meets them (computed from the replicated top level when the
 /// ray is created), and its place among them: the block it waits for. The list is kept inline
-/// (block ids only, the current one and [`LISTED`] in all), so that a work item is plain
+/// (block ids only, [`LISTED`] in all, the current one included), so that a work item is plain
 /// data: moving a ray on to its next queue copies it and touches nothing else. Entry
 /// distances are not kept: the top level gives the same one again when it is needed.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -310,8 +310,8 @@ impl<'v> Planner<'v> {
             return bound;
         }
         let bytes = self.view.residency.block_bytes(block);
-        let bound = (self.arrivals.sources(block).iter())
-            .map(|&(m, t)| self.queued_bound(m, t, bytes, queues))
+        let bound = (self.arrivals.sources(block))
+            .map(|(m, t)| self.queued_bound(m, t, bytes, queues))
             .min()
             .unwrap_or(SimTime::NEVER);
         queues.blocks[block.0 as usize] = Some(bound);

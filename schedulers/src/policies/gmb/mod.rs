@@ -335,7 +335,8 @@ pub(crate) fn waiting<'v>(view: &'v SchedulerView<'v>) -> Vec<Candidate<'v>> {
 }
 
 /// Schedule (Algorithm 1) over `candidates`, with `prediction`'s extra candidates; `tables`
-/// are kept from call to call (the graph does not change, and the room is reused).
+/// are kept from call to call (the graph does not change; the arrival rows that still hold
+/// and the rooms are reused).
 pub(crate) fn schedule<'v>(
     view: &'v SchedulerView<'v>,
     mut candidates: Vec<Candidate<'v>>,

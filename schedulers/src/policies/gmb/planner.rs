@@ -656,3 +656,32 @@ impl Found {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_rank_gives_back_its_texec_bit_for_bit() {
+        let execs = [
+            f64::NEG_INFINITY,
+            -1.5,
+            -f64::MIN_POSITIVE / 4.0,
+            -0.0,
+            0.0,
+            f64::MIN_POSITIVE / 4.0,
+            3e-7,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+            -f64::NAN,
+            f64::from_bits(0x7ff0_0000_0000_0001),
+            f64::from_bits(0xfff8_dead_beef_0001),
+        ];
+        for exec in execs {
+            let rank = Rank::new(SimTime(5), exec, 3);
+            assert_eq!(rank.exec().to_bits(), exec.to_bits(), "{exec:?}");
+            assert_eq!((rank.arrival(), rank.index()), (SimTime(5), 3));
+        }
+    }
+}

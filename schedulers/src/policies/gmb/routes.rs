@@ -65,8 +65,7 @@ impl<'v> Planner<'v> {
         let sources: Vec<(MemoryId, SimTime)> = self
             .arrivals
             .sources(block)
-            .iter()
-            .map(|&(m, t)| (m, t.max(floor)))
+            .map(|(m, t)| (m, t.max(floor)))
             .collect();
         let sources = &sources[..];
         let bytes = self.view.residency.block_bytes(block);
@@ -162,10 +161,11 @@ impl<'v> Planner<'v> {
             Some(there) => there,
             None => self.static_block_arrival(c.block, target, floor),
         };
+        let from = c.ready.max(floor);
         c.rays_from
             .iter()
             .filter(|&&(memory, _)| memory != target)
-            .map(|&(memory, bytes)| self.static_arrival(memory, c.ready.max(floor), target, bytes))
+            .map(|&(memory, bytes)| self.static_arrival(memory, from, target, bytes))
             .fold(c.ready.max(block), SimTime::max)
     }
 
@@ -176,11 +176,10 @@ impl<'v> Planner<'v> {
     fn static_block_arrival(&self, block: BlockId, target: MemoryId, floor: SimTime) -> SimTime {
         let dcg = self.view.dcg;
         let bytes = self.view.residency.block_bytes(block);
-        let Some(&(source, from)) = self
+        let Some((source, from)) = self
             .arrivals
             .sources(block)
-            .iter()
-            .min_by_key(|&&(m, t)| self.static_bound(m, t.max(floor), target, bytes))
+            .min_by_key(|&(m, t)| self.static_bound(m, t.max(floor), target, bytes))
         else {
             return SimTime::NEVER;
         };

@@ -3,7 +3,7 @@
 //! From each RayIntersect job on the timelines (running, or placed by this call) it predicts
 //! the ray queues the job will generate: for the job's block, the average outflow per ray
 //! observed so far (rays out to each kind and block, over rays in), times the job's rays. The
-//! eight largest predicted queues of at least one ray (`PREDICTED_PER_JOB`) become candidates
+//! largest predicted queues of at least one ray (`PREDICTED_PER_JOB` of them) become candidates
 //! that are ready when their source job is expected to end, with their rays on that job's memory.
 //! Schedule treats them like waiting jobs; one that is placed reserves its device's time, and
 //! its block's T-jobs go to the engine as prefetches to that device's memory.
