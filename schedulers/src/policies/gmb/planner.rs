@@ -505,10 +505,10 @@ pub(super) fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool
 /// TExec in the reverse of `f64::total_cmp`'s order, then the index (a heap compares them
 /// many times a decision).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-struct Rank(u64, u64, u32);
+pub(super) struct Rank(u64, u64, u32);
 
 impl Rank {
-    fn new(arrival: SimTime, exec: f64, index: usize) -> Self {
+    pub(super) fn new(arrival: SimTime, exec: f64, index: usize) -> Self {
         let index = u32::try_from(index).expect("fewer than 2^32 candidates");
         Self(arrival.0, !total_order(exec), index)
     }
@@ -517,7 +517,7 @@ impl Rank {
         SimTime(self.0)
     }
 
-    fn exec(self) -> f64 {
+    pub(super) fn exec(self) -> f64 {
         from_total_order(!self.1)
     }
 
@@ -654,34 +654,5 @@ impl Found {
             window,
             keys: self.keys,
         })
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_rank_gives_back_its_texec_bit_for_bit() {
-        let execs = [
-            f64::NEG_INFINITY,
-            -1.5,
-            -f64::MIN_POSITIVE / 4.0,
-            -0.0,
-            0.0,
-            f64::MIN_POSITIVE / 4.0,
-            3e-7,
-            f64::MAX,
-            f64::INFINITY,
-            f64::NAN,
-            -f64::NAN,
-            f64::from_bits(0x7ff0_0000_0000_0001),
-            f64::from_bits(0xfff8_dead_beef_0001),
-        ];
-        for exec in execs {
-            let rank = Rank::new(SimTime(5), exec, 3);
-            assert_eq!(rank.exec().to_bits(), exec.to_bits(), "{exec:?}");
-            assert_eq!((rank.arrival(), rank.index()), (SimTime(5), 3));
-        }
     }
 }

@@ -1,7 +1,7 @@
 //! gmb's own tests: the pruned search against the plain one, and NextJob and FindPath on a
 //! small graph worked out by hand.
 
-use super::planner::better;
+use super::planner::{Rank, better};
 use super::*;
 use crate::dcg::ChannelId;
 use crate::synthetic::{Fixture, mix};
@@ -442,7 +442,7 @@ fn static_paths_take_the_fastest_link_however_busy_and_find_path_goes_around() {
 }
 
 #[test]
-fn better_ranks_by_arrival_then_the_larger_texec_in_total_order_then_the_index() {
+fn ranks_order_by_arrival_then_the_larger_texec_in_total_order_then_the_index() {
     let execs = [
         f64::NEG_INFINITY,
         -2.5,
@@ -457,7 +457,16 @@ fn better_ranks_by_arrival_then_the_larger_texec_in_total_order_then_the_index()
         f64::INFINITY,
         f64::NAN,
         -f64::NAN,
+        f64::from_bits(0x7ff0_0000_0000_0001),
+        f64::from_bits(0xfff8_dead_beef_0001),
     ];
+    // A rank gives its TExec back bit for bit (the search goes on with it).
+    for exec in execs {
+        assert_eq!(
+            Rank::new(SimTime(5), exec, 3).exec().to_bits(),
+            exec.to_bits()
+        );
+    }
     let arrivals = [SimTime::ZERO, SimTime(1), SimTime::NEVER];
     let triples: Vec<(SimTime, f64, usize)> = arrivals
         .iter()
