@@ -322,7 +322,9 @@ impl Residency {
     pub fn lose(&mut self, memory: MemoryId) {
         let m = memory.0 as usize;
         for b in 0..self.block_bytes.len() {
-            self.set(m, b, Slot::Absent);
+            if self.slots[m][b] != Slot::Absent {
+                self.set(m, b, Slot::Absent);
+            }
         }
         self.used[m] = 0;
         self.capacity[m] = 0;

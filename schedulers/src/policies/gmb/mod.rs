@@ -43,9 +43,9 @@
 //! the device's memory every block not there pays, then the block from every memory it is
 //! on or will be, then its rays), FindPath runs once per block per decision, rays with only
 //! one way to the device's memory take it without a search (the search would find it), and
-//! jobs whose bound exceeds the best arrival found are not searched. That changes the cost, not the choice (a test checks the
-//! choices and the bounds against the plain search over every job, on one node and on a
-//! cluster).
+//! jobs whose bound exceeds the best arrival found are not searched. That changes the cost,
+//! not the choice (a test checks the choices and the bounds against the plain search over
+//! every job, on one node and on a cluster).
 //!
 //! The planner's pieces are shared with `gmb-predict`, which adds predicted jobs through
 //! `Prediction`.

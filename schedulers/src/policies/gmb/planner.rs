@@ -3,7 +3,7 @@
 //! chosen job and its T-jobs.
 
 use std::cell::RefCell;
-use std::cmp::{Ordering, Reverse};
+use std::cmp::Reverse;
 use std::collections::btree_map::Entry;
 use std::collections::{BTreeMap, BinaryHeap};
 
@@ -542,28 +542,10 @@ fn from_total_order(u: u64) -> f64 {
     f64::from_bits(if u >> 63 == 1 { u & !(1 << 63) } else { !u })
 }
 
-/// A candidate's [`Rank`] by its bound, and what the bound counts.
+/// A candidate's [`Rank`] by its bound, and what the bound counts: ordered by the rank, which
+/// is a candidate's own (its index), and a candidate is in NextJob's heap once at a time.
+#[derive(PartialEq, Eq, PartialOrd, Ord)]
 struct Ranked(Rank, Counted);
-
-impl PartialEq for Ranked {
-    fn eq(&self, other: &Self) -> bool {
-        self.0 == other.0
-    }
-}
-
-impl Eq for Ranked {}
-
-impl PartialOrd for Ranked {
-    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
-        Some(self.cmp(other))
-    }
-}
-
-impl Ord for Ranked {
-    fn cmp(&self, other: &Self) -> Ordering {
-        self.0.cmp(&other.0)
-    }
-}
 
 /// The candidates NextJob has evaluated: the best by [`better`] (keys tie when equal), or,
 /// with a tolerance, every one, the window being fixed by the earliest key at the end; and
