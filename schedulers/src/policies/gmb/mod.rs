@@ -59,6 +59,7 @@ use crate::time::SimTime;
 
 mod bounds;
 mod fetch_unit;
+mod order;
 mod planner;
 mod routes;
 mod tables;

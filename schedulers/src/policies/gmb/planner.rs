@@ -3,12 +3,12 @@
 //! chosen job and its T-jobs.
 
 use std::cell::RefCell;
-use std::cmp::Reverse;
+use std::collections::BTreeMap;
 use std::collections::btree_map::Entry;
-use std::collections::{BTreeMap, BinaryHeap};
 
 use super::bounds::{Counted, Queues};
 use super::fetch_unit::mean_block_fetch_s;
+use super::order::{Front, better};
 use super::tables::{Arrivals, Tables};
 use super::{Candidate, Origin, Settings, Ties};
 use crate::DeviceId;
@@ -228,55 +228,47 @@ impl<'v> Planner<'v> {
         // ([`Planner::raise`]); one that does not says nothing of the key (the candidates
         // would come to the front by TExec alone), and is raised at once.
         let free = self.device_end[device.0 as usize];
-        let order: Vec<Ranked> = candidates
-            .iter()
-            .enumerate()
-            .map(|(i, c)| {
-                let entry = (self.block_there(target, c.block).is_none())
-                    .then(|| self.entry_bound(c, &queues))
-                    .filter(|&entry| entry > free);
-                let (bound, counted) = match entry {
-                    Some(entry) => (entry, Counted::Entry),
-                    None => self.raise(c, SimTime::ZERO, Counted::Entry, free, &mut queues),
-                };
-                Ranked(
-                    Rank::new(self.key(device, bound), self.exec(device, c), i),
-                    counted,
-                )
-            })
-            .collect();
-        // By index, before the ranking.
-        let keys = order
-            .iter()
-            .map(|&Ranked(rank, counted)| Known::Bound(rank.arrival(), counted))
-            .collect();
-        // Taken best first from a heap: the search mostly stops after a few, so the rest
-        // need no order (the order `better` ranks is total, so it is the sort's).
-        let mut ranked: BinaryHeap<Reverse<Ranked>> = order.into_iter().map(Reverse).collect();
+        let mut front = Front::with_capacity(candidates.len());
+        let mut keys = Vec::with_capacity(candidates.len());
+        for c in candidates {
+            let entry = (self.block_there(target, c.block).is_none())
+                .then(|| self.entry_bound(c, &queues))
+                .filter(|&entry| entry > free);
+            let (bound, counted) = match entry {
+                Some(entry) => (entry, Counted::Entry),
+                None => self.raise(c, SimTime::ZERO, Counted::Entry, free, &mut queues),
+            };
+            let key = self.key(device, bound);
+            front.push(key, self.exec(device, c));
+            keys.push(Known::Bound(key, counted));
+        }
         let mut searched = Searched::default();
         let mut found = Found::new(self.tolerance, keys);
-        'ranked: while let Some(Reverse(Ranked(rank, counted))) = ranked.pop() {
-            let (bound, exec, i) = (rank.arrival(), rank.exec(), rank.index());
+        // The candidates still on the front are those not evaluated.
+        let on = |keys: &[Known], i: usize| matches!(keys[i], Known::Bound(..));
+        'ranked: while let Some((i, bound, exec)) = front.best(|i| on(&found.keys, i)) {
             if found.done(bound, exec, i) {
                 break;
             }
             let c = &candidates[i];
-            let mut counted = counted;
+            let Known::Bound(_, mut counted) = found.keys[i] else {
+                unreachable!("a candidate on the front is not evaluated")
+            };
             while counted != Counted::All {
                 let (raised, more) = self.raise(c, bound, counted, free, &mut queues);
                 let raised = self.key(device, raised);
                 counted = more;
                 if raised > bound {
                     found.raise(i, raised, counted);
-                    ranked.push(Reverse(Ranked(Rank::new(raised, exec, i), counted)));
+                    front.set(i, raised, exec);
                     continue 'ranked;
                 }
             }
+            front.leave(i);
             // A candidate whose data land past the window loses: its key is later.
             match self.evaluate(c, target, &mut searched, found.limit(), floor) {
                 Some(fetch) => {
                     let key = self.key(device, fetch.ready);
-
                     found.add(i, fetch, key, exec);
                 }
                 None => found.late(i),
@@ -494,58 +486,6 @@ impl<'v> Planner<'v> {
         )
     }
 }
-
-/// Returns true when (arrival, TExec, index) `a` beats `b`: earlier data, then more work,
-/// then the older candidate.
-pub(super) fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool {
-    Rank::new(a.0, a.1, a.2) < Rank::new(b.0, b.1, b.2)
-}
-
-/// An (arrival, TExec, index) as integers whose order is [`better`]'s: the arrival, then the
-/// TExec in the reverse of `f64::total_cmp`'s order, then the index (a heap compares them
-/// many times a decision).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-pub(super) struct Rank(u64, u64, u32);
-
-impl Rank {
-    pub(super) fn new(arrival: SimTime, exec: f64, index: usize) -> Self {
-        let index = u32::try_from(index).expect("fewer than 2^32 candidates");
-        Self(arrival.0, !total_order(exec), index)
-    }
-
-    fn arrival(self) -> SimTime {
-        SimTime(self.0)
-    }
-
-    pub(super) fn exec(self) -> f64 {
-        from_total_order(!self.1)
-    }
-
-    fn index(self) -> usize {
-        self.2 as usize
-    }
-}
-
-/// Returns `x`'s place in `f64::total_cmp`'s order, as an unsigned integer: a negative
-/// value's bits all flipped, a positive one's sign bit set.
-fn total_order(x: f64) -> u64 {
-    let bits = x.to_bits();
-    if bits >> 63 == 1 {
-        !bits
-    } else {
-        bits | 1 << 63
-    }
-}
-
-/// Returns the float whose [`total_order`] is `u`.
-fn from_total_order(u: u64) -> f64 {
-    f64::from_bits(if u >> 63 == 1 { u & !(1 << 63) } else { !u })
-}
-
-/// A candidate's [`Rank`] by its bound, and what the bound counts: ordered by the rank, which
-/// is a candidate's own (its index), and a candidate is in NextJob's heap once at a time.
-#[derive(PartialEq, Eq, PartialOrd, Ord)]
-struct Ranked(Rank, Counted);
 
 /// The candidates NextJob has evaluated: the best by [`better`] (keys tie when equal), or,
 /// with a tolerance, every one, the window being fixed by the earliest key at the end; and

@@ -1,7 +1,7 @@
 //! gmb's own tests: the pruned search against the plain one, and NextJob and FindPath on a
 //! small graph worked out by hand.
 
-use super::planner::{Rank, better};
+use super::order::{Front, better};
 use super::*;
 use crate::dcg::ChannelId;
 use crate::synthetic::{Fixture, mix};
@@ -441,37 +441,37 @@ fn static_paths_take_the_fastest_link_however_busy_and_find_path_goes_around() {
     }
 }
 
+/// TExecs over every part of `f64::total_cmp`'s order: infinities, signed zeros, subnormals,
+/// NaNs of both signs, and the one whose rank, with an arrival that never comes, is the mark
+/// NextJob's front leaves for a candidate gone.
+const EXECS: [f64; 16] = [
+    f64::NEG_INFINITY,
+    -2.5,
+    -f64::MIN_POSITIVE / 2.0,
+    -0.0,
+    0.0,
+    f64::MIN_POSITIVE / 2.0,
+    1e-9,
+    1.0,
+    1.0 + f64::EPSILON,
+    f64::MAX,
+    f64::INFINITY,
+    f64::NAN,
+    -f64::NAN,
+    f64::from_bits(0x7ff0_0000_0000_0001),
+    f64::from_bits(0xfff8_dead_beef_0001),
+    f64::from_bits(u64::MAX),
+];
+
+/// Arrivals of the order tests: the first, the next and one that never comes.
+const ARRIVALS: [SimTime; 3] = [SimTime::ZERO, SimTime(1), SimTime::NEVER];
+
 #[test]
 fn ranks_order_by_arrival_then_the_larger_texec_in_total_order_then_the_index() {
-    let execs = [
-        f64::NEG_INFINITY,
-        -2.5,
-        -f64::MIN_POSITIVE / 2.0,
-        -0.0,
-        0.0,
-        f64::MIN_POSITIVE / 2.0,
-        1e-9,
-        1.0,
-        1.0 + f64::EPSILON,
-        f64::MAX,
-        f64::INFINITY,
-        f64::NAN,
-        -f64::NAN,
-        f64::from_bits(0x7ff0_0000_0000_0001),
-        f64::from_bits(0xfff8_dead_beef_0001),
-    ];
-    // A rank gives its TExec back bit for bit (the search goes on with it).
-    for exec in execs {
-        assert_eq!(
-            Rank::new(SimTime(5), exec, 3).exec().to_bits(),
-            exec.to_bits()
-        );
-    }
-    let arrivals = [SimTime::ZERO, SimTime(1), SimTime::NEVER];
-    let triples: Vec<(SimTime, f64, usize)> = arrivals
+    let triples: Vec<(SimTime, f64, usize)> = ARRIVALS
         .iter()
         .flat_map(|&a| {
-            execs
+            EXECS
                 .iter()
                 .flat_map(move |&e| [0, 1, 7].map(|i| (a, e, i)))
         })
@@ -483,4 +483,38 @@ fn ranks_order_by_arrival_then_the_larger_texec_in_total_order_then_the_index() 
             assert_eq!(better(a, b), written.is_lt(), "{a:?} against {b:?}");
         }
     }
+}
+
+#[test]
+fn the_front_gives_its_candidates_best_first_with_their_texec_bit_for_bit() {
+    // Every (arrival, TExec) pair twice (equal ranks, told apart by the index), then every
+    // third candidate's arrival set again, as a raised bound is.
+    let mut pairs: Vec<(SimTime, f64)> = (0..2)
+        .flat_map(|_| ARRIVALS.iter().flat_map(|&a| EXECS.map(|e| (a, e))))
+        .collect();
+    let mut front = Front::with_capacity(pairs.len());
+    for &(arrival, exec) in &pairs {
+        front.push(arrival, exec);
+    }
+    for (i, pair) in pairs.iter_mut().enumerate().step_by(3) {
+        pair.0 = ARRIVALS[i % ARRIVALS.len()];
+        front.set(i, pair.0, pair.1);
+    }
+    let mut gone = vec![false; pairs.len()];
+    let mut taken = Vec::new();
+    while let Some((i, arrival, exec)) = front.best(|i| !gone[i]) {
+        taken.push((i, arrival, exec.to_bits()));
+        gone[i] = true;
+        front.leave(i);
+    }
+    let mut order: Vec<usize> = (0..pairs.len()).collect();
+    let triple = |i: usize| (pairs[i].0, pairs[i].1, i);
+    order.sort_by(|&a, &b| match better(triple(a), triple(b)) {
+        true => std::cmp::Ordering::Less,
+        false => std::cmp::Ordering::Greater,
+    });
+    let expected: Vec<_> = (order.iter())
+        .map(|&i| (i, pairs[i].0, pairs[i].1.to_bits()))
+        .collect();
+    assert_eq!(taken, expected);
 }
