@@ -28,6 +28,7 @@ impl Dcg {
                 !lost[c.from.0 as usize] && !lost[c.to.0 as usize]
             });
         }
+        (dcg.waits).leave_by(&dcg.channels, &dcg.outgoing, &dcg.blocking);
         dcg
     }
 

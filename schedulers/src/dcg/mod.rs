@@ -9,6 +9,7 @@ mod only_paths;
 mod path;
 mod per_target;
 mod reach;
+mod waits;
 
 pub use crossings::Crossing;
 use crossings::Crossings;
@@ -16,6 +17,8 @@ use only_paths::OnlyPaths;
 use path::PathMemo;
 pub use path::{Path, SearchRoom};
 use reach::Reach;
+pub use waits::Wait;
+use waits::Waits;
 
 /// A compute device, by index in [`Dcg::devices`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -192,6 +195,8 @@ pub struct Dcg {
     outgoing: Vec<Vec<ChannelId>>,
     /// Per channel, the device whose compute timeline its transfers occupy.
     blocking: Vec<Option<DeviceId>>,
+    /// Per memory, what the channels out of it and into it wait for.
+    waits: Waits,
     /// Where the blocks live at the start of a frame.
     pub placement: Placement,
     /// Per device: lost to a fault (see [`Dcg::without`]).
@@ -222,7 +227,7 @@ impl Dcg {
         }
         let media = channels.iter().map(|c| c.medium.0 + 1).max().unwrap_or(0);
         let memories_len = memories.len();
-        let blocking = channels
+        let blocking: Vec<Option<DeviceId>> = channels
             .iter()
             .map(|c| {
                 devices
@@ -231,6 +236,7 @@ impl Dcg {
                     .map(|d| d.id)
             })
             .collect();
+        let waits = Waits::new(memories_len, &channels, &outgoing, &blocking);
         Self {
             lost_devices: vec![false; devices.len()],
             lost_memories: vec![false; memories.len()],
@@ -241,6 +247,7 @@ impl Dcg {
             client,
             outgoing,
             blocking,
+            waits,
             placement: Placement::EveryDisk,
             paths: PathMemo::default(),
             reach: Reach::new(memories_len),
@@ -267,6 +274,16 @@ impl Dcg {
     /// Returns the channels leaving a memory.
     pub fn outgoing(&self, memory: MemoryId) -> &[ChannelId] {
         &self.outgoing[memory.0 as usize]
+    }
+
+    /// Returns what the live channels out of a memory wait for, each wait once.
+    pub fn waits_out(&self, memory: MemoryId) -> &[Wait] {
+        self.waits.leaving(memory.0 as usize)
+    }
+
+    /// Returns what every channel into a memory waits for, each wait once.
+    pub fn waits_into(&self, memory: MemoryId) -> &[Wait] {
+        self.waits.entering(memory.0 as usize)
     }
 
     /// Returns the disks, the blocks' homes.

@@ -118,9 +118,8 @@ impl<'v> Planner<'v> {
         queues.terms.clear();
         queues.blocks.clear();
         queues.blocks.resize(self.view.residency.blocks(), None);
-        let into = (dcg.channels.iter())
-            .filter(|c| c.to == target)
-            .map(|c| self.channel_free(c.id))
+        let into = (dcg.waits_into(target).iter())
+            .map(|&wait| self.free(wait))
             .min()
             .unwrap_or(SimTime::NEVER);
         queues.entry = self.entry_term(into, target);
@@ -130,8 +129,8 @@ impl<'v> Planner<'v> {
     /// Returns when a channel out of `from` is free at the earliest.
     fn out_free(&self, from: MemoryId) -> SimTime {
         let dcg = self.view.dcg;
-        (dcg.outgoing(from).iter())
-            .map(|&c| self.channel_free(c))
+        (dcg.waits_out(from).iter())
+            .map(|&wait| self.free(wait))
             .min()
             .unwrap_or(SimTime::NEVER)
     }

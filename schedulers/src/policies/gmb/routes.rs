@@ -4,7 +4,7 @@
 
 use super::planner::{BlockFetch, Fetch, Searched};
 use super::{Candidate, Paths, Planner};
-use crate::dcg::{ChannelId, MemoryId};
+use crate::dcg::{ChannelId, MemoryId, Wait};
 use crate::job::BlockId;
 use crate::time::SimTime;
 
@@ -33,10 +33,16 @@ impl<'v> Planner<'v> {
     /// its copies: the paper's dummy job).
     pub(super) fn channel_free(&self, c: ChannelId) -> SimTime {
         let dcg = self.view.dcg;
-        let gpu_free = dcg
-            .blocking_device(c)
-            .map_or(SimTime::ZERO, |g| self.device_end[g.0 as usize]);
-        self.medium_end[dcg.channel(c).medium.0 as usize].max(gpu_free)
+        self.free(Wait {
+            medium: dcg.channel(c).medium,
+            device: dcg.blocking_device(c),
+        })
+    }
+
+    /// Returns when what a channel waits for is free: its medium, and its blocking device.
+    pub(super) fn free(&self, wait: Wait) -> SimTime {
+        let gpu_free = (wait.device).map_or(SimTime::ZERO, |g| self.device_end[g.0 as usize]);
+        self.medium_end[wait.medium.0 as usize].max(gpu_free)
     }
 
     /// Returns when the block is on `memory` already or by a load in flight or on the
