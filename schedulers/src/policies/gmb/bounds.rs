@@ -282,8 +282,8 @@ impl<'v> Planner<'v> {
     pub(super) fn rays_bound(&self, c: &Candidate, bound: SimTime, queues: &mut Queues) -> SimTime {
         let target = queues.target;
         (c.rays_from.iter())
-            .filter(|&&(memory, _)| memory != target)
-            .fold(bound, |bound, &(memory, bytes)| {
+            .filter(|&(memory, _)| memory != target)
+            .fold(bound, |bound, (memory, bytes)| {
                 bound.max(self.ray_bound(memory, c.ready, bytes, queues))
             })
     }

@@ -252,36 +252,46 @@ pub(crate) struct Candidate<'v> {
     pub ready: SimTime,
     /// Where it comes from.
     pub origin: Origin<'v>,
-    /// Where its rays lie: per memory, the bytes of its largest transfer from there (they can
-    /// leave once it is `ready`). Arrival grows with bytes on any path, so the largest
-    /// transfer from each memory is the one that can hold the job back.
-    pub rays_from: RaysFrom,
+    /// Where its rays lie (they can leave once it is `ready`).
+    pub rays_from: RaysFrom<'v>,
 }
 
 impl<'v> Candidate<'v> {
     /// Returns the candidate of a job that waits.
     pub fn waiting(job: &'v PendingJob, now: SimTime) -> Self {
-        let mut rays_from = RaysFrom::new();
-        for chunk in &job.chunks {
-            match rays_from.iter_mut().find(|(m, _)| *m == chunk.memory) {
-                Some(slot) => slot.1 = slot.1.max(chunk.bytes),
-                None => rays_from.push((chunk.memory, chunk.bytes)),
-            }
-        }
         Self {
             kind: job.kind,
             block: job.block,
             rays: job.rays,
             ready: now,
             origin: Origin::Waiting(job),
-            rays_from,
+            rays_from: RaysFrom::Chunks(&job.chunks),
         }
     }
 }
 
-/// Where a candidate's rays lie ([`Candidate::rays_from`]): inline for up to six memories,
-/// no allocation (four spilled for a fifth of the waiting jobs on the workstation).
-pub(crate) type RaysFrom = smallvec::SmallVec<[(MemoryId, u64); 6]>;
+/// Where a candidate's rays lie ([`Candidate::rays_from`]), as (memory, bytes) transfers. A
+/// memory may hold several of a waiting job's chunks: arrival grows with bytes on any path, so
+/// the largest from each memory is the one that can hold the job back, and every reader takes
+/// the latest of the arrivals.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum RaysFrom<'v> {
+    /// A waiting job's chunks.
+    Chunks(&'v [RayChunk]),
+    /// A predicted job's rays: their bytes, on one memory.
+    On(MemoryId, u64),
+}
+
+impl<'v> RaysFrom<'v> {
+    /// Returns each transfer: its memory and bytes.
+    pub(crate) fn iter(self) -> impl Iterator<Item = (MemoryId, u64)> + 'v {
+        let (chunks, one) = match self {
+            RaysFrom::Chunks(chunks) => (chunks, None),
+            RaysFrom::On(memory, bytes) => (&[][..], Some((memory, bytes))),
+        };
+        (chunks.iter().map(|c| (c.memory, c.bytes))).chain(one)
+    }
+}
 
 /// Where a candidate comes from.
 #[derive(Clone, Debug)]

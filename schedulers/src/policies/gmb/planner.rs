@@ -345,7 +345,7 @@ impl<'v> Planner<'v> {
             Origin::Predicted { .. } => {
                 // Its rays do not exist yet: only its block can go ahead.
                 let from = c.ready.max(floor);
-                for &(memory, bytes) in &c.rays_from {
+                for (memory, bytes) in c.rays_from.iter() {
                     if memory != target {
                         start = start.max(self.path_from(memory, from, target, bytes).1);
                     }

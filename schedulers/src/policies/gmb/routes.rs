@@ -170,8 +170,8 @@ impl<'v> Planner<'v> {
         let from = c.ready.max(floor);
         c.rays_from
             .iter()
-            .filter(|&&(memory, _)| memory != target)
-            .map(|&(memory, bytes)| self.static_arrival(memory, from, target, bytes))
+            .filter(|&(memory, _)| memory != target)
+            .map(|(memory, bytes)| self.static_arrival(memory, from, target, bytes))
             .fold(c.ready.max(block), SimTime::max)
     }
 
@@ -229,7 +229,7 @@ impl<'v> Planner<'v> {
             .clone()?;
         let mut ready = c.ready.max(block_at);
         let from = c.ready.max(floor);
-        for &(memory, bytes) in &c.rays_from {
+        for (memory, bytes) in c.rays_from.iter() {
             if ready > limit {
                 return None;
             }

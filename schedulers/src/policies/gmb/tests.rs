@@ -64,7 +64,7 @@ fn plain_next_job(
             let bytes = planner.view.residency.block_bytes(c.block);
             let (path, block_at) = plain_path(planner, &sources, target, bytes, Some(c.block));
             let mut ready = c.ready.max(block_at);
-            for &(memory, bytes) in &c.rays_from {
+            for (memory, bytes) in c.rays_from.iter() {
                 ready = ready.max(plain_path(planner, &[(memory, c.ready)], target, bytes, None).1);
             }
             (i, ready, planner.exec(device, c), path)

@@ -14,7 +14,7 @@
 use std::cmp::Reverse;
 use std::collections::BTreeMap;
 
-use super::gmb::{self, Candidate, Choice, Origin, Placed, Planner, Prediction};
+use super::gmb::{self, Candidate, Choice, Origin, Placed, Planner, Prediction, RaysFrom};
 use crate::dcg::DeviceId;
 use crate::job::{BlockId, JobId, JobKind};
 use crate::params::Values;
@@ -178,7 +178,7 @@ impl<'v> Calls<'_, 'v> {
                 rays,
                 ready: end,
                 origin: Origin::Predicted { source: job.id },
-                rays_from: smallvec::smallvec![(memory, (rays as f64 * per_ray) as u64)],
+                rays_from: RaysFrom::On(memory, (rays as f64 * per_ray) as u64),
             })
             .collect()
     }

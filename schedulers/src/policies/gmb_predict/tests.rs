@@ -287,7 +287,7 @@ fn a_selection_is_wrong_when_the_actual_rays_give_a_tied_job_the_larger_texec() 
         origin: Origin::Predicted {
             source: JobId(source),
         },
-        rays_from: Default::default(),
+        rays_from: RaysFrom::Chunks(&[]),
     };
     let device = DeviceId(0);
     let mut chose = |chosen: &Candidate, tied: &[&Candidate]| {
