@@ -270,26 +270,47 @@ impl<'v> Candidate<'v> {
     }
 }
 
-/// Where a candidate's rays lie ([`Candidate::rays_from`]), as (memory, bytes) transfers. A
-/// memory may hold several of a waiting job's chunks: arrival grows with bytes on any path, so
-/// the largest from each memory is the one that can hold the job back, and every reader takes
-/// the latest of the arrivals.
+/// Where a candidate's rays lie ([`Candidate::rays_from`]).
 #[derive(Clone, Copy, Debug)]
 pub(crate) enum RaysFrom<'v> {
-    /// A waiting job's chunks.
+    /// A waiting job's chunks (a memory may hold several).
     Chunks(&'v [RayChunk]),
     /// A predicted job's rays: their bytes, on one memory.
     On(MemoryId, u64),
 }
 
 impl<'v> RaysFrom<'v> {
-    /// Returns each transfer: its memory and bytes.
+    /// Returns every transfer: its memory and bytes. For readers whose answer for a memory
+    /// grows with the bytes (arrival along a given way, the bounds): the latest over all is
+    /// then that of each memory's largest.
     pub(crate) fn iter(self) -> impl Iterator<Item = (MemoryId, u64)> + 'v {
-        let (chunks, one) = match self {
-            RaysFrom::Chunks(chunks) => (chunks, None),
-            RaysFrom::On(memory, bytes) => (&[][..], Some((memory, bytes))),
-        };
+        let (chunks, one) = self.parts();
         (chunks.iter().map(|c| (c.memory, c.bytes))).chain(one)
+    }
+
+    /// Returns, per memory, the bytes of its largest transfer from there, in the order the
+    /// memories first come: the one that can hold the job back, for readers that choose a
+    /// way by the bytes (a static path is the fastest for them: a smaller transfer's could
+    /// be another, and land later).
+    pub(crate) fn largest(self) -> impl Iterator<Item = (MemoryId, u64)> + 'v {
+        let (chunks, one) = self.parts();
+        let largest = (chunks.iter().enumerate()).filter_map(|(i, c)| {
+            let on = |other: &RayChunk| other.memory == c.memory;
+            if chunks[..i].iter().any(on) {
+                return None;
+            }
+            let bytes = (chunks[i..].iter().filter(|l| on(l))).fold(0, |b, l| b.max(l.bytes));
+            Some((c.memory, bytes))
+        });
+        largest.chain(one)
+    }
+
+    /// Returns the chunks, or the predicted job's one transfer.
+    fn parts(self) -> (&'v [RayChunk], Option<(MemoryId, u64)>) {
+        match self {
+            RaysFrom::Chunks(chunks) => (chunks, None),
+            RaysFrom::On(memory, bytes) => (&[], Some((memory, bytes))),
+        }
     }
 }
 

@@ -32,11 +32,7 @@ impl<'v> Planner<'v> {
     /// and of its GPU's where the GPU cannot overlap copies with kernels (it takes part in
     /// its copies: the paper's dummy job).
     pub(super) fn channel_free(&self, c: ChannelId) -> SimTime {
-        let dcg = self.view.dcg;
-        self.free(Wait {
-            medium: dcg.channel(c).medium,
-            device: dcg.blocking_device(c),
-        })
+        self.free(self.view.dcg.wait(c))
     }
 
     /// Returns when what a channel waits for is free: its medium, and its blocking device.
@@ -169,7 +165,7 @@ impl<'v> Planner<'v> {
         };
         let from = c.ready.max(floor);
         c.rays_from
-            .iter()
+            .largest()
             .filter(|&(memory, _)| memory != target)
             .map(|(memory, bytes)| self.static_arrival(memory, from, target, bytes))
             .fold(c.ready.max(block), SimTime::max)
@@ -229,7 +225,7 @@ impl<'v> Planner<'v> {
             .clone()?;
         let mut ready = c.ready.max(block_at);
         let from = c.ready.max(floor);
-        for (memory, bytes) in c.rays_from.iter() {
+        for (memory, bytes) in c.rays_from.largest() {
             if ready > limit {
                 return None;
             }

@@ -64,7 +64,7 @@ fn plain_next_job(
             let bytes = planner.view.residency.block_bytes(c.block);
             let (path, block_at) = plain_path(planner, &sources, target, bytes, Some(c.block));
             let mut ready = c.ready.max(block_at);
-            for (memory, bytes) in c.rays_from.iter() {
+            for (memory, bytes) in c.rays_from.largest() {
                 ready = ready.max(plain_path(planner, &[(memory, c.ready)], target, bytes, None).1);
             }
             (i, ready, planner.exec(device, c), path)
@@ -498,7 +498,7 @@ fn the_front_gives_its_candidates_best_first_with_their_texec_bit_for_bit() {
     }
     for (i, pair) in pairs.iter_mut().enumerate().step_by(3) {
         pair.0 = ARRIVALS[i % ARRIVALS.len()];
-        front.set(i, pair.0, pair.1);
+        front.set(i, pair.0);
     }
     let mut gone = vec![false; pairs.len()];
     let mut taken = Vec::new();
@@ -517,4 +517,37 @@ fn the_front_gives_its_candidates_best_first_with_their_texec_bit_for_bit() {
         .map(|&i| (i, pairs[i].0, pairs[i].1.to_bits()))
         .collect();
     assert_eq!(taken, expected);
+}
+
+#[test]
+fn a_candidates_transfers_are_its_chunks_and_each_memorys_largest_in_the_order_memories_come() {
+    let chunk = |id: u64, memory: u32, bytes: u64| RayChunk {
+        id: crate::job::ChunkId(id),
+        memory: MemoryId(memory),
+        rays: bytes / 8,
+        bytes,
+    };
+    let chunks = [
+        chunk(0, 1, 10),
+        chunk(1, 2, 5),
+        chunk(2, 1, 30),
+        chunk(3, 3, 7),
+        chunk(4, 2, 5),
+        chunk(5, 3, 6),
+    ];
+    let largest = |rays: RaysFrom| rays.largest().collect::<Vec<_>>();
+    let every = |rays: RaysFrom| rays.iter().collect::<Vec<_>>();
+    assert_eq!(
+        largest(RaysFrom::Chunks(&chunks)),
+        [(MemoryId(1), 30), (MemoryId(2), 5), (MemoryId(3), 7)]
+    );
+    assert_eq!(
+        every(RaysFrom::Chunks(&chunks[..3])),
+        [(MemoryId(1), 10), (MemoryId(2), 5), (MemoryId(1), 30)]
+    );
+    for rays in [RaysFrom::On(MemoryId(4), 9), RaysFrom::Chunks(&[])] {
+        assert_eq!(largest(rays), every(rays));
+    }
+    assert_eq!(every(RaysFrom::On(MemoryId(4), 9)), [(MemoryId(4), 9)]);
+    assert!(every(RaysFrom::Chunks(&[])).is_empty());
 }
