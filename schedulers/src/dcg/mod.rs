@@ -185,7 +185,8 @@ pub struct Dcg {
     pub devices: Vec<ComputeDevice>,
     /// Memories.
     pub memories: Vec<Memory>,
-    /// Channels. One changed in place after a path search needs [`Dcg::forget_paths`].
+    /// Channels. One changed in place after a path search needs [`Dcg::forget_paths`]; their
+    /// ends and media are read once, by [`Dcg::new`], for what they wait for.
     pub channels: Vec<Channel>,
     /// Number of media (channels' `medium` ids are below it).
     pub media: u32,
@@ -236,7 +237,7 @@ impl Dcg {
                     .map(|d| d.id)
             })
             .collect();
-        let waits = Waits::new(memories_len, &channels, &outgoing, &blocking);
+        let waits = Waits::new(&channels, &outgoing, &blocking);
         Self {
             lost_devices: vec![false; devices.len()],
             lost_memories: vec![false; memories.len()],
@@ -274,6 +275,11 @@ impl Dcg {
     /// Returns the channels leaving a memory.
     pub fn outgoing(&self, memory: MemoryId) -> &[ChannelId] {
         &self.outgoing[memory.0 as usize]
+    }
+
+    /// Returns what `channel`'s transfers wait for.
+    pub fn wait(&self, channel: ChannelId) -> Wait {
+        Wait::of(self.channel(channel), &self.blocking)
     }
 
     /// Returns what the live channels out of a memory wait for, each wait once.

@@ -13,6 +13,16 @@ pub struct Wait {
     pub device: Option<DeviceId>,
 }
 
+impl Wait {
+    /// Returns what `channel`'s transfers wait for; `blocking` is each channel's device.
+    pub(super) fn of(channel: &Channel, blocking: &[Option<DeviceId>]) -> Self {
+        Self {
+            medium: channel.medium,
+            device: blocking[channel.id.0 as usize],
+        }
+    }
+}
+
 /// Per memory, the distinct [`Wait`]s of the channels out of it and of those into it.
 #[derive(Clone, Debug)]
 pub(super) struct Waits {
@@ -21,21 +31,17 @@ pub(super) struct Waits {
 }
 
 impl Waits {
-    /// Returns the waits of `memories` memories' channels: out of each along `outgoing` (the
-    /// live channels), into each over every channel; `blocking` is each channel's device.
+    /// Returns the waits of the memories' channels: out of each along `outgoing` (the live
+    /// channels, by memory), into each over every channel; `blocking` is each channel's
+    /// device.
     pub(super) fn new(
-        memories: usize,
         channels: &[Channel],
         outgoing: &[Vec<ChannelId>],
         blocking: &[Option<DeviceId>],
     ) -> Self {
-        let wait = |c: &Channel| Wait {
-            medium: c.medium,
-            device: blocking[c.id.0 as usize],
-        };
-        let mut into = vec![Vec::new(); memories];
+        let mut into = vec![Vec::new(); outgoing.len()];
         for c in channels {
-            add(&mut into[c.to.0 as usize], wait(c));
+            add(&mut into[c.to.0 as usize], Wait::of(c, blocking));
         }
         let mut waits = Self {
             out: Vec::new(),
@@ -56,14 +62,7 @@ impl Waits {
             .map(|list| {
                 let mut waits = Vec::new();
                 for &c in list {
-                    let medium = channels[c.0 as usize].medium;
-                    add(
-                        &mut waits,
-                        Wait {
-                            medium,
-                            device: blocking[c.0 as usize],
-                        },
-                    );
+                    add(&mut waits, Wait::of(&channels[c.0 as usize], blocking));
                 }
                 waits
             })
@@ -95,12 +94,7 @@ mod tests {
 
     /// Returns the waits of `channels`, each once, sorted.
     fn set_of(dcg: &Dcg, channels: impl Iterator<Item = crate::dcg::ChannelId>) -> Vec<Wait> {
-        let mut waits: Vec<Wait> = channels
-            .map(|c| Wait {
-                medium: dcg.channel(c).medium,
-                device: dcg.blocking_device(c),
-            })
-            .collect();
+        let mut waits: Vec<Wait> = channels.map(|c| dcg.wait(c)).collect();
         waits.sort_by_key(|w| (w.medium, w.device));
         waits.dedup();
         waits

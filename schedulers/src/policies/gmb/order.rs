@@ -1,25 +1,19 @@
 //! NextJob's order of its candidates: [`better`] (earlier data, then more work, then the
-//! older candidate), the same order as integers ([`Rank`]), and the front the search takes
-//! its candidates from, best first ([`Front`]).
+//! older candidate), and the front the search takes its candidates from, best first
+//! ([`Front`]), which ranks (arrival, TExec) as one integer in that order.
 
 use crate::time::SimTime;
 
 /// Returns true when (arrival, TExec, index) `a` beats `b`: earlier data, then more work,
 /// then the older candidate.
 pub(super) fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool {
-    Rank::new(a.0, a.1, a.2) < Rank::new(b.0, b.1, b.2)
+    (rank(a.0, a.1), a.2) < (rank(b.0, b.1), b.2)
 }
 
-/// An (arrival, TExec, index) as integers whose order is [`better`]'s: the arrival, then the
-/// TExec in the reverse of `f64::total_cmp`'s order, then the index.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
-struct Rank(u64, u64, u32);
-
-impl Rank {
-    fn new(arrival: SimTime, exec: f64, index: usize) -> Self {
-        let index = u32::try_from(index).expect("fewer than 2^32 candidates");
-        Self(arrival.0, !total_order(exec), index)
-    }
+/// Returns an (arrival, TExec) as one integer whose order is [`better`]'s but for the index:
+/// the arrival, then the TExec in the reverse of `f64::total_cmp`'s order.
+fn rank(arrival: SimTime, exec: f64) -> u128 {
+    u128::from(arrival.0) << 64 | u128::from(!total_order(exec))
 }
 
 /// Returns `x`'s place in `f64::total_cmp`'s order, as an unsigned integer: a negative
@@ -42,8 +36,8 @@ fn from_total_order(u: u64) -> f64 {
 const LEFT: u128 = u128::MAX;
 
 /// The candidates still to be taken by one NextJob, each by its index with its bound's
-/// arrival and its TExec as one integer ([`Rank`]'s first two parts): the best is the least,
-/// the lower index first among equals, which is [`Rank`]'s whole order. A raised bound
+/// arrival and its TExec as one integer ([`rank`]): the best is the least, the lower index
+/// first among equals, which is [`better`]'s order. A raised bound
 /// overwrites its candidate's; a candidate taken for good leaves. The search mostly stops
 /// after a few candidates (most rounds look at a few dozen), so the best is found by a scan
 /// and nothing is kept in order.
@@ -58,12 +52,12 @@ impl Front {
 
     /// Adds the next candidate (its index is the number added before it).
     pub(super) fn push(&mut self, arrival: SimTime, exec: f64) {
-        self.0.push(Self::rank(arrival, exec));
+        self.0.push(rank(arrival, exec));
     }
 
-    /// Sets candidate `i`'s arrival (its TExec is its own).
-    pub(super) fn set(&mut self, i: usize, arrival: SimTime, exec: f64) {
-        self.0[i] = Self::rank(arrival, exec);
+    /// Sets the arrival of candidate `i`, which is on the front (its TExec stays).
+    pub(super) fn set(&mut self, i: usize, arrival: SimTime) {
+        self.0[i] = u128::from(arrival.0) << 64 | (self.0[i] & u128::from(u64::MAX));
     }
 
     /// Takes candidate `i` off the front.
@@ -86,9 +80,5 @@ impl Front {
         }
         let exec = from_total_order(!(rank as u64));
         Some((i, SimTime((rank >> 64) as u64), exec))
-    }
-
-    fn rank(arrival: SimTime, exec: f64) -> u128 {
-        u128::from(arrival.0) << 64 | u128::from(!total_order(exec))
     }
 }

@@ -221,8 +221,8 @@ impl<'v> Planner<'v> {
         let target = self.view.dcg.device(device).memory;
         let floor = self.floor(device);
         let mut queues = self.queues(target);
-        // Each candidate's bound on its key, its TExec and its index, by index, and how much
-        // of its data the bound counts: the search mostly stops after a few candidates, so
+        // Each candidate's bound on its key and its TExec on the front, and by index what the
+        // bound counts of its data: the search mostly stops after a few candidates, so
         // a bound that already puts the candidate's key past the device's end starts with
         // what costs least and is raised when the candidate first comes to the front
         // ([`Planner::raise`]); one that does not says nothing of the key (the candidates
@@ -246,7 +246,7 @@ impl<'v> Planner<'v> {
         let mut found = Found::new(self.tolerance, keys);
         // The candidates still on the front are those not evaluated.
         let on = |keys: &[Known], i: usize| matches!(keys[i], Known::Bound(..));
-        'ranked: while let Some((i, bound, exec)) = front.best(|i| on(&found.keys, i)) {
+        'front: while let Some((i, bound, exec)) = front.best(|i| on(&found.keys, i)) {
             if found.done(bound, exec, i) {
                 break;
             }
@@ -260,8 +260,8 @@ impl<'v> Planner<'v> {
                 counted = more;
                 if raised > bound {
                     found.raise(i, raised, counted);
-                    front.set(i, raised, exec);
-                    continue 'ranked;
+                    front.set(i, raised);
+                    continue 'front;
                 }
             }
             front.leave(i);
