@@ -42,7 +42,7 @@ impl Term {
 }
 
 /// What of a candidate's data its bound in NextJob counts.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(super) enum Counted {
     /// When it is ready, and the hop into the device's memory its block pays (nothing where
     /// the block is there or on its way).

@@ -37,10 +37,9 @@ const LEFT: u128 = u128::MAX;
 
 /// The candidates still to be taken by one NextJob, each by its index with its bound's
 /// arrival and its TExec as one integer ([`rank`]): the best is the least, the lower index
-/// first among equals, which is [`better`]'s order. A raised bound
-/// overwrites its candidate's; a candidate taken for good leaves. The search mostly stops
-/// after a few candidates (most rounds look at a few dozen), so the best is found by a scan
-/// and nothing is kept in order.
+/// first among equals, which is [`better`]'s order. A raised bound overwrites its
+/// candidate's; a candidate taken for good leaves. A NextJob mostly takes one or two, so the
+/// best is found by a scan of every candidate and nothing is kept in order.
 #[derive(Debug)]
 pub(super) struct Front(Vec<u128>);
 
