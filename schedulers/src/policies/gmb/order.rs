@@ -13,7 +13,12 @@ pub(super) fn better(a: (SimTime, f64, usize), b: (SimTime, f64, usize)) -> bool
 /// Returns an (arrival, TExec) as one integer whose order is [`better`]'s but for the index:
 /// the arrival, then the TExec in the reverse of `f64::total_cmp`'s order.
 fn rank(arrival: SimTime, exec: f64) -> u128 {
-    u128::from(arrival.0) << 64 | u128::from(!total_order(exec))
+    arrival_part(arrival) | u128::from(!total_order(exec))
+}
+
+/// Returns the arrival's part of a [`rank`]: its high half.
+fn arrival_part(arrival: SimTime) -> u128 {
+    u128::from(arrival.0) << 64
 }
 
 /// Returns `x`'s place in `f64::total_cmp`'s order, as an unsigned integer: a negative
@@ -56,7 +61,7 @@ impl Front {
 
     /// Sets the arrival of candidate `i`, which is on the front (its TExec stays).
     pub(super) fn set(&mut self, i: usize, arrival: SimTime) {
-        self.0[i] = u128::from(arrival.0) << 64 | (self.0[i] & u128::from(u64::MAX));
+        self.0[i] = arrival_part(arrival) | (self.0[i] & u128::from(u64::MAX));
     }
 
     /// Takes candidate `i` off the front.
