@@ -87,6 +87,9 @@ pub(super) struct Queues {
     terms: Vec<Term>,
     /// By block not on nor bound for the target: [`Planner::block_bound`], once found.
     blocks: Vec<Option<SimTime>>,
+    /// The room of [`Planner::block_bound`]: the sources whose terms are not found yet, with
+    /// their floors.
+    floors: Vec<(SimTime, MemoryId, SimTime)>,
 }
 
 impl Default for Queues {
@@ -101,6 +104,7 @@ impl Default for Queues {
             found: Vec::new(),
             terms: Vec::new(),
             blocks: Vec::new(),
+            floors: Vec::new(),
         }
     }
 }
@@ -224,7 +228,13 @@ impl<'v> Planner<'v> {
     /// medium's timeline ends ([`Dcg::crossings`]).
     ///
     /// [`Dcg::crossings`]: crate::dcg::Dcg::crossings
-    fn queued_bound(&self, from: MemoryId, t: SimTime, bytes: u64, queues: &mut Queues) -> SimTime {
+    pub(super) fn queued_bound(
+        &self,
+        from: MemoryId,
+        t: SimTime,
+        bytes: u64,
+        queues: &mut Queues,
+    ) -> SimTime {
         let now = self.view.now;
         let Some(terms) = self.terms(from, queues) else {
             return SimTime::NEVER;
@@ -300,8 +310,12 @@ impl<'v> Planner<'v> {
 
     /// Returns a lower bound on when the block can be on `queues`' target: when it is there or
     /// on its way, or the least [`Planner::queued_bound`] from the memories it is on or will
-    /// be (found once per NextJob: candidates on one block share it).
-    fn block_bound(&self, block: BlockId, queues: &mut Queues) -> SimTime {
+    /// be (found once per NextJob: candidates on one block share it). A source whose terms
+    /// are not found yet waits while those found are bounded: one whose floor
+    /// ([`Planner::floor_bound`], no later than its queued bound) is no earlier than the least
+    /// bound so far cannot lower it, and its terms are not found (on a cluster a block is on
+    /// a dozen memories, most of them other nodes'); of the others, the least floor's first.
+    pub(super) fn block_bound(&self, block: BlockId, queues: &mut Queues) -> SimTime {
         if let Some(there) = self.block_there(queues.target, block) {
             return there;
         }
@@ -309,11 +323,63 @@ impl<'v> Planner<'v> {
             return bound;
         }
         let bytes = self.view.residency.block_bytes(block);
-        let bound = (self.arrivals.sources(block))
-            .map(|(m, t)| self.queued_bound(m, t, bytes, queues))
-            .min()
-            .unwrap_or(SimTime::NEVER);
+        let mut sources = self.arrivals.sources(block);
+        let bound = match sources.len() {
+            // One source: nothing to leave out.
+            1 => {
+                let (m, t) = sources.next().expect("one source");
+                self.queued_bound(m, t, bytes, queues)
+            }
+            _ => self.least_source_bound(block, bytes, queues),
+        };
         queues.blocks[block.0 as usize] = Some(bound);
         bound
+    }
+
+    /// Returns [`Planner::block_bound`] of a block on several memories (or none), which has
+    /// not been found for this NextJob. Out of line, so that the rest of the block's bound
+    /// stays inlined in NextJob's loop over its candidates (inlined, this made a workstation
+    /// frame's policy 1% more instructions).
+    #[inline(never)]
+    fn least_source_bound(&self, block: BlockId, bytes: u64, queues: &mut Queues) -> SimTime {
+        let mut waiting = std::mem::take(&mut queues.floors);
+        waiting.clear();
+        let mut least = SimTime::NEVER;
+        for (m, t) in self.arrivals.sources(block) {
+            match queues.found[m.0 as usize] {
+                Some(_) => least = least.min(self.queued_bound(m, t, bytes, queues)),
+                None => waiting.push((self.floor_bound(m, t, bytes, queues), m, t)),
+            }
+        }
+        if let Some(first) = (0..waiting.len()).min_by_key(|&i| waiting[i].0) {
+            waiting.swap(0, first);
+            for &(floor, m, t) in &waiting {
+                if floor < least {
+                    least = least.min(self.queued_bound(m, t, bytes, queues));
+                }
+            }
+        }
+        queues.floors = waiting;
+        least
+    }
+
+    /// Returns a lower bound on [`Planner::queued_bound`] that finds no terms: the least time
+    /// of any way from `from` to the target and the hop into it, with no wait to leave
+    /// `from` nor on the media on the way (its terms are queued_bound's first two, the first
+    /// one's wait taken off).
+    pub(super) fn floor_bound(
+        &self,
+        from: MemoryId,
+        t: SimTime,
+        bytes: u64,
+        queues: &Queues,
+    ) -> SimTime {
+        let now = self.view.now;
+        let (latency, per_byte) = self.view.dcg.reach(from, queues.target);
+        if latency.is_infinite() {
+            return SimTime::NEVER;
+        }
+        let way = Term::new(now, now, latency - self.rounding_room_s(), per_byte);
+        latest(now, t, bytes, &[way, queues.entry])
     }
 }

@@ -156,7 +156,10 @@ impl Arrivals {
     }
 
     /// Returns the memories the block is on or will be, with when.
-    pub(super) fn sources(&self, block: BlockId) -> impl Iterator<Item = (MemoryId, SimTime)> + '_ {
+    pub(super) fn sources(
+        &self,
+        block: BlockId,
+    ) -> impl ExactSizeIterator<Item = (MemoryId, SimTime)> + '_ {
         let now = self.now;
         (self.sources[self.filled_row(block)].iter()).map(move |&(m, t)| (m, t.max(now)))
     }

@@ -137,6 +137,7 @@ fn the_pruned_search_decides_as_the_plain_one() {
             let mut planner =
                 Planner::new(&view, &candidates, std::mem::take(&mut tables), &settings);
             let mut decisions = 0;
+            let mut multi = 0;
             while let Some(device) = planner.next_device() {
                 if candidates.is_empty() {
                     break;
@@ -147,6 +148,27 @@ fn the_pruned_search_decides_as_the_plain_one() {
                 // The bounds that order and prune the search are true ones.
                 let target = view.dcg.device(device).memory;
                 let mut queues = planner.queues(target);
+                for c in &candidates {
+                    // A block's bound is the least of its sources' (those left out could
+                    // not lower it).
+                    let bytes = view.residency.block_bytes(c.block);
+                    let sources: Vec<_> = planner.arrivals.sources(c.block).collect();
+                    let least = (sources.iter())
+                        .map(|&(m, t)| {
+                            let queued = planner.queued_bound(m, t, bytes, &mut queues);
+                            let floor = planner.floor_bound(m, t, bytes, &queues);
+                            assert!(floor <= queued, "a source's floor past its bound");
+                            queued
+                        })
+                        .min()
+                        .unwrap_or(SimTime::NEVER);
+                    if planner.block_there(target, c.block).is_none() {
+                        let mut fresh = planner.queues(target);
+                        assert_eq!(planner.block_bound(c.block, &mut fresh), least);
+                        planner.keep_queues(fresh);
+                        multi += usize::from(sources.len() > 1);
+                    }
+                }
                 for (c, &ready) in candidates.iter().zip(&readies) {
                     let block = planner.block_lower_bound(c, &mut queues);
                     // The first bound of a block not there: no later than the block's.
@@ -175,6 +197,7 @@ fn the_pruned_search_decides_as_the_plain_one() {
                 decisions >= devices,
                 "{decisions} decisions on {devices} devices"
             );
+            assert!(multi > 0, "no block on several memories");
             tables = planner.into_plans().1;
         }
     }
