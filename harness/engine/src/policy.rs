@@ -2,8 +2,6 @@
 //! buffers kept from call to call) and its answer checked against that view, when it asked
 //! to be called again, what it learns of finished jobs and lost devices, and its figures.
 
-use std::time::Instant;
-
 use schedulers::contract::check_answer;
 use schedulers::dcg::Dcg;
 use schedulers::scheduler::{Reads, on_demand};
@@ -109,9 +107,11 @@ impl Policy {
         }
     }
 
-    /// Runs `f` on the scheduler, its wall time counted as the policy's.
+    /// Runs `f` on the scheduler, its wall time counted as the policy's (by the CPU's counter:
+    /// a clock read at every call and every finished job, for policies that do nothing with
+    /// the news too, so it has to cost little beside them).
     fn timed<R>(&mut self, f: impl FnOnce(&mut dyn Scheduler) -> R) -> R {
-        let start = Instant::now();
+        let start = quanta::Instant::now();
         let answer = f(self.scheduler.as_mut());
         self.wall_s += start.elapsed().as_secs_f64();
         answer
