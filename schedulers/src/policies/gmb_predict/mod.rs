@@ -83,10 +83,43 @@ impl FromIterator<(BlockId, JobKind)> for Queues {
 #[derive(Clone, Debug, Default)]
 struct Outflow {
     rays_in: u64,
-    out: BTreeMap<(JobKind, BlockId), u64>,
-    /// `out`'s queues by their rays, most first, then by queue: the order of what a job is
-    /// expected to produce.
+    /// Each queue that has had an outflow and its rays, most first, then by queue: the order
+    /// of what a job is expected to produce.
     ranked: Vec<((JobKind, BlockId), u64)>,
+    /// By queue ([`queue_slot`]): its place in `ranked` (`u32::MAX` for none).
+    place: Vec<u32>,
+}
+
+/// Returns a queue's slot in [`Outflow::place`].
+fn queue_slot((kind, block): (JobKind, BlockId)) -> usize {
+    block.0 as usize * 2 + kind.index()
+}
+
+impl Outflow {
+    /// Adds a finished job's rays in and out. The ranking is kept in place: a job raises a
+    /// few queues' rays, so it is nearly in order, which the (stable, run-finding) sort reads
+    /// in about one pass; each queue ranks once (by its rays, then by itself), so it is the
+    /// order that sorting every queue afresh gives.
+    fn add(&mut self, rays_in: u64, outputs: &[(JobKind, BlockId, u64)]) {
+        self.rays_in += rays_in;
+        for &(kind, block, rays) in outputs {
+            let slot = queue_slot((kind, block));
+            if self.place.len() <= slot {
+                self.place.resize(slot + 1, u32::MAX);
+            }
+            match self.place[slot] {
+                u32::MAX => {
+                    self.place[slot] = self.ranked.len() as u32;
+                    self.ranked.push(((kind, block), rays));
+                }
+                at => self.ranked[at as usize].1 += rays,
+            }
+        }
+        (self.ranked).sort_by_key(|&(queue, out)| (Reverse(out), queue));
+        for (at, &(queue, _)) in self.ranked.iter().enumerate() {
+            self.place[queue_slot(queue)] = at as u32;
+        }
+    }
 }
 
 /// The gmb-predict policy: what it has learned of outflows, and the instrument of its misses.
@@ -277,14 +310,7 @@ impl Scheduler for GmbPredict {
         if job.kind != JobKind::RayIntersect {
             return;
         }
-        let outflow = self.outflow.entry(job.block).or_default();
-        outflow.rays_in += job.rays;
-        for &(kind, block, rays) in outputs {
-            *outflow.out.entry((kind, block)).or_default() += rays;
-        }
-        outflow.ranked.clear();
-        (outflow.ranked).extend(outflow.out.iter().map(|(&queue, &out)| (queue, out)));
-        (outflow.ranked).sort_unstable_by_key(|&(queue, out)| (Reverse(out), queue));
+        (self.outflow.entry(job.block).or_default()).add(job.rays, outputs);
     }
 
     fn figures(&self) -> Vec<(&'static str, f64)> {

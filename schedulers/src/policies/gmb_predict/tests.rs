@@ -4,7 +4,35 @@ use super::*;
 use crate::MemoryId;
 use crate::job::Datum;
 use crate::scheduler::DeviceState;
-use crate::synthetic::Fixture;
+use crate::synthetic::{Fixture, mix};
+
+#[test]
+fn an_outflows_ranking_kept_in_place_is_every_queue_sorted_afresh() {
+    // Jobs that raise a few queues each (some twice in one job, some by no ray), and new
+    // queues all along.
+    let mut outflow = Outflow::default();
+    let mut sums: BTreeMap<(JobKind, BlockId), u64> = BTreeMap::new();
+    for k in 0..300 {
+        let outputs: Vec<(JobKind, BlockId, u64)> = (0..mix(k) % 12)
+            .map(|j| {
+                let h = mix(1000 * k + j);
+                let kind = match h % 3 {
+                    0 => JobKind::ShadowRayIntersect,
+                    _ => JobKind::RayIntersect,
+                };
+                (kind, BlockId((h >> 8) as u32 % 40), (h >> 20) % 50)
+            })
+            .collect();
+        outflow.add(7, &outputs);
+        for &(kind, block, rays) in &outputs {
+            *sums.entry((kind, block)).or_default() += rays;
+        }
+        let mut fresh: Vec<_> = sums.iter().map(|(&queue, &rays)| (queue, rays)).collect();
+        fresh.sort_by_key(|&(queue, rays)| (Reverse(rays), queue));
+        assert_eq!(outflow.ranked, fresh, "after job {k}");
+    }
+    assert_eq!(outflow.rays_in, 7 * 300);
+}
 
 fn job(id: u64, kind: JobKind, block: u32, rays: u64) -> PendingJob {
     PendingJob {
