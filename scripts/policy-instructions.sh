@@ -17,7 +17,8 @@
 #   SCHEDULER  work-queue, greedy-locality, budge2009, gmb, gmb-predict or dmda
 #   --harness  the harness binary to measure (default: cargo build --release -p harness, then
 #              target/release/harness)
-# Exits 2 on bad usage, 1 when valgrind is missing or a run fails.
+# Exits 2 on bad usage, 1 when valgrind is missing, the build fails or a run fails or counts
+# no instruction.
 set -euo pipefail
 
 usage() {
@@ -54,7 +55,7 @@ for s in "${schedulers[@]}"; do type_of "$s" >/dev/null; done
 command -v valgrind >/dev/null || { echo "policy-instructions.sh: valgrind is not installed (apt-get install valgrind)" >&2; exit 1; }
 root="$(cd "$(dirname "$0")/.." && pwd)"
 if [ -z "$harness" ]; then
-  (cd "$root" && cargo build --release -p harness --quiet)
+  (cd "$root" && cargo build --release -p harness --quiet) || { echo "policy-instructions.sh: the build failed" >&2; exit 1; }
   harness="$root/target/release/harness"
 fi
 [ -x "$harness" ] || { echo "policy-instructions.sh: $harness is not an executable" >&2; exit 2; }
@@ -80,28 +81,33 @@ for s in "${schedulers[@]}"; do
   for i in "${!runs[@]}"; do
     # Each run writes its exit status beside its counts.
     (
+      rc=0
       # shellcheck disable=SC2086 # each run's arguments are words
       valgrind --tool=callgrind --callgrind-out-file="$out/$s-$i.out" \
         --toggle-collect="*::$type as schedulers::scheduler::Scheduler>::*" \
         "$harness" run --scene kitchen --scheduler "$s" --threads 1 ${runs[$i]} \
-        >"$out/$s-$i.log" 2>&1
-      echo $? >"$out/$s-$i.rc"
+        >"$out/$s-$i.log" 2>&1 || rc=$?
+      echo "$rc" >"$out/$s-$i.rc"
     ) &
     if [ $(( (i + 1) % 2 )) -eq 0 ]; then wait; fi
   done
   wait
   sum=0
+  whole=sum
   for i in "${!runs[@]}"; do
-    count="$(grep -m1 '^summary:' "$out/$s-$i.out" 2>/dev/null | awk '{print $2}')"
-    if [ "$(cat "$out/$s-$i.rc" 2>/dev/null)" != 0 ] || [ -z "$count" ]; then
-      echo "$s ${names[$i]}: FAILED (see its log below)" >&2
+    count="$(grep -m1 '^summary:' "$out/$s-$i.out" 2>/dev/null | awk '{print $2}' || true)"
+    # No instruction counted: the policy's methods were not found (a build without symbols,
+    # a renamed type).
+    if [ "$(cat "$out/$s-$i.rc" 2>/dev/null)" != 0 ] || [ -z "$count" ] || [ "$count" = 0 ]; then
+      echo "$s ${names[$i]}: FAILED (instructions: ${count:-none}; the end of its log below)" >&2
       tail -5 "$out/$s-$i.log" >&2
       status=1
+      whole="sum of the rest"
       continue
     fi
     printf '%-16s %-14s %15d\n' "$s" "${names[$i]}" "$count"
     sum=$((sum + count))
   done
-  printf '%-16s %-14s %15d\n' "$s" "sum" "$sum"
+  printf '%-16s %-14s %15d\n' "$s" "$whole" "$sum"
 done
 exit $status

@@ -580,6 +580,7 @@ pub fn run_with_blocks(
     };
     let noise = |job| duration_factor(request.noise, request.settings.seed, job);
     let peak_memory = PeakMemory::start();
+    engine::ready_policy_clock();
     let start = Instant::now();
     let (run, kernel_name, block_files) = match request.mode {
         Mode::Simulate => (

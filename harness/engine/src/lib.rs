@@ -215,6 +215,14 @@ pub enum EngineError<E: std::fmt::Display + std::fmt::Debug> {
     Lost(String),
 }
 
+/// Readies the clock that times the policy ([`Metrics::scheduler_wall_s`]): its first read
+/// calibrates the CPU's counter against the OS clock (some milliseconds, once per process).
+/// A caller that times a run calls this before it, so that the run's wall time does not hold
+/// the calibration.
+pub fn ready_policy_clock() {
+    quanta::Instant::now();
+}
+
 /// Runs one frame in virtual time: durations come from the platform's device models applied
 /// to the work each job's kernel counted, times `noise` of the job's id.
 pub fn simulate<W: Workload>(

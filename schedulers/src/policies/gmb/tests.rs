@@ -148,6 +148,9 @@ fn the_pruned_search_decides_as_the_plain_one() {
                 // The bounds that order and prune the search are true ones.
                 let target = view.dcg.device(device).memory;
                 let mut queues = planner.queues(target);
+                // Every source's terms, for the plain least; and what a NextJob finds as it
+                // goes, kept over the candidates (the sources of earlier ones' blocks found).
+                let (mut plain, mut warm) = (planner.queues(target), planner.queues(target));
                 for c in &candidates {
                     // A block's bound is the least of its sources' (those left out could
                     // not lower it).
@@ -155,8 +158,8 @@ fn the_pruned_search_decides_as_the_plain_one() {
                     let sources: Vec<_> = planner.arrivals.sources(c.block).collect();
                     let least = (sources.iter())
                         .map(|&(m, t)| {
-                            let queued = planner.queued_bound(m, t, bytes, &mut queues);
-                            let floor = planner.floor_bound(m, t, bytes, &queues);
+                            let queued = planner.queued_bound(m, t, bytes, &mut plain);
+                            let floor = planner.floor_bound(m, t, bytes, &plain);
                             assert!(floor <= queued, "a source's floor past its bound");
                             queued
                         })
@@ -164,7 +167,10 @@ fn the_pruned_search_decides_as_the_plain_one() {
                         .unwrap_or(SimTime::NEVER);
                     if planner.block_there(target, c.block).is_none() {
                         let mut fresh = planner.queues(target);
-                        assert_eq!(planner.block_bound(c.block, &mut fresh), least);
+                        let found = planner.block_bound(c.block, &mut fresh);
+                        assert_eq!(found, least, "no terms found before");
+                        let found = planner.block_bound(c.block, &mut warm);
+                        assert_eq!(found, least, "earlier candidates' terms found");
                         planner.keep_queues(fresh);
                         multi += usize::from(sources.len() > 1);
                     }
