@@ -138,8 +138,9 @@ pub(super) struct Misses {
     chosen: FxHashSet<Key>,
     /// Each chosen job's first selection (counted, never walked in an order that matters).
     selections: FxHashMap<Pick, Selection>,
-    /// T-jobs not yet seen landed, by block, then memory.
-    tjobs: BTreeMap<BlockId, BTreeMap<MemoryId, TJob>>,
+    /// T-jobs not yet seen landed, by block (its index), then memory (in issue order: only
+    /// counts are taken of them, so their order does not matter).
+    tjobs: Vec<Vec<(MemoryId, TJob)>>,
     /// T-jobs seen landed: (misses, settled).
     fetches: (u64, u64),
 }
@@ -209,12 +210,7 @@ impl Misses {
 
     /// Records that a job of `kind` on `block` exists: a queue for the T-jobs of the block.
     fn queue_seen(&mut self, kind: JobKind, block: BlockId) {
-        for tjob in self
-            .tjobs
-            .get_mut(&block)
-            .into_iter()
-            .flat_map(|m| m.values_mut())
-        {
+        for (_, tjob) in self.tjobs.get_mut(block.0 as usize).into_iter().flatten() {
             tjob.seen.add(Kinds::of(kind));
         }
     }
@@ -223,12 +219,16 @@ impl Misses {
     /// settle their T-jobs.
     pub(super) fn observe(&mut self, view: &SchedulerView, queues: &Queues) {
         let (misses, settled) = &mut self.fetches;
-        self.tjobs.retain(|&block, by_memory| {
+        for (b, by_memory) in self.tjobs.iter_mut().enumerate() {
+            if by_memory.is_empty() {
+                continue;
+            }
+            let block = BlockId(b as u32);
             let seen = queues.on(block);
-            by_memory.retain(|&memory, tjob| {
+            by_memory.retain_mut(|(memory, tjob)| {
                 tjob.seen.add(seen);
-                let arriving = view.residency.arriving(memory, block).is_some();
-                let landed = view.residency.holds(memory, block) || (tjob.in_flight && !arriving);
+                let arriving = view.residency.arriving(*memory, block).is_some();
+                let landed = view.residency.holds(*memory, block) || (tjob.in_flight && !arriving);
                 tjob.in_flight |= arriving;
                 if landed {
                     *settled += 1;
@@ -238,8 +238,7 @@ impl Misses {
                 }
                 !landed
             });
-            !by_memory.is_empty()
-        });
+        }
     }
 
     /// Records a T-job of `block` to `memory` for a predicted job of `kind`, issued now: a
@@ -251,8 +250,19 @@ impl Misses {
         block: BlockId,
         queues: &Queues,
     ) {
-        let by_memory = self.tjobs.entry(block).or_default();
-        let tjob = by_memory.entry(memory).or_default();
+        let b = block.0 as usize;
+        if self.tjobs.len() <= b {
+            self.tjobs.resize_with(b + 1, Vec::new);
+        }
+        let by_memory = &mut self.tjobs[b];
+        let at = match by_memory.iter().position(|&(m, _)| m == memory) {
+            Some(at) => at,
+            None => {
+                by_memory.push((memory, TJob::default()));
+                by_memory.len() - 1
+            }
+        };
+        let tjob = &mut by_memory[at].1;
         tjob.kinds.add(Kinds::of(kind));
         tjob.seen.add(queues.on(block));
     }
