@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
-# Counts the instructions a policy executes inside itself (every method of its `Scheduler`
-# implementation: its calls and what it does with the news of finished jobs), by valgrind's
-# callgrind on one thread: deterministic, the same count on every run of one build, so that
-# two builds compare without the noise of wall time on a shared machine. Six runs stand for
-# the regimes where the policies' own cost is largest in `harness reproduce --quick`'s table:
+# Counts the instructions a policy executes inside itself (the methods of its `Scheduler`
+# implementation that the engine times as the policy's wall: its calls, what it does with the
+# news of finished jobs and of lost devices; not its figures, read once after the run), by
+# valgrind's callgrind on one thread: deterministic, the same count on every run of one
+# build, so that two builds compare without the noise of wall time on a shared machine. Six
+# runs stand for the regimes where the policies' own cost is largest in `harness reproduce
+# --quick`'s table:
 #   ws-paper-128   workstation 2cpu+4gpu, 128x128 x 2, paper-boeing777 (fig1-workstation)
 #   ws-paper-96    workstation 2cpu+4gpu, 96x96 x 2, paper-boeing777 (ablation, latency-hiding)
 #   c8-32          cluster8h 8node, 32x32 x 4, 64 blocks (scale-model)
@@ -84,7 +86,9 @@ for s in "${schedulers[@]}"; do
       rc=0
       # shellcheck disable=SC2086 # each run's arguments are words
       valgrind --tool=callgrind --callgrind-out-file="$out/$s-$i.out" \
-        --toggle-collect="*::$type as schedulers::scheduler::Scheduler>::*" \
+        --toggle-collect="*::$type as schedulers::scheduler::Scheduler>::schedule" \
+        --toggle-collect="*::$type as schedulers::scheduler::Scheduler>::job_finished" \
+        --toggle-collect="*::$type as schedulers::scheduler::Scheduler>::devices_lost" \
         "$harness" run --scene kitchen --scheduler "$s" --threads 1 ${runs[$i]} \
         >"$out/$s-$i.log" 2>&1 || rc=$?
       echo "$rc" >"$out/$s-$i.rc"
