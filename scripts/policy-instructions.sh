@@ -80,15 +80,18 @@ trap 'rm -rf "$out"' EXIT
 status=0
 for s in "${schedulers[@]}"; do
   type="$(type_of "$s")"
+  # The methods `engine::policy::Policy::timed` wraps.
+  toggles=()
+  for method in schedule job_finished devices_lost; do
+    toggles+=("--toggle-collect=*::$type as schedulers::scheduler::Scheduler>::$method")
+  done
   for i in "${!runs[@]}"; do
     # Each run writes its exit status beside its counts.
     (
       rc=0
       # shellcheck disable=SC2086 # each run's arguments are words
       valgrind --tool=callgrind --callgrind-out-file="$out/$s-$i.out" \
-        --toggle-collect="*::$type as schedulers::scheduler::Scheduler>::schedule" \
-        --toggle-collect="*::$type as schedulers::scheduler::Scheduler>::job_finished" \
-        --toggle-collect="*::$type as schedulers::scheduler::Scheduler>::devices_lost" \
+        "${toggles[@]}" \
         "$harness" run --scene kitchen --scheduler "$s" --threads 1 ${runs[$i]} \
         >"$out/$s-$i.log" 2>&1 || rc=$?
       echo "$rc" >"$out/$s-$i.rc"
