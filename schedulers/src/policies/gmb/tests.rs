@@ -549,6 +549,68 @@ fn the_front_gives_its_candidates_best_first_with_their_texec_bit_for_bit() {
 }
 
 #[test]
+fn the_front_keeps_its_best_through_raises_and_leaves_as_a_scan_of_every_candidate_would() {
+    use rand_xoshiro::SplitMix64;
+    use rand_xoshiro::rand_core::{Rng as _, SeedableRng as _};
+    // Fronts of 1 to 40 candidates, each taken best first and raised, set anew (earlier or
+    // later) or taken off, in a random mix: every best must be the one `better` picks among
+    // the candidates still on, with its arrival and TExec bit for bit.
+    let mut rng = SplitMix64::seed_from_u64(7);
+    let mut pick = |n: usize| (rng.next_u64() % n as u64) as usize;
+    for round in 0..400 {
+        let n = 1 + round % 40;
+        let arrival = |k: usize| match k % 5 {
+            3 => SimTime(10 + k as u64),
+            4 => SimTime(100 + k as u64),
+            _ => ARRIVALS[k % 5],
+        };
+        let mut pairs: Vec<(SimTime, f64)> = (0..n)
+            .map(|_| (arrival(pick(9)), EXECS[pick(EXECS.len())]))
+            .collect();
+        let mut front = Front::with_capacity(n);
+        for &(a, e) in &pairs {
+            front.push(a, e);
+        }
+        let mut gone = vec![false; n];
+        loop {
+            let expected = (0..n).filter(|&i| !gone[i]).reduce(|a, b| {
+                match better((pairs[b].0, pairs[b].1, b), (pairs[a].0, pairs[a].1, a)) {
+                    true => b,
+                    false => a,
+                }
+            });
+            let got = front.best(|i| !gone[i]);
+            let Some(i) = expected else {
+                assert_eq!(got, None, "round {round}: nothing is left");
+                break;
+            };
+            let (j, a, e) = got.expect("a candidate is left");
+            assert_eq!(
+                (j, a, e.to_bits()),
+                (i, pairs[i].0, pairs[i].1.to_bits()),
+                "round {round}"
+            );
+            match pick(4) {
+                0 | 1 => {
+                    gone[i] = true;
+                    front.leave(i);
+                }
+                2 => {
+                    pairs[i].0 = SimTime(pairs[i].0.0.saturating_add(1 + pick(20) as u64));
+                    front.set(i, pairs[i].0);
+                }
+                _ => {
+                    let on: Vec<usize> = (0..n).filter(|&k| !gone[k]).collect();
+                    let k = on[pick(on.len())];
+                    pairs[k].0 = arrival(pick(9));
+                    front.set(k, pairs[k].0);
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn a_candidates_transfers_are_its_chunks_and_each_memorys_largest_in_the_order_memories_come() {
     let chunk = |id: u64, memory: u32, bytes: u64| RayChunk {
         id: crate::job::ChunkId(id),
