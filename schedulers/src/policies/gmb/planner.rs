@@ -102,6 +102,9 @@ pub(crate) struct Planner<'v> {
     pub(super) queues_room: RefCell<Queues>,
     pub(super) jobs: Vec<Vec<Assignment>>,
     pub(super) prefetch: Vec<Vec<TransferPlan>>,
+    /// Per device, whether the last plan Schedule gave it had prefetches (kept from call to
+    /// call).
+    prefetching: Vec<bool>,
 }
 
 impl<'v> Planner<'v> {
@@ -119,6 +122,7 @@ impl<'v> Planner<'v> {
             mut arrivals,
             room,
             queues,
+            prefetching,
         } = tables;
         let dcg = view.dcg;
         let devices = dcg.devices.len();
@@ -163,6 +167,7 @@ impl<'v> Planner<'v> {
                 .collect(),
             loads: BTreeMap::new(),
             inbound,
+            prefetching,
             jobs: vec![Vec::new(); devices],
             prefetch: vec![Vec::new(); devices],
         };
@@ -454,34 +459,39 @@ impl<'v> Planner<'v> {
         Settings::recall(first_end, self.horizon_s)
     }
 
-    /// Returns every device's new plan, and the tables for the next call.
+    /// Returns the new plans of the devices this call changes (a job or a prefetch added, or
+    /// prefetches the device's last plan had to be dropped), and the tables for the next call.
     pub fn into_plans(self) -> (Vec<DevicePlan>, Tables) {
-        let plans = self
-            .jobs
-            .into_iter()
-            .zip(self.prefetch)
-            .enumerate()
-            .map(|(d, plan)| (DeviceId(d as u32), plan))
-            .filter(|&(device, _)| !self.view.dcg.device_lost(device))
-            .map(|(device, (jobs, prefetch))| {
-                // The plans of earlier calls stay: Schedule extends them.
-                DevicePlan {
-                    prefetch,
-                    fetch: if self.settings.prefetch {
-                        DataFetch::Ahead
-                    } else {
-                        DataFetch::OnDemand
-                    },
-                    ..DevicePlan::after_kept(self.view, device, jobs)
-                }
-            })
-            .collect();
+        let mut prefetching = self.prefetching;
+        prefetching.resize(self.jobs.len(), false);
+        let mut plans = Vec::new();
+        for (d, (jobs, prefetch)) in self.jobs.into_iter().zip(self.prefetch).enumerate() {
+            let device = DeviceId(d as u32);
+            // A plan that keeps every job, adds none and has no prefetch changes nothing
+            // unless it drops prefetches: only the device's last plan may have left some.
+            let changes = !jobs.is_empty() || !prefetch.is_empty() || prefetching[d];
+            if self.view.dcg.device_lost(device) || !changes {
+                continue;
+            }
+            prefetching[d] = !prefetch.is_empty();
+            // The plans of earlier calls stay: Schedule extends them.
+            plans.push(DevicePlan {
+                prefetch,
+                fetch: if self.settings.prefetch {
+                    DataFetch::Ahead
+                } else {
+                    DataFetch::OnDemand
+                },
+                ..DevicePlan::after_kept(self.view, device, jobs)
+            });
+        }
         (
             plans,
             Tables {
                 arrivals: self.arrivals,
                 room: self.room.into_inner(),
                 queues: self.queues_room.into_inner(),
+                prefetching,
             },
         )
     }

@@ -8,7 +8,8 @@ use crate::scheduler::SchedulerView;
 use crate::time::SimTime;
 
 /// What Schedule keeps from one call to the next: the arrival table (its rows that still
-/// hold), and the room of the searches and of the bounds.
+/// hold), the room of the searches and of the bounds, and which devices' last plans had
+/// prefetches.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Tables {
     pub(super) arrivals: Arrivals,
@@ -16,6 +17,10 @@ pub(crate) struct Tables {
     pub(super) room: SearchRoom<SimTime>,
     /// The room of NextJob's bounds.
     pub(super) queues: Queues,
+    /// Per device, whether the last plan Schedule gave it had prefetches: a device whose last
+    /// plan had none has none that a plan could drop, so a call that adds nothing to it
+    /// gives it no plan.
+    pub(super) prefetching: Vec<bool>,
 }
 
 /// When each block is, or will be, on each memory, within one call of Schedule: now where
