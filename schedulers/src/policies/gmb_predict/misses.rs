@@ -131,8 +131,9 @@ struct TJob {
 /// The ledger of the paper's misses.
 #[derive(Debug, Default)]
 pub(super) struct Misses {
-    /// What finished RayIntersect jobs produced.
-    produced: BTreeMap<JobId, BTreeMap<(JobKind, BlockId), u64>>,
+    /// What finished RayIntersect jobs produced, as they finished: read only for the
+    /// figures, so kept as it comes and summed up there ([`Misses::actual`]).
+    produced: Produced,
     /// Predicted jobs chosen (counted, never walked: hashed, as they are looked up at every
     /// choice).
     chosen: FxHashSet<Key>,
@@ -161,28 +162,57 @@ pub(super) fn key(c: &Candidate) -> Option<Key> {
     }
 }
 
-impl Misses {
+/// What finished RayIntersect jobs produced, in the order they finished.
+#[derive(Debug, Default)]
+struct Produced {
+    /// The jobs.
+    jobs: Vec<JobId>,
+    /// Their outputs: (job, kind, block, rays).
+    outputs: Vec<(JobId, JobKind, BlockId, u64)>,
+}
+
+/// The rays each finished RayIntersect job produced, summed by (kind, block).
+pub(super) struct Actual(BTreeMap<JobId, BTreeMap<(JobKind, BlockId), u64>>);
+
+impl Actual {
     /// Returns the actual rays of a predicted job, once its source has finished.
-    pub(super) fn actual(&self, key: Key) -> Option<u64> {
+    pub(super) fn of(&self, key: Key) -> Option<u64> {
         let (source, kind, block) = key;
-        self.produced
-            .get(&source)
-            .map(|out| out.get(&(kind, block)).copied().unwrap_or(0))
+        (self.0.get(&source)).map(|out| out.get(&(kind, block)).copied().unwrap_or(0))
     }
 
     /// Returns the actual rays of one side of a selection, once known.
     fn rays(&self, rays: Rays) -> Option<u64> {
         match rays {
             Rays::Known(n) => Some(n),
-            Rays::Predicted(key) => self.actual(key),
+            Rays::Predicted(key) => self.of(key),
         }
+    }
+}
+
+impl Misses {
+    /// Returns what the finished RayIntersect jobs produced, summed by job, kind and block.
+    pub(super) fn actual(&self) -> Actual {
+        let mut actual = BTreeMap::<JobId, BTreeMap<_, u64>>::new();
+        for &job in &self.produced.jobs {
+            actual.entry(job).or_default();
+        }
+        for &(job, kind, block, rays) in &self.produced.outputs {
+            *actual
+                .entry(job)
+                .or_default()
+                .entry((kind, block))
+                .or_default() += rays;
+        }
+        Actual(actual)
     }
 
     /// Returns (wrong, decided) of the selections: decided once every side's actual rays are
     /// known, wrong when another side's actual TExec exceeds the chosen one's.
     pub(super) fn ordering_misses(&self) -> (u64, u64) {
         let (mut misses, mut decided) = (0, 0);
-        let exec = |side: &Side| self.rays(side.rays).map(|n| n as f64 * side.per_ray);
+        let actual = self.actual();
+        let exec = |side: &Side| actual.rays(side.rays).map(|n| n as f64 * side.per_ray);
         for selection in self.selections.values() {
             let Some(chosen) = exec(&selection.chosen) else {
                 continue;
@@ -314,10 +344,12 @@ impl Misses {
         if job.kind != JobKind::RayIntersect {
             return;
         }
-        let produced = self.produced.entry(job.id).or_default();
-        for &(kind, block, rays) in outputs {
-            *produced.entry((kind, block)).or_default() += rays;
-        }
+        self.produced.jobs.push(job.id);
+        (self.produced.outputs).extend(
+            outputs
+                .iter()
+                .map(|&(kind, block, rays)| (job.id, kind, block, rays)),
+        );
     }
 
     /// Returns the figures: predicted jobs chosen, and the miss rates.

@@ -95,13 +95,10 @@ fn predicted_queues_are_the_blocks_outflow_per_ray_times_the_jobs_rays() {
     policy.job_finished(&job(4, Ray, 12, 1000), DeviceId(0), &close);
     let ones: Vec<_> = (40..48).map(|b| (queue(Ray, b), 1)).collect();
     assert_eq!(policy.predict(BlockId(12), 10), ones);
-    assert_eq!(policy.misses.actual((JobId(1), Ray, BlockId(9))), Some(1));
-    assert_eq!(policy.misses.actual((JobId(1), Ray, BlockId(11))), Some(0));
-    assert_eq!(
-        policy.misses.actual((JobId(7), Ray, BlockId(5))),
-        None,
-        "not finished"
-    );
+    let actual = policy.misses.actual();
+    assert_eq!(actual.of((JobId(1), Ray, BlockId(9))), Some(1));
+    assert_eq!(actual.of((JobId(1), Ray, BlockId(11))), Some(0));
+    assert_eq!(actual.of((JobId(7), Ray, BlockId(5))), None, "not finished");
 }
 /// Block 3's RayIntersect jobs send their rays to this block, on disk alone.
 const TARGET: u32 = 200;
