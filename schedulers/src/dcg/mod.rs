@@ -16,7 +16,7 @@ use crossings::Crossings;
 use only_paths::OnlyPaths;
 use path::PathMemo;
 pub use path::{Path, SearchRoom};
-use reach::Reach;
+use reach::{Inbound, Reach};
 pub use waits::Wait;
 use waits::Waits;
 
@@ -208,6 +208,8 @@ pub struct Dcg {
     paths: PathMemo,
     /// The bounds on transfer times found so far.
     reach: Reach,
+    /// The fastest hop into each memory, found so far.
+    inbound: Inbound,
     /// The media every way crosses, found so far.
     crossings: Crossings,
     /// The only ways between memories, found so far.
@@ -252,6 +254,7 @@ impl Dcg {
             placement: Placement::EveryDisk,
             paths: PathMemo::default(),
             reach: Reach::new(memories_len),
+            inbound: Inbound::new(memories_len),
             crossings: Crossings::new(memories_len),
             only_paths: OnlyPaths::new(memories_len),
         }

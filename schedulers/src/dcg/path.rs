@@ -75,6 +75,7 @@ impl Dcg {
     pub fn forget_paths(&mut self) {
         self.paths = PathMemo::default();
         self.reach = self.reach.clone();
+        self.inbound = self.inbound.clone();
         self.crossings = self.crossings.clone();
         self.only_paths = self.only_paths.clone();
     }

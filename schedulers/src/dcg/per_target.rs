@@ -1,11 +1,12 @@
 //! A table the graph keeps per target memory, each entry found the first time it is asked
 //! for: the bounds on transfer times ([`Dcg::reach`]), the media every way crosses
-//! ([`Dcg::crossings`]) and the only ways ([`Dcg::only_path`]). A clone starts empty, so that
-//! a changed graph finds them again.
+//! ([`Dcg::crossings`]), the only ways ([`Dcg::only_path`]) and the fastest hop into each
+//! memory ([`Dcg::inbound`]). A clone starts empty, so that a changed graph finds them again.
 //!
 //! [`Dcg::reach`]: super::Dcg::reach
 //! [`Dcg::crossings`]: super::Dcg::crossings
 //! [`Dcg::only_path`]: super::Dcg::only_path
+//! [`Dcg::inbound`]: super::Dcg::inbound
 
 use std::sync::OnceLock;
 

@@ -142,7 +142,7 @@ impl<'v> Planner<'v> {
     /// Returns the term of the hop into `target` that ends every way there, with the
     /// channels into it free at `into` at the earliest.
     fn entry_term(&self, into: SimTime, target: MemoryId) -> Term {
-        let (in_latency, in_bandwidth) = self.inbound[target.0 as usize];
+        let (in_latency, in_bandwidth) = self.view.dcg.inbound(target);
         let room = self.rounding_room_s();
         Term::new(into, self.view.now, in_latency - room, 1.0 / in_bandwidth)
     }

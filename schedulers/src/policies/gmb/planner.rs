@@ -92,8 +92,6 @@ pub(crate) struct Planner<'v> {
     /// the tests check the table against it), and the full path from a
     /// memory that holds or awaits the block.
     pub(super) loads: BTreeMap<(MemoryId, BlockId), (SimTime, Vec<ChannelId>)>,
-    /// Per memory, the least latency and the most bandwidth of the channels into it.
-    pub(super) inbound: Vec<(f64, f64)>,
     /// When each block is, or will be, on each memory.
     pub(super) arrivals: Arrivals,
     /// The room FindPath's searches work in.
@@ -126,11 +124,6 @@ impl<'v> Planner<'v> {
         } = tables;
         let dcg = view.dcg;
         let devices = dcg.devices.len();
-        let mut inbound = vec![(f64::INFINITY, 0.0_f64); dcg.memories.len()];
-        for c in &dcg.channels {
-            let slot = &mut inbound[c.to.0 as usize];
-            *slot = (slot.0.min(c.latency), slot.1.max(c.bandwidth));
-        }
         arrivals.start(view);
         let fetch_s = settings
             .needs_fetch_unit()
@@ -166,7 +159,6 @@ impl<'v> Planner<'v> {
                 .map(|&t| t.max(view.now))
                 .collect(),
             loads: BTreeMap::new(),
-            inbound,
             prefetching,
             jobs: vec![Vec::new(); devices],
             prefetch: vec![Vec::new(); devices],
