@@ -101,7 +101,7 @@ pub(crate) struct Planner<'v> {
     pub(super) jobs: Vec<Vec<Assignment>>,
     pub(super) prefetch: Vec<Vec<TransferPlan>>,
     /// Per device, whether the last plan Schedule gave it had prefetches (kept from call to
-    /// call).
+    /// call in [`Tables`]).
     prefetching: Vec<bool>,
 }
 
@@ -451,17 +451,25 @@ impl<'v> Planner<'v> {
         Settings::recall(first_end, self.horizon_s)
     }
 
-    /// Returns the new plans of the devices this call changes (a job or a prefetch added, or
-    /// prefetches the device's last plan had to be dropped), and the tables for the next call.
+    /// Returns the new plans of the devices this call may change, and the tables for the next
+    /// call. A plan keeps a device's replaceable jobs, adds the call's, replaces its
+    /// prefetches that have not left and sets when its transfers leave; one that adds no job
+    /// and no prefetch changes nothing when the device can have no prefetch left (its last
+    /// plan from Schedule had none: the engine's own answers bring none) and its transfers
+    /// already leave ahead, as every device's do until a plan says otherwise (the engine's
+    /// start and its own answers): such a device gets no plan.
     pub fn into_plans(self) -> (Vec<DevicePlan>, Tables) {
         let mut prefetching = self.prefetching;
         prefetching.resize(self.jobs.len(), false);
         let mut plans = Vec::new();
         for (d, (jobs, prefetch)) in self.jobs.into_iter().zip(self.prefetch).enumerate() {
             let device = DeviceId(d as u32);
-            // A plan that keeps every job, adds none and has no prefetch changes nothing
-            // unless it drops prefetches: only the device's last plan may have left some.
-            let changes = !jobs.is_empty() || !prefetch.is_empty() || prefetching[d];
+            // With prefetching off, a plan also sets transfers to leave on demand again
+            // (the engine's own answers set them ahead).
+            let changes = !jobs.is_empty()
+                || !prefetch.is_empty()
+                || prefetching[d]
+                || !self.settings.prefetch;
             if self.view.dcg.device_lost(device) || !changes {
                 continue;
             }

@@ -17,9 +17,10 @@ pub(crate) struct Tables {
     pub(super) room: SearchRoom<SimTime>,
     /// The room of NextJob's bounds.
     pub(super) queues: Queues,
-    /// Per device, whether the last plan Schedule gave it had prefetches: a device whose last
-    /// plan had none has none that a plan could drop, so a call that adds nothing to it
-    /// gives it no plan.
+    /// Per device, whether the last plan Schedule gave it had prefetches: one whose last plan
+    /// had none has none left that a plan would drop ([`Planner::into_plans`]).
+    ///
+    /// [`Planner::into_plans`]: super::Planner::into_plans
     pub(super) prefetching: Vec<bool>,
 }
 
