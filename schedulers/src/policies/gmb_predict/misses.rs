@@ -52,7 +52,7 @@ use std::collections::hash_map::Entry;
 
 use rustc_hash::{FxHashMap, FxHashSet};
 
-use super::{Key, Kinds, Queues};
+use super::{Key, Kinds, Queues, grown};
 use crate::dcg::{DeviceId, MemoryId};
 use crate::job::{BlockId, JobId, JobKind};
 use crate::params::Figure;
@@ -280,11 +280,7 @@ impl Misses {
         block: BlockId,
         queues: &Queues,
     ) {
-        let b = block.0 as usize;
-        if self.tjobs.len() <= b {
-            self.tjobs.resize_with(b + 1, Vec::new);
-        }
-        let by_memory = &mut self.tjobs[b];
+        let by_memory = grown(&mut self.tjobs, block.0 as usize, Vec::new());
         let at = match by_memory.iter().position(|&(m, _)| m == memory) {
             Some(at) => at,
             None => {

@@ -69,14 +69,19 @@ impl FromIterator<(BlockId, JobKind)> for Queues {
     fn from_iter<I: IntoIterator<Item = (BlockId, JobKind)>>(queues: I) -> Self {
         let mut by_block: Vec<Kinds> = Vec::new();
         for (block, kind) in queues {
-            let b = block.0 as usize;
-            if by_block.len() <= b {
-                by_block.resize(b + 1, Kinds::default());
-            }
-            by_block[b].add(Kinds::of(kind));
+            grown(&mut by_block, block.0 as usize, Kinds::default()).add(Kinds::of(kind));
         }
         Self(by_block)
     }
+}
+
+/// Returns entry `i` of a table by index, grown with `fill` to hold it.
+#[inline]
+fn grown<T: Clone>(table: &mut Vec<T>, i: usize, fill: T) -> &mut T {
+    if table.len() <= i {
+        table.resize(i + 1, fill);
+    }
+    &mut table[i]
 }
 
 /// Rays that went from one block's RayIntersect jobs to each (kind, block).
@@ -103,13 +108,10 @@ impl Outflow {
     fn add(&mut self, rays_in: u64, outputs: &[(JobKind, BlockId, u64)]) {
         self.rays_in += rays_in;
         for &(kind, block, rays) in outputs {
-            let slot = queue_slot((kind, block));
-            if self.place.len() <= slot {
-                self.place.resize(slot + 1, u32::MAX);
-            }
-            match self.place[slot] {
+            let place = grown(&mut self.place, queue_slot((kind, block)), u32::MAX);
+            match *place {
                 u32::MAX => {
-                    self.place[slot] = self.ranked.len() as u32;
+                    *place = self.ranked.len() as u32;
                     self.ranked.push(((kind, block), rays));
                 }
                 at => self.ranked[at as usize].1 += rays,
