@@ -225,18 +225,19 @@ impl TopLevel {
         }
         let ray = Lanes::new(origin, direction, tmax);
         if !self.groups.is_empty() {
-            // Few blocks: testing them all costs less than walking the BVH.
+            // Few blocks: testing them all costs less than walking the BVH. Every lane is
+            // written and only a met one kept (the next write goes past it), so that which
+            // lanes a ray meets, different from ray to ray, is no branch to mispredict.
+            let mut met = [BlockPlace(0); FLAT_BLOCKS];
+            let mut n = 0;
             for node in &self.groups {
-                let (mut hit, near) = node.meets(&ray);
-                while hit != 0 {
-                    let lane = hit.trailing_zeros() as usize;
-                    hit &= hit - 1;
-                    places.push(BlockPlace::new(
-                        near[lane],
-                        BlockId(node.children[lane] & !BLOCK),
-                    ));
+                let (hit, near) = node.meets(&ray);
+                for (lane, (&entry, &child)) in near.iter().zip(&node.children).enumerate() {
+                    met[n] = BlockPlace::new(entry, BlockId(child & !BLOCK));
+                    n += (hit >> lane & 1) as usize;
                 }
             }
+            places.extend_from_slice(&met[..n]);
             return;
         }
         let mut stack = [0u32; 64];
@@ -267,9 +268,18 @@ impl TopLevel {
     }
 }
 
+/// The longest list sorted whole rather than its first places selected then sorted: a
+/// selection costs more than it saves on a short list (kitchen rays over its 64 blocks: a
+/// whole sort of the ~13 they meet took 9% less than selecting the first 14).
+const SORTED_WHOLE: usize = 64;
+
 /// Puts the `first` smallest places of a list first, in order (all of them when the list is
 /// that short), and the rest after them in no particular order.
 fn order_first(places: &mut [BlockPlace], first: usize) {
+    if places.len() <= SORTED_WHOLE {
+        places.sort_unstable();
+        return;
+    }
     if places.len() > first {
         places.select_nth_unstable(first);
     }
