@@ -187,18 +187,19 @@ fn par_tasks<T: Sync, E: Send>(
         .map(|(k, run)| {
             let mut part = TaskOutput::new(blocks);
             task(&mut part, k * RAYS_PER_TASK, &run)?;
+            // Sealed here, in parallel, while the task's rays are in this core's cache.
+            part.rays.iter_mut().for_each(RayQueue::seal);
+            part.shadows.iter_mut().for_each(RayQueue::seal);
             Ok(part)
         })
         .collect::<Result<_, E>>()?;
     for part in parts {
         output.deposits.extend(part.deposits);
         output.stats.add(&part.stats);
-        for (mut queue, into) in part.rays.into_iter().zip(&mut output.rays) {
-            queue.seal();
+        for (queue, into) in part.rays.into_iter().zip(&mut output.rays) {
             into.append(queue);
         }
-        for (mut queue, into) in part.shadows.into_iter().zip(&mut output.shadows) {
-            queue.seal();
+        for (queue, into) in part.shadows.into_iter().zip(&mut output.shadows) {
             into.append(queue);
         }
     }

@@ -181,7 +181,8 @@ impl TopLevel {
     /// one buffer for many rays: every block the ray meets within `[0, tmax]`, its first
     /// `first` places in order (by entry distance, ties by block id), the others after them in
     /// no particular order. A ray meets many blocks (tens of 64, where their bounds overlap)
-    /// and most rays use few of them: ordering only those costs a selection, not a sort.
+    /// and most rays use few of them: on a long list only those are ordered (a selection,
+    /// then a sort of them); a short one is sorted whole, which costs less there.
     pub fn blocks_along_into(
         &self,
         origin: Vec3A,
@@ -268,9 +269,9 @@ impl TopLevel {
     }
 }
 
-/// The longest list sorted whole rather than its first places selected then sorted: a
-/// selection costs more than it saves on a short list (kitchen rays over its 64 blocks: a
-/// whole sort of the ~13 they meet took 9% less than selecting the first 14).
+/// The longest list sorted whole rather than its first places selected then sorted: on a
+/// short list the selection costs more than the sort it saves (the kitchen's rays meet about
+/// 13 of its 64 blocks; `cargo bench -p harness --bench block_lists`).
 const SORTED_WHOLE: usize = 64;
 
 /// Puts the `first` smallest places of a list first, in order (all of them when the list is
