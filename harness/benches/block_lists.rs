@@ -8,13 +8,15 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use glam::{Vec3, Vec3A};
-use harness::tracer::shading::{RenderSettings, ShadingContext};
-use harness::tracer::work_items::{LISTED, SurfaceHit};
+use glam::Vec3A;
+use harness::tracer::reference::whole_surface;
+use harness::tracer::shading::ShadingContext;
+use harness::tracer::work_items::LISTED;
 use kernels::{KernelRay, cpu};
 use scenes::blocks::{SceneBlock, Subdivision};
-use scenes::catalog::{SceneOptions, load_scene};
 use scenes::{BlockId, BlockSet, LightSet};
+
+mod support;
 
 /// Pixels whose paths give the rays: one in every `STRIDE` of the frame's.
 const STRIDE: u32 = 64;
@@ -37,14 +39,7 @@ fn frame_rays(shading: &ShadingContext, whole: &SceneBlock) -> Vec<Line> {
             if !hit.is_hit() {
                 continue;
             }
-            let surface = SurfaceHit {
-                t: hit.t,
-                block: BlockId(0),
-                triangle: hit.triangle,
-                normal: Vec3::from(whole.normal(hit.triangle)),
-                material: whole.material_ids[hit.triangle as usize],
-            };
-            let shaded = shading.shade(&ray, &surface);
+            let shaded = shading.shade(&ray, &whole_surface(whole, &hit));
             if let Some(shadow) = shaded.shadow {
                 lines.push((shadow.origin, shadow.direction, shadow.tmax));
             }
@@ -55,15 +50,8 @@ fn frame_rays(shading: &ShadingContext, whole: &SceneBlock) -> Vec<Line> {
 }
 
 fn bench(c: &mut Criterion) {
-    let scene = load_scene("kitchen", &SceneOptions::default())
-        .expect("the kitchen is in the cargo registry");
-    let settings = RenderSettings {
-        width: 512,
-        height: 512,
-        spp: 1,
-        max_depth: 5,
-        seed: 1,
-    };
+    let scene = support::kitchen();
+    let settings = support::settings(512, 1);
     let blocks = BlockSet::build(&scene, 64, Subdivision::KdTree).unwrap();
     let all: Vec<u32> = (0..scene.triangles.len() as u32).collect();
     let whole = SceneBlock::build(BlockId(0), &scene, &all);

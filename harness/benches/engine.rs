@@ -7,20 +7,13 @@
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use harness::run::{RunRequest, run_with_blocks};
-use harness::tracer::shading::RenderSettings;
 use scenes::BlockSet;
-use scenes::catalog::{SceneOptions, load_scene};
+
+mod support;
 
 fn bench(c: &mut Criterion) {
-    let scene = load_scene("kitchen", &SceneOptions::default())
-        .expect("the kitchen is in the cargo registry");
-    let settings = RenderSettings {
-        width: 96,
-        height: 96,
-        spp: 1,
-        max_depth: 5,
-        seed: 1,
-    };
+    let scene = support::kitchen();
+    let settings = support::settings(96, 1);
     let request = RunRequest {
         composition: Some("2cpu+4gpu".into()),
         ..RunRequest::new(settings, 64, "workstation", "work-queue")

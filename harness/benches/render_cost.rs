@@ -13,10 +13,11 @@ use std::time::Instant;
 use criterion::{Criterion, criterion_group, criterion_main};
 use harness::run::{RunRequest, run_with_blocks};
 use harness::tracer::reference::render_in_core;
-use harness::tracer::shading::{RenderSettings, ShadingContext};
+use harness::tracer::shading::ShadingContext;
 use scenes::blocks::SceneBlock;
-use scenes::catalog::{SceneOptions, load_scene};
 use scenes::{BlockId, BlockSet, LightSet};
+
+mod support;
 
 /// Rounds of the interleaved ratio measurement.
 const ROUNDS: usize = 5;
@@ -27,15 +28,8 @@ fn median(mut seconds: Vec<f64>) -> f64 {
 }
 
 fn bench(c: &mut Criterion) {
-    let scene = load_scene("kitchen", &SceneOptions::default())
-        .expect("the kitchen is in the cargo registry");
-    let settings = RenderSettings {
-        width: 512,
-        height: 512,
-        spp: 4,
-        max_depth: 5,
-        seed: 1,
-    };
+    let scene = support::kitchen();
+    let settings = support::settings(512, 4);
     let request = |scheduler: &str| RunRequest {
         composition: Some("2cpu+4gpu".into()),
         ..RunRequest::new(settings, 64, "workstation", scheduler)

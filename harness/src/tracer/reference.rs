@@ -2,7 +2,7 @@
 //! next, no queues. It shares shading with the blocked execution, not routing, so it checks it.
 
 use glam::Vec3;
-use kernels::{KernelRay, WorkCounters, cpu};
+use kernels::{KernelHit, KernelRay, WorkCounters, cpu};
 use rayon::prelude::*;
 use scenes::{BlockId, SceneBlock};
 
@@ -38,14 +38,7 @@ pub fn render_in_core(shading: &ShadingContext, whole: &SceneBlock) -> (Film, Ra
                         deposit(shading.escape(&ray));
                         continue;
                     }
-                    let surface = SurfaceHit {
-                        t: hit.t,
-                        block: BlockId(0),
-                        triangle: hit.triangle,
-                        normal: Vec3::from(whole.normal(hit.triangle)),
-                        material: whole.material_ids[hit.triangle as usize],
-                    };
-                    let shaded = shading.shade(&ray, &surface);
+                    let shaded = shading.shade(&ray, &whole_surface(whole, &hit));
                     deposit(shaded.emitted);
                     if let Some(shadow) = shaded.shadow {
                         stats.shadow_created_at(shadow.depth);
@@ -76,8 +69,20 @@ pub fn render_in_core(shading: &ShadingContext, whole: &SceneBlock) -> (Film, Ra
     (film, stats)
 }
 
+/// Returns what shading needs of a hit (there must be one) on `whole`, a block holding the
+/// whole scene.
+pub fn whole_surface(whole: &SceneBlock, hit: &KernelHit) -> SurfaceHit {
+    SurfaceHit {
+        t: hit.t,
+        block: BlockId(0),
+        triangle: hit.triangle,
+        normal: Vec3::from(whole.normal(hit.triangle)),
+        material: whole.material_ids[hit.triangle as usize],
+    }
+}
+
 /// Counts one kernel call's work and passes its hit on.
-fn count(stats: &mut RayStats, hit: kernels::KernelHit) -> kernels::KernelHit {
+fn count(stats: &mut RayStats, hit: KernelHit) -> KernelHit {
     stats.ray_block_intersections += 1;
     stats
         .work
