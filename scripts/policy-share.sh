@@ -40,6 +40,13 @@ while [ $# -gt 0 ]; do
   esac
 done
 [ ${#schedulers[@]} -gt 0 ] || usage
+[ -n "${sizes// /}" ] || { echo "policy-share.sh: --sizes names no frame side" >&2; exit 2; }
+[ -n "${platforms// /}" ] || { echo "policy-share.sh: --platforms names no platform" >&2; exit 2; }
+for platform in $platforms; do
+  case "$platform" in
+    :*|*:) echo "policy-share.sh: --platforms: $platform has an empty name or composition" >&2; exit 2 ;;
+  esac
+done
 for w in $sizes; do
   [[ "$w" =~ ^[1-9][0-9]*$ ]] || { echo "policy-share.sh: --sizes: $w is not a frame side in pixels" >&2; exit 2; }
 done
@@ -47,18 +54,21 @@ done
 root="$(cd "$(dirname "$0")/.." && pwd)"
 if [ -z "$harness" ]; then
   (cd "$root" && cargo build --release -p harness --quiet) || { echo "policy-share.sh: the build failed" >&2; exit 1; }
-  harness="$root/target/release/harness"
+  harness="${CARGO_TARGET_DIR:-$root/target}/release/harness"
 fi
+[ -x "$harness" ] || { echo "policy-share.sh: $harness is not an executable" >&2; exit 2; }
 work="$(mktemp -d)"
 trap 'rm -rf "$work"' EXIT
 
-printf '%-12s %-24s %5s %10s %7s %9s %9s %6s\n' platform scheduler side rays calls policy_s wall_s share
+# The rows are printed once every run has given its own: a failed run leaves no table.
+printf '%-12s %-24s %5s %10s %7s %9s %9s %6s\n' platform scheduler side rays calls policy_s wall_s share >"$work/table"
 for platform in $platforms; do
   name="${platform%%:*}"
   composition=()
   [ "$name" = "$platform" ] || composition=(--composition "${platform#*:}")
   for w in $sizes; do
     for s in "${schedulers[@]}"; do
+      rm -f "$work/summary.json"
       if ! "$harness" run --scene kitchen --platform "$name" "${composition[@]}" --scheduler "$s" \
         --threads 2 --width "$w" --height "$w" --spp 2 --blocks 64 --depth 5 \
         --regime paper-boeing777 --summary "$work/summary.json" >/dev/null 2>"$work/err"; then
@@ -66,7 +76,8 @@ for platform in $platforms; do
         tail -3 "$work/err" >&2
         exit 1
       fi
-      python3 - "$work/summary.json" "$name" "$s" "$w" <<'PY'
+      [ -s "$work/summary.json" ] || { echo "policy-share.sh: $name $s ${w}x$w wrote no summary" >&2; exit 1; }
+      python3 - "$work/summary.json" "$name" "$s" "$w" >>"$work/table" <<'PY'
 import json, sys
 path, platform, scheduler, side = sys.argv[1:]
 d = json.load(open(path))
@@ -78,3 +89,4 @@ PY
     done
   done
 done
+cat "$work/table"

@@ -75,16 +75,14 @@ fn bench(c: &mut Criterion) {
     );
     let mut group = c.benchmark_group("block_lists/kitchen-64");
     group.throughput(Throughput::Elements(lines.len() as u64));
-    for (name, first) in [("listed", LISTED), ("gather", 0), ("sorted", usize::MAX)] {
-        group.bench_function(name, |b| {
-            b.iter(|| {
-                for &(o, d, tmax) in &lines {
-                    top.blocks_along_into(o, d, tmax, first, &mut places);
-                    black_box(&places);
-                }
-            })
-        });
-    }
+    group.bench_function("listed", |b| {
+        b.iter(|| {
+            for &(o, d, tmax) in &lines {
+                top.blocks_along_into(o, d, tmax, LISTED, &mut places);
+                black_box(&places);
+            }
+        })
+    });
     group.finish();
 }
 

@@ -180,9 +180,9 @@ impl TopLevel {
     /// Writes the ray's block list into `places` (cleared first), so that a caller can reuse
     /// one buffer for many rays: every block the ray meets within `[0, tmax]`, its first
     /// `first` places in order (by entry distance, ties by block id), the others after them in
-    /// no particular order. A ray meets many blocks (tens of 64, where their bounds overlap)
-    /// and most rays use few of them: on a long list only those are ordered (a selection,
-    /// then a sort of them); a short one is sorted whole, which costs less there.
+    /// no particular order. A ray meets many blocks where their bounds overlap (a kitchen
+    /// ray about 13 of its 64, some of them tens) and most rays use few of them: ordering only
+    /// those costs a selection, not a sort.
     pub fn blocks_along_into(
         &self,
         origin: Vec3A,
@@ -269,18 +269,9 @@ impl TopLevel {
     }
 }
 
-/// The longest list sorted whole rather than its first places selected then sorted: on a
-/// short list the selection costs more than the sort it saves (the kitchen's rays meet about
-/// 13 of its 64 blocks; `cargo bench -p harness --bench block_lists`).
-const SORTED_WHOLE: usize = 64;
-
 /// Puts the `first` smallest places of a list first, in order (all of them when the list is
 /// that short), and the rest after them in no particular order.
 fn order_first(places: &mut [BlockPlace], first: usize) {
-    if places.len() <= SORTED_WHOLE {
-        places.sort_unstable();
-        return;
-    }
     if places.len() > first {
         places.select_nth_unstable(first);
     }
@@ -479,8 +470,9 @@ mod tests {
 
     #[test]
     fn the_bvh_and_the_flat_test_give_the_order_of_a_full_scan() {
-        // 75 blocks go through the BVH, 48 are tested one by one.
-        for count in [75, 48] {
+        // 75 blocks go through the BVH; 64, 61 (a last group of one) and 48 are tested four
+        // at a time.
+        for count in [75, 64, 61, 48] {
             full_scan(count);
         }
     }
@@ -550,9 +542,10 @@ mod tests {
 
     #[test]
     fn lists_of_any_length_are_ordered_by_entry_then_id_up_to_the_first_asked() {
-        for n in 0..40u32 {
+        // Past 64 places too: the BVH's lists are that long (block ids unique up to 211).
+        for n in 0..150u32 {
             let mut pairs: Vec<(f32, u32)> = (0..n)
-                .map(|i| (((i * 7919) % 13) as f32 * 0.5, (i * 31) % 97))
+                .map(|i| (((i * 7919) % 13) as f32 * 0.5, (i * 31) % 211))
                 .collect();
             if n > 2 {
                 pairs[1].0 = -0.0;
