@@ -542,7 +542,7 @@ mod tests {
 
     #[test]
     fn lists_of_any_length_are_ordered_by_entry_then_id_up_to_the_first_asked() {
-        // Past 64 places too: the BVH's lists are that long (block ids unique up to 211).
+        // Lists as long as a BVH over many blocks gives (block ids unique up to 211).
         for n in 0..150u32 {
             let mut pairs: Vec<(f32, u32)> = (0..n)
                 .map(|i| (((i * 7919) % 13) as f32 * 0.5, (i * 31) % 211))
