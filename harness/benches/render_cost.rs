@@ -1,9 +1,12 @@
 //! What a simulated run costs beside an in-core render of the same frame: the kitchen at
 //! 512x512, 4 samples, depth 5, rendered in core (one BVH over the scene, path by path) and
 //! run simulated on the workstation's 2cpu+4gpu composition with work-queue and with gmb.
-//! Blocks and BVHs are built once, outside the measurement.
+//! Between the two, the same frame path by path through the 64 blocks (each ray walks its
+//! block list with no queues: the image of the simulated runs), which parts what the blocks
+//! cost from what the queues, jobs and engine cost. Blocks and BVHs are built once, outside
+//! the measurement.
 //!
-//! Before criterion's own cases, the three are run in turn for a few rounds and the ratios of
+//! Before criterion's own cases, the four are run in turn for a few rounds and the ratios of
 //! their median wall times printed, so that the ratio comes from one run on a shared machine.
 //!
 //! `cargo bench -p harness --bench render_cost`.
@@ -12,7 +15,7 @@ use std::time::Instant;
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use harness::run::{RunRequest, run_with_blocks};
-use harness::tracer::reference::render_in_core;
+use harness::tracer::reference::{render_in_core, render_through_blocks};
 use harness::tracer::shading::ShadingContext;
 use scenes::blocks::SceneBlock;
 use scenes::{BlockId, BlockSet, LightSet};
@@ -41,28 +44,35 @@ fn bench(c: &mut Criterion) {
     let lights = LightSet::new(&scene);
     let shading = ShadingContext::new(&scene, &lights, settings);
     let render = || render_in_core(&shading, &whole);
+    let through_blocks = || render_through_blocks(&shading, &blocks);
     let run = |r: &RunRequest| run_with_blocks(&scene, &blocks, r, 0.0).unwrap();
     let timed = |f: &dyn Fn()| {
         let start = Instant::now();
         f();
         start.elapsed().as_secs_f64()
     };
-    let mut times = [Vec::new(), Vec::new(), Vec::new()];
+    let mut times = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
     for _ in 0..ROUNDS {
         times[0].push(timed(&|| drop(render())));
-        times[1].push(timed(&|| drop(run(&work_queue))));
-        times[2].push(timed(&|| drop(run(&gmb))));
+        times[1].push(timed(&|| drop(through_blocks())));
+        times[2].push(timed(&|| drop(run(&work_queue))));
+        times[3].push(timed(&|| drop(run(&gmb))));
     }
-    let [render_s, wq_s, gmb_s] = times.map(median);
+    let [render_s, blocks_s, wq_s, gmb_s] = times.map(median);
     println!(
-        "render_cost: median of {ROUNDS} rounds: in-core render {render_s:.3} s, simulated \
-         work-queue {wq_s:.3} s ({:.2}x), gmb {gmb_s:.3} s ({:.2}x)",
+        "render_cost: median of {ROUNDS} rounds: in-core render {render_s:.3} s, through the \
+         blocks {blocks_s:.3} s ({:.2}x), simulated work-queue {wq_s:.3} s ({:.2}x; {:.2}x the \
+         blocks'), gmb {gmb_s:.3} s ({:.2}x; {:.2}x the blocks')",
+        blocks_s / render_s,
         wq_s / render_s,
-        gmb_s / render_s
+        wq_s / blocks_s,
+        gmb_s / render_s,
+        gmb_s / blocks_s
     );
     let mut group = c.benchmark_group("render_cost/kitchen-512x512x4");
     group.sample_size(10);
     group.bench_function("in-core render", |b| b.iter(render));
+    group.bench_function("through the blocks", |b| b.iter(through_blocks));
     group.bench_function("simulated work-queue", |b| b.iter(|| run(&work_queue)));
     group.bench_function("simulated gmb", |b| b.iter(|| run(&gmb)));
     group.finish();

@@ -385,14 +385,7 @@ pub fn ray_intersect<'a>(
     };
     traced_steps(ctx, chunks, tracing, |output, kernel_hit, item| {
         debug_assert_eq!(item.blocks.block(), block, "ray queued at the wrong block");
-        let mut hit = item.hit;
-        if kernel_hit.is_hit() && (!hit.is_hit() || kernel_hit.t < hit.t) {
-            hit = ClosestHit {
-                t: kernel_hit.t,
-                block,
-                triangle: kernel_hit.triangle,
-            };
-        }
+        let hit = item.hit.nearer(block, kernel_hit);
         let mut next = *item;
         next.hit = hit;
         let (origin, direction) = item.line();

@@ -1,7 +1,7 @@
 //! The rays of the path tracer as work items.
 
 use glam::{Vec3, Vec3A};
-use kernels::NO_HIT;
+use kernels::{KernelHit, NO_HIT};
 use scenes::blocks::{BlockPlace, TopLevel};
 use scenes::{BlockId, BlockSet};
 
@@ -225,6 +225,21 @@ impl ClosestHit {
     /// Returns true when there is a hit.
     pub fn is_hit(&self) -> bool {
         self.triangle != NO_HIT
+    }
+
+    /// Returns the nearer of this hit and the kernel's answer `found` in `block` (this one on
+    /// a tie).
+    #[inline]
+    pub fn nearer(self, block: BlockId, found: &KernelHit) -> Self {
+        if found.is_hit() && (!self.is_hit() || found.t < self.t) {
+            Self {
+                t: found.t,
+                block,
+                triangle: found.triangle,
+            }
+        } else {
+            self
+        }
     }
 
     /// Returns the hit with what shading needs of its triangle, if there is one.
