@@ -1,7 +1,10 @@
 //! The in-core references: each path traced to its end before the next, no queues, against
-//! one BVH over the whole scene or through the blocks ray by ray. They share shading with the
-//! blocked execution, not routing, so they check it; the second also shares its tracing (the
-//! same image bit for bit), and measures what the blocks alone cost.
+//! one BVH over the whole scene or through the blocks ray by ray. The first shares shading
+//! with the blocked execution, not routing, so it checks routing. The second shares routing
+//! too (the top level's block lists, taken in the jobs' order), so it checks what the blocked
+//! execution adds to it: queues, jobs, merges and the engine (a fault-free run with the CPU
+//! kernel has its image and counters bit for bit); and it measures what the blocks alone
+//! cost.
 
 use glam::Vec3;
 use kernels::{KernelHit, KernelRay, WorkCounters, cpu};
@@ -34,23 +37,23 @@ pub fn render_in_core(shading: &ShadingContext, whole: &SceneBlock) -> (Film, Ra
 /// Renders the image path by path through `blocks` with the CPU kernel, as the blocked
 /// execution traces each ray but with no queues: every ray walks its own block list (the
 /// replicated top level's, in the order the jobs use) to its end before the next ray starts.
-/// Its image and counters are a blocked run's, so it checks routing against the same tracing,
-/// and its time is what the blocks alone cost beside [`render_in_core`].
+/// Its image and counters are those of a fault-free blocked run with the CPU kernel, and its
+/// time is what the blocks alone cost beside [`render_in_core`].
 pub fn render_through_blocks(shading: &ShadingContext, blocks: &BlockSet) -> (Film, RayStats) {
     let top = &blocks.top_level;
     render_paths(
         shading,
         |ray, stats, scratch| {
-            top.blocks_along_into(ray.origin, ray.direction, f32::INFINITY, LISTED, scratch);
+            let line = (ray.origin, ray.direction, f32::INFINITY);
+            top.blocks_along_into(line.0, line.1, line.2, LISTED, scratch);
             let mut list = BlockList::new(scratch)?;
             let mut hit = ClosestHit::NONE;
             loop {
                 let block = list.block();
-                let line = KernelRay::new(ray.origin, ray.direction, hit.t);
-                let found = cpu::closest_hit(&blocks.blocks[block.index()], &line);
+                let kernel_ray = KernelRay::new(ray.origin, ray.direction, hit.t);
+                let found = cpu::closest_hit(&blocks.blocks[block.index()], &kernel_ray);
                 hit = hit.nearer(block, &count(stats, found));
-                let whole_line = (ray.origin, ray.direction, f32::INFINITY);
-                if !list.advance(top, whole_line, hit.t, scratch) {
+                if !list.advance(top, line, hit.t, scratch) {
                     return hit.surface(blocks);
                 }
             }
@@ -77,7 +80,8 @@ pub fn render_through_blocks(shading: &ShadingContext, blocks: &BlockSet) -> (Fi
 
 /// Renders the image path by path, each path to its end before the next, with `closest`
 /// giving a radiance ray's hit and `occluded` whether a shadow ray is blocked; both count
-/// their kernel calls and may use the thread's reused buffer of block places. Deposits are
+/// their kernel calls and may use a buffer of block places that rayon's split of the
+/// pixels reuses. Deposits are
 /// added pixel by pixel, in path order.
 fn render_paths<C, O>(shading: &ShadingContext, closest: C, occluded: O) -> (Film, RayStats)
 where
@@ -148,16 +152,17 @@ fn count(stats: &mut RayStats, hit: KernelHit) -> KernelHit {
 
 #[cfg(test)]
 mod tests {
-    use scenes::Subdivision;
     use scenes::catalog::{SceneOptions, load_scene};
+    use scenes::{LightSet, Subdivision};
 
     use super::*;
     use crate::run::{RunRequest, run_with_blocks};
     use crate::tracer::shading::RenderSettings;
-    use scenes::LightSet;
 
     /// A ray walked through its blocks to its end renders what the jobs render: the same
-    /// image bit for bit and the same counters, kernel work included, on every policy.
+    /// image bit for bit and the same counters, kernel work included, with two policies, on
+    /// blocks some camera rays meet more of than a work item lists (so that lists are made
+    /// again on the way).
     #[test]
     fn paths_through_blocks_are_the_blocked_runs() {
         let options = SceneOptions {
@@ -166,7 +171,7 @@ mod tests {
             kitchen: None,
         };
         let scene = load_scene("atrium", &options).unwrap();
-        let blocks = BlockSet::build(&scene, 16, Subdivision::KdTree).unwrap();
+        let blocks = BlockSet::build(&scene, 64, Subdivision::KdTree).unwrap();
         let settings = RenderSettings {
             width: 24,
             height: 16,
@@ -176,10 +181,28 @@ mod tests {
         };
         let lights = LightSet::new(&scene);
         let shading = ShadingContext::new(&scene, &lights, settings);
+        let frame = shading.camera.frame(settings.width, settings.height);
+        let mut places = Vec::new();
+        let relisted = (0..settings.width * settings.height).any(|pixel| {
+            let ray = shading.camera_ray(&frame, pixel, 0);
+            let top = &blocks.top_level;
+            top.blocks_along_into(
+                ray.origin,
+                ray.direction,
+                f32::INFINITY,
+                LISTED,
+                &mut places,
+            );
+            places.len() > LISTED
+        });
+        assert!(
+            relisted,
+            "no camera ray meets more blocks than a list holds"
+        );
         let (film, stats) = render_through_blocks(&shading, &blocks);
         assert!(stats.ray_block_intersections > stats.radiance_created);
         for scheduler in ["work-queue", "gmb"] {
-            let request = RunRequest::new(settings, 16, "workstation", scheduler);
+            let request = RunRequest::new(settings, 64, "workstation", scheduler);
             let run = run_with_blocks(&scene, &blocks, &request, 0.0).unwrap();
             assert_eq!(run.run.film.hash(), film.hash(), "{scheduler}");
             assert_eq!(run.run.stats, stats, "{scheduler}");
