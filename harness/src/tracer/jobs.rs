@@ -19,7 +19,7 @@ use super::film::{Deposit, DepositOrigin};
 use super::shading::ShadingContext;
 use super::stats::RayStats;
 use super::work_items::{
-    BlockList, ClosestHit, LISTED, PathRay, RayWorkItem, ShadowRay, ShadowWorkItem, SurfaceHit,
+    BlockList, ClosestHit, PathRay, RayWorkItem, ShadowRay, ShadowWorkItem, SurfaceHit,
 };
 
 /// What every job reads.
@@ -102,14 +102,8 @@ impl TaskOutput {
     fn spawn_ray(&mut self, ctx: &JobContext, ray: PathRay) {
         self.stats.radiance_created_at(ray.depth);
         self.stats.retraced += u64::from(ray.replay);
-        ctx.blocks.top_level.blocks_along_into(
-            ray.origin,
-            ray.direction,
-            f32::INFINITY,
-            LISTED,
-            &mut self.scratch,
-        );
-        match BlockList::new(&self.scratch) {
+        let line = (ray.origin, ray.direction, f32::INFINITY);
+        match BlockList::along(&ctx.blocks.top_level, line, &mut self.scratch) {
             Some(blocks) => self.push_ray(RayWorkItem::new(ray, ClosestHit::NONE, blocks)),
             None => {
                 self.stats.radiance_finished += 1;
@@ -122,14 +116,8 @@ impl TaskOutput {
     fn spawn_shadow(&mut self, ctx: &JobContext, ray: ShadowRay) {
         self.stats.shadow_created_at(ray.depth);
         self.stats.retraced += u64::from(ray.replay);
-        ctx.blocks.top_level.blocks_along_into(
-            ray.origin,
-            ray.direction,
-            ray.tmax,
-            LISTED,
-            &mut self.scratch,
-        );
-        match BlockList::new(&self.scratch) {
+        let line = (ray.origin, ray.direction, ray.tmax);
+        match BlockList::along(&ctx.blocks.top_level, line, &mut self.scratch) {
             Some(blocks) => self.push_shadow(ShadowWorkItem::new(ray, blocks)),
             None => {
                 self.stats.shadow_finished += 1;

@@ -15,7 +15,7 @@ use scenes::{BlockId, BlockSet, SceneBlock};
 use super::film::{Deposit, Film};
 use super::shading::ShadingContext;
 use super::stats::RayStats;
-use super::work_items::{BlockList, ClosestHit, LISTED, PathRay, ShadowRay, SurfaceHit};
+use super::work_items::{BlockList, ClosestHit, PathRay, ShadowRay, SurfaceHit};
 
 /// Renders the image path by path against `whole`, a block holding the whole scene, with the
 /// CPU kernel. Returns the film and the ray counters.
@@ -45,8 +45,7 @@ pub fn render_through_blocks(shading: &ShadingContext, blocks: &BlockSet) -> (Fi
         shading,
         |ray, stats, scratch| {
             let line = (ray.origin, ray.direction, f32::INFINITY);
-            top.blocks_along_into(line.0, line.1, line.2, LISTED, scratch);
-            let mut list = BlockList::new(scratch)?;
+            let mut list = BlockList::along(top, line, scratch)?;
             let mut hit = ClosestHit::NONE;
             loop {
                 let block = list.block();
@@ -60,8 +59,7 @@ pub fn render_through_blocks(shading: &ShadingContext, blocks: &BlockSet) -> (Fi
         },
         |shadow, stats, scratch| {
             let line = (shadow.origin, shadow.direction, shadow.tmax);
-            top.blocks_along_into(line.0, line.1, line.2, LISTED, scratch);
-            let Some(mut list) = BlockList::new(scratch) else {
+            let Some(mut list) = BlockList::along(top, line, scratch) else {
                 return false;
             };
             let kernel_ray = KernelRay::new(line.0, line.1, line.2);
@@ -158,6 +156,7 @@ mod tests {
     use super::*;
     use crate::run::{RunRequest, run_with_blocks};
     use crate::tracer::shading::RenderSettings;
+    use crate::tracer::work_items::LISTED;
 
     /// A ray walked through its blocks to its end renders what the jobs render: the same
     /// image bit for bit and the same counters, kernel work included, with two policies, on

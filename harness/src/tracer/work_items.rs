@@ -167,6 +167,18 @@ impl BlockList {
         Some(list)
     }
 
+    /// Returns the list of a new ray, `(origin, direction, tmax)`, from the top level, or
+    /// `None` when it meets no block; `scratch` is a buffer for the top level's places.
+    #[inline]
+    pub fn along(
+        top: &TopLevel,
+        (origin, direction, tmax): (Vec3A, Vec3A, f32),
+        scratch: &mut Vec<BlockPlace>,
+    ) -> Option<Self> {
+        top.blocks_along_into(origin, direction, tmax, LISTED, scratch);
+        Self::new(scratch)
+    }
+
     /// Returns the block the ray waits for.
     pub fn block(&self) -> BlockId {
         self.block
