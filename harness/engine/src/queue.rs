@@ -4,10 +4,10 @@
 const SEGMENT_ITEMS: (usize, usize) = (32, 1024);
 
 /// Rays (work items of one kind) waiting for one block, in order. They are kept as segments
-/// that are filled and never grown: a full one is set aside and a larger one opened, and
-/// queues are joined by handing their segments on, so a ray is copied on its way from the
-/// job that made it to the job that takes it at most once: when its job's output is sealed
-/// ([`RayQueue::seal`]) and it lies in a segment's unfilled end.
+/// that are filled and never grown: pushed to, a full one is set aside and a larger one
+/// opened; a job's output is parted into segments of exactly their rays
+/// ([`RayQueue::part_into`]); and queues are joined by handing their segments on, so a ray is
+/// not copied on its way from the job that parted it to the job that takes it.
 #[derive(Clone, Debug)]
 pub struct RayQueue<T> {
     segments: Vec<Vec<T>>,
@@ -66,18 +66,30 @@ impl<T> RayQueue<T> {
         self.len += 1;
     }
 
-    /// Gives back the room of the last segment that no ray fills, for a queue no ray will be
-    /// pushed to again (a job's output, on its way to the jobs that take it): a queue made by
-    /// pushes otherwise holds up to twice its rays, or a whole first segment for a few. The
-    /// segment's rays are copied to one of their exact size (the allocator would keep a
-    /// block shrunk by less than half as it is).
-    pub fn seal(&mut self) {
-        if let Some(open) = self.segments.last_mut()
-            && open.len() < open.capacity()
-        {
-            let mut exact = Vec::with_capacity(open.len());
-            exact.append(open);
-            *open = exact;
+    /// Moves `items` (emptied, its room kept) to the ends of `queues`, each to the queue
+    /// `queue_of` names, in order. Each queue that gets any gets one new segment of exactly
+    /// its items, counted first: nothing is grown, copied again or left with room, where
+    /// pushing a job's output ray by ray would open segments that double until the last
+    /// holds up to twice its rays (and copying that one to its size would allocate again).
+    pub fn part_into(
+        items: &mut Vec<T>,
+        queues: &mut [RayQueue<T>],
+        queue_of: impl Fn(&T) -> usize,
+    ) {
+        let mut counts = vec![0usize; queues.len()];
+        for item in items.iter() {
+            counts[queue_of(item)] += 1;
+        }
+        // Filled here, side by side (one look-up an item), then handed to their queues.
+        let mut parts: Vec<Vec<T>> = counts.iter().map(|&n| Vec::with_capacity(n)).collect();
+        for item in items.drain(..) {
+            parts[queue_of(&item)].push(item);
+        }
+        for (queue, part) in queues.iter_mut().zip(parts) {
+            if !part.is_empty() {
+                queue.len += part.len();
+                queue.segments.push(part);
+            }
         }
     }
 
@@ -187,15 +199,32 @@ mod tests {
     }
 
     #[test]
-    fn a_sealed_queue_keeps_its_rays_and_no_more_room() {
-        let mut q = RayQueue::new();
-        (0..40).for_each(|i| q.push(i));
-        q.seal();
-        assert_eq!(
-            q.segments()[1].capacity(),
-            8,
-            "the 64-item segment holds its 8 rays only"
+    fn parted_items_keep_their_order_in_exact_segments() {
+        let mut queues: Vec<RayQueue<u32>> = (0..3).map(|_| RayQueue::new()).collect();
+        queues[1].push(100);
+        let mut items: Vec<u32> = (0..40).collect();
+        RayQueue::part_into(&mut items, &mut queues, |&i| if i % 5 == 0 { 0 } else { 1 });
+        assert!(
+            items.is_empty() && items.capacity() >= 40,
+            "emptied, its room kept"
         );
-        assert!(q.iter().copied().eq(0..40));
+        assert!(queues[0].iter().copied().eq((0..40).step_by(5)));
+        assert!(
+            queues[1]
+                .iter()
+                .copied()
+                .eq([100].into_iter().chain((0..40).filter(|i| i % 5 != 0)))
+        );
+        assert_eq!((queues[0].len(), queues[1].len()), (8, 33));
+        assert!(
+            queues[2].is_empty() && queues[2].segments().is_empty(),
+            "no segment for none"
+        );
+        let last = queues[1].segments().last().unwrap();
+        assert_eq!(
+            (last.len(), last.capacity()),
+            (32, 32),
+            "one segment of exactly its items"
+        );
     }
 }

@@ -39,14 +39,27 @@ pub type JobOutput<'a> = engine::JobOutput<JobContext<'a>>;
 
 /// What one parallel task of a job produced, in ray order.
 struct TaskOutput {
-    /// Radiance rays by the block they wait for (index: block id).
+    /// Radiance rays by the block they wait for (index: block id), once parted
+    /// ([`TaskOutput::part`]).
     rays: Vec<RayQueue<RayWorkItem>>,
-    /// Shadow rays by the block they wait for (index: block id).
+    /// Shadow rays by the block they wait for (index: block id), once parted.
     shadows: Vec<RayQueue<ShadowWorkItem>>,
+    /// The rays queued so far, in order, each at the block it waits for, before they are
+    /// parted by block.
+    queued: Queued,
     deposits: Vec<Deposit>,
     stats: RayStats,
     /// A reused buffer for new rays' block lists.
     scratch: Vec<BlockPlace>,
+}
+
+/// Radiance and shadow rays in the order a task queued them.
+type Queued = (Vec<RayWorkItem>, Vec<ShadowWorkItem>);
+
+thread_local! {
+    /// The queued rays' buffers, kept from task to task on this thread (taken out, as
+    /// [`KERNEL_BUFFERS`] are: a task nested on this thread finds them empty).
+    static QUEUED: Cell<Queued> = const { Cell::new((Vec::new(), Vec::new())) };
 }
 
 /// Rays handled by one parallel task. Fixed, so that outputs are merged in the same order on
@@ -58,10 +71,22 @@ impl TaskOutput {
         Self {
             rays: (0..blocks).map(|_| RayQueue::new()).collect(),
             shadows: (0..blocks).map(|_| RayQueue::new()).collect(),
+            queued: QUEUED.take(),
             deposits: Vec::new(),
             stats: RayStats::default(),
             scratch: Vec::new(),
         }
+    }
+
+    /// Parts the queued rays by the block they wait for, each block's into one segment of
+    /// exactly its rays, and gives their buffers back to this thread.
+    fn part(&mut self) {
+        let (mut rays, mut shadows) = std::mem::take(&mut self.queued);
+        RayQueue::part_into(&mut rays, &mut self.rays, |r| r.blocks.block().index());
+        RayQueue::part_into(&mut shadows, &mut self.shadows, |r| {
+            r.blocks.block().index()
+        });
+        QUEUED.set((rays, shadows));
     }
 
     /// Adds a radiance ray's own contribution (emission, or the sky) at its vertex.
@@ -90,12 +115,12 @@ impl TaskOutput {
 
     /// Queues a radiance ray at the block it waits for.
     fn push_ray(&mut self, item: RayWorkItem) {
-        self.rays[item.blocks.block().index()].push(item);
+        self.queued.0.push(item);
     }
 
     /// Queues a shadow ray at the block it waits for.
     fn push_shadow(&mut self, item: ShadowWorkItem) {
-        self.shadows[item.blocks.block().index()].push(item);
+        self.queued.1.push(item);
     }
 
     /// Creates a radiance ray: queued at the first block on its list, or finished in the sky.
@@ -175,9 +200,8 @@ fn par_tasks<T: Sync, E: Send>(
         .map(|(k, run)| {
             let mut part = TaskOutput::new(blocks);
             task(&mut part, k * RAYS_PER_TASK, &run)?;
-            // Sealed here, in parallel, while the task's rays are in this core's cache.
-            part.rays.iter_mut().for_each(RayQueue::seal);
-            part.shadows.iter_mut().for_each(RayQueue::seal);
+            // Parted here, in parallel, while the task's rays are in this core's cache.
+            part.part();
             Ok(part)
         })
         .collect::<Result<_, E>>()?;
