@@ -4,7 +4,9 @@
 //! Between the two, the same frame path by path through the 64 blocks (each ray walks its
 //! block list with no queues: the image of the simulated runs), which parts what the blocks
 //! cost from what the queues, jobs and engine cost. Blocks and BVHs are built once, outside
-//! the measurement.
+//! the measurement. Each case runs inside one rayon pool (all cores), as `harness run` runs
+//! a frame: its code on a worker, so that a job's tasks start there rather than being sent to
+//! the pool from outside it and waited for, once a job.
 //!
 //! Before criterion's own cases, the four are run in turn for a few rounds and the ratios of
 //! their median wall times printed, so that the ratio comes from one run on a shared machine.
@@ -43,9 +45,10 @@ fn bench(c: &mut Criterion) {
     let whole = SceneBlock::build(BlockId(0), &scene, &all);
     let lights = LightSet::new(&scene);
     let shading = ShadingContext::new(&scene, &lights, settings);
-    let render = || render_in_core(&shading, &whole);
-    let through_blocks = || render_through_blocks(&shading, &blocks);
-    let run = |r: &RunRequest| run_with_blocks(&scene, &blocks, r, 0.0).unwrap();
+    let pool = rayon::ThreadPoolBuilder::new().build().unwrap();
+    let render = || pool.install(|| render_in_core(&shading, &whole));
+    let through_blocks = || pool.install(|| render_through_blocks(&shading, &blocks));
+    let run = |r: &RunRequest| pool.install(|| run_with_blocks(&scene, &blocks, r, 0.0).unwrap());
     let timed = |f: &dyn Fn()| {
         let start = Instant::now();
         f();
