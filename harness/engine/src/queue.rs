@@ -3,9 +3,17 @@
 /// Items in the first segment a queue opens, and the most in any.
 const SEGMENT_ITEMS: (usize, usize) = (32, 1024);
 
+/// Most rays of a queue's share of a job's output put in one segment of their exact number
+/// ([`RayQueue::part_into`]); a larger share is opened as pushes open it, its last segment
+/// exact. The allocator holds more memory for large segments of arbitrary sizes than for the
+/// sizes pushes open: peak resident of the kitchen's 1024x1024 x 8 frame with budge2009 at
+/// 64: 1.11 GB (as with pushes alone); 256: 1.05 GB; 512: 1.02 GB; every share in one
+/// segment, however large: 1.14-1.21 GB.
+const PART_EXACT: usize = 512;
+
 /// Rays (work items of one kind) waiting for one block, in order. They are kept as segments
 /// that are filled and never grown: pushed to, a full one is set aside and a larger one
-/// opened; a job's output is parted into segments of exactly their rays
+/// opened; a job's output is parted into segments that hold just its rays
 /// ([`RayQueue::part_into`]); and queues are joined by handing their segments on, so a ray is
 /// not copied on its way from the job that parted it to the job that takes it.
 #[derive(Clone, Debug)]
@@ -53,11 +61,24 @@ impl<T> RayQueue<T> {
     /// Adds a ray at the end.
     #[inline]
     pub fn push(&mut self, item: T) {
+        self.push_of(item, usize::MAX);
+    }
+
+    /// Adds a ray at the end, `left` rays (this one included) still to come. A segment it
+    /// opens holds them all when they are at most [`PART_EXACT`], and otherwise twice the
+    /// last one's rays (from [`SEGMENT_ITEMS`]'s least to its most) but no more than they are.
+    #[inline]
+    fn push_of(&mut self, item: T, left: usize) {
         match self.segments.last_mut() {
             Some(open) if open.len() < open.capacity() => open.push(item),
             last => {
-                let items =
-                    (last.map_or(0, |s| s.capacity()) * 2).clamp(SEGMENT_ITEMS.0, SEGMENT_ITEMS.1);
+                let items = if left <= PART_EXACT {
+                    left
+                } else {
+                    (last.map_or(0, |s| s.capacity()) * 2)
+                        .clamp(SEGMENT_ITEMS.0, SEGMENT_ITEMS.1)
+                        .min(left)
+                };
                 let mut open = Vec::with_capacity(items);
                 open.push(item);
                 self.segments.push(open);
@@ -67,29 +88,23 @@ impl<T> RayQueue<T> {
     }
 
     /// Moves `items` (emptied, its room kept) to the ends of `queues`, each to the queue
-    /// `queue_of` names, in order. Each queue that gets any gets one new segment of exactly
-    /// its items, counted first: nothing is grown, copied again or left with room, where
-    /// pushing a job's output ray by ray would open segments that double until the last
-    /// holds up to twice its rays (and copying that one to its size would allocate again).
+    /// `queue_of` names, in order. The rays each queue gets are counted first, so that the
+    /// segments opened for them hold no more ([`RayQueue::push_of`]): pushed without the
+    /// count, a job's output would hold up to twice its rays, and giving the room back would
+    /// copy each queue's last segment to one of its size.
     pub fn part_into(
         items: &mut Vec<T>,
         queues: &mut [RayQueue<T>],
         queue_of: impl Fn(&T) -> usize,
     ) {
-        let mut counts = vec![0usize; queues.len()];
+        let mut left = vec![0usize; queues.len()];
         for item in items.iter() {
-            counts[queue_of(item)] += 1;
+            left[queue_of(item)] += 1;
         }
-        // Filled here, side by side (one look-up an item), then handed to their queues.
-        let mut parts: Vec<Vec<T>> = counts.iter().map(|&n| Vec::with_capacity(n)).collect();
         for item in items.drain(..) {
-            parts[queue_of(&item)].push(item);
-        }
-        for (queue, part) in queues.iter_mut().zip(parts) {
-            if !part.is_empty() {
-                queue.len += part.len();
-                queue.segments.push(part);
-            }
+            let q = queue_of(&item);
+            queues[q].push_of(item, left[q]);
+            left[q] -= 1;
         }
     }
 
@@ -199,32 +214,56 @@ mod tests {
     }
 
     #[test]
-    fn parted_items_keep_their_order_in_exact_segments() {
+    fn parted_items_keep_their_order_and_no_more_room() {
         let mut queues: Vec<RayQueue<u32>> = (0..3).map(|_| RayQueue::new()).collect();
-        queues[1].push(100);
-        let mut items: Vec<u32> = (0..40).collect();
-        RayQueue::part_into(&mut items, &mut queues, |&i| if i % 5 == 0 { 0 } else { 1 });
+        queues[1].push(u32::MAX);
+        let mut items: Vec<u32> = (0..1400).collect();
+        let queue_of = |&i: &u32| match i {
+            _ if i < 200 && i % 20 == 0 => 0,
+            _ if i < 200 => 1,
+            _ => 2,
+        };
+        RayQueue::part_into(&mut items, &mut queues, queue_of);
         assert!(
-            items.is_empty() && items.capacity() >= 40,
+            items.is_empty() && items.capacity() >= 1400,
             "emptied, its room kept"
         );
-        assert!(queues[0].iter().copied().eq((0..40).step_by(5)));
-        assert!(
-            queues[1]
+        for (q, queue) in queues.iter().enumerate() {
+            let mine = (0..1400).filter(|i| queue_of(i) == q);
+            let pushed = (q == 1).then_some(u32::MAX);
+            assert!(
+                queue.iter().copied().eq(pushed.into_iter().chain(mine)),
+                "queue {q}"
+            );
+            assert_eq!(queue.len(), queue.iter().count());
+        }
+        let room = |q: &RayQueue<u32>| {
+            q.segments()
                 .iter()
-                .copied()
-                .eq([100].into_iter().chain((0..40).filter(|i| i % 5 != 0)))
-        );
-        assert_eq!((queues[0].len(), queues[1].len()), (8, 33));
-        assert!(
-            queues[2].is_empty() && queues[2].segments().is_empty(),
-            "no segment for none"
-        );
-        let last = queues[1].segments().last().unwrap();
+                .map(|s| (s.len(), s.capacity()))
+                .collect::<Vec<_>>()
+        };
         assert_eq!(
-            (last.len(), last.capacity()),
-            (32, 32),
-            "one segment of exactly its items"
+            room(&queues[0]),
+            [(10, 10)],
+            "a few rays in one segment of their size"
+        );
+        assert_eq!(
+            room(&queues[1]),
+            [(32, 32), (159, 159)],
+            "the pushed ray's segment filled, the 159 rays left in one of their size"
+        );
+        assert_eq!(
+            room(&queues[2]),
+            [
+                (32, 32),
+                (64, 64),
+                (128, 128),
+                (256, 256),
+                (512, 512),
+                (208, 208)
+            ],
+            "1,200 rays opened as pushes open them until the 208 left fit one segment"
         );
     }
 }

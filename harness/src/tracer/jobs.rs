@@ -78,8 +78,8 @@ impl TaskOutput {
         }
     }
 
-    /// Parts the queued rays by the block they wait for, each block's into one segment of
-    /// exactly its rays, and gives their buffers back to this thread.
+    /// Parts the queued rays by the block they wait for, into segments that hold just them
+    /// ([`RayQueue::part_into`]), and gives their buffers back to this thread.
     fn part(&mut self) {
         let (mut rays, mut shadows) = std::mem::take(&mut self.queued);
         RayQueue::part_into(&mut rays, &mut self.rays, |r| r.blocks.block().index());
