@@ -89,9 +89,10 @@ impl<T> RayQueue<T> {
 
     /// Moves `items` (emptied, its room kept) to the ends of `queues`, each to the queue
     /// `queue_of` names, in order. The rays each queue gets are counted first, so that the
-    /// segments opened for them hold no more ([`RayQueue::push_of`]): pushed without the
-    /// count, a job's output would hold up to twice its rays, and giving the room back would
-    /// copy each queue's last segment to one of its size.
+    /// segments opened for them hold no more: a share of at most 512 rays (`PART_EXACT`) in
+    /// one segment of its size, a larger one in segments opened as [`RayQueue::push`] opens
+    /// them, the last exact. Pushed without the count, a job's output would hold up to twice its
+    /// rays, and giving the room back would copy each queue's last segment to one of its size.
     pub fn part_into(
         items: &mut Vec<T>,
         queues: &mut [RayQueue<T>],
