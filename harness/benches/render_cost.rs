@@ -9,7 +9,9 @@
 //! the pool from outside it and waited for, once a job.
 //!
 //! Before criterion's own cases, the four are run in turn for a few rounds and the ratios of
-//! their median wall times printed, so that the ratio comes from one run on a shared machine.
+//! their median wall times printed, so that the ratio comes from one run on a shared machine,
+//! and the median of each round's own ratios, which a drift of the machine's speed from round
+//! to round moves less.
 //!
 //! `cargo bench -p harness --bench render_cost`.
 
@@ -61,6 +63,18 @@ fn bench(c: &mut Criterion) {
         times[2].push(timed(&|| drop(run(&work_queue))));
         times[3].push(timed(&|| drop(run(&gmb))));
     }
+    // Each round's ratio to its own in-core render: steadier than the ratio of medians where
+    // the machine's speed drifts from round to round.
+    let paired = |case: usize| {
+        median(
+            times[case]
+                .iter()
+                .zip(&times[0])
+                .map(|(t, r)| t / r)
+                .collect(),
+        )
+    };
+    let (blocks_r, wq_r, gmb_r) = (paired(1), paired(2), paired(3));
     let [render_s, blocks_s, wq_s, gmb_s] = times.map(median);
     println!(
         "render_cost: median of {ROUNDS} rounds: in-core render {render_s:.3} s, through the \
@@ -71,6 +85,10 @@ fn bench(c: &mut Criterion) {
         wq_s / blocks_s,
         gmb_s / render_s,
         gmb_s / blocks_s
+    );
+    println!(
+        "render_cost: median of the {ROUNDS} rounds' own ratios to the in-core render: through \
+         the blocks {blocks_r:.2}x, simulated work-queue {wq_r:.2}x, gmb {gmb_r:.2}x"
     );
     let mut group = c.benchmark_group("render_cost/kitchen-512x512x4");
     group.sample_size(10);
