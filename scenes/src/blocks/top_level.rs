@@ -42,12 +42,56 @@ pub struct TopLevel {
     bounds: Vec<Aabb>,
     /// The BVH; the root is `nodes[0]`.
     nodes: Vec<WideNode>,
-    /// With few blocks, every block four at a time, in id order (tested without the BVH).
-    groups: Vec<WideNode>,
+    /// With few blocks, every block [`FLAT_LANES`] at a time, in id order (tested without the
+    /// BVH).
+    groups: Vec<FlatGroup>,
 }
 
-/// Most blocks tested one by one, four at a time, rather than through the BVH.
+/// Most blocks tested one by one, [`FLAT_LANES`] at a time, rather than through the BVH.
 const FLAT_BLOCKS: usize = 64;
+
+/// Blocks a group of the flat test holds.
+const FLAT_LANES: usize = 8;
+
+/// Up to [`FLAT_LANES`] blocks' bounds, laid out lane by lane, for the flat test.
+#[derive(Clone, Copy, Debug)]
+struct FlatGroup {
+    min: [[f32; FLAT_LANES]; 3],
+    max: [[f32; FLAT_LANES]; 3],
+    /// Per lane, a block id (0 in a lane that holds none).
+    blocks: [u32; FLAT_LANES],
+    /// Bit `i` set when lane `i` holds a block.
+    lanes: u32,
+}
+
+impl FlatGroup {
+    /// Returns which lanes the ray meets (bit `i` for lane `i`) and the distances at which it
+    /// enters them, with [`WideNode::meets`]'s operations in its order, lane by lane, written
+    /// so that the compiler tests the lanes at once (eight wide where the CPU has AVX).
+    #[inline(always)]
+    fn meets(&self, origin: [f32; 3], inverse: [f32; 3], tmax: f32) -> (u32, [f32; FLAT_LANES]) {
+        // As SSE's min and max: the second operand unless the first is smaller (larger).
+        let min = |a: f32, b: f32| if a < b { a } else { b };
+        let max = |a: f32, b: f32| if a > b { a } else { b };
+        let mut near = [0.0; FLAT_LANES];
+        let mut far = [0.0; FLAT_LANES];
+        for lane in 0..FLAT_LANES {
+            let t = |axis: usize, bound: &[[f32; FLAT_LANES]; 3]| {
+                (bound[axis][lane] - origin[axis]) * inverse[axis]
+            };
+            let (t1x, t2x) = (t(0, &self.min), t(0, &self.max));
+            let (t1y, t2y) = (t(1, &self.min), t(1, &self.max));
+            let (t1z, t2z) = (t(2, &self.min), t(2, &self.max));
+            near[lane] = max(max(max(min(t1x, t2x), min(t1y, t2y)), min(t1z, t2z)), 0.0);
+            far[lane] = min(min(min(max(t1x, t2x), max(t1y, t2y)), max(t1z, t2z)), tmax);
+        }
+        let mut hit = 0;
+        for lane in 0..FLAT_LANES {
+            hit |= u32::from(near[lane] <= far[lane]) << lane;
+        }
+        (hit & self.lanes, near)
+    }
+}
 
 /// A node of the top-level BVH: up to four children, each a block or another node, with
 /// their bounds laid out lane by lane so that one ray meets all four at once.
@@ -137,26 +181,24 @@ impl TopLevel {
         }
         let groups = if bounds.len() <= FLAT_BLOCKS {
             bounds
-                .chunks(4)
+                .chunks(FLAT_LANES)
                 .enumerate()
                 .map(|(g, chunk)| {
-                    let (mut min, mut max) = ([[0.0f32; 4]; 3], [[0.0f32; 4]; 3]);
-                    let mut children = [0; 4];
-                    let mut lanes = 0;
+                    let mut group = FlatGroup {
+                        min: [[0.0; FLAT_LANES]; 3],
+                        max: [[0.0; FLAT_LANES]; 3],
+                        blocks: [0; FLAT_LANES],
+                        lanes: 0,
+                    };
                     for (lane, b) in chunk.iter().enumerate() {
                         for axis in 0..3 {
-                            min[axis][lane] = b.min[axis];
-                            max[axis][lane] = b.max[axis];
+                            group.min[axis][lane] = b.min[axis];
+                            group.max[axis][lane] = b.max[axis];
                         }
-                        children[lane] = (g * 4 + lane) as u32 | BLOCK;
-                        lanes |= 1 << lane;
+                        group.blocks[lane] = (g * FLAT_LANES + lane) as u32;
+                        group.lanes |= 1 << lane;
                     }
-                    WideNode {
-                        min: min.map(Vec4::from_array),
-                        max: max.map(Vec4::from_array),
-                        children,
-                        lanes,
-                    }
+                    group
                 })
                 .collect()
         } else {
@@ -224,23 +266,12 @@ impl TopLevel {
         if self.nodes.is_empty() {
             return;
         }
-        let ray = Lanes::new(origin, direction, tmax);
         if !self.groups.is_empty() {
-            // Few blocks: testing them all costs less than walking the BVH. Every lane is
-            // written and only a met one kept (the next write goes past it), so that which
-            // lanes a ray meets, different from ray to ray, is no branch to mispredict.
-            let mut met = [BlockPlace(0); FLAT_BLOCKS];
-            let mut n = 0;
-            for node in &self.groups {
-                let (hit, near) = node.meets(&ray);
-                for (lane, (&entry, &child)) in near.iter().zip(&node.children).enumerate() {
-                    met[n] = BlockPlace::new(entry, BlockId(child & !BLOCK));
-                    n += (hit >> lane & 1) as usize;
-                }
-            }
-            places.extend_from_slice(&met[..n]);
+            // Few blocks: testing them all costs less than walking the BVH.
+            self.gather_flat(origin, direction, tmax, places);
             return;
         }
+        let ray = Lanes::new(origin, direction, tmax);
         let mut stack = [0u32; 64];
         let mut depth = 1;
         while depth > 0 {
@@ -259,6 +290,63 @@ impl TopLevel {
                 }
             }
         }
+    }
+
+    /// [`TopLevel::gather`] with few blocks: every block tested, [`FLAT_LANES`] at a time,
+    /// compiled with AVX where the CPU has it (detected at run time; the same operations on
+    /// the same numbers, so the same places either way).
+    fn gather_flat(
+        &self,
+        origin: Vec3A,
+        direction: Vec3A,
+        tmax: f32,
+        places: &mut Vec<BlockPlace>,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx") {
+            // SAFETY: the CPU has AVX, the one feature `gather_flat_avx` is compiled with.
+            unsafe { self.gather_flat_avx(origin, direction, tmax, places) };
+            return;
+        }
+        self.gather_flat_lanes(origin, direction, tmax, places);
+    }
+
+    /// [`TopLevel::gather_flat_lanes`] compiled with AVX.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx")]
+    fn gather_flat_avx(
+        &self,
+        origin: Vec3A,
+        direction: Vec3A,
+        tmax: f32,
+        places: &mut Vec<BlockPlace>,
+    ) {
+        self.gather_flat_lanes(origin, direction, tmax, places);
+    }
+
+    /// Writes into `places` (cleared first) every block the ray meets, testing every group.
+    /// Every lane is written and only a met one kept (the next write goes past it), so that
+    /// which lanes a ray meets, different from ray to ray, is no branch to mispredict.
+    #[inline(always)]
+    fn gather_flat_lanes(
+        &self,
+        origin: Vec3A,
+        direction: Vec3A,
+        tmax: f32,
+        places: &mut Vec<BlockPlace>,
+    ) {
+        let inv = inverse(direction);
+        let (origin, inverse) = ([origin.x, origin.y, origin.z], [inv.x, inv.y, inv.z]);
+        let mut met = [BlockPlace(0); FLAT_BLOCKS];
+        let mut n = 0;
+        for group in &self.groups {
+            let (hit, near) = group.meets(origin, inverse, tmax);
+            for (lane, (&entry, &block)) in near.iter().zip(&group.blocks).enumerate() {
+                met[n] = BlockPlace::new(entry, BlockId(block));
+                n += (hit >> lane & 1) as usize;
+            }
+        }
+        places.extend_from_slice(&met[..n]);
     }
 
     /// Returns the distance at which the ray enters `block`, as its block list has it
@@ -470,9 +558,9 @@ mod tests {
 
     #[test]
     fn the_bvh_and_the_flat_test_give_the_order_of_a_full_scan() {
-        // 75 blocks go through the BVH; 64, 61 (a last group of one) and 48 are tested four
-        // at a time.
-        for count in [75, 64, 61, 48] {
+        // 75 blocks go through the BVH; 64, 61 (a last group of five), 57 (of one) and 48 are
+        // tested eight at a time.
+        for count in [75, 64, 61, 57, 48] {
             full_scan(count);
         }
     }
@@ -508,6 +596,15 @@ mod tests {
                 .map(|p| (p.entry(), p.block().0))
                 .collect();
             assert_eq!(got, expected, "ray {r}");
+            if count <= FLAT_BLOCKS {
+                // The flat test compiled for any x86-64 (or this CPU), as without AVX.
+                let mut portable = Vec::new();
+                top.gather_flat_lanes(o, d, f32::INFINITY, &mut portable);
+                portable.sort_unstable();
+                let portable: Vec<(f32, u32)> =
+                    portable.iter().map(|p| (p.entry(), p.block().0)).collect();
+                assert_eq!(portable, expected, "ray {r}, without AVX");
+            }
         }
     }
 
