@@ -7,7 +7,7 @@ const SEGMENT_ITEMS: (usize, usize) = (32, 1024);
 /// ([`RayQueue::part_into`]); a larger share is opened as pushes open it, its last segment
 /// exact. The allocator holds more memory for large segments of arbitrary sizes than for the
 /// sizes pushes open: peak resident of the kitchen's 1024x1024 x 8 frame with budge2009 at
-/// 64: 1.11 GB (as with pushes alone); 256: 1.05 GB; 512: 1.02 GB; every share in one
+/// 64: 1.11 GB (as with pushes alone); 256: 1.05 GB; 512: 1.02-1.03 GB; every share in one
 /// segment, however large: 1.14-1.21 GB.
 const PART_EXACT: usize = 512;
 
@@ -89,10 +89,11 @@ impl<T> RayQueue<T> {
 
     /// Moves `items` (emptied, its room kept) to the ends of `queues`, each to the queue
     /// `queue_of` names, in order. The rays each queue gets are counted first, so that the
-    /// segments opened for them hold no more: a share of at most 512 rays (`PART_EXACT`) in
-    /// one segment of its size, a larger one in segments opened as [`RayQueue::push`] opens
-    /// them, the last exact. Pushed without the count, a job's output would hold up to twice its
-    /// rays, and giving the room back would copy each queue's last segment to one of its size.
+    /// segments opened for them hold no more: once any room left in the queue's last segment
+    /// is filled, a share of at most 512 rays (`PART_EXACT`) in one segment of its size, a
+    /// larger one in segments opened as [`RayQueue::push`] opens them, the last exact. Pushed
+    /// without the count, a job's output would hold up to twice its rays, and giving the room
+    /// back would copy each queue's last segment to one of its size.
     pub fn part_into(
         items: &mut Vec<T>,
         queues: &mut [RayQueue<T>],
@@ -265,6 +266,39 @@ mod tests {
                 (208, 208)
             ],
             "1,200 rays opened as pushes open them until the 208 left fit one segment"
+        );
+    }
+
+    #[test]
+    fn shares_at_the_parting_limits_get_their_segments() {
+        let segments = |share: usize| {
+            let mut queues = [RayQueue::new()];
+            RayQueue::part_into(&mut (0..share).collect(), &mut queues, |_| 0);
+            assert!(queues[0].iter().copied().eq(0..share), "a share of {share}");
+            queues[0]
+                .segments()
+                .iter()
+                .map(|s| (s.len(), s.capacity()))
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(
+            segments(PART_EXACT),
+            [(512, 512)],
+            "at the limit: one segment"
+        );
+        assert_eq!(segments(PART_EXACT + 1), [(32, 32), (481, 481)], "past it");
+        assert_eq!(
+            segments(3000),
+            [
+                (32, 32),
+                (64, 64),
+                (128, 128),
+                (256, 256),
+                (512, 512),
+                (1024, 1024),
+                (984, 984)
+            ],
+            "doubling up to the largest segment, then the 984 left in one"
         );
     }
 }

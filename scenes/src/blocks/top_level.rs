@@ -53,6 +53,10 @@ const FLAT_BLOCKS: usize = 64;
 /// Blocks a group of the flat test holds.
 const FLAT_LANES: usize = 8;
 
+// The flat test's lanes fill its buffer of met blocks exactly: a write past the last met one
+// stays inside it.
+const _: () = assert!(FLAT_BLOCKS.is_multiple_of(FLAT_LANES));
+
 /// Up to [`FLAT_LANES`] blocks' bounds, laid out lane by lane, for the flat test.
 #[derive(Clone, Copy, Debug)]
 struct FlatGroup {
@@ -324,7 +328,7 @@ impl TopLevel {
         self.gather_flat_lanes(origin, direction, tmax, places);
     }
 
-    /// Writes into `places` (cleared first) every block the ray meets, testing every group.
+    /// Adds to `places` every block the ray meets within `[0, tmax]`, testing every group.
     /// Every lane is written and only a met one kept (the next write goes past it), so that
     /// which lanes a ray meets, different from ray to ray, is no branch to mispredict.
     #[inline(always)]
@@ -580,18 +584,26 @@ mod tests {
                 (f * 0.71).cos() * 6.0,
                 (f * 0.13).sin() * 4.0,
             );
-            let d = Vec3A::new((f * 1.3).cos(), (f * 0.9).sin(), (f * 2.1).cos()).normalize();
+            // Every tenth ray along an axis (a zero component), some from a box's face, every
+            // third ending short.
+            let (o, d) = match r % 10 {
+                0 => (Vec3A::new(0.8, 0.5, 0.5), Vec3A::X),
+                5 => (o, Vec3A::NEG_Y),
+                _ => {
+                    let d = Vec3A::new((f * 1.3).cos(), (f * 0.9).sin(), (f * 2.1).cos());
+                    (o, d.normalize())
+                }
+            };
+            let tmax = if r % 3 == 0 { 4.5 } else { f32::INFINITY };
             let inv = Vec3A::new(safe_inverse(d.x), safe_inverse(d.y), safe_inverse(d.z));
             let mut expected: Vec<(f32, u32)> = boxes
                 .iter()
                 .enumerate()
-                .filter_map(|(i, b)| {
-                    interval(b, o, inv, f32::INFINITY).map(|(near, _)| (near, i as u32))
-                })
+                .filter_map(|(i, b)| interval(b, o, inv, tmax).map(|(near, _)| (near, i as u32)))
                 .collect();
             expected.sort_by(|a, b| a.partial_cmp(b).unwrap());
             let got: Vec<(f32, u32)> = top
-                .blocks_along(o, d, f32::INFINITY)
+                .blocks_along(o, d, tmax)
                 .iter()
                 .map(|p| (p.entry(), p.block().0))
                 .collect();
@@ -599,7 +611,7 @@ mod tests {
             if count <= FLAT_BLOCKS {
                 // The flat test compiled for any x86-64 (or this CPU), as without AVX.
                 let mut portable = Vec::new();
-                top.gather_flat_lanes(o, d, f32::INFINITY, &mut portable);
+                top.gather_flat_lanes(o, d, tmax, &mut portable);
                 portable.sort_unstable();
                 let portable: Vec<(f32, u32)> =
                     portable.iter().map(|p| (p.entry(), p.block().0)).collect();
