@@ -57,13 +57,12 @@ const FLAT_LANES: usize = 8;
 // stays inside it.
 const _: () = assert!(FLAT_BLOCKS.is_multiple_of(FLAT_LANES));
 
-/// Up to [`FLAT_LANES`] blocks' bounds, laid out lane by lane, for the flat test.
+/// Up to [`FLAT_LANES`] blocks' bounds, laid out lane by lane, for the flat test: group `g`'s
+/// lane `i` holds block `g * FLAT_LANES + i`.
 #[derive(Clone, Copy, Debug)]
 struct FlatGroup {
     min: [[f32; FLAT_LANES]; 3],
     max: [[f32; FLAT_LANES]; 3],
-    /// Per lane, a block id (0 in a lane that holds none).
-    blocks: [u32; FLAT_LANES],
     /// Bit `i` set when lane `i` holds a block.
     lanes: u32,
 }
@@ -186,12 +185,10 @@ impl TopLevel {
         let groups = if bounds.len() <= FLAT_BLOCKS {
             bounds
                 .chunks(FLAT_LANES)
-                .enumerate()
-                .map(|(g, chunk)| {
+                .map(|chunk| {
                     let mut group = FlatGroup {
                         min: [[0.0; FLAT_LANES]; 3],
                         max: [[0.0; FLAT_LANES]; 3],
-                        blocks: [0; FLAT_LANES],
                         lanes: 0,
                     };
                     for (lane, b) in chunk.iter().enumerate() {
@@ -199,7 +196,6 @@ impl TopLevel {
                             group.min[axis][lane] = b.min[axis];
                             group.max[axis][lane] = b.max[axis];
                         }
-                        group.blocks[lane] = (g * FLAT_LANES + lane) as u32;
                         group.lanes |= 1 << lane;
                     }
                     group
@@ -343,10 +339,10 @@ impl TopLevel {
         let (origin, inverse) = ([origin.x, origin.y, origin.z], [inv.x, inv.y, inv.z]);
         let mut met = [BlockPlace(0); FLAT_BLOCKS];
         let mut n = 0;
-        for group in &self.groups {
+        for (g, group) in self.groups.iter().enumerate() {
             let (hit, near) = group.meets(origin, inverse, tmax);
-            for (lane, (&entry, &block)) in near.iter().zip(&group.blocks).enumerate() {
-                met[n] = BlockPlace::new(entry, BlockId(block));
+            for (lane, &entry) in near.iter().enumerate() {
+                met[n] = BlockPlace::new(entry, BlockId((g * FLAT_LANES + lane) as u32));
                 n += (hit >> lane & 1) as usize;
             }
         }
