@@ -11,12 +11,14 @@
 //! Before criterion's own cases, the four are run in turn for a few rounds and the ratios of
 //! their median wall times printed, so that the ratio comes from one run on a shared machine,
 //! and the median of each round's own ratios, which a drift of the machine's speed from round
-//! to round moves less.
+//! to round moves less; and how many cores each case kept busy (the process's CPU time over
+//! its wall), which parts a case's wall into the work it does and the time a core waits.
 //!
 //! `cargo bench -p harness --bench render_cost`.
 
 use std::time::Instant;
 
+use cpu_time::ProcessTime;
 use criterion::{Criterion, criterion_group, criterion_main};
 use harness::run::{RunRequest, run_with_blocks};
 use harness::tracer::reference::{render_in_core, render_through_blocks};
@@ -51,17 +53,21 @@ fn bench(c: &mut Criterion) {
     let render = || pool.install(|| render_in_core(&shading, &whole));
     let through_blocks = || pool.install(|| render_through_blocks(&shading, &blocks));
     let run = |r: &RunRequest| pool.install(|| run_with_blocks(&scene, &blocks, r, 0.0).unwrap());
-    let timed = |f: &dyn Fn()| {
-        let start = Instant::now();
+    // A case's wall time, and the cores it kept busy: the process's CPU time over that wall.
+    let mut busy = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
+    let mut timed = |case: usize, f: &dyn Fn()| {
+        let (start, cpu) = (Instant::now(), ProcessTime::now());
         f();
-        start.elapsed().as_secs_f64()
+        let wall_s = start.elapsed().as_secs_f64();
+        busy[case].push(cpu.elapsed().as_secs_f64() / wall_s);
+        wall_s
     };
     let mut times = [Vec::new(), Vec::new(), Vec::new(), Vec::new()];
     for _ in 0..ROUNDS {
-        times[0].push(timed(&|| drop(render())));
-        times[1].push(timed(&|| drop(through_blocks())));
-        times[2].push(timed(&|| drop(run(&work_queue))));
-        times[3].push(timed(&|| drop(run(&gmb))));
+        times[0].push(timed(0, &|| drop(render())));
+        times[1].push(timed(1, &|| drop(through_blocks())));
+        times[2].push(timed(2, &|| drop(run(&work_queue))));
+        times[3].push(timed(3, &|| drop(run(&gmb))));
     }
     // Each round's ratio to its own in-core render: steadier than the ratio of medians where
     // the machine's speed drifts from round to round.
@@ -89,6 +95,13 @@ fn bench(c: &mut Criterion) {
     println!(
         "render_cost: median of the {ROUNDS} rounds' own ratios to the in-core render: through \
          the blocks {blocks_r:.2}x, simulated work-queue {wq_r:.2}x, gmb {gmb_r:.2}x"
+    );
+    let [render_b, blocks_b, wq_b, gmb_b] = busy.map(median);
+    println!(
+        "render_cost: cores kept busy (CPU time over wall, median of {ROUNDS} rounds, of {} \
+         threads): in-core render {render_b:.2}, through the blocks {blocks_b:.2}, simulated \
+         work-queue {wq_b:.2}, gmb {gmb_b:.2}",
+        pool.current_num_threads()
     );
     let mut group = c.benchmark_group("render_cost/kitchen-512x512x4");
     group.sample_size(10);
