@@ -38,8 +38,32 @@ pub(super) type BlockFetch = (Vec<ChannelId>, MemoryId, SimTime);
 /// `None` where the datum could not make the limit of the search.
 #[derive(Default)]
 pub(super) struct Searched {
-    pub(super) blocks: BTreeMap<BlockId, Option<BlockFetch>>,
-    pub(super) rays: BTreeMap<(MemoryId, SimTime, u64), Option<SimTime>>,
+    pub(super) blocks: Memo<BlockId, Option<BlockFetch>>,
+    pub(super) rays: Memo<(MemoryId, SimTime, u64), Option<SimTime>>,
+}
+
+/// What a search found, by what it searched for, in the order searched: a NextJob evaluates a
+/// candidate or two, so a scan of a few entries finds one sooner than a tree would.
+pub(super) struct Memo<K, V>(Vec<(K, V)>);
+
+impl<K, V> Default for Memo<K, V> {
+    fn default() -> Self {
+        Self(Vec::new())
+    }
+}
+
+impl<K: PartialEq, V> Memo<K, V> {
+    /// Returns what was found for `key`, searched with `search` the first time.
+    pub(super) fn get_or_search(&mut self, key: K, search: impl FnOnce() -> V) -> &V {
+        let at = match self.0.iter().position(|(k, _)| *k == key) {
+            Some(at) => at,
+            None => {
+                self.0.push((key, search()));
+                self.0.len() - 1
+            }
+        };
+        &self.0[at].1
+    }
 }
 
 /// NextJob's answer: the candidate, how its data come, and the latest key that tied with

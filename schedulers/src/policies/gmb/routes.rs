@@ -220,8 +220,7 @@ impl<'v> Planner<'v> {
         // Limits only fall from one candidate to the next, so a datum that could not make an
         // earlier limit cannot make this one.
         let (block, block_source, block_at) = (searched.blocks)
-            .entry(c.block)
-            .or_insert_with(|| self.find_path(target, c.block, limit, floor))
+            .get_or_search(c.block, || self.find_path(target, c.block, limit, floor))
             .clone()?;
         let mut ready = c.ready.max(block_at);
         let from = c.ready.max(floor);
@@ -230,12 +229,10 @@ impl<'v> Planner<'v> {
                 return None;
             }
             if memory != target {
-                let arrival = *(searched.rays)
-                    .entry((memory, from, bytes))
-                    .or_insert_with(|| {
-                        let found = self.path_within(memory, from, target, bytes, limit);
-                        found.map(|(_, arrival)| arrival)
-                    });
+                let arrival = *(searched.rays).get_or_search((memory, from, bytes), || {
+                    let found = self.path_within(memory, from, target, bytes, limit);
+                    found.map(|(_, arrival)| arrival)
+                });
                 ready = ready.max(arrival?);
             }
         }
