@@ -90,7 +90,7 @@ impl<T> RayQueue<T> {
     /// Moves `items` (emptied, its room kept) to the ends of `queues`, each to the queue
     /// `queue_of` names, in order. The rays each queue gets are counted first, so that the
     /// segments opened for them hold no more: once any room left in the queue's last segment
-    /// is filled, a share of at most 512 rays (`PART_EXACT`) in one segment of its size, a
+    /// is filled, a share of at most `PART_EXACT` (512) rays in one segment of its size, a
     /// larger one in segments opened as [`RayQueue::push`] opens them, the last exact. Pushed
     /// without the count, a job's output would hold up to twice its rays, and giving the room
     /// back would copy each queue's last segment to one of its size.
