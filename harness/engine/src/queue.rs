@@ -1,5 +1,7 @@
 //! [`RayQueue`]: rays of one kind waiting for one block, as segments in order.
 
+use std::cell::Cell;
+
 /// Items in the first segment a queue opens, and the most in any.
 const SEGMENT_ITEMS: (usize, usize) = (32, 1024);
 
@@ -10,6 +12,13 @@ const SEGMENT_ITEMS: (usize, usize) = (32, 1024);
 /// 64: 1.11 GB (as with pushes alone); 256: 1.05 GB; 512: 1.02-1.03 GB; every share in one
 /// segment, however large: 1.14-1.21 GB.
 const PART_EXACT: usize = 512;
+
+thread_local! {
+    /// [`RayQueue::part_into`]'s count of the rays each queue has still to get, kept from call
+    /// to call on this thread instead of allocated for each (taken out: a call nested on this
+    /// thread finds it empty).
+    static SHARES: Cell<Vec<usize>> = const { Cell::new(Vec::new()) };
+}
 
 /// Rays (work items of one kind) waiting for one block, in order. They are kept as segments
 /// that are filled and never grown: pushed to, a full one is set aside and a larger one
@@ -99,7 +108,9 @@ impl<T> RayQueue<T> {
         queues: &mut [RayQueue<T>],
         queue_of: impl Fn(&T) -> usize,
     ) {
-        let mut left = vec![0usize; queues.len()];
+        let mut left = SHARES.take();
+        left.clear();
+        left.resize(queues.len(), 0);
         for item in items.iter() {
             left[queue_of(item)] += 1;
         }
@@ -108,6 +119,7 @@ impl<T> RayQueue<T> {
             queues[q].push_of(item, left[q]);
             left[q] -= 1;
         }
+        SHARES.set(left);
     }
 
     /// Moves `other`'s rays to the end of these, segment by segment.
