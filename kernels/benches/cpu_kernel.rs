@@ -13,12 +13,12 @@
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::{UVec2, Vec3A};
-use kernels::cpu::features::on_this_cpu;
 use kernels::sample_rays::{block_local, camera_and_bounce_rays};
 use kernels::{CpuKernel, IntersectKernel, KernelHit, KernelRay};
 use obvhs::ray::Ray;
 use obvhs::traverse;
 use rayon::prelude::*;
+use scenes::cpu_features::on_this_cpu;
 use scenes::kitchen::kitchen;
 use scenes::{BlockSet, SceneBlock, Subdivision};
 

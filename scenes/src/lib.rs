@@ -15,6 +15,7 @@ pub mod blocks;
 pub mod camera;
 pub mod catalog;
 pub mod cornell;
+pub mod cpu_features;
 pub mod error;
 pub mod kitchen;
 pub mod light;

@@ -1,7 +1,5 @@
 //! The CPU kernel: obvhs's compressed wide BVH traversal, counted, over the block's precomputed
-//! triangles, compiled for the CPU it runs on ([`features`]), parallel over rays with rayon.
-
-pub mod features;
+//! triangles, compiled for the CPU it runs on ([`scenes::cpu_features`]), parallel over rays with rayon.
 
 use glam::{UVec2, Vec3A};
 use obvhs::cwbvh::CwBvh;
@@ -9,8 +7,7 @@ use obvhs::ray::Ray;
 use obvhs::traverse;
 use rayon::prelude::*;
 use scenes::SceneBlock;
-
-use features::on_this_cpu;
+use scenes::cpu_features::on_this_cpu;
 
 use crate::{IntersectKernel, KernelError, KernelHit, KernelRay};
 

@@ -5,6 +5,7 @@ use obvhs::aabb::Aabb;
 use obvhs::ray::safe_inverse;
 
 use super::BlockId;
+use crate::cpu_features::on_this_cpu;
 
 /// Where a ray stands in its ordered block list: the block it is queued for and the distance
 /// at which it enters it. Lists are ordered by entry distance, ties by block id: a place is
@@ -293,8 +294,8 @@ impl TopLevel {
     }
 
     /// [`TopLevel::gather`] with few blocks: every block tested, [`FLAT_LANES`] at a time,
-    /// compiled with AVX where the CPU has it (detected at run time; the same operations on
-    /// the same numbers, so the same places either way).
+    /// compiled for this CPU's vector features where it has them ([`on_this_cpu`]: the same
+    /// operations on the same numbers, so the same places either way).
     fn gather_flat(
         &self,
         origin: Vec3A,
@@ -302,26 +303,10 @@ impl TopLevel {
         tmax: f32,
         places: &mut Vec<BlockPlace>,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx") {
-            // SAFETY: the CPU has AVX, the one feature `gather_flat_avx` is compiled with.
-            unsafe { self.gather_flat_avx(origin, direction, tmax, places) };
-            return;
-        }
-        self.gather_flat_lanes(origin, direction, tmax, places);
-    }
-
-    /// [`TopLevel::gather_flat_lanes`] compiled with AVX.
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx")]
-    fn gather_flat_avx(
-        &self,
-        origin: Vec3A,
-        direction: Vec3A,
-        tmax: f32,
-        places: &mut Vec<BlockPlace>,
-    ) {
-        self.gather_flat_lanes(origin, direction, tmax, places);
+        on_this_cpu(
+            #[inline(always)]
+            || self.gather_flat_lanes(origin, direction, tmax, places),
+        );
     }
 
     /// Adds to `places` every block the ray meets within `[0, tmax]`, testing every group.
@@ -605,7 +590,7 @@ mod tests {
                 .collect();
             assert_eq!(got, expected, "ray {r}");
             if count <= FLAT_BLOCKS {
-                // The flat test compiled for any x86-64 (or this CPU), as without AVX.
+                // The flat test compiled for any x86-64 (or this CPU), as without the features.
                 let mut portable = Vec::new();
                 top.gather_flat_lanes(o, d, tmax, &mut portable);
                 portable.sort_unstable();

@@ -1,6 +1,7 @@
-//! The CPU kernel compiled for the CPU it runs on: on x86-64, where the CPU has AVX2, BMI1,
-//! BMI2, LZCNT and POPCNT (detected at run time), code compiled with them; elsewhere, and on
-//! CPUs without them, the portable build. One binary runs everywhere.
+//! Hot code compiled for the CPU it runs on (the kernels' traversal, the top level's test of
+//! every block): on x86-64, where the CPU has AVX2, BMI1, BMI2, LZCNT and POPCNT (detected at
+//! run time), code compiled with them; elsewhere, and on CPUs without them, the portable build.
+//! One binary runs everywhere.
 //!
 //! FMA is left out on purpose: glam 0.34 fuses the multiply and subtract of its `Vec3A::cross`
 //! when compiled with FMA, which moves hit distances by an ulp and so changes images and
